@@ -1,0 +1,131 @@
+//! The `Backend` interface: what the CLI and the optimiser run episodes through, whichever
+//! device steps them. The CPU backend here is the reference; the GPU backend (crate `kernels`)
+//! implements the same trait.
+
+use crate::batch::{Batch, EpisodeSetup, step_batch};
+use crate::model::ModelConsts;
+use crate::state::{Metrics, NeuralState, State};
+use terrains::TerrainSet;
+
+/// Why a backend could not run a batch.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    /// No device of this kind is available.
+    #[error("no {0} device available: {1}")]
+    Unavailable(&'static str, String),
+    /// The device failed while running.
+    #[error("{0}")]
+    Device(String),
+    /// A setup refers to something that does not exist (a terrain index, say).
+    #[error("{0}")]
+    BadInput(String),
+}
+
+/// The final state of one episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeResult {
+    /// Mechanical state at the end.
+    pub state: State,
+    /// Neural state at the end.
+    pub neural: NeuralState,
+    /// Accumulated metrics.
+    pub metrics: Metrics,
+}
+
+/// Something that runs whole episodes of a batch.
+pub trait Backend {
+    /// `cpu` or `gpu`.
+    fn name(&self) -> &'static str;
+    /// A human description of the device (CPU threads, GPU adapter).
+    fn adapter(&self) -> String;
+    /// Runs every setup for `steps` steps (instances that fall or diverge stop early) and returns
+    /// their final states and metrics, in order.
+    fn run(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+        steps: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError>;
+}
+
+/// Checks that every setup's terrain index exists.
+pub fn check_setups(terrains: &TerrainSet, setups: &[EpisodeSetup]) -> Result<(), BackendError> {
+    for (i, s) in setups.iter().enumerate() {
+        if s.params.terrain as usize >= terrains.len() {
+            return Err(BackendError::BadInput(format!(
+                "instance {i}: terrain index {} but the set has {} terrains",
+                s.params.terrain,
+                terrains.len()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The rayon CPU backend.
+pub struct CpuBackend {
+    pool: Option<rayon::ThreadPool>,
+}
+
+impl CpuBackend {
+    /// On rayon's global pool (all cores, or `RAYON_NUM_THREADS`).
+    pub fn new() -> Self {
+        Self { pool: None }
+    }
+
+    /// On a pool of its own with `threads` threads.
+    pub fn with_threads(threads: usize) -> Result<Self, BackendError> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| {
+                BackendError::Device(format!("cannot start {threads} CPU threads: {e}"))
+            })?;
+        Ok(Self { pool: Some(pool) })
+    }
+
+    fn threads(&self) -> usize {
+        self.pool
+            .as_ref()
+            .map_or_else(rayon::current_num_threads, |p| p.current_num_threads())
+    }
+}
+
+impl Default for CpuBackend {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Backend for CpuBackend {
+    fn name(&self) -> &'static str {
+        "cpu"
+    }
+
+    fn adapter(&self) -> String {
+        format!("CPU, {} threads (rayon)", self.threads())
+    }
+
+    fn run(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+        steps: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        check_setups(terrains, setups)?;
+        let mut batch = Batch::from_setups(setups);
+        match &self.pool {
+            Some(pool) => pool.install(|| step_batch(model, terrains, &mut batch, steps)),
+            None => step_batch(model, terrains, &mut batch, steps),
+        }
+        Ok((0..batch.len())
+            .map(|i| EpisodeResult {
+                state: batch.states[i],
+                neural: batch.neural[i],
+                metrics: batch.metrics[i],
+            })
+            .collect())
+    }
+}

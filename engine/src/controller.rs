@@ -1,0 +1,327 @@
+//! The controllers: `none` (passive), `stand` (a joint PD posture hold) and `cpg`, the paper's
+//! neural system: a Matsuoka oscillator per hip (eqs. 1–2), reflexes fed into the oscillators
+//! (eqs. 3, 5–10) and a PD knee (eq. 4).
+//!
+//! Sign conventions (the paper's Fig. 1b, see [`crate::kinematics`]): the hip angle θ is positive
+//! with the leg swung forward (flexion); N_Tr > 0 is flexor torque (forward), N_Tr < 0 extensor
+//! torque (backward, the supporting thrust). The paper's "body angle" in eq. (5) is positive
+//! nose-down, so θ_vsr = θ − body angle = hip + pitch: the leg's angle from the vertical. The
+//! paper's force sensor reads the force the leg exerts on the ground (f_z < 0 in the supporting
+//! phase, f_x > 0 when a swinging leg is stopped by an obstacle ahead): the negative of the
+//! ground reaction our contact stage reports.
+
+use crate::actuator::JointTorques;
+use crate::contact::ContactForces;
+use crate::gains::Gains;
+use crate::kinematics::Kinematics;
+use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
+use crate::state::{ControllerKind, InstanceParams, NeuralState};
+
+/// Reflex bit: tonic stretch reflex, eq. (3).
+pub const REFLEX_TSR: u32 = 1;
+/// Reflex bit: vestibulospinal response, eq. (5).
+pub const REFLEX_VSR: u32 = 2;
+/// Reflex bit: tendon response, eq. (6).
+pub const REFLEX_TR: u32 = 4;
+/// Reflex bit: extensor response, eq. (8).
+pub const REFLEX_ER: u32 = 8;
+/// Reflex bit: flexor response, eq. (9).
+pub const REFLEX_FR: u32 = 16;
+/// All five reflexes.
+pub const REFLEX_ALL: u32 = 31;
+/// Reflex names in bit order, as `--reflexes` takes them.
+pub const REFLEX_NAMES: [&str; 5] = ["tsr", "vsr", "tr", "er", "fr"];
+
+/// Parses `--reflexes`: `none`, `all`, or a comma list of `tsr,vsr,tr,er,fr`.
+pub fn parse_reflexes(list: &str) -> Result<u32, String> {
+    let list = list.trim();
+    match list {
+        "none" | "" => return Ok(0),
+        "all" => return Ok(REFLEX_ALL),
+        _ => {}
+    }
+    let mut bits = 0;
+    for name in list.split(',') {
+        let name = name.trim();
+        match REFLEX_NAMES.iter().position(|n| *n == name) {
+            Some(i) => bits |= 1 << i,
+            None => {
+                return Err(format!(
+                    "unknown reflex \"{name}\": expected none, all, or a comma list of tsr,vsr,tr,er,fr"
+                ));
+            }
+        }
+    }
+    Ok(bits)
+}
+
+/// The canonical comma list of a reflex mask (`none` or `all` where they apply).
+pub fn reflex_list(bits: u32) -> String {
+    if bits & REFLEX_ALL == 0 {
+        return "none".into();
+    }
+    if bits & REFLEX_ALL == REFLEX_ALL {
+        return "all".into();
+    }
+    REFLEX_NAMES
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| bits & (1 << i) != 0)
+        .map(|(_, n)| *n)
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The trot network's inter-leg links: each leg's extensor neuron is inhibited (w_ij) by the
+/// extensor neurons of the two legs that move in antiphase with it (LF–RF, LH–RH, LF–LH, RF–RH);
+/// the diagonals (LF–RH, RF–LH) are not linked and fall into phase through the others.
+pub const TROT_NEIGHBOURS: [[usize; 2]; NLEGS] = [[1, 2], [0, 3], [3, 0], [2, 1]];
+
+/// Support threshold, N: a leg whose lower link carries more vertical ground force than this is
+/// in its supporting phase (the paper's f_z < 0).
+pub const SUPPORT_FORCE: f32 = 1.0;
+
+/// What the neural controller fed into each oscillator this step (for traces and tests).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Feeds {
+    /// Feed_e per leg (eq. 10).
+    pub extensor: [f32; NLEGS],
+    /// Feed_f per leg (eq. 10).
+    pub flexor: [f32; NLEGS],
+    /// The tendon part Feed_e.tr (eq. 6).
+    pub tendon: [f32; NLEGS],
+    /// The extensor-response part Feed_e.er (eq. 8).
+    pub extensor_response: [f32; NLEGS],
+    /// The flexor-response part Feed_f.fr (eq. 9).
+    pub flexor_response: [f32; NLEGS],
+    /// N_Tr per leg (eq. 2), N·m.
+    pub ntr: [f32; NLEGS],
+}
+
+/// The neuron outputs y = max(0, u) (eq. 1).
+#[inline(always)]
+pub fn neuron_output(u: f32) -> f32 {
+    u.max(0.0)
+}
+
+/// Eq. (2): N_Tr = −p_e·y_e + p_f·y_f.
+#[inline(always)]
+pub fn oscillator_torque(g: &Gains, u_e: f32, u_f: f32) -> f32 {
+    -g.p_e * neuron_output(u_e) + g.p_f * neuron_output(u_f)
+}
+
+/// Eq. (1) for one oscillator, one explicit Euler step of `dt`, with the external feeds and the
+/// inter-leg sums already formed. Returns the new `(u_e, u_f, v_e, v_f)`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn matsuoka_step(
+    g: &Gains,
+    dt: f32,
+    u_e: f32,
+    u_f: f32,
+    v_e: f32,
+    v_f: f32,
+    input_e: f32,
+    input_f: f32,
+) -> (f32, f32, f32, f32) {
+    let y_e = neuron_output(u_e);
+    let y_f = neuron_output(u_f);
+    let du_e = (-u_e + g.w_fe * y_f - g.beta * v_e + g.u0 + input_e) / g.tau;
+    let du_f = (-u_f + g.w_fe * y_e - g.beta * v_f + g.u0 + input_f) / g.tau;
+    let dv_e = (-v_e + y_e) / g.tau_prime;
+    let dv_f = (-v_f + y_f) / g.tau_prime;
+    (
+        u_e + dt * du_e,
+        u_f + dt * du_f,
+        v_e + dt * dv_e,
+        v_f + dt * dv_f,
+    )
+}
+
+/// Eq. (3)/(5): the stretch-reflex angle. With the vestibulospinal response it is the leg's angle
+/// from the vertical, θ_vsr = θ − body angle = hip + pitch; without it, the joint angle θ.
+#[inline(always)]
+pub fn stretch_angle(hip: f32, pitch: f32, vsr: bool) -> f32 {
+    if vsr { hip + pitch } else { hip }
+}
+
+/// Eq. (6): the tendon response of a supporting leg, from its hip rate θ̇ (rad/s).
+#[inline(always)]
+pub fn tendon_response(k_tr: f32, hip_rate: f32) -> f32 {
+    if hip_rate >= -1.0 {
+        k_tr * (hip_rate + 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Eq. (8): the extensor response after a stumble while the extensor is active.
+#[inline(always)]
+pub fn extensor_response(k_er: f32, theta_vsr: f32) -> f32 {
+    if theta_vsr >= 0.0 {
+        k_er * theta_vsr
+    } else {
+        0.0
+    }
+}
+
+/// Eq. (9), with the paper's 0.12 s as `duration`: the flexor response `t` s after the stumble.
+#[inline(always)]
+pub fn flexor_response(k_fr: f32, duration: f32, t: f32) -> f32 {
+    if (0.0..=duration).contains(&t) {
+        k_fr / duration * (duration - t)
+    } else {
+        0.0
+    }
+}
+
+/// Whether the leg's lower link is stopped by something ahead: the paper's f_x beyond the
+/// threshold, f_x being the force the leg exerts (the negative of the ground reaction).
+#[inline(always)]
+pub fn stumbled(g: &Gains, contact: &ContactForces, leg: usize) -> bool {
+    -contact.leg_force(leg).x > g.stumble_threshold
+}
+
+/// The controller stage: commanded joint torques `[hip, knee]` per leg; advances the neural
+/// state by `dt` for the `cpg` controller.
+#[allow(clippy::too_many_arguments)]
+pub fn controller(
+    c: &ModelConsts,
+    params: &InstanceParams,
+    g: &Gains,
+    q: &[f32; NDOF],
+    qd: &[f32; NDOF],
+    kin: &Kinematics,
+    contact: &ContactForces,
+    neural: &mut NeuralState,
+) -> (JointTorques, Feeds) {
+    let mut tau = [[0.0f32; 2]; NLEGS];
+    match ControllerKind::from_code(params.controller) {
+        ControllerKind::None => (tau, Feeds::default()),
+        ControllerKind::Stand => {
+            for (i, t) in tau.iter_mut().enumerate() {
+                let (h, k) = (hip_index(i), knee_index(i));
+                t[0] = -g.stand_hip_kp * q[h] - g.stand_hip_kd * qd[h];
+                t[1] = g.knee_kp * (g.knee_stance - q[k]) - g.knee_kd * qd[k];
+            }
+            (tau, Feeds::default())
+        }
+        ControllerKind::Cpg => cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural),
+    }
+}
+
+/// The paper's neural controller (Fig. 9): the oscillators' torques at the hips, the knee PD of
+/// eq. (4), and the reflexes of eq. (10) fed into the oscillators, which then advance by `dt`.
+#[allow(clippy::too_many_arguments)]
+pub fn cpg_controller(
+    c: &ModelConsts,
+    reflexes: u32,
+    g: &Gains,
+    q: &[f32; NDOF],
+    qd: &[f32; NDOF],
+    kin: &Kinematics,
+    contact: &ContactForces,
+    neural: &mut NeuralState,
+) -> (JointTorques, Feeds) {
+    let mut tau = [[0.0f32; 2]; NLEGS];
+    let mut feeds = Feeds::default();
+    let stretch = reflexes & (REFLEX_TSR | REFLEX_VSR) != 0;
+    let vsr = reflexes & REFLEX_VSR != 0;
+    let mut y_e = [0.0f32; NLEGS];
+    for (i, y) in y_e.iter_mut().enumerate() {
+        *y = neuron_output(neural.u_e[i]);
+    }
+    let n = *neural;
+    for i in 0..NLEGS {
+        let (h, k) = (hip_index(i), knee_index(i));
+        let ntr = oscillator_torque(g, n.u_e[i], n.u_f[i]);
+        feeds.ntr[i] = ntr;
+        let supporting = contact.leg_force(i).y > SUPPORT_FORCE;
+        // Eq. (4): the knee PD; supporting phase from the force sensor.
+        let knee_target = if supporting {
+            g.knee_stance
+        } else {
+            (g.knee_swing_gain * ntr + g.knee_swing_offset).clamp(c.knee_min, c.knee_max)
+        };
+        tau[i][0] = g.torque_gain * ntr;
+        tau[i][1] = g.knee_kp * (knee_target - q[k]) - g.knee_kd * qd[k];
+        // Eqs. (3), (5): tonic stretch reflex, vestibulospinal response.
+        let theta_vsr = stretch_angle(q[h], kin.pitch, vsr);
+        let mut feed_e = 0.0;
+        let mut feed_f = 0.0;
+        if stretch {
+            feed_e += g.k_tsr * theta_vsr;
+            feed_f -= g.k_tsr * theta_vsr;
+        }
+        // Eq. (6): tendon response on the supporting leg.
+        if reflexes & REFLEX_TR != 0 && supporting {
+            let tr = tendon_response(g.k_tr, qd[h]);
+            feeds.tendon[i] = tr;
+            feed_e += tr;
+        }
+        // Eqs. (8), (9): the stumble responses, switched by which neuron is active.
+        let stumble = stumbled(g, contact, i);
+        neural.extensor_active[i] = 0.0;
+        if stumble && ntr < 0.0 && reflexes & REFLEX_ER != 0 {
+            let er = extensor_response(g.k_er, q[h] + kin.pitch);
+            feeds.extensor_response[i] = er;
+            neural.extensor_active[i] = 1.0;
+            feed_e += er;
+        }
+        if reflexes & REFLEX_FR != 0 {
+            if stumble && ntr > 0.0 && neural.flexor_timer[i] < 0.0 {
+                neural.flexor_timer[i] = 0.0;
+            }
+            if neural.flexor_timer[i] >= 0.0 {
+                let fr = flexor_response(g.k_fr, g.flexor_duration, neural.flexor_timer[i]);
+                feeds.flexor_response[i] = fr;
+                feed_f += fr;
+                neural.flexor_timer[i] += c.dt;
+                if neural.flexor_timer[i] > g.flexor_duration {
+                    neural.flexor_timer[i] = -1.0;
+                }
+            }
+        }
+        feeds.extensor[i] = feed_e;
+        feeds.flexor[i] = feed_f;
+        // Eq. (1) with the trot network's extensor links.
+        let [a, b] = TROT_NEIGHBOURS[i];
+        let network = g.w_ij * (y_e[a] + y_e[b]);
+        let (ue, uf, ve, vf) = matsuoka_step(
+            g,
+            c.dt,
+            n.u_e[i],
+            n.u_f[i],
+            n.v_e[i],
+            n.v_f[i],
+            feed_e + network,
+            feed_f,
+        );
+        neural.u_e[i] = ue;
+        neural.u_f[i] = uf;
+        neural.v_e[i] = ve;
+        neural.v_f[i] = vf;
+    }
+    (tau, feeds)
+}
+
+/// A neural state that starts the trot: LF and RH with the extensor active, RF and LH with the
+/// flexor active. `phase` in [0, 1) shifts where in the cycle it starts (a pair's activities
+/// blend from one neuron to the other).
+pub fn trot_initial_neural(g: &Gains, phase: f32) -> NeuralState {
+    let mut n = NeuralState {
+        flexor_timer: [-1.0; NLEGS],
+        ..Default::default()
+    };
+    let a = g.u0 / (1.0 + g.beta);
+    let s = (std::f32::consts::TAU * phase).cos();
+    for i in 0..NLEGS {
+        let sign = if i == 0 || i == 3 { 1.0 } else { -1.0 };
+        let e = 0.5 * (1.0 + sign * s);
+        n.u_e[i] = a * e;
+        n.u_f[i] = a * (1.0 - e);
+        n.v_e[i] = 0.5 * a * e;
+        n.v_f[i] = 0.5 * a * (1.0 - e);
+    }
+    n
+}

@@ -1,0 +1,143 @@
+//! The gain table: every parameter of the controller, named as in the paper, each with bounds.
+//!
+//! Defaults are the paper's Table 1 for the CPG and reflexes, eq. (4) for the knee, and §4.4 for
+//! the stumble threshold (1.5 kgf) and the flexor response's duration (0.12 s). The table is what
+//! users load with `--gains FILE` (TOML or JSON), what the optimiser searches and what `export`
+//! writes. It is also the per-instance `#[repr(C)]` block the GPU kernels read.
+
+use crate::model::{ModelError, one_line};
+use serde::{Deserialize, Serialize};
+
+macro_rules! gain_table {
+    ($( $(#[doc = $doc:literal])* $name:ident : $default:expr, [$lo:expr, $hi:expr]; )*) => {
+        /// The controller's parameters for one instance (see the module doc).
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, bytemuck::Pod, bytemuck::Zeroable)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct Gains {
+            $( $(#[doc = $doc])* pub $name: f32, )*
+            /// Padding to a multiple of 16 bytes (not a gain).
+            #[serde(skip)]
+            pub _pad: [f32; 2],
+        }
+
+        impl Default for Gains {
+            fn default() -> Self {
+                Self { $( $name: $default, )* _pad: [0.0; 2] }
+            }
+        }
+
+        /// Every gain's name with its bounds `[low, high]`, in table order.
+        pub const GAIN_BOUNDS: &[(&str, f32, f32)] = &[ $( (stringify!($name), $lo, $hi), )* ];
+
+        impl Gains {
+            /// A gain by name.
+            pub fn get(&self, name: &str) -> Option<f32> {
+                match name { $( stringify!($name) => Some(self.$name), )* _ => None }
+            }
+            /// Sets a gain by name; `false` if no gain has that name.
+            pub fn set(&mut self, name: &str, value: f32) -> bool {
+                match name { $( stringify!($name) => { self.$name = value; true } )* _ => false }
+            }
+            /// `(name, value)` for every gain, in table order.
+            pub fn values(&self) -> Vec<(&'static str, f32)> {
+                vec![ $( (stringify!($name), self.$name), )* ]
+            }
+        }
+    };
+}
+
+gain_table! {
+    /// u0: the neurons' constant external input (Table 1: 8.5).
+    u0: 8.5, [0.1, 50.0];
+    /// τ, s: time constant of the inner state u (Table 1: 0.05).
+    tau: 0.05, [0.005, 1.0];
+    /// τ', s: time constant of the self-inhibition v (Table 1: 0.6).
+    tau_prime: 0.6, [0.01, 10.0];
+    /// β: strength of the self-inhibition (Table 1: 1.5).
+    beta: 1.5, [0.0, 10.0];
+    /// w_fe: mutual inhibition between a CPG's extensor and flexor neurons (Table 1: −2.0).
+    w_fe: -2.0, [-10.0, 0.0];
+    /// w_ij: the inter-leg connection weight (Table 1: ±1.0; the trot network's links are
+    /// inhibitory, so −1.0).
+    w_ij: -1.0, [-5.0, 5.0];
+    /// p_f, N·m: flexor output gain, eq. (2) (Table 1: 0.075).
+    p_f: 0.075, [0.0, 2.0];
+    /// p_e, N·m: extensor output gain, eq. (2) (Table 1: 0.12).
+    p_e: 0.12, [0.0, 2.0];
+    /// k_tsr, 1/rad: tonic stretch reflex, eqs. (3) and (5) (Table 1: 8.0).
+    k_tsr: 8.0, [0.0, 50.0];
+    /// k_tr, s/rad: tendon response, eq. (6) (Table 1: 5.8).
+    k_tr: 5.8, [0.0, 50.0];
+    /// k_er, 1/rad: extensor response, eq. (8) (Table 1: 5.0).
+    k_er: 5.0, [0.0, 50.0];
+    /// k_fr: flexor response, eq. (9) (Table 1: 50.0).
+    k_fr: 50.0, [0.0, 500.0];
+    /// N: the force-sensor |f_x| beyond which a leg has stumbled (§4.4: 1.5 kgf).
+    stumble_threshold: 14.7, [1.0, 100.0];
+    /// s: how long the flexor response lasts after a stumble, eq. (9) (§4.4: 0.12 s).
+    flexor_duration: 0.12, [0.01, 1.0];
+    /// rad: knee target in the supporting phase (§2.3: 4°).
+    knee_stance: 0.069_813_17, [-0.05, 1.0];
+    /// rad/(N·m): knee target slope on N_Tr in the swinging phase, eq. (4) (1.7).
+    knee_swing_gain: 1.7, [0.0, 10.0];
+    /// rad: knee target offset in the swinging phase, eq. (4) (0.26).
+    knee_swing_offset: 0.26, [-1.0, 2.0];
+    /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 5.0, inside the
+    /// 2–7.5 band in which a prototype of the paper's controller walked.
+    knee_kp: 5.0, [0.0, 100.0];
+    /// N·m·s/rad: knee PD damping. Assumption: 0.05 (the motor's own damping does most of it).
+    knee_kd: 0.05, [0.0, 10.0];
+    /// Joint-side torque per unit of N_Tr at the hip. The paper does not say whether p_e and p_f
+    /// give joint-side or motor-side torque; 1.0 takes eq. (2) literally as joint torque.
+    torque_gain: 1.0, [0.1, 10.0];
+    /// N·m/rad: hip stiffness of the `stand` posture controller (not a paper value).
+    stand_hip_kp: 8.0, [0.0, 100.0];
+    /// N·m·s/rad: hip damping of the `stand` posture controller.
+    stand_hip_kd: 0.2, [0.0, 10.0];
+}
+
+impl Gains {
+    /// Checks every gain is finite and inside its bounds, and the time constants positive.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        for &(name, lo, hi) in GAIN_BOUNDS {
+            let v = self.get(name).unwrap_or(f32::NAN);
+            if !v.is_finite() {
+                return Err(ModelError {
+                    field: name.into(),
+                    message: format!("{v} must be a finite number in [{lo}, {hi}]"),
+                });
+            }
+            if v < lo || v > hi {
+                return Err(ModelError {
+                    field: name.into(),
+                    message: format!("{v} is outside its bounds [{lo}, {hi}]"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Parses a gain table from TOML (`.toml`) or JSON text and validates it. Missing fields keep
+    /// their Table 1 defaults.
+    pub fn parse(text: &str, json: bool) -> Result<Self, ModelError> {
+        let g: Gains = if json {
+            let mut de = serde_json::Deserializer::from_str(text);
+            serde_path_to_error::deserialize(&mut de).map_err(|e| ModelError {
+                field: e.path().to_string(),
+                message: one_line(&e.inner().to_string()),
+            })?
+        } else {
+            let de = toml::Deserializer::parse(text).map_err(|e| ModelError {
+                field: "toml".into(),
+                message: one_line(e.message()),
+            })?;
+            serde_path_to_error::deserialize(de).map_err(|e| ModelError {
+                field: e.path().to_string(),
+                message: one_line(e.inner().message()),
+            })?
+        };
+        g.validate()?;
+        Ok(g)
+    }
+}

@@ -1,0 +1,174 @@
+//! Forward kinematics of the planar tree, and point velocities and force mappings on it.
+//!
+//! The sagittal plane is (x forward, z up); vectors are `glam::Vec2` with `.y` holding z. All
+//! angles are counter-clockwise positive in that plane (from +x toward +z), so:
+//! - `pitch` > 0 is nose up;
+//! - a hip angle > 0 swings the foot forward (the paper's θ > 0: hip flexion, Fig. 1b);
+//! - a knee angle > 0 is flexion, folding the shank backward (clockwise).
+//!
+//! The thigh's absolute angle from the downward vertical is `pitch + hip`, the shank's is
+//! `pitch + hip − knee`. A direction at absolute angle φ from the downward vertical is
+//! `(sin φ, −cos φ)`.
+
+use crate::model::{ModelConsts, NLEGS, hip_index, knee_index};
+use glam::Vec2;
+
+/// The counter-clockwise perpendicular: `perp(v) = (−v.z, v.x)`; `perp(r)·f = r × f`.
+#[inline(always)]
+pub fn perp(v: Vec2) -> Vec2 {
+    Vec2::new(-v.y, v.x)
+}
+
+/// 2-D cross product `a × b = a.x b.z − a.z b.x` (the moment of `b` applied at lever `a`).
+#[inline(always)]
+pub fn cross(a: Vec2, b: Vec2) -> f32 {
+    a.x * b.y - a.y * b.x
+}
+
+/// Unit direction at absolute angle `phi` from the downward vertical.
+#[inline(always)]
+pub fn down_dir(phi: f32) -> Vec2 {
+    let (s, c) = phi.sin_cos();
+    Vec2::new(s, -c)
+}
+
+/// Which rigid body a point belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Body {
+    /// The trunk.
+    Trunk,
+    /// Leg i's thigh.
+    Thigh(usize),
+    /// Leg i's shank (with its foot).
+    Shank(usize),
+}
+
+/// Positions and rates of one leg.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LegKinematics {
+    /// Hip joint, world frame.
+    pub hip: Vec2,
+    /// Knee joint.
+    pub knee: Vec2,
+    /// Centre of the round foot.
+    pub foot: Vec2,
+    /// Unit vector hip → knee.
+    pub thigh_dir: Vec2,
+    /// Unit vector knee → foot.
+    pub shank_dir: Vec2,
+    /// rad/s, absolute angular velocity of the thigh.
+    pub thigh_rate: f32,
+    /// rad/s, absolute angular velocity of the shank.
+    pub shank_rate: f32,
+}
+
+/// The whole robot's kinematics at one state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Kinematics {
+    /// Trunk centre of mass.
+    pub base: Vec2,
+    /// Trunk linear velocity.
+    pub base_vel: Vec2,
+    /// Trunk pitch, rad.
+    pub pitch: f32,
+    /// Trunk pitch rate, rad/s (the gyro).
+    pub pitch_rate: f32,
+    /// Trunk x axis in the world (cos pitch, sin pitch).
+    pub axis: Vec2,
+    /// Per leg.
+    pub legs: [LegKinematics; NLEGS],
+}
+
+/// Forward kinematics: positions of every joint and rates of every link.
+pub fn kinematics(c: &ModelConsts, q: &[f32], qd: &[f32]) -> Kinematics {
+    let base = Vec2::new(q[0], q[1]);
+    let base_vel = Vec2::new(qd[0], qd[1]);
+    let pitch = q[2];
+    let (s, co) = pitch.sin_cos();
+    let axis = Vec2::new(co, s);
+    let mut legs = [LegKinematics::default(); NLEGS];
+    for (i, leg) in legs.iter_mut().enumerate() {
+        let h = q[hip_index(i)];
+        let k = q[knee_index(i)];
+        let phi1 = pitch + h;
+        let phi2 = phi1 - k;
+        let hip = base + axis * c.hip_x[i];
+        let thigh_dir = down_dir(phi1);
+        let knee = hip + thigh_dir * c.thigh_length;
+        let shank_dir = down_dir(phi2);
+        let foot = knee + shank_dir * c.shank_length;
+        let thigh_rate = qd[2] + qd[hip_index(i)];
+        let shank_rate = thigh_rate - qd[knee_index(i)];
+        *leg = LegKinematics {
+            hip,
+            knee,
+            foot,
+            thigh_dir,
+            shank_dir,
+            thigh_rate,
+            shank_rate,
+        };
+    }
+    Kinematics {
+        base,
+        base_vel,
+        pitch,
+        pitch_rate: qd[2],
+        axis,
+        legs,
+    }
+}
+
+/// Trunk corner `j` in the world: 0 front-bottom, 1 rear-bottom, 2 front-top, 3 rear-top.
+pub fn trunk_corner(c: &ModelConsts, kin: &Kinematics, j: usize) -> Vec2 {
+    let sx = if j % 2 == 0 {
+        c.trunk_half_length
+    } else {
+        -c.trunk_half_length
+    };
+    let sz = if j < 2 {
+        -c.trunk_half_height
+    } else {
+        c.trunk_half_height
+    };
+    kin.base + kin.axis * sx + perp(kin.axis) * sz
+}
+
+/// Velocity of the material point of `body` that is at world position `p` now.
+#[inline]
+pub fn point_velocity(kin: &Kinematics, body: Body, p: Vec2) -> Vec2 {
+    match body {
+        Body::Trunk => kin.base_vel + perp(p - kin.base) * kin.pitch_rate,
+        Body::Thigh(i) => {
+            let l = &kin.legs[i];
+            kin.base_vel + perp(l.hip - kin.base) * kin.pitch_rate + perp(p - l.hip) * l.thigh_rate
+        }
+        Body::Shank(i) => {
+            let l = &kin.legs[i];
+            kin.base_vel
+                + perp(l.hip - kin.base) * kin.pitch_rate
+                + perp(l.knee - l.hip) * l.thigh_rate
+                + perp(p - l.knee) * l.shank_rate
+        }
+    }
+}
+
+/// Adds the generalised force of a world force `f` applied at point `p` of `body` to `tau`
+/// (the transpose of the point's Jacobian times `f`).
+#[inline]
+pub fn add_point_force(kin: &Kinematics, body: Body, p: Vec2, f: Vec2, tau: &mut [f32]) {
+    tau[0] += f.x;
+    tau[1] += f.y;
+    tau[2] += cross(p - kin.base, f);
+    match body {
+        Body::Trunk => {}
+        Body::Thigh(i) => {
+            tau[hip_index(i)] += cross(p - kin.legs[i].hip, f);
+        }
+        Body::Shank(i) => {
+            let l = &kin.legs[i];
+            tau[hip_index(i)] += cross(p - l.hip, f);
+            tau[knee_index(i)] -= cross(p - l.knee, f);
+        }
+    }
+}

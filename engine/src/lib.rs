@@ -1,0 +1,31 @@
+//! quadcpg's engine: the planar Patrush-I quadruped of Kimura, Fukuoka and Konaga (2001) and its
+//! neural controller, stepped in batches on the CPU.
+//!
+//! The step is a fixed sequence of stage functions over a read-only [`ModelConsts`] and one
+//! instance's plain `#[repr(C)]` data ([`State`], [`NeuralState`], [`Metrics`],
+//! [`InstanceParams`], [`Gains`]); see [`step`](mod@step) for the sequence. The GPU kernels mirror
+//! each stage under the same name.
+#![warn(missing_docs)]
+
+pub mod actuator;
+pub mod backend;
+pub mod batch;
+pub mod contact;
+pub mod controller;
+pub mod diagnostics;
+pub mod dynamics;
+pub mod gains;
+pub mod kinematics;
+pub mod mjcf;
+pub mod model;
+pub mod state;
+pub mod step;
+
+pub use backend::{Backend, BackendError, CpuBackend, EpisodeResult};
+pub use batch::{Batch, Episode, EpisodeSetup, Summary, standing_state, step_batch};
+pub use contact::TerrainView;
+pub use gains::{GAIN_BOUNDS, Gains};
+pub use model::{Model, ModelConsts, ModelError, NDOF, NLEGS};
+pub use state::{ControllerKind, InstanceParams, Metrics, NeuralState, State};
+pub use step::{StepReport, step};
+pub use terrains;

@@ -1,0 +1,110 @@
+//! An equivalent MuJoCo MJCF model, so anyone can cross-check quadcpg against MuJoCo.
+//!
+//! Joints come in the model's coordinate order (x, z, pitch, then hip and knee of LF, RF, LH, RH)
+//! with the same signs and zero positions: hinge axes are −y for pitch and hips (counter-clockwise
+//! in the x–z plane, nose up / foot forward) and +y for knees (flexion folds the shank backward),
+//! so a state `q` carries over one to one (`qpos = q`, `qvel = qd`). MuJoCo's soft contacts are
+//! not quadcpg's penalty contacts: `solref` is set to the same stiffness and damping per unit
+//! mass of a foot's share of the robot, close but not identical.
+
+use crate::model::{LEG_NAMES, Model, ModelConsts, NLEGS};
+
+/// The MJCF text of `model`.
+pub fn to_mjcf(model: &Model) -> String {
+    let c = ModelConsts::from_model(model);
+    let mut s = String::new();
+    let f = |x: f32| format!("{x}");
+    let leg = &model.leg;
+    // MuJoCo's solref (timeconst, dampratio) for a spring k and damper b on a quarter of the mass.
+    let m_foot = 0.25 * c.total_mass;
+    let omega = (c.contact_stiffness / m_foot).sqrt();
+    let timeconst = 1.0 / omega;
+    let dampratio = c.contact_damping / (2.0 * (c.contact_stiffness * m_foot).sqrt());
+    s += "<mujoco model=\"quadcpg_patrush\">\n";
+    s += &format!(
+        "  <option timestep=\"{}\" integrator=\"implicitfast\" gravity=\"0 0 -{}\"/>\n",
+        f(model.sim.dt),
+        f(model.sim.gravity)
+    );
+    s += "  <default>\n    <geom contype=\"0\" conaffinity=\"0\"/>\n  </default>\n";
+    s += "  <worldbody>\n";
+    s += &format!(
+        "    <geom name=\"floor\" type=\"plane\" size=\"50 1 0.1\" contype=\"1\" conaffinity=\"1\" friction=\"{} 0.005 0.0001\"/>\n",
+        f(model.contact.friction)
+    );
+    s += "    <body name=\"trunk\" pos=\"0 0 0\">\n";
+    s += "      <joint name=\"x\" type=\"slide\" axis=\"1 0 0\"/>\n";
+    s += "      <joint name=\"z\" type=\"slide\" axis=\"0 0 1\"/>\n";
+    s += "      <joint name=\"pitch\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+    s += &format!(
+        "      <geom name=\"trunk\" type=\"box\" size=\"{} 0.12 {}\" mass=\"{}\" contype=\"1\" conaffinity=\"0\"/>\n",
+        f(c.trunk_half_length),
+        f(c.trunk_half_height),
+        f(c.trunk_mass)
+    );
+    for i in 0..NLEGS {
+        let name = LEG_NAMES[i];
+        let y = if i % 2 == 0 { 0.12 } else { -0.12 };
+        s += &format!(
+            "      <body name=\"{name}_thigh\" pos=\"{} {} 0\">\n",
+            f(c.hip_x[i]),
+            f(y)
+        );
+        s += &format!(
+            "        <joint name=\"{name}_hip\" type=\"hinge\" axis=\"0 -1 0\" damping=\"{}\" armature=\"{}\"/>\n",
+            f(c.hip_damping),
+            f(c.hip_armature)
+        );
+        s += &format!(
+            "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"0.01\" mass=\"{}\"/>\n",
+            f(c.thigh_length),
+            f(leg.thigh_mass)
+        );
+        s += &format!(
+            "        <geom type=\"sphere\" pos=\"0 0 -{}\" size=\"{}\" mass=\"0\" contype=\"1\" conaffinity=\"0\"/>\n",
+            f(c.thigh_length),
+            f(c.knee_radius)
+        );
+        s += &format!(
+            "        <body name=\"{name}_shank\" pos=\"0 0 -{}\">\n",
+            f(c.thigh_length)
+        );
+        s += &format!(
+            "          <joint name=\"{name}_knee\" type=\"hinge\" axis=\"0 1 0\" damping=\"{}\" armature=\"{}\" limited=\"true\" range=\"{} {}\"/>\n",
+            f(c.knee_damping),
+            f(c.knee_armature),
+            f(c.knee_min),
+            f(c.knee_max)
+        );
+        s += &format!(
+            "          <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"{}\" mass=\"{}\"/>\n",
+            f(c.shank_length),
+            f(c.shank_radius),
+            f(leg.shank_mass)
+        );
+        s += &format!(
+            "          <geom name=\"{name}_foot\" type=\"sphere\" pos=\"0 0 -{}\" size=\"{}\" mass=\"{}\" contype=\"1\" conaffinity=\"0\" solref=\"{} {}\"/>\n",
+            f(c.shank_length),
+            f(c.foot_radius),
+            f(leg.foot_mass.max(1e-6)),
+            f(timeconst),
+            f(dampratio)
+        );
+        s += "        </body>\n      </body>\n";
+    }
+    s += "    </body>\n  </worldbody>\n  <actuator>\n";
+    for name in LEG_NAMES {
+        s += &format!(
+            "    <motor name=\"{name}_hip\" joint=\"{name}_hip\" ctrlrange=\"-{0} {0}\" ctrllimited=\"true\"/>\n",
+            f(c.hip_torque_limit)
+        );
+    }
+    for name in LEG_NAMES {
+        s += &format!(
+            "    <motor name=\"{name}_knee\" joint=\"{name}_knee\" ctrlrange=\"-{0} {0}\" ctrllimited=\"true\"/>\n",
+            f(c.knee_torque_limit)
+        );
+    }
+    s += "  </actuator>\n</mujoco>\n";
+    s
+}

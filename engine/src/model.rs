@@ -1,0 +1,668 @@
+//! The mechanical model of the planar Patrush-I analogue: every physical value in one serde struct.
+//!
+//! The paper (Kimura, Fukuoka, Konaga 2001, §2.1) gives: 36 cm long, 24 cm wide, 33 cm high, 5.2 kg,
+//! three pitch joints per leg (hip and knee driven by DC motors through a gear ratio of 40, ankle
+//! passive), a force sensor on the lower link, a rate gyro on the body. Everything else here is a
+//! named assumption, and its doc comment says why it has the value it has. The starting point
+//! matches `shared/peers/mujoco/quad2d.xml` so the two engines can be held against each other.
+//!
+//! [`Model`] is what users write (TOML, `--model FILE`); [`ModelConsts`] is the flat `#[repr(C)]`
+//! block of derived constants that the step reads (and that the GPU kernels upload as-is).
+
+use serde::{Deserialize, Serialize};
+
+/// Legs in the order used everywhere: state, sensors, gains, CSV columns.
+pub const LEG_NAMES: [&str; 4] = ["LF", "RF", "LH", "RH"];
+/// Number of legs.
+pub const NLEGS: usize = 4;
+/// Degrees of freedom: x, z, pitch, then (hip, knee) per leg in [`LEG_NAMES`] order.
+pub const NDOF: usize = 3 + 2 * NLEGS;
+
+/// The generalised coordinates, in order, with their sign conventions (as `model --json` lists them).
+pub const COORDINATE_NAMES: [&str; NDOF] = [
+    "x", "z", "pitch", "LF_hip", "LF_knee", "RF_hip", "RF_knee", "LH_hip", "LH_knee", "RH_hip",
+    "RH_knee",
+];
+
+/// Index of leg `leg`'s hip coordinate in `q`.
+pub const fn hip_index(leg: usize) -> usize {
+    3 + 2 * leg
+}
+/// Index of leg `leg`'s knee coordinate in `q`.
+pub const fn knee_index(leg: usize) -> usize {
+    4 + 2 * leg
+}
+
+/// The whole mechanical model. Every field is in SI units.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Model {
+    /// The body (trunk) box.
+    pub trunk: Trunk,
+    /// Link geometry and masses, the same for all four legs.
+    pub leg: Leg,
+    /// Hip actuators.
+    pub hip_motor: Motor,
+    /// Knee actuators.
+    pub knee_motor: Motor,
+    /// Mechanical end stops of the knees.
+    pub knee_limits: KneeLimits,
+    /// Penalty contact between the robot and the terrain.
+    pub contact: Contact,
+    /// Integration and episode settings.
+    pub sim: Sim,
+}
+
+/// The trunk: a uniform box in the sagittal plane.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Trunk {
+    /// kg. Assumption: 4.0 kg, so that with 0.3 kg per leg the robot weighs the paper's 5.2 kg
+    /// (matches the MuJoCo peer). Patrush's knee motors ride on its thighs, so its real legs are
+    /// likely heavier; move mass to the legs with `leg.thigh_mass` if you model that.
+    pub mass: f32,
+    /// m, along x. The paper: the robot is 36 cm long.
+    pub length: f32,
+    /// m, along z. Assumption: 6 cm (the MuJoCo peer's box); only the trunk's inertia and its
+    /// corners' contact (which marks a fall) depend on it.
+    pub height: f32,
+    /// m, hip position of the fore legs ahead of the trunk's centre of mass. Assumption: 0.12 m,
+    /// a third of the length (the MuJoCo peer).
+    pub hip_x_fore: f32,
+    /// m, hip position of the hind legs (negative: behind the centre of mass).
+    pub hip_x_hind: f32,
+}
+
+/// One leg: thigh (hip to knee), shank (knee to the centre of the round foot), foot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Leg {
+    /// m. The paper: "leg about 0.2 m" (Patrush-II with 0.2 m legs); split evenly (assumption).
+    pub thigh_length: f32,
+    /// kg. Assumption (MuJoCo peer): 0.15 kg, a uniform rod.
+    pub thigh_mass: f32,
+    /// m, knee to foot centre.
+    pub shank_length: f32,
+    /// kg. Assumption (MuJoCo peer): 0.14 kg, a uniform rod.
+    pub shank_mass: f32,
+    /// kg, lumped at the foot centre. Assumption (MuJoCo peer): 0.01 kg.
+    pub foot_mass: f32,
+    /// m. The passive ankle is modelled as a round foot of this radius rigid with the shank
+    /// (a rolling contact, so a passive ankle's free rotation costs nothing). Assumption: 1 cm.
+    pub foot_radius: f32,
+    /// m, contact radius of the knee. Assumption: 1.5 cm (a motor housing).
+    pub knee_radius: f32,
+    /// m, half-thickness of the shank for its contact with terrain corners. Assumption: 1 cm.
+    pub shank_radius: f32,
+}
+
+/// A geared DC motor on a joint. All torques are joint-side (after the gearbox).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Motor {
+    /// The paper: 40 at the hips and knees.
+    pub gear_ratio: f32,
+    /// kg·m², motor side. Assumption: 9.4e-7 (a 25 mm class DC motor, about 10 g·cm²), so the
+    /// reflected inertia `gear_ratio² · rotor_inertia` is 1.5e-3 kg·m², inside the range that a
+    /// prototype of the paper's controller needed to stay up (1.3–1.7e-3).
+    pub rotor_inertia: f32,
+    /// N·m/A, motor side. Assumption: 0.0235 (25 mm class DC motor). Used for the Joule loss.
+    pub torque_constant: f32,
+    /// Ω. Assumption: 2.3 Ω (25 mm class DC motor). Used for the Joule loss.
+    pub winding_resistance: f32,
+    /// N·m·s/rad, joint side: gearbox viscous friction plus whatever back-EMF damping the motor
+    /// driver leaves (the paper does not say how its motors are driven, so this is one lumped value,
+    /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.13, inside the
+    /// 0.10–0.17 band in which a prototype of the paper's controller walked. Integrated implicitly.
+    pub damping: f32,
+    /// N·m, joint side; commanded torques are clipped to ±this. Assumption: 2.0 N·m, the peak
+    /// torque of a 25 mm class motor through a 40:1 gearbox, well above the CPG's |N_Tr| < 1 N·m.
+    pub torque_limit: f32,
+}
+
+/// Knee end stops, a one-sided spring-damper outside [min, max].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct KneeLimits {
+    /// rad (flexion positive). Assumption: −0.05 (a little hyperextension).
+    pub min: f32,
+    /// rad. Assumption: 2.0 (a folded leg).
+    pub max: f32,
+    /// N·m/rad. Assumption: 50.
+    pub stiffness: f32,
+    /// N·m·s/rad. Assumption: 0.5.
+    pub damping: f32,
+}
+
+/// Penalty contact: normal spring-damper (no pull), Coulomb friction with stiction through a
+/// tangential spring (elastic slip displacement), as in common legged-robot simulators.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Contact {
+    /// N/m. Assumption: 2e4 (about 1 mm sinkage per foot under the robot's weight on two feet).
+    pub stiffness: f32,
+    /// N·s/m. Assumption: 150 (strongly damped landings, as on a rubber-soled foot).
+    pub damping: f32,
+    /// Coulomb coefficient. Assumption: 0.85, inside the 0.76–0.97 band in which a prototype of
+    /// the paper's controller walked (rubber on a floor).
+    pub friction: f32,
+    /// N/m, the stiction spring along the surface. Assumption: 1e4.
+    pub tangential_stiffness: f32,
+    /// N·s/m. Assumption: 40.
+    pub tangential_damping: f32,
+}
+
+/// Integration and episode settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sim {
+    /// s, the fixed time step. 0.5 ms, as the MuJoCo peer.
+    pub dt: f32,
+    /// m/s².
+    pub gravity: f32,
+    /// rad: |pitch| beyond this marks a fall. Assumption: 1.0 rad (57°).
+    pub pitch_limit: f32,
+    /// A state with |q| or |qd| beyond this (SI units) is "diverged": numerically blown up.
+    pub blowup: f32,
+}
+
+impl Default for Trunk {
+    fn default() -> Self {
+        Self {
+            mass: 4.0,
+            length: 0.36,
+            height: 0.06,
+            hip_x_fore: 0.12,
+            hip_x_hind: -0.12,
+        }
+    }
+}
+impl Default for Leg {
+    fn default() -> Self {
+        Self {
+            thigh_length: 0.10,
+            thigh_mass: 0.15,
+            shank_length: 0.10,
+            shank_mass: 0.14,
+            foot_mass: 0.01,
+            foot_radius: 0.01,
+            knee_radius: 0.015,
+            shank_radius: 0.01,
+        }
+    }
+}
+impl Default for Motor {
+    fn default() -> Self {
+        Self {
+            gear_ratio: 40.0,
+            rotor_inertia: 9.4e-7,
+            torque_constant: 0.0235,
+            winding_resistance: 2.3,
+            damping: 0.13,
+            torque_limit: 2.0,
+        }
+    }
+}
+impl Default for KneeLimits {
+    fn default() -> Self {
+        Self {
+            min: -0.05,
+            max: 2.0,
+            stiffness: 50.0,
+            damping: 0.5,
+        }
+    }
+}
+impl Default for Contact {
+    fn default() -> Self {
+        Self {
+            stiffness: 2.0e4,
+            damping: 150.0,
+            friction: 0.85,
+            tangential_stiffness: 1.0e4,
+            tangential_damping: 40.0,
+        }
+    }
+}
+impl Default for Sim {
+    fn default() -> Self {
+        Self {
+            dt: 5.0e-4,
+            gravity: 9.81,
+            pitch_limit: 1.0,
+            blowup: 1.0e3,
+        }
+    }
+}
+impl Default for Model {
+    fn default() -> Self {
+        Self {
+            trunk: Trunk::default(),
+            leg: Leg::default(),
+            hip_motor: Motor::default(),
+            knee_motor: Motor::default(),
+            knee_limits: KneeLimits::default(),
+            contact: Contact::default(),
+            sim: Sim::default(),
+        }
+    }
+}
+
+/// A model value that is out of its range, or a file that does not parse.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct ModelError {
+    /// The dotted field path (`contact.stiffness`), or `line N` for a syntax error.
+    pub field: String,
+    /// What was wrong and what was expected.
+    pub message: String,
+}
+
+impl ModelError {
+    fn new(field: &str, message: impl Into<String>) -> Self {
+        Self {
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Flattens a TOML/serde deserialisation error into one line that names the field.
+pub(crate) fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+impl Model {
+    /// Parses a TOML model (any field may be left out: it keeps its default) and validates it.
+    pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| ModelError::new("toml", one_line(e.message())))?;
+        let model: Model = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            ModelError::new(&path, one_line(e.inner().message()))
+        })?;
+        model.validate()?;
+        Ok(model)
+    }
+
+    /// The model as TOML text (round-trips through [`Model::from_toml_str`]).
+    pub fn to_toml_string(&self) -> String {
+        toml::to_string(self).expect("a model always serialises")
+    }
+
+    /// Checks every value's range and the contact's numerical stability at `sim.dt`.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let positive: [(&str, f32); 22] = [
+            ("trunk.mass", self.trunk.mass),
+            ("trunk.length", self.trunk.length),
+            ("trunk.height", self.trunk.height),
+            ("leg.thigh_length", self.leg.thigh_length),
+            ("leg.thigh_mass", self.leg.thigh_mass),
+            ("leg.shank_length", self.leg.shank_length),
+            ("leg.shank_mass", self.leg.shank_mass),
+            ("leg.foot_radius", self.leg.foot_radius),
+            ("leg.knee_radius", self.leg.knee_radius),
+            ("leg.shank_radius", self.leg.shank_radius),
+            ("hip_motor.gear_ratio", self.hip_motor.gear_ratio),
+            ("hip_motor.torque_constant", self.hip_motor.torque_constant),
+            ("hip_motor.torque_limit", self.hip_motor.torque_limit),
+            ("knee_motor.gear_ratio", self.knee_motor.gear_ratio),
+            (
+                "knee_motor.torque_constant",
+                self.knee_motor.torque_constant,
+            ),
+            ("knee_motor.torque_limit", self.knee_motor.torque_limit),
+            ("contact.stiffness", self.contact.stiffness),
+            (
+                "contact.tangential_stiffness",
+                self.contact.tangential_stiffness,
+            ),
+            ("sim.dt", self.sim.dt),
+            ("sim.gravity", self.sim.gravity),
+            ("sim.pitch_limit", self.sim.pitch_limit),
+            ("sim.blowup", self.sim.blowup),
+        ];
+        for (name, v) in positive {
+            if !v.is_finite() || v <= 0.0 {
+                return Err(ModelError::new(
+                    name,
+                    format!("{v} must be a finite number > 0"),
+                ));
+            }
+        }
+        let non_negative: [(&str, f32); 12] = [
+            ("leg.foot_mass", self.leg.foot_mass),
+            ("hip_motor.rotor_inertia", self.hip_motor.rotor_inertia),
+            (
+                "hip_motor.winding_resistance",
+                self.hip_motor.winding_resistance,
+            ),
+            ("hip_motor.damping", self.hip_motor.damping),
+            ("knee_motor.rotor_inertia", self.knee_motor.rotor_inertia),
+            (
+                "knee_motor.winding_resistance",
+                self.knee_motor.winding_resistance,
+            ),
+            ("knee_motor.damping", self.knee_motor.damping),
+            ("knee_limits.stiffness", self.knee_limits.stiffness),
+            ("knee_limits.damping", self.knee_limits.damping),
+            ("contact.damping", self.contact.damping),
+            ("contact.friction", self.contact.friction),
+            (
+                "contact.tangential_damping",
+                self.contact.tangential_damping,
+            ),
+        ];
+        for (name, v) in non_negative {
+            if !v.is_finite() || v < 0.0 {
+                return Err(ModelError::new(
+                    name,
+                    format!("{v} must be a finite number >= 0"),
+                ));
+            }
+        }
+        for (name, v) in [
+            ("trunk.hip_x_fore", self.trunk.hip_x_fore),
+            ("trunk.hip_x_hind", self.trunk.hip_x_hind),
+            ("knee_limits.min", self.knee_limits.min),
+            ("knee_limits.max", self.knee_limits.max),
+        ] {
+            if !v.is_finite() {
+                return Err(ModelError::new(
+                    name,
+                    format!("{v} must be a finite number"),
+                ));
+            }
+        }
+        let half = 0.5 * self.trunk.length;
+        if !(self.trunk.hip_x_fore > 0.0 && self.trunk.hip_x_fore <= half) {
+            return Err(ModelError::new(
+                "trunk.hip_x_fore",
+                format!(
+                    "{} m must lie in (0, trunk.length/2 = {half}] m",
+                    self.trunk.hip_x_fore
+                ),
+            ));
+        }
+        if !(self.trunk.hip_x_hind < 0.0 && self.trunk.hip_x_hind >= -half) {
+            return Err(ModelError::new(
+                "trunk.hip_x_hind",
+                format!(
+                    "{} m must lie in [-trunk.length/2 = {}, 0) m",
+                    self.trunk.hip_x_hind, -half
+                ),
+            ));
+        }
+        if self.knee_limits.min >= self.knee_limits.max {
+            return Err(ModelError::new(
+                "knee_limits.min",
+                format!(
+                    "{} rad must be below knee_limits.max = {} rad",
+                    self.knee_limits.min, self.knee_limits.max
+                ),
+            ));
+        }
+        if self.sim.dt > 2.0e-3 {
+            return Err(ModelError::new(
+                "sim.dt",
+                format!(
+                    "{} s is above the 2 ms the contact model is built for",
+                    self.sim.dt
+                ),
+            ));
+        }
+        self.check_stability()
+    }
+
+    /// The explicit parts of the step (contact springs and dampers, knee end stops) are stable only
+    /// if they are stiff enough for `dt`. For a spring k and damper c acting on an effective mass m,
+    /// semi-implicit Euler is stable when `(k/m)·dt² + 2·(c/m)·dt < 4` and `(c/m)·dt < 2`; this check
+    /// demands `(k/m)·dt² + 2·(c/m)·dt < 1`, a factor 4 of margin, with m the smallest effective mass
+    /// any contact point or knee presents in the nominal standing posture (computed from the model's
+    /// own mass matrix).
+    fn check_stability(&self) -> Result<(), ModelError> {
+        let consts = ModelConsts::from_model(self);
+        let dt = self.sim.dt;
+        let m = crate::dynamics::smallest_contact_effective_mass(&consts);
+        let ratio = |k: f32, c: f32, m: f32| (k / m) * dt * dt + 2.0 * (c / m) * dt;
+        let normal = ratio(self.contact.stiffness, self.contact.damping, m);
+        if normal >= 1.0 {
+            return Err(ModelError::new(
+                "contact.stiffness",
+                format!(
+                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < 1, got {:.2}; lower the stiffness, the damping or dt",
+                    self.contact.stiffness, self.contact.damping, dt, m, normal
+                ),
+            ));
+        }
+        let tangential = ratio(
+            self.contact.tangential_stiffness,
+            self.contact.tangential_damping,
+            m,
+        );
+        if tangential >= 1.0 {
+            return Err(ModelError::new(
+                "contact.tangential_stiffness",
+                format!(
+                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < 1, got {:.2}",
+                    self.contact.tangential_stiffness,
+                    self.contact.tangential_damping,
+                    dt,
+                    m,
+                    tangential
+                ),
+            ));
+        }
+        let knee_inertia = crate::dynamics::knee_effective_inertia(&consts);
+        let knee = ratio(
+            self.knee_limits.stiffness,
+            self.knee_limits.damping,
+            knee_inertia,
+        );
+        if knee >= 1.0 {
+            return Err(ModelError::new(
+                "knee_limits.stiffness",
+                format!(
+                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the knee's inertia {:.2e} kg·m² (got {:.2}, need < 1)",
+                    self.knee_limits.stiffness, self.knee_limits.damping, dt, knee_inertia, knee
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Total mass, kg.
+    pub fn total_mass(&self) -> f32 {
+        self.trunk.mass
+            + NLEGS as f32 * (self.leg.thigh_mass + self.leg.shank_mass + self.leg.foot_mass)
+    }
+
+    /// m, hip to the bottom of the foot with the leg straight.
+    pub fn leg_length(&self) -> f32 {
+        self.leg.thigh_length + self.leg.shank_length + self.leg.foot_radius
+    }
+
+    /// s: the natural period of the whole leg swinging freely from a fixed hip as a rigid compound
+    /// pendulum (knee straight), including the hip motor's reflected inertia: the T_sw of the paper's
+    /// §3.2.2, the period the CPG's free period is matched to.
+    pub fn leg_natural_period(&self) -> f32 {
+        let c = ModelConsts::from_model(self);
+        let (i_pivot, mgl) = c.rigid_leg_pendulum();
+        2.0 * std::f32::consts::PI * ((i_pivot + c.hip_armature) / mgl).sqrt()
+    }
+}
+
+/// The derived constants the step reads: flat, `#[repr(C)]`, 16-byte aligned for a GPU uniform.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct ModelConsts {
+    /// kg.
+    pub trunk_mass: f32,
+    /// kg·m² about the trunk's centre of mass.
+    pub trunk_inertia: f32,
+    /// m.
+    pub trunk_half_length: f32,
+    /// m.
+    pub trunk_half_height: f32,
+    /// m, hip x in the trunk frame per leg.
+    pub hip_x: [f32; 4],
+    /// m.
+    pub thigh_length: f32,
+    /// kg.
+    pub thigh_mass: f32,
+    /// m, hip to the thigh's centre of mass.
+    pub thigh_com: f32,
+    /// kg·m² about the thigh's centre of mass.
+    pub thigh_inertia: f32,
+    /// m.
+    pub shank_length: f32,
+    /// kg, shank rod plus foot.
+    pub shank_mass: f32,
+    /// m, knee to the centre of mass of shank plus foot.
+    pub shank_com: f32,
+    /// kg·m² of shank plus foot about their common centre of mass.
+    pub shank_inertia: f32,
+    /// m.
+    pub foot_radius: f32,
+    /// m.
+    pub knee_radius: f32,
+    /// m.
+    pub shank_radius: f32,
+    /// kg·m², reflected rotor inertia at the hip.
+    pub hip_armature: f32,
+    /// kg·m², reflected rotor inertia at the knee.
+    pub knee_armature: f32,
+    /// N·m·s/rad.
+    pub hip_damping: f32,
+    /// N·m·s/rad.
+    pub knee_damping: f32,
+    /// N·m.
+    pub hip_torque_limit: f32,
+    /// N·m.
+    pub knee_torque_limit: f32,
+    /// Ω/(N·m)²: Joule power per squared joint torque at the hip, R/(G·Kt)².
+    pub hip_joule_per_torque2: f32,
+    /// Ω/(N·m)² at the knee.
+    pub knee_joule_per_torque2: f32,
+    /// rad.
+    pub knee_min: f32,
+    /// rad.
+    pub knee_max: f32,
+    /// N·m/rad.
+    pub knee_limit_stiffness: f32,
+    /// N·m·s/rad.
+    pub knee_limit_damping: f32,
+    /// N/m.
+    pub contact_stiffness: f32,
+    /// N·s/m.
+    pub contact_damping: f32,
+    /// Coulomb coefficient.
+    pub friction: f32,
+    /// N/m.
+    pub tangential_stiffness: f32,
+    /// N·s/m.
+    pub tangential_damping: f32,
+    /// s.
+    pub dt: f32,
+    /// m/s².
+    pub gravity: f32,
+    /// rad.
+    pub pitch_limit: f32,
+    /// SI.
+    pub blowup: f32,
+    /// kg.
+    pub total_mass: f32,
+    /// Padding to a multiple of 16 bytes.
+    pub _pad: [f32; 2],
+}
+
+impl ModelConsts {
+    /// Derives the flat constants from a (validated) model.
+    pub fn from_model(m: &Model) -> Self {
+        let l1 = m.leg.thigh_length;
+        let l2 = m.leg.shank_length;
+        let m2 = m.leg.shank_mass;
+        let mf = m.leg.foot_mass;
+        let ms = m2 + mf;
+        // Shank rod (COM at l2/2) plus point foot at l2: combined COM and inertia about it.
+        let shank_com = if ms > 0.0 {
+            (m2 * 0.5 * l2 + mf * l2) / ms
+        } else {
+            0.5 * l2
+        };
+        let shank_inertia = m2 * l2 * l2 / 12.0
+            + m2 * (0.5 * l2 - shank_com).powi(2)
+            + mf * (l2 - shank_com).powi(2);
+        let joule = |mot: &Motor| {
+            let kt = mot.gear_ratio * mot.torque_constant;
+            mot.winding_resistance / (kt * kt)
+        };
+        Self {
+            trunk_mass: m.trunk.mass,
+            trunk_inertia: m.trunk.mass * (m.trunk.length.powi(2) + m.trunk.height.powi(2)) / 12.0,
+            trunk_half_length: 0.5 * m.trunk.length,
+            trunk_half_height: 0.5 * m.trunk.height,
+            hip_x: [
+                m.trunk.hip_x_fore,
+                m.trunk.hip_x_fore,
+                m.trunk.hip_x_hind,
+                m.trunk.hip_x_hind,
+            ],
+            thigh_length: l1,
+            thigh_mass: m.leg.thigh_mass,
+            thigh_com: 0.5 * l1,
+            thigh_inertia: m.leg.thigh_mass * l1 * l1 / 12.0,
+            shank_length: l2,
+            shank_mass: ms,
+            shank_com,
+            shank_inertia,
+            foot_radius: m.leg.foot_radius,
+            knee_radius: m.leg.knee_radius,
+            shank_radius: m.leg.shank_radius,
+            hip_armature: m.hip_motor.gear_ratio.powi(2) * m.hip_motor.rotor_inertia,
+            knee_armature: m.knee_motor.gear_ratio.powi(2) * m.knee_motor.rotor_inertia,
+            hip_damping: m.hip_motor.damping,
+            knee_damping: m.knee_motor.damping,
+            hip_torque_limit: m.hip_motor.torque_limit,
+            knee_torque_limit: m.knee_motor.torque_limit,
+            hip_joule_per_torque2: joule(&m.hip_motor),
+            knee_joule_per_torque2: joule(&m.knee_motor),
+            knee_min: m.knee_limits.min,
+            knee_max: m.knee_limits.max,
+            knee_limit_stiffness: m.knee_limits.stiffness,
+            knee_limit_damping: m.knee_limits.damping,
+            contact_stiffness: m.contact.stiffness,
+            contact_damping: m.contact.damping,
+            friction: m.contact.friction,
+            tangential_stiffness: m.contact.tangential_stiffness,
+            tangential_damping: m.contact.tangential_damping,
+            dt: m.sim.dt,
+            gravity: m.sim.gravity,
+            pitch_limit: m.sim.pitch_limit,
+            blowup: m.sim.blowup,
+            total_mass: m.total_mass(),
+            _pad: [0.0; 2],
+        }
+    }
+
+    /// The whole leg as one rigid body hinged at the hip (knee straight): its moment of inertia
+    /// about the hip (kg·m², without armature) and `m·g·d` (N·m/rad), d the hip-to-COM distance.
+    pub fn rigid_leg_pendulum(&self) -> (f32, f32) {
+        let l1 = self.thigh_length;
+        let i_thigh = self.thigh_inertia + self.thigh_mass * self.thigh_com.powi(2);
+        let d_shank = l1 + self.shank_com;
+        let i_shank = self.shank_inertia + self.shank_mass * d_shank.powi(2);
+        let mgd = self.gravity * (self.thigh_mass * self.thigh_com + self.shank_mass * d_shank);
+        (i_thigh + i_shank, mgd)
+    }
+
+    /// m: the height of the trunk's centre of mass above flat ground when standing with straight,
+    /// vertical legs, feet just touching.
+    pub fn standing_height(&self) -> f32 {
+        self.thigh_length + self.shank_length + self.foot_radius
+    }
+}

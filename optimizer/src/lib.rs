@@ -1,0 +1,1 @@
+//! Gain optimiser: not yet written (issue 5).

@@ -1,0 +1,319 @@
+//! The terrain representation ([`Vertex`], [`Profile`]) and the [`Piece`]-by-piece
+//! [`ProfileBuilder`] every built-in terrain is made with.
+
+use crate::error::TerrainError;
+use crate::pack::height_on;
+
+/// Where every profile's flat run-in starts (m).
+pub const RUN_IN_START_X: f32 = -2.0;
+/// Where the first terrain feature may start (m); the flat run-in reaches at least here.
+pub const FEATURE_START_X: f32 = 1.0;
+/// The x of every built profile's last vertex (m): a flat run-out at the final height.
+pub const RUN_OUT_END_X: f32 = 1000.0;
+/// Flat ground between pieces of a composition `A+B` (m).
+pub const PIECE_GAP: f32 = 0.5;
+/// Distance from the end of the last feature to the goal line (m).
+pub const GOAL_MARGIN: f32 = 0.5;
+
+/// Relative tolerance (sine of the turn angle) below which a vertex counts as straight.
+const CORNER_EPS: f32 = 1e-5;
+
+/// One polyline vertex: x forward, z up (m).
+#[repr(C)]
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    bytemuck::Pod,
+    bytemuck::Zeroable,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+pub struct Vertex {
+    /// Forward position (m).
+    pub x: f32,
+    /// Height (m).
+    pub z: f32,
+}
+
+impl Vertex {
+    /// A vertex at `(x, z)`.
+    pub const fn new(x: f32, z: f32) -> Self {
+        Vertex { x, z }
+    }
+}
+
+/// A terrain: the ground is everything below the polyline `vertices` (x non-decreasing; equal
+/// consecutive x is a vertical face). Beyond either end the surface continues flat.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Profile {
+    /// The canonical spec string (or a user's name for a JSON profile).
+    pub name: String,
+    /// The surface polyline.
+    pub vertices: Vec<Vertex>,
+    /// The episode is "crossed" when the trunk reaches this x (m).
+    pub goal_x: f32,
+}
+
+impl Profile {
+    /// Surface height at `x` (m). At a vertical face the higher side; outside the polyline the
+    /// height of the nearest end.
+    pub fn height_at(&self, x: f32) -> f32 {
+        height_on(&self.vertices, x)
+    }
+
+    /// Vertices where the surface turns downward going +x (clockwise turn: the cross product of
+    /// the incoming and outgoing edge directions is negative), e.g. the top edges of a step or
+    /// block and the crest of a slope; sorted by x. Repeated vertices count once, and
+    /// turns with |sin| below 1e-5 count as straight.
+    pub fn convex_corners(&self) -> Vec<Vertex> {
+        let mut pts: Vec<Vertex> = Vec::with_capacity(self.vertices.len());
+        for &v in &self.vertices {
+            if pts.last() != Some(&v) {
+                pts.push(v);
+            }
+        }
+        pts.windows(3)
+            .filter_map(|w| {
+                let (ax, az) = (w[1].x - w[0].x, w[1].z - w[0].z);
+                let (bx, bz) = (w[2].x - w[1].x, w[2].z - w[1].z);
+                let cross = ax * bz - az * bx;
+                let scale = (ax.hypot(az)) * (bx.hypot(bz));
+                (cross < -CORNER_EPS * scale).then_some(w[1])
+            })
+            .collect()
+    }
+
+    /// Check the representation: at least 2 vertices, all coordinates and `goal_x` finite,
+    /// x non-decreasing.
+    pub fn validate(&self) -> Result<(), TerrainError> {
+        let bad = |m: String| Err(TerrainError::invalid(&self.name, m));
+        if self.vertices.len() < 2 {
+            return bad(format!(
+                "has {} vertices; expected at least 2",
+                self.vertices.len()
+            ));
+        }
+        if !self.goal_x.is_finite() {
+            return bad(format!(
+                "goal_x is {}; expected a finite x in m",
+                self.goal_x
+            ));
+        }
+        for (i, v) in self.vertices.iter().enumerate() {
+            if !v.x.is_finite() || !v.z.is_finite() {
+                return bad(format!(
+                    "vertex {i} is ({}, {}); expected finite coordinates in m",
+                    v.x, v.z
+                ));
+            }
+        }
+        for (i, w) in self.vertices.windows(2).enumerate() {
+            if w[1].x < w[0].x {
+                return bad(format!(
+                    "vertex {} has x = {} after x = {}; expected x non-decreasing",
+                    i + 1,
+                    w[1].x,
+                    w[0].x
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// A profile from JSON (`{"name": .., "vertices": [{"x": .., "z": ..}, ..], "goal_x": ..}`),
+    /// validated.
+    pub fn from_json(json: &str) -> Result<Profile, TerrainError> {
+        let p: Profile = serde_json::from_str(json)
+            .map_err(|e| TerrainError::Json(crate::error::one_line(e.to_string())))?;
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The profile as JSON (the format [`Profile::from_json`] reads).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string(self).expect("a Profile always serializes")
+    }
+
+    /// Height of the flat run-out (the last vertex), m.
+    pub fn end_height(&self) -> f32 {
+        self.vertices.last().map_or(0.0, |v| v.z)
+    }
+}
+
+/// One terrain feature, appended by [`ProfileBuilder::push`] where the previous one ended, on
+/// top of the height it ended at. Lengths are horizontal (m); negative lengths count as 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Piece {
+    /// Level ground.
+    Flat {
+        /// Horizontal length (m).
+        length: f32,
+    },
+    /// A straight incline rising `tan(deg)·run` (negative `deg` goes down).
+    Slope {
+        /// Inclination in degrees, positive uphill.
+        deg: f32,
+        /// Horizontal run (m).
+        run: f32,
+    },
+    /// A block of `height` across the path: vertical up face, flat top `length` long,
+    /// vertical down face.
+    Step {
+        /// Block height (m).
+        height: f32,
+        /// Length of the flat top (m).
+        length: f32,
+    },
+    /// `count` raised-cosine humps of `height`, each `width` wide, `gap` of flat between them
+    /// (8 segments per hump).
+    Bumps {
+        /// Hump height (m).
+        height: f32,
+        /// Number of humps.
+        count: u32,
+        /// Width of one hump (m).
+        width: f32,
+        /// Flat between consecutive humps (m).
+        gap: f32,
+    },
+}
+
+impl Piece {
+    /// The spec's `step:H` block (0.3 m long).
+    pub const fn step(height: f32) -> Piece {
+        Piece::Step {
+            height,
+            length: 0.3,
+        }
+    }
+    /// The spec's `slope:DEG` incline (1.5 m run).
+    pub const fn slope(deg: f32) -> Piece {
+        Piece::Slope { deg, run: 1.5 }
+    }
+    /// The spec's `bumps:H` undulations (5 humps 0.2 m wide, 0.15 m apart).
+    pub const fn bumps(height: f32) -> Piece {
+        Piece::Bumps {
+            height,
+            count: 5,
+            width: 0.2,
+            gap: 0.15,
+        }
+    }
+}
+
+/// Segments per raised-cosine hump.
+const HUMP_SEGMENTS: u32 = 8;
+
+/// Appends [`Piece`]s after the standard flat run-in (z = 0 from x = -2 to x = 1).
+/// Positions are accumulated in f64 so that lengths add up exactly.
+#[derive(Clone, Debug)]
+pub struct ProfileBuilder {
+    vertices: Vec<Vertex>,
+    x: f64,
+    z: f64,
+}
+
+impl Default for ProfileBuilder {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl ProfileBuilder {
+    /// A builder holding the run-in, its cursor at (x = 1.0, z = 0).
+    pub fn new() -> Self {
+        ProfileBuilder {
+            vertices: vec![
+                Vertex::new(RUN_IN_START_X, 0.0),
+                Vertex::new(FEATURE_START_X, 0.0),
+            ],
+            x: FEATURE_START_X as f64,
+            z: 0.0,
+        }
+    }
+
+    /// Where the next piece starts (m).
+    pub fn end_x(&self) -> f32 {
+        self.x as f32
+    }
+
+    /// The height the last piece ended at (m).
+    pub fn end_z(&self) -> f32 {
+        self.z as f32
+    }
+
+    fn point(&mut self, x: f64, z: f64) {
+        self.x = x;
+        self.z = z;
+        let v = Vertex::new(x as f32, z as f32);
+        if self.vertices.last() != Some(&v) {
+            self.vertices.push(v);
+        }
+    }
+
+    /// Append one piece where the previous ended.
+    pub fn push(&mut self, piece: &Piece) -> &mut Self {
+        let len = |l: f32| (l as f64).max(0.0);
+        let (x0, z0) = (self.x, self.z);
+        match *piece {
+            Piece::Flat { length } => self.point(x0 + len(length), z0),
+            Piece::Slope { deg, run } => {
+                let run = len(run);
+                let rise = (deg as f64).to_radians().tan() * run;
+                self.point(x0 + run, z0 + rise);
+            }
+            Piece::Step { height, length } => {
+                let (h, l) = (height as f64, len(length));
+                self.point(x0, z0 + h);
+                self.point(x0 + l, z0 + h);
+                self.point(x0 + l, z0);
+            }
+            Piece::Bumps {
+                height,
+                count,
+                width,
+                gap,
+            } => {
+                let (h, w, g) = (height as f64, len(width), len(gap));
+                let mut start = x0;
+                for i in 0..count {
+                    if i > 0 {
+                        start += g;
+                        self.point(start, z0);
+                    }
+                    for k in 1..HUMP_SEGMENTS {
+                        let s = k as f64 / HUMP_SEGMENTS as f64;
+                        let bump = 0.5 * h * (1.0 - (std::f64::consts::TAU * s).cos());
+                        self.point(start + w * s, z0 + bump);
+                    }
+                    start += w;
+                    self.point(start, z0);
+                }
+            }
+        }
+        self
+    }
+
+    /// Append several pieces in order (no gaps added).
+    pub fn extend<'a>(&mut self, pieces: impl IntoIterator<Item = &'a Piece>) -> &mut Self {
+        for p in pieces {
+            self.push(p);
+        }
+        self
+    }
+
+    /// Close the profile: goal line `goal_margin` after the last piece, flat run-out to
+    /// x = 1000 (or further, if the pieces went beyond) at the final height.
+    pub fn finish(mut self, name: impl Into<String>, goal_margin: f32) -> Profile {
+        let goal_x = (self.x + goal_margin as f64) as f32;
+        let end = self.x.max(RUN_OUT_END_X as f64);
+        self.point(end, self.z);
+        Profile {
+            name: name.into(),
+            vertices: self.vertices,
+            goal_x,
+        }
+    }
+}

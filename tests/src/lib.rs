@@ -1,0 +1,90 @@
+//! Shared helpers for the integration tests: build a model and terrain, step one instance while
+//! watching every step.
+
+use engine::terrains::{Profile, TerrainSet};
+use engine::{
+    EpisodeSetup, Gains, InstanceParams, Metrics, Model, ModelConsts, StepReport, TerrainView, step,
+};
+
+/// A packed set of one terrain from its SPEC string.
+pub fn terrain(spec: &str) -> TerrainSet {
+    TerrainSet::pack(&[Profile::from_spec(spec).expect("valid terrain spec")])
+}
+
+/// The default model with every motor damping set to zero (for conservation tests).
+pub fn undamped_model() -> Model {
+    let mut m = Model::default();
+    m.hip_motor.damping = 0.0;
+    m.knee_motor.damping = 0.0;
+    m
+}
+
+/// Instance parameters for terrain 0 with a controller code and flags.
+pub fn params(controller: engine::ControllerKind, flags: u32) -> InstanceParams {
+    InstanceParams {
+        terrain: 0,
+        controller: controller as u32,
+        flags,
+        reflexes: 0,
+    }
+}
+
+/// Steps one episode for `steps` steps, calling `watch` after each step with the new state and
+/// what the step measured. Returns the final setup (state, neural) and metrics.
+pub fn run_watching(
+    c: &ModelConsts,
+    set: &TerrainSet,
+    setup: &EpisodeSetup,
+    steps: usize,
+    mut watch: impl FnMut(&engine::State, &StepReport),
+) -> (EpisodeSetup, Metrics) {
+    let terrain = TerrainView::of(set, setup.params.terrain as usize);
+    let mut s = *setup;
+    let mut m = Metrics::new(s.state.q[0]);
+    for _ in 0..steps {
+        let r = step(
+            c,
+            &terrain,
+            &s.params,
+            &s.gains,
+            &mut s.state,
+            &mut s.neural,
+            &mut m,
+        );
+        watch(&s.state, &r);
+    }
+    (s, m)
+}
+
+/// A setup with an explicit state, neural state at rest, default gains.
+pub fn setup_with_state(
+    params: InstanceParams,
+    q: [f32; engine::NDOF],
+    qd: [f32; engine::NDOF],
+) -> EpisodeSetup {
+    let mut state =
+        engine::standing_state(&ModelConsts::from_model(&Model::default()), 0.0, 0.0, 0.0);
+    state.q = q;
+    state.qd = qd;
+    EpisodeSetup {
+        params,
+        gains: Gains::default(),
+        state,
+        neural: engine::NeuralState::default(),
+    }
+}
+
+/// A small deterministic generator for test inputs (SplitMix64), uniform in [lo, hi).
+pub struct TestRng(pub u64);
+
+impl TestRng {
+    /// Next uniform f32 in [lo, hi).
+    pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * ((z >> 40) as f32 / (1u64 << 24) as f32)
+    }
+}
