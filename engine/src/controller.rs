@@ -325,3 +325,62 @@ pub fn trot_initial_neural(g: &Gains, phase: f32) -> NeuralState {
     }
     n
 }
+
+/// The free oscillator's limit cycle (`quadcpg cpg`): one Matsuoka pair, no feeds, no network.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct FreeOscillation {
+    /// Whether it settles on a limit cycle (rather than a fixed point).
+    pub oscillates: bool,
+    /// s, the limit cycle's period (null when it does not oscillate).
+    pub period_s: Option<f32>,
+    /// Largest neuron output on the limit cycle (at the fixed point when it does not oscillate).
+    pub y_max: f32,
+    /// Smallest N_Tr on the limit cycle, N·m.
+    pub ntr_min: f32,
+    /// Largest N_Tr on the limit cycle, N·m.
+    pub ntr_max: f32,
+    /// Final (y_e, y_f): the fixed point's outputs when it does not oscillate.
+    pub y_final: [f32; 2],
+}
+
+/// Integrates one free oscillator (eq. 1 without feeds or network) from an asymmetric start for
+/// `duration` s at step `dt`, and measures its limit cycle over the second half.
+pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
+    let steps = (duration / dt).max(4.0) as usize;
+    let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
+    let mut crossings: Vec<f32> = Vec::new();
+    let mut prev_d = ue - uf;
+    let (mut y_max, mut ntr_min, mut ntr_max) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
+    let (mut d_min, mut d_max) = (f32::INFINITY, f32::NEG_INFINITY);
+    for n in 0..steps {
+        (ue, uf, ve, vf) = matsuoka_step(g, dt, ue, uf, ve, vf, 0.0, 0.0);
+        let d = ue - uf;
+        if n >= steps / 2 {
+            if prev_d < 0.0 && d >= 0.0 {
+                let frac = prev_d / (prev_d - d);
+                crossings.push((n as f32 + frac) * dt);
+            }
+            y_max = y_max.max(neuron_output(ue)).max(neuron_output(uf));
+            let ntr = oscillator_torque(g, ue, uf);
+            ntr_min = ntr_min.min(ntr);
+            ntr_max = ntr_max.max(ntr);
+            d_min = d_min.min(d);
+            d_max = d_max.max(d);
+        }
+        prev_d = d;
+    }
+    // A limit cycle swings the pair's difference through zero with an amplitude that does not
+    // vanish; at a fixed point (or a decaying spiral) the late swing is tiny.
+    let swing = d_max - d_min;
+    let oscillates = crossings.len() >= 2 && swing > 1e-3 * g.u0.abs().max(1e-3);
+    let period_s = oscillates
+        .then(|| (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32);
+    FreeOscillation {
+        oscillates,
+        period_s,
+        y_max,
+        ntr_min,
+        ntr_max,
+        y_final: [neuron_output(ue), neuron_output(uf)],
+    }
+}

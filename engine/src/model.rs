@@ -267,6 +267,9 @@ impl ModelError {
     }
 }
 
+/// The bound `(k/m)·dt² + 2·(c/m)·dt` must stay under: half of semi-implicit Euler's limit of 4.
+pub const STABILITY_LIMIT: f32 = 2.0;
+
 /// Flattens a TOML/serde deserialisation error into one line that names the field.
 pub(crate) fn one_line(s: &str) -> String {
     s.lines()
@@ -421,20 +424,20 @@ impl Model {
     /// The explicit parts of the step (contact springs and dampers, knee end stops) are stable only
     /// if they are stiff enough for `dt`. For a spring k and damper c acting on an effective mass m,
     /// semi-implicit Euler is stable when `(k/m)·dt² + 2·(c/m)·dt < 4` and `(c/m)·dt < 2`; this check
-    /// demands `(k/m)·dt² + 2·(c/m)·dt < 1`, a factor 4 of margin, with m the smallest effective mass
-    /// any contact point or knee presents in the nominal standing posture (computed from the model's
-    /// own mass matrix).
+    /// demands `(k/m)·dt² + 2·(c/m)·dt < 2`, half the bound (a margin for postures lighter than the
+    /// nominal one), with m the smallest effective mass any contact point or knee presents along x
+    /// or z in the nominal standing posture (computed from the model's own mass matrix).
     fn check_stability(&self) -> Result<(), ModelError> {
         let consts = ModelConsts::from_model(self);
         let dt = self.sim.dt;
         let m = crate::dynamics::smallest_contact_effective_mass(&consts);
         let ratio = |k: f32, c: f32, m: f32| (k / m) * dt * dt + 2.0 * (c / m) * dt;
         let normal = ratio(self.contact.stiffness, self.contact.damping, m);
-        if normal >= 1.0 {
+        if normal >= STABILITY_LIMIT {
             return Err(ModelError::new(
                 "contact.stiffness",
                 format!(
-                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < 1, got {:.2}; lower the stiffness, the damping or dt",
+                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < {STABILITY_LIMIT}, got {:.2}; lower the stiffness, the damping or dt",
                     self.contact.stiffness, self.contact.damping, dt, m, normal
                 ),
             ));
@@ -444,11 +447,11 @@ impl Model {
             self.contact.tangential_damping,
             m,
         );
-        if tangential >= 1.0 {
+        if tangential >= STABILITY_LIMIT {
             return Err(ModelError::new(
                 "contact.tangential_stiffness",
                 format!(
-                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < 1, got {:.2}",
+                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < {STABILITY_LIMIT}, got {:.2}",
                     self.contact.tangential_stiffness,
                     self.contact.tangential_damping,
                     dt,
@@ -463,11 +466,11 @@ impl Model {
             self.knee_limits.damping,
             knee_inertia,
         );
-        if knee >= 1.0 {
+        if knee >= STABILITY_LIMIT {
             return Err(ModelError::new(
                 "knee_limits.stiffness",
                 format!(
-                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the knee's inertia {:.2e} kg·m² (got {:.2}, need < 1)",
+                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the knee's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
                     self.knee_limits.stiffness, self.knee_limits.damping, dt, knee_inertia, knee
                 ),
             ));

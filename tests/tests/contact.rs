@@ -1,0 +1,218 @@
+//! Contact held against statics and Coulomb's law: standing weight, holding and sliding on a
+//! slope, and a shank swept into an obstacle's edge.
+
+use engine::model::{hip_index, knee_index};
+use engine::state::{FLAG_FIX_BASE, NCONTACTS, foot_slot, shank_slot};
+use engine::terrains::TerrainSet;
+use engine::{ControllerKind, EpisodeSetup, Gains, Model, ModelConsts, NDOF, standing_state};
+use quadcpg_tests::{params, run_watching, setup_with_state, terrain};
+
+fn stand_on(c: &ModelConsts, set: &TerrainSet) -> EpisodeSetup {
+    EpisodeSetup::standing(
+        c,
+        set,
+        params(ControllerKind::Stand, 0),
+        Gains::default(),
+        0.0,
+        0.0,
+    )
+}
+
+#[test]
+fn standing_on_flat_ground_vertical_forces_sum_to_weight() {
+    let m = Model::default();
+    let c = ModelConsts::from_model(&m);
+    let set = terrain("flat");
+    let setup = stand_on(&c, &set);
+    let mut sum_fz = 0.0f64;
+    let mut n = 0;
+    let mut step_no = 0;
+    run_watching(&c, &set, &setup, 6000, |s, r| {
+        step_no += 1;
+        assert_eq!(s.status, 0, "standing robot neither falls nor diverges");
+        if step_no > 4000 {
+            sum_fz += r.contact.forces.iter().map(|f| f.y as f64).sum::<f64>();
+            n += 1;
+        }
+    });
+    let mean = sum_fz / n as f64;
+    let weight = (m.total_mass() * m.sim.gravity) as f64;
+    assert!(
+        (mean - weight).abs() < 0.01 * weight,
+        "Σf_z = {mean:.3} N vs m·g = {weight:.3} N"
+    );
+}
+
+/// The robot standing on the 12° slope of `slope:12` at x = 1.75, trunk parallel to the slope,
+/// legs perpendicular to it, at rest.
+fn stand_on_slope(c: &ModelConsts, deg: f32) -> (TerrainSet, EpisodeSetup) {
+    let set = terrain(&format!("slope:{deg}"));
+    let theta = deg.to_radians();
+    let x = 1.75;
+    let surface = glam::Vec2::new(x, set.height_at(0, x));
+    let normal = glam::Vec2::new(-theta.sin(), theta.cos());
+    let flat = standing_state(c, 0.0, 0.0, 0.0);
+    let com = surface + normal * flat.q[1];
+    let mut q = flat.q;
+    q[0] = com.x;
+    q[1] = com.y;
+    q[2] = theta;
+    let mut setup = setup_with_state(params(ControllerKind::Stand, 0), q, [0.0; NDOF]);
+    setup.gains.knee_stance = 0.0;
+    (set, setup)
+}
+
+#[test]
+fn standing_on_12_degree_slope_holds_with_friction_0_8() {
+    // tan 12° = 0.21 < μ = 0.8: stiction holds every foot where it landed. (The trunk itself
+    // leans a few centimetres downhill at first: the posture PD is compliant.)
+    let mut m = Model::default();
+    m.contact.friction = 0.8;
+    let c = ModelConsts::from_model(&m);
+    let (set, setup) = stand_on_slope(&c, 12.0);
+    let feet = |s: &engine::State| {
+        let k = engine::kinematics::kinematics(&c, &s.q, &s.qd);
+        [0, 2].map(|i| k.legs[i].foot.x)
+    };
+    let mut at_1s = [0.0; 2];
+    let mut step_no = 0;
+    let (end, _) = run_watching(&c, &set, &setup, 6000, |s, _| {
+        step_no += 1;
+        if step_no == 2000 {
+            at_1s = feet(s);
+        }
+    });
+    assert_eq!(end.state.status, 0, "no fall");
+    assert_eq!(end.state.contacts & 0xF, 0xF, "all four feet on the slope");
+    for (a, b) in at_1s.iter().zip(feet(&end.state)) {
+        assert!(
+            (a - b).abs() < 2e-4,
+            "a foot slid {:.2e} m along the slope in 2 s",
+            (a - b).abs()
+        );
+    }
+}
+
+#[test]
+fn standing_on_slope_steeper_than_atan_mu_slides_at_coulomb_rate() {
+    // μ = 0.1 on 12°: atan μ = 5.7° < 12°, so the rigidly held robot slides down the slope with
+    // a = g·(sin θ − μ·cos θ) ≈ 1.08 m/s².
+    let mut m = Model::default();
+    m.contact.friction = 0.1;
+    let c = ModelConsts::from_model(&m);
+    let (set, setup) = stand_on_slope(&c, 12.0);
+    let theta = 12f32.to_radians();
+    let expected = m.sim.gravity * (theta.sin() - 0.1 * theta.cos());
+    let mut samples = Vec::new();
+    let mut step_no = 0;
+    run_watching(&c, &set, &setup, 2000, |s, _| {
+        step_no += 1;
+        if step_no == 400 || step_no == 2000 {
+            // Speed along the slope, downhill positive.
+            samples.push(-(s.qd[0] * theta.cos() + s.qd[1] * theta.sin()));
+        }
+    });
+    let accel = (samples[1] - samples[0]) / (1600.0 * c.dt);
+    assert!(
+        samples[1] > 0.5,
+        "slides downhill: {:.3} m/s after 1 s",
+        samples[1]
+    );
+    assert!(
+        (accel - expected).abs() < 0.1 * expected,
+        "sliding acceleration {accel:.3} m/s² vs Coulomb {expected:.3} m/s²"
+    );
+}
+
+#[test]
+fn shank_swept_into_3cm_step_reads_horizontal_force_opposing_swing() {
+    // Trunk held in the air, LF hip 2.5 cm before the obstacle's face at x = 1.0, feet 5 mm above
+    // the floor; the leg is swung forward passively (hip rate +6 rad/s; the motor's damping stops
+    // it within about 0.2 rad) into the 3 cm block.
+    let m = Model::default();
+    let c = ModelConsts::from_model(&m);
+    let set = terrain("step:0.03");
+    let mut q = [0.0; NDOF];
+    q[0] = 0.975 - c.hip_x[0];
+    q[1] = c.standing_height() + 0.005;
+    let mut qd = [0.0; NDOF];
+    qd[hip_index(0)] = 6.0;
+    let setup = setup_with_state(params(ControllerKind::None, FLAG_FIX_BASE), q, qd);
+    let mut min_fx = 0.0f32;
+    let mut max_fx = 0.0f32;
+    let mut touched_face = false;
+    run_watching(&c, &set, &setup, 600, |s, r| {
+        let f = r.contact.leg_force(0);
+        min_fx = min_fx.min(f.x);
+        max_fx = max_fx.max(f.x);
+        let lf = r.contact.contacts & ((1 << foot_slot(0)) | (1 << shank_slot(0))) != 0;
+        if lf {
+            touched_face = true;
+            let foot = engine::kinematics::kinematics(&c, &s.q, &s.qd).legs[0].foot;
+            assert!(
+                foot.x > 1.0 - c.foot_radius - 0.005,
+                "contact only at the face (foot at {foot:?})"
+            );
+        }
+    });
+    assert!(touched_face, "the swinging leg reached the obstacle");
+    assert!(
+        min_fx < -5.0,
+        "sensor reads the face pushing back: min f_x = {min_fx:.2} N"
+    );
+    assert!(
+        max_fx < 1.0,
+        "never a forward push: max f_x = {max_fx:.2} N"
+    );
+}
+
+#[test]
+fn shank_against_obstacle_edge_feels_the_corner() {
+    // An 8 cm block's top edge against the middle of a straight LF leg tilted 0.15 rad back: only
+    // the shank-corner contact can feel it (foot and knee are clear of the block), and it pushes
+    // the shank back, away from the corner, along the normal, with k·depth.
+    let m = Model::default();
+    let c = ModelConsts::from_model(&m);
+    let set = terrain("step:0.08");
+    let phi = -0.15f32;
+    let u = glam::Vec2::new(phi.sin(), -phi.cos());
+    let n = glam::Vec2::new(u.y, -u.x); // normal to the shank, pointing back and up
+    let corner = glam::Vec2::new(1.0, 0.08);
+    let depth = 0.002;
+    let axis_point = corner + n * (c.shank_radius - depth);
+    let knee = axis_point - u * 0.05;
+    let hip = knee - u * c.thigh_length;
+    let mut q = [0.0; NDOF];
+    q[0] = hip.x - c.hip_x[0];
+    q[1] = hip.y;
+    q[hip_index(0)] = phi;
+    // Fold the other legs (RF shares LF's hip in the plane) up out of the way.
+    for i in 1..4 {
+        q[knee_index(i)] = 1.5;
+    }
+    let setup = setup_with_state(params(ControllerKind::None, FLAG_FIX_BASE), q, [0.0; NDOF]);
+    let mut first = None;
+    run_watching(&c, &set, &setup, 1, |_, r| first = Some(r.contact));
+    let contact = first.unwrap();
+    assert_eq!(
+        contact.contacts,
+        1 << shank_slot(0),
+        "only LF's shank slot touches"
+    );
+    let f = contact.forces[shank_slot(0)];
+    let expected = c.contact_stiffness * depth;
+    assert!(
+        (f.length() - expected).abs() < 0.05 * expected,
+        "|f| = {} vs k·depth = {expected}",
+        f.length()
+    );
+    assert!(
+        f.normalize().dot(n) > 0.999,
+        "along the normal, away from the corner: {f:?} vs {n:?}"
+    );
+    assert!(
+        contact.leg_force(0).x < -0.9 * expected,
+        "the force sensor sees it"
+    );
+    assert_eq!(NCONTACTS, 16);
+}

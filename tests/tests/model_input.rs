@@ -1,0 +1,103 @@
+//! Model and gain-table files: defaults, round trips, and bad input named by field.
+
+use engine::{Gains, Model};
+
+#[test]
+fn default_model_weighs_the_papers_5_2_kg_with_0_2_m_legs() {
+    let m = Model::default();
+    assert!((m.total_mass() - 5.2).abs() < 1e-4, "{}", m.total_mass());
+    assert!((m.leg.thigh_length + m.leg.shank_length - 0.2).abs() < 1e-6);
+    assert_eq!(m.trunk.length, 0.36);
+    assert_eq!(m.hip_motor.gear_ratio, 40.0);
+    m.validate().unwrap();
+}
+
+#[test]
+fn model_toml_round_trips_and_partial_files_keep_defaults() {
+    let m = Model::default();
+    assert_eq!(Model::from_toml_str(&m.to_toml_string()).unwrap(), m);
+    let partial = Model::from_toml_str("[trunk]\nmass = 4.5\n").unwrap();
+    assert_eq!(partial.trunk.mass, 4.5);
+    assert_eq!(partial.leg, m.leg);
+}
+
+fn field_of(text: &str) -> String {
+    let e = Model::from_toml_str(text).expect_err("must be refused");
+    assert!(!e.to_string().contains('\n'), "one line: {e}");
+    e.field
+}
+
+#[test]
+fn bad_model_files_name_the_field() {
+    assert_eq!(field_of("[trunk]\nmass = -1.0\n"), "trunk.mass");
+    assert_eq!(
+        field_of("[leg]\nthigh_mass = \"heavy\"\n"),
+        "leg.thigh_mass"
+    );
+    let unknown = Model::from_toml_str("[trunk]\nmas = 4.0\n").unwrap_err();
+    assert!(unknown.to_string().contains("mas"), "{unknown}");
+    assert_eq!(
+        field_of("[contact]\nstiffness = 1e6\n[sim]\ndt = 0.002\n"),
+        "contact.stiffness"
+    );
+    assert_eq!(
+        field_of("[knee_limits]\nmin = 1.0\nmax = 0.5\n"),
+        "knee_limits.min"
+    );
+    assert_eq!(field_of("[sim]\ndt = nan\n"), "sim.dt");
+    let syntax = Model::from_toml_str("[trunk\nmass = 1").unwrap_err();
+    assert!(!syntax.to_string().contains('\n'));
+}
+
+#[test]
+fn contact_stability_check_accepts_default_and_refuses_twenty_times_stiffer() {
+    let mut m = Model::default();
+    m.validate().unwrap();
+    m.contact.stiffness *= 20.0;
+    let e = m.validate().unwrap_err();
+    assert_eq!(e.field, "contact.stiffness");
+    assert!(e.message.contains("dt"), "{}", e.message);
+    // The same stiffness passes at a smaller time step.
+    m.sim.dt = 1e-4;
+    m.validate().unwrap();
+}
+
+#[test]
+fn gain_table_defaults_are_table_1() {
+    let g = Gains::default();
+    let table1 = [
+        ("u0", 8.5),
+        ("tau", 0.05),
+        ("tau_prime", 0.6),
+        ("beta", 1.5),
+        ("w_fe", -2.0),
+        ("p_f", 0.075),
+        ("p_e", 0.12),
+        ("k_tsr", 8.0),
+        ("k_tr", 5.8),
+        ("k_er", 5.0),
+        ("k_fr", 50.0),
+    ];
+    for (name, v) in table1 {
+        assert_eq!(g.get(name), Some(v), "{name}");
+    }
+    assert_eq!(g.w_ij.abs(), 1.0);
+    assert!((g.stumble_threshold - 1.5 * 9.80665).abs() < 0.01);
+    g.validate().unwrap();
+}
+
+#[test]
+fn bad_gain_tables_name_the_field() {
+    let e = Gains::parse("tau = -0.05\n", false).unwrap_err();
+    assert_eq!(e.field, "tau");
+    let e = Gains::parse("{\"k_tsr\": 1000.0}", true).unwrap_err();
+    assert_eq!(e.field, "k_tsr");
+    let e = Gains::parse("u0 = nan\n", false).unwrap_err();
+    assert_eq!(e.field, "u0");
+    let e = Gains::parse("k_xyz = 1.0\n", false).unwrap_err();
+    assert!(e.to_string().contains("k_xyz"), "{e}");
+    let e = Gains::parse("{\"p_e\": \"big\"}", true).unwrap_err();
+    assert_eq!(e.field, "p_e");
+    let round = Gains::parse(&serde_json::to_string(&Gains::default()).unwrap(), true).unwrap();
+    assert_eq!(round, Gains::default());
+}
