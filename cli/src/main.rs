@@ -1,1 +1,81 @@
-fn main() {}
+//! `quadcpg`: the command line of the quadcpg simulator. Exit status 0 on success, 2 on bad
+//! input (one line on stderr), 1 on an internal error.
+
+mod args;
+mod commands;
+mod error;
+mod inputs;
+mod output;
+mod rng;
+
+use std::process::ExitCode;
+
+use clap::Parser;
+use clap::error::ErrorKind;
+
+use crate::args::{Cli, Command};
+use crate::error::{CliError, CliResult};
+
+fn run(cli: &Cli) -> CliResult<()> {
+    match &cli.command {
+        Command::Simulate(a) => commands::simulate::run(a),
+        Command::Cpg(a) => commands::cpg::run(a),
+        Command::Model(a) => commands::model::run(a),
+        Command::Terrain(a) => commands::terrain::run(a),
+        Command::Bench(a) => commands::bench::run(a),
+    }
+}
+
+/// A clap usage error as one line: its message, tips and lists, without the usage block.
+fn clap_one_line(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:"))
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect();
+    let message = parts.join("; ");
+    let message = message.strip_prefix("error: ").unwrap_or(&message);
+    format!("{message} (see quadcpg --help)")
+}
+
+fn main() -> ExitCode {
+    // A panic is an internal error: one line, exit 1, no backtrace.
+    std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| info.payload().downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "panic".into());
+        let at = info
+            .location()
+            .map_or(String::new(), |l| format!(" at {}:{}", l.file(), l.line()));
+        eprintln!("quadcpg: internal error: {}{at}", error::one_line(&msg));
+    }));
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => match e.kind() {
+            ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => e.exit(),
+            ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                eprintln!(
+                    "quadcpg: no command given; expected one of simulate, cpg, model, terrain, bench (see quadcpg --help)"
+                );
+                return ExitCode::from(2);
+            }
+            _ => {
+                eprintln!("quadcpg: {}", clap_one_line(&e));
+                return ExitCode::from(2);
+            }
+        },
+    };
+    match std::panic::catch_unwind(|| run(&cli)) {
+        Ok(Ok(())) => ExitCode::SUCCESS,
+        Ok(Err(e)) => {
+            eprintln!("quadcpg: {e}");
+            ExitCode::from(e.exit_code())
+        }
+        Err(_) => ExitCode::from(CliError::Internal(anyhow::anyhow!("panic")).exit_code()),
+    }
+}

@@ -175,11 +175,18 @@ pub fn flexor_response(k_fr: f32, duration: f32, t: f32) -> f32 {
     }
 }
 
-/// Whether the leg's lower link is stopped by something ahead: the paper's f_x beyond the
-/// threshold, f_x being the force the leg exerts (the negative of the ground reaction).
+/// Whether the leg's lower link is stopped by something ahead (§4.4): the force sensor's f_x, in
+/// the paper's sign (the force the leg exerts: the negative of the ground reaction), beyond the
+/// threshold (1.5 kgf), and larger than its vertical force. The second condition is not in the
+/// paper: it tells an obstacle's face (whose push is horizontal) from the braking friction of a
+/// foot landing on flat ground, which in this model's hard landings reaches 35 N at 110 N of
+/// vertical load — enough to pass the paper's threshold alone and fire the flexor response on
+/// every step. On ground with friction below 1, friction alone never passes it.
 #[inline(always)]
 pub fn stumbled(g: &Gains, contact: &ContactForces, leg: usize) -> bool {
-    -contact.leg_force(leg).x > g.stumble_threshold
+    let f = contact.leg_force(leg);
+    let fx = -f.x;
+    fx > g.stumble_threshold && fx > f.y.abs()
 }
 
 /// The controller stage: commanded joint torques `[hip, knee]` per leg; advances the neural
@@ -237,11 +244,14 @@ pub fn cpg_controller(
         let ntr = oscillator_torque(g, n.u_e[i], n.u_f[i]);
         feeds.ntr[i] = ntr;
         let supporting = contact.leg_force(i).y > SUPPORT_FORCE;
-        // Eq. (4): the knee PD; supporting phase from the force sensor.
-        let knee_target = if supporting {
-            g.knee_stance
-        } else {
+        // Eq. (4): the knee PD. The knee is in its swinging phase while the oscillator's flexor
+        // dominates (N_Tr > 0) and in its supporting phase otherwise. (Deciding by the force
+        // sensor instead, a loaded leg never flexes its knee and so never lifts off: all four feet
+        // stay planted and the robot collapses within a second.)
+        let knee_target = if ntr > 0.0 {
             (g.knee_swing_gain * ntr + g.knee_swing_offset).clamp(c.knee_min, c.knee_max)
+        } else {
+            g.knee_stance
         };
         tau[i][0] = g.torque_gain * ntr;
         tau[i][1] = g.knee_kp * (knee_target - q[k]) - g.knee_kd * qd[k];

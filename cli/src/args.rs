@@ -1,0 +1,286 @@
+//! The command line: every command, flag and default, as clap parses them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+/// Largest `--batch` accepted (about 2 GB of per-instance state on the CPU).
+pub const MAX_BATCH: u64 = 1 << 22;
+/// Largest `--threads` accepted.
+pub const MAX_THREADS: u64 = 1024;
+
+const ABOUT: &str = "A batched planar quadruped with a CPG controller \
+                     (after Kimura, Fukuoka, Konaga 2001)";
+
+const AFTER_HELP: &str = "Exit status: 0 success; 2 bad input (one line on stderr naming the file, \
+field or flag and what was expected); 1 internal error. With --json, stdout holds exactly one \
+JSON object. Units are SI (m, s, rad, N, N·m, J).";
+
+/// `quadcpg`: the command line of the quadcpg simulator.
+#[derive(Parser, Debug)]
+#[command(name = "quadcpg", version, about = ABOUT, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run one instance or a batch; prints per-instance metrics and a summary.
+    #[command(long_about = SIMULATE_LONG)]
+    Simulate(SimulateArgs),
+    /// The free (uncoupled, no feedback) Matsuoka oscillator: does it oscillate, period, amplitude.
+    Cpg(CpgArgs),
+    /// The mechanical model: parameters, coordinate order, derived values; or MJCF / TOML.
+    Model(ModelArgs),
+    /// Build a terrain from a SPEC; describe it, print its profile (--json) or draw it (--svg).
+    Terrain(TerrainArgs),
+    /// Throughput of a backend: instance-steps per second of the CPG controller on a batch.
+    Bench(BenchArgs),
+}
+
+/// `--backend`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendChoice {
+    /// The rayon CPU backend.
+    Cpu,
+    /// The GPU backend (not built yet).
+    Gpu,
+    /// GPU when an adapter exists, else CPU (says which on stderr).
+    Auto,
+}
+
+/// `--controller`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerChoice {
+    /// The paper's CPG network with reflexes and the knee PD.
+    Cpg,
+    /// Joint PD holding the standing posture.
+    Stand,
+    /// Zero joint torques: a passive mechanism.
+    #[value(name = "none")]
+    Passive,
+}
+
+impl ControllerChoice {
+    /// The engine's controller kind.
+    pub fn kind(self) -> engine::ControllerKind {
+        match self {
+            Self::Cpg => engine::ControllerKind::Cpg,
+            Self::Stand => engine::ControllerKind::Stand,
+            Self::Passive => engine::ControllerKind::None,
+        }
+    }
+
+    /// The name as `--controller` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cpg => "cpg",
+            Self::Stand => "stand",
+            Self::Passive => "none",
+        }
+    }
+}
+
+const SIMULATE_LONG: &str = "Run one instance or a batch of the robot and print per-instance \
+metrics and a summary.
+
+Instance 0 starts standing at trunk x = 0 with CPG phase 0. With --batch N > 1, instances \
+1..N-1 are spread deterministically from --seed: a SplitMix64 stream (Steele, Lea, Flood 2014; \
+state seeded with --seed) gives, for each instance in order, two uniform numbers \
+u = (next() >> 11) / 2^53 in [0, 1): first the CPG phase (u), then the start-x offset \
+(-0.05 + 0.1·u m). Instance i therefore starts the same whatever N is. With --terrain \
+random:SEED[:D], instance i walks random:(SEED+i):D; any other terrain is shared by all \
+instances. --init-state replaces the mechanical state of every instance (their CPG phases \
+still differ).";
+
+/// `simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// TOML model file (default: the built-in Patrush-I analogue; `quadcpg model --toml` prints
+    /// a template).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Terrain SPEC: flat, slope:DEG, step:H, bumps:H, course, random:SEED[:DIFFICULTY], or
+    /// pieces joined with '+'.
+    #[arg(long, value_name = "SPEC", default_value = "flat")]
+    pub terrain: String,
+    /// Simulated time per instance, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0, value_parser = positive_f32)]
+    pub duration: f32,
+    /// Time step, s (overrides the model's sim.dt; checked against the contact's stability).
+    #[arg(long, value_name = "S", value_parser = positive_f32)]
+    pub dt: Option<f32>,
+    /// Number of instances.
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_BATCH))]
+    pub batch: u64,
+    /// Seed of the SplitMix64 stream that spreads instances 1..N-1 (see `simulate --help`).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Which device steps the batch.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Gain table, TOML or JSON (by the .json extension); missing gains keep Table 1 values.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
+    /// Reflexes: none, all, or a comma list of tsr,vsr,tr,er,fr.
+    #[arg(long, value_name = "LIST", default_value = "all")]
+    pub reflexes: String,
+    /// Controller: cpg (the paper's), stand (PD posture hold), none (passive).
+    #[arg(long, value_enum, default_value_t = ControllerChoice::Cpg)]
+    pub controller: ControllerChoice,
+    /// JSON {"q": [...], "qd": [...]} with 11 numbers each in the coordinate order of
+    /// `quadcpg model --json` (qd may be left out: zero).
+    #[arg(long, value_name = "FILE")]
+    pub init_state: Option<PathBuf>,
+    /// Hold the trunk fixed in the air.
+    #[arg(long)]
+    pub fix_base: bool,
+    /// CSV of instance 0, one row per step (time, q, qd, torques, N_Tr, feeds, forces, contacts).
+    ///
+    /// Columns: time, q_*, qd_* (coordinate order), delivered
+    /// {leg}_hip_torque and _knee_torque, {leg}_ntr, _feed_e, _feed_f, the force sensor {leg}_fx,
+    /// _fz (the ground's force on the lower link, world frame; fz > 0 supports), the contact bit
+    /// mask and {leg}_foot_contact.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// CPU threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `cpg`.
+#[derive(Args, Debug)]
+pub struct CpgArgs {
+    /// Gain table, TOML or JSON (by the .json extension); missing gains keep Table 1 values.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
+    /// Override u0, the constant external input.
+    #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = finite_f32)]
+    pub u0: Option<f32>,
+    /// Override τ, s.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = finite_f32)]
+    pub tau: Option<f32>,
+    /// Override τ', s.
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = finite_f32)]
+    pub tau_prime: Option<f32>,
+    /// Override β, the self-inhibition.
+    #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = finite_f32)]
+    pub beta: Option<f32>,
+    /// Override w_fe, the extensor–flexor mutual inhibition (<= 0).
+    #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = finite_f32)]
+    pub w_fe: Option<f32>,
+    /// Integrated time, s (the limit cycle is measured over the second half).
+    #[arg(long, value_name = "S", default_value_t = 20.0, value_parser = positive_f32)]
+    pub duration: f32,
+    /// Euler step, s.
+    #[arg(long, value_name = "S", default_value_t = 1e-4, value_parser = positive_f32)]
+    pub dt: f32,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `model`.
+#[derive(Args, Debug)]
+pub struct ModelArgs {
+    /// TOML model file (default: the built-in Patrush-I analogue).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Parameters, coordinate order and derived values as one JSON object.
+    #[arg(long, conflicts_with_all = ["mjcf", "toml"])]
+    pub json: bool,
+    /// An equivalent MuJoCo MJCF model on stdout (joints in the coordinate order).
+    #[arg(long, conflicts_with = "toml")]
+    pub mjcf: bool,
+    /// The model as TOML on stdout: a template to edit and pass back with --model.
+    #[arg(long)]
+    pub toml: bool,
+}
+
+/// `terrain`.
+#[derive(Args, Debug)]
+pub struct TerrainArgs {
+    /// flat, slope:DEG, step:H, bumps:H, course, random:SEED[:DIFFICULTY], or pieces joined with
+    /// '+' (e.g. slope:12+step:0.03).
+    #[arg(value_name = "SPEC", allow_hyphen_values = true)]
+    pub spec: String,
+    /// Print the profile as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Write an SVG picture of the profile to FILE.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+/// `bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Which device to time.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// Number of instances.
+    #[arg(long, value_name = "N", default_value_t = 1024,
+          value_parser = clap::value_parser!(u64).range(1..=MAX_BATCH))]
+    pub batch: u64,
+    /// Steps per instance.
+    #[arg(long, value_name = "N", default_value_t = 2000,
+          value_parser = clap::value_parser!(u64).range(1..=u32::MAX as u64))]
+    pub steps: u64,
+    /// Terrain SPEC (random:SEED[:D] gives instance i random:(SEED+i):D).
+    #[arg(long, value_name = "SPEC", default_value = "flat")]
+    pub terrain: String,
+    /// Seed of the instances' start spread (as in simulate).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// CPU threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A finite number.
+fn finite_f32(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        _ => Err("expected a finite number".into()),
+    }
+}
+
+/// A finite number > 0.
+fn positive_f32(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err("expected a finite number > 0".into()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn number_parsers_reject_nan_infinity_and_non_positive_values() {
+        assert!(positive_f32("nan").is_err());
+        assert!(positive_f32("inf").is_err());
+        assert!(positive_f32("0").is_err());
+        assert!(positive_f32("-1").is_err());
+        assert_eq!(positive_f32("0.5"), Ok(0.5));
+        assert!(finite_f32("NaN").is_err());
+        assert_eq!(finite_f32("-3"), Ok(-3.0));
+    }
+}

@@ -1,0 +1,73 @@
+//! The CLI's error: bad input (exit 2) or an internal failure (exit 1), each printed as one line.
+
+use std::fmt;
+
+/// Why a command failed.
+#[derive(Debug)]
+pub enum CliError {
+    /// The user's input was wrong: the message names the file, field or flag and what was
+    /// expected. Exit status 2.
+    BadInput(String),
+    /// Something inside quadcpg failed. Exit status 1.
+    Internal(anyhow::Error),
+}
+
+/// Result of a command.
+pub type CliResult<T> = Result<T, CliError>;
+
+/// A bad-input error.
+pub fn bad(message: impl Into<String>) -> CliError {
+    CliError::BadInput(message.into())
+}
+
+impl From<anyhow::Error> for CliError {
+    fn from(e: anyhow::Error) -> Self {
+        CliError::Internal(e)
+    }
+}
+
+impl CliError {
+    /// The process exit status for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::BadInput(_) => 2,
+            CliError::Internal(_) => 1,
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::BadInput(m) => f.write_str(&one_line(m)),
+            CliError::Internal(e) => write!(f, "internal error: {}", one_line(&format!("{e:#}"))),
+        }
+    }
+}
+
+/// Joins a message's lines (trimmed, empty ones dropped) with spaces, so it prints as one line.
+pub fn one_line(s: &str) -> String {
+    s.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_are_printed_on_one_line() {
+        let e = bad("model.toml: trunk.mass:\n  -1 must be\n\n a finite number > 0\n");
+        assert_eq!(
+            e.to_string(),
+            "model.toml: trunk.mass: -1 must be a finite number > 0"
+        );
+        assert_eq!(e.exit_code(), 2);
+        let e = CliError::from(anyhow::anyhow!("boom\nagain"));
+        assert_eq!(e.to_string(), "internal error: boom again");
+        assert_eq!(e.exit_code(), 1);
+    }
+}

@@ -1,0 +1,434 @@
+//! The `quadcpg` binary against its user-facing contract (shared/design/INTERFACE.md): command
+//! names, flags, exit codes, one-line errors and JSON keys. Every run is short (≤ 1 s simulated,
+//! batches ≤ 4).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn quadcpg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+        .args(args)
+        .output()
+        .expect("the quadcpg binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A fresh scratch directory for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("cli-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+/// Runs and asserts success; returns stdout parsed as exactly one JSON value.
+fn json_of(args: &[&str]) -> Value {
+    let o = quadcpg(args);
+    assert!(o.status.success(), "{args:?} failed: {}", stderr(&o));
+    serde_json::from_str(&stdout(&o)).unwrap_or_else(|e| {
+        panic!(
+            "stdout of {args:?} is not one JSON value: {e}\n{}",
+            stdout(&o)
+        )
+    })
+}
+
+/// Asserts exit status 2, exactly one stderr line starting `quadcpg: ` that contains every
+/// needle, and no panic.
+fn assert_bad_input(o: &Output, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "expected exit 2, stderr: {err}");
+    assert_eq!(
+        err.lines().count(),
+        1,
+        "expected one stderr line, got: {err}"
+    );
+    assert!(err.starts_with("quadcpg: "), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr does not name {n:?}: {err}");
+    }
+}
+
+const INSTANCE_KEYS: [&str; 11] = [
+    "fell",
+    "diverged",
+    "crossed",
+    "t_fall_s",
+    "distance_m",
+    "speed_mps",
+    "period_s",
+    "stride_m",
+    "duty_factor",
+    "joule_loss_j",
+    "cost_of_transport",
+];
+const SUMMARY_KEYS: [&str; 5] = [
+    "count",
+    "crossed_rate",
+    "fell_rate",
+    "mean_speed_mps",
+    "backend",
+];
+
+#[test]
+fn simulate_json_is_one_object_with_every_interface_key() {
+    let v = json_of(&["simulate", "--duration", "0.5", "--batch", "3", "--json"]);
+    let obj = v.as_object().expect("a JSON object");
+    let instances = obj["instances"].as_array().expect("instances is an array");
+    assert_eq!(instances.len(), 3, "--batch 3 gives 3 instances");
+    for (i, inst) in instances.iter().enumerate() {
+        for k in INSTANCE_KEYS {
+            assert!(inst.get(k).is_some(), "instance {i} lacks {k}: {inst}");
+        }
+        assert_eq!(inst["index"], i);
+        assert_eq!(inst["terrain"], "flat");
+    }
+    let s = &obj["summary"];
+    for k in SUMMARY_KEYS {
+        assert!(s.get(k).is_some(), "summary lacks {k}: {s}");
+    }
+    assert_eq!(s["count"], 3);
+    assert_eq!(s["backend"], "cpu");
+    assert_eq!(s["steps"], 1000);
+    assert_eq!(s["controller"], "cpg");
+    assert_eq!(s["reflexes"], "all");
+}
+
+#[test]
+fn a_batch_is_spread_deterministically_from_the_seed() {
+    let run = |seed: &str| {
+        let v = json_of(&[
+            "simulate",
+            "--duration",
+            "0.2",
+            "--batch",
+            "3",
+            "--seed",
+            seed,
+            "--json",
+        ]);
+        v["instances"].clone()
+    };
+    let a = run("5");
+    assert_eq!(a, run("5"), "the same seed gives the same instances");
+    assert_ne!(
+        a,
+        run("6"),
+        "another seed spreads the instances differently"
+    );
+    assert_eq!(a[0]["x_start_m"], 0.0, "instance 0 starts at x = 0");
+    assert_eq!(a[0]["phase"], 0.0, "instance 0 starts at phase 0");
+    for i in 1..3 {
+        let x = a[i]["x_start_m"].as_f64().unwrap();
+        assert!((-0.05..=0.05).contains(&x), "instance {i} starts at {x}");
+        assert_ne!(a[i]["phase"], 0.0);
+    }
+}
+
+#[test]
+fn a_random_terrain_gives_instance_i_the_seed_plus_i() {
+    let v = json_of(&[
+        "simulate",
+        "--terrain",
+        "random:3:0.4",
+        "--batch",
+        "3",
+        "--duration",
+        "0.1",
+        "--json",
+    ]);
+    let names: Vec<&str> = v["instances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["terrain"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["random:3:0.4", "random:4:0.4", "random:5:0.4"]);
+}
+
+#[test]
+fn bad_model_files_exit_2_naming_the_field() {
+    let dir = scratch("model-errors");
+    let cases = [
+        ("neg.toml", "[trunk]\nmass = -1\n", "trunk.mass"),
+        ("unknown.toml", "[trunk]\nmasss = 4.0\n", "masss"),
+        ("type.toml", "[trunk]\nmass = \"heavy\"\n", "trunk.mass"),
+        (
+            "stiff.toml",
+            "[sim]\ndt = 0.002\n[contact]\nstiffness = 1e6\n",
+            "contact.stiffness",
+        ),
+        ("syntax.toml", "[trunk\nmass = 4.0\n", "line 1"),
+    ];
+    for (name, text, field) in cases {
+        let path = write(&dir, name, text);
+        let o = quadcpg(&["simulate", "--model", &path, "--duration", "0.1"]);
+        assert_bad_input(&o, &[name, field]);
+        assert!(stdout(&o).is_empty(), "{name}: nothing on stdout");
+    }
+    let o = quadcpg(&["simulate", "--model", "/nonexistent/model.toml"]);
+    assert_bad_input(&o, &["--model", "/nonexistent/model.toml"]);
+}
+
+#[test]
+fn dt_is_checked_against_the_model_and_can_rescue_a_stiff_one() {
+    let o = quadcpg(&["simulate", "--dt", "0.003", "--duration", "0.1"]);
+    assert_bad_input(&o, &["--dt", "sim.dt"]);
+    let dir = scratch("dt");
+    let path = write(
+        &dir,
+        "stiff.toml",
+        "[sim]\ndt = 0.002\n[contact]\nstiffness = 1e6\n",
+    );
+    let v = json_of(&[
+        "simulate",
+        "--model",
+        &path,
+        "--dt",
+        "0.0001",
+        "--duration",
+        "0.05",
+        "--json",
+    ]);
+    assert_eq!(v["summary"]["steps"], 500);
+}
+
+#[test]
+fn bad_gains_and_reflexes_exit_2_naming_the_field() {
+    let dir = scratch("gain-errors");
+    let cases = [
+        ("nan.toml", "tau = nan\n", "tau"),
+        ("negative.toml", "tau = -0.1\n", "tau"),
+        ("bounds.json", "{\"k_fr\": 1e6}", "k_fr"),
+        ("unknown.json", "{\"k_frr\": 1}", "k_frr"),
+    ];
+    for (name, text, field) in cases {
+        let path = write(&dir, name, text);
+        let o = quadcpg(&["simulate", "--gains", &path, "--duration", "0.1"]);
+        assert_bad_input(&o, &[name, field]);
+    }
+    let o = quadcpg(&["simulate", "--reflexes", "tsr,bogus", "--duration", "0.1"]);
+    assert_bad_input(&o, &["--reflexes", "bogus"]);
+}
+
+#[test]
+fn the_gpu_backend_is_bad_input_until_it_exists() {
+    let o = quadcpg(&["simulate", "--backend", "gpu", "--duration", "0.1"]);
+    assert_bad_input(&o, &["--backend", "cpu"]);
+    let o = quadcpg(&["bench", "--backend", "gpu", "--batch", "2", "--steps", "5"]);
+    assert_bad_input(&o, &["--backend"]);
+}
+
+#[test]
+fn an_init_state_with_the_wrong_length_exits_2_naming_q() {
+    let dir = scratch("init-state");
+    let path = write(&dir, "s.json", "{\"q\": [0,0,0,0,0,0,0,0,0,0]}");
+    let o = quadcpg(&["simulate", "--init-state", &path, "--duration", "0.1"]);
+    assert_bad_input(&o, &["q", "11", "10"]);
+}
+
+#[test]
+fn an_init_state_replaces_every_instance_s_start() {
+    let dir = scratch("init-state-ok");
+    let q = "[0.3, 0.21, 0, 0, 0.07, 0, 0.07, 0, 0.07, 0, 0.07]";
+    let path = write(&dir, "s.json", &format!("{{\"q\": {q}}}"));
+    let v = json_of(&[
+        "simulate",
+        "--init-state",
+        &path,
+        "--batch",
+        "2",
+        "--duration",
+        "0.1",
+        "--json",
+    ]);
+    for inst in v["instances"].as_array().unwrap() {
+        let x = inst["x_start_m"].as_f64().unwrap();
+        assert!((x - 0.3).abs() < 1e-6, "{x}");
+    }
+}
+
+#[test]
+fn the_trace_has_a_header_and_one_row_per_step() {
+    let dir = scratch("trace");
+    let path = dir.join("t.csv");
+    let p = path.to_str().unwrap();
+    let o = quadcpg(&["simulate", "--duration", "0.1", "--trace", p, "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("differently"), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["summary"]["steps"], 200);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 1 + 200, "header + one row per step");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(header[0], "time");
+    assert!(header.contains(&"q_RH_knee") && header.contains(&"LF_ntr"));
+    assert!(header.contains(&"LF_fz") && header.contains(&"RH_feed_f"));
+    for row in &lines[1..] {
+        assert_eq!(row.split(',').count(), header.len());
+    }
+    let last: Vec<f64> = lines[200].split(',').map(|x| x.parse().unwrap()).collect();
+    assert!((last[0] - 0.1).abs() < 1e-4, "the last row is at t = 0.1 s");
+    let distance = v["instances"][0]["distance_m"].as_f64().unwrap();
+    assert_eq!(
+        last[1] as f32, distance as f32,
+        "the traced instance ends where the batch's instance 0 does"
+    );
+}
+
+#[test]
+fn a_trace_into_a_missing_directory_exits_2_before_running() {
+    let o = quadcpg(&[
+        "simulate",
+        "--trace",
+        "/nonexistent-dir/t.csv",
+        "--duration",
+        "0.1",
+    ]);
+    assert_bad_input(&o, &["--trace", "does not exist"]);
+}
+
+#[test]
+fn terrain_json_lists_the_convex_corners_of_a_step() {
+    let v = json_of(&["terrain", "step:0.03", "--json"]);
+    assert_eq!(v["name"], "step:0.03");
+    assert!(v["goal_x_m"].as_f64().unwrap() > 0.0);
+    assert!(v["vertices"].as_array().unwrap().len() >= 4);
+    let corners = v["convex_corners"].as_array().unwrap();
+    assert_eq!(
+        corners.len(),
+        2,
+        "a step has two convex corners: {corners:?}"
+    );
+    for c in corners {
+        assert!((c[1].as_f64().unwrap() - 0.03).abs() < 1e-6);
+    }
+}
+
+#[test]
+fn a_bad_terrain_spec_exits_2_and_clobbers_nothing() {
+    assert_bad_input(&quadcpg(&["terrain", "nonsense"]), &["nonsense"]);
+    assert_bad_input(
+        &quadcpg(&["simulate", "--terrain", "step:9", "--duration", "0.1"]),
+        &["--terrain", "step:9"],
+    );
+    let dir = scratch("svg");
+    let existing = write(&dir, "keep.svg", "keep");
+    let o = quadcpg(&["terrain", "nonsense", "--svg", &existing]);
+    assert_bad_input(&o, &["nonsense"]);
+    assert_eq!(std::fs::read_to_string(&existing).unwrap(), "keep");
+    let missing = dir.join("no-such-dir").join("x.svg");
+    let o = quadcpg(&["terrain", "step:0.03", "--svg", missing.to_str().unwrap()]);
+    assert_bad_input(&o, &["--svg", "does not exist"]);
+    let o = quadcpg(&["terrain", "step:0.03", "--svg", &existing]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(&existing)
+            .unwrap()
+            .starts_with("<svg")
+    );
+}
+
+#[test]
+fn model_mjcf_has_its_11_joints_in_the_coordinate_order() {
+    let o = quadcpg(&["model", "--mjcf"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    let joints: Vec<&str> = text
+        .lines()
+        .filter(|l| l.trim_start().starts_with("<joint"))
+        .map(|l| {
+            let rest = &l[l.find("name=\"").expect("a named joint") + 6..];
+            &rest[..rest.find('"').unwrap()]
+        })
+        .collect();
+    let coords = json_of(&["model", "--json"])["coordinates"].clone();
+    let coords: Vec<&str> = coords
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(coords.len(), 11);
+    assert_eq!(joints, coords);
+}
+
+#[test]
+fn model_json_derives_the_paper_s_total_mass() {
+    let v = json_of(&["model", "--json"]);
+    let d = &v["derived"];
+    assert!((d["total_mass_kg"].as_f64().unwrap() - 5.2).abs() < 1e-3);
+    for k in [
+        "leg_length_m",
+        "standing_height_m",
+        "leg_natural_period_s",
+        "hip_reflected_inertia_kgm2",
+        "knee_reflected_inertia_kgm2",
+        "smallest_contact_effective_mass_kg",
+    ] {
+        assert!(d[k].as_f64().unwrap() > 0.0, "{k}: {}", d[k]);
+    }
+    assert_eq!(v["parameters"]["trunk"]["mass"], 4.0);
+}
+
+#[test]
+fn model_toml_is_a_template_that_loads_back_unchanged() {
+    let dir = scratch("model-toml");
+    let o = quadcpg(&["model", "--toml"]);
+    assert!(o.status.success());
+    let path = write(&dir, "m.toml", &stdout(&o));
+    let a = json_of(&["model", "--model", &path, "--json"]);
+    let b = json_of(&["model", "--json"]);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn cpg_with_table_1_oscillates_and_with_strong_mutual_inhibition_does_not() {
+    let v = json_of(&["cpg", "--json"]);
+    assert_eq!(v["oscillates"], true);
+    assert!(v["period_s"].as_f64().unwrap() > 0.0);
+    assert!(v["y_max"].as_f64().unwrap() > 0.0);
+    assert!(v["ntr_min"].as_f64().unwrap() < 0.0 && v["ntr_max"].as_f64().unwrap() > 0.0);
+    let v = json_of(&["cpg", "--w-fe", "-3", "--json"]);
+    assert_eq!(v["oscillates"], false, "|w_fe| > 1 + beta: {v}");
+    assert_eq!(v["period_s"], Value::Null);
+    assert_eq!(v["gains"]["w_fe"], -3.0);
+    assert_bad_input(&quadcpg(&["cpg", "--tau", "-1"]), &["--tau", "tau"]);
+}
+
+#[test]
+fn bench_reports_its_throughput() {
+    let v = json_of(&["bench", "--batch", "8", "--steps", "50", "--json"]);
+    assert_eq!(v["batch"], 8);
+    assert_eq!(v["steps"], 50);
+    assert_eq!(v["backend"], "cpu");
+    assert!(v["adapter"].is_string());
+    assert!(v["wall_s"].as_f64().unwrap() > 0.0);
+    assert!(v["instance_steps_per_s"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn usage_errors_exit_2_on_one_line() {
+    let o = quadcpg(&["simulate", "--fix-bse"]);
+    assert_bad_input(&o, &["--fix-bse"]);
+    let o = quadcpg(&["simulate", "--duration", "nan"]);
+    assert_bad_input(&o, &["--duration"]);
+    assert_bad_input(&quadcpg(&[]), &["simulate"]);
+}
