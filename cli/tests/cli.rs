@@ -385,7 +385,7 @@ fn model_json_derives_the_paper_s_total_mass() {
     ] {
         assert!(d[k].as_f64().unwrap() > 0.0, "{k}: {}", d[k]);
     }
-    assert_eq!(v["parameters"]["trunk"]["mass"], 4.0);
+    assert!((v["parameters"]["trunk"]["mass"].as_f64().unwrap() - 3.4).abs() < 1e-6);
 }
 
 #[test]

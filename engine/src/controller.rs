@@ -263,8 +263,9 @@ pub fn cpg_controller(
             feed_e += g.k_tsr * theta_vsr;
             feed_f -= g.k_tsr * theta_vsr;
         }
-        // Eq. (6): tendon response on the supporting leg.
-        if reflexes & REFLEX_TR != 0 && supporting {
+        // Eq. (6): tendon response on the supporting leg: one that is loaded (the tendon organ
+        // senses load) while its extensor is active, as the paper's Fig. 10 shows it.
+        if reflexes & REFLEX_TR != 0 && supporting && ntr < 0.0 {
             let tr = tendon_response(g.k_tr, qd[h]);
             feeds.tendon[i] = tr;
             feed_e += tr;

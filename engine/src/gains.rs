@@ -83,11 +83,12 @@ gain_table! {
     knee_swing_gain: 1.7, [0.0, 10.0];
     /// rad: knee target offset in the swinging phase, eq. (4) (0.26).
     knee_swing_offset: 0.26, [-1.0, 2.0];
-    /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 5.0, inside the
-    /// 2–7.5 band in which a prototype of the paper's controller walked.
-    knee_kp: 5.0, [0.0, 100.0];
-    /// N·m·s/rad: knee PD damping. Assumption: 0.05 (the motor's own damping does most of it).
-    knee_kd: 0.05, [0.0, 10.0];
+    /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 2.6, from the walking
+    /// search (README, "Walking").
+    knee_kp: 2.6, [0.0, 100.0];
+    /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.19, from the walking
+    /// search.
+    knee_kd: 0.19, [0.0, 10.0];
     /// Joint-side torque per unit of N_Tr at the hip. The paper does not say whether p_e and p_f
     /// give joint-side or motor-side torque; 1.0 takes eq. (2) literally as joint torque.
     torque_gain: 1.0, [0.1, 10.0];

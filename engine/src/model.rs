@@ -57,9 +57,9 @@ pub struct Model {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Trunk {
-    /// kg. Assumption: 4.0 kg, so that with 0.3 kg per leg the robot weighs the paper's 5.2 kg
-    /// (matches the MuJoCo peer). Patrush's knee motors ride on its thighs, so its real legs are
-    /// likely heavier; move mass to the legs with `leg.thigh_mass` if you model that.
+    /// kg. Assumption: 3.4 kg, so that with 0.45 kg per leg the robot weighs the paper's 5.2 kg.
+    /// (The MuJoCo peer's 4.0 kg trunk with 0.3 kg legs did not walk with Table 1: see
+    /// `leg.thigh_mass`.)
     pub mass: f32,
     /// m, along x. The paper: the robot is 36 cm long.
     pub length: f32,
@@ -79,7 +79,10 @@ pub struct Trunk {
 pub struct Leg {
     /// m. The paper: "leg about 0.2 m" (Patrush-II with 0.2 m legs); split evenly (assumption).
     pub thigh_length: f32,
-    /// kg. Assumption (MuJoCo peer): 0.15 kg, a uniform rod.
+    /// kg, a uniform rod. Assumption: 0.30 kg. Patrush's knee motors ride on its thighs, so its
+    /// thighs are heavier than its shanks; the MuJoCo peer's 0.15 kg is the bare-link starting
+    /// point. A search over the unstated values (README, "Walking") found Table 1 walking only with
+    /// heavier thighs or a larger actuator gain; 0.30 kg walks with eq. (2) taken literally.
     pub thigh_mass: f32,
     /// m, knee to foot centre.
     pub shank_length: f32,
@@ -102,9 +105,9 @@ pub struct Leg {
 pub struct Motor {
     /// The paper: 40 at the hips and knees.
     pub gear_ratio: f32,
-    /// kg·m², motor side. Assumption: 9.4e-7 (a 25 mm class DC motor, about 10 g·cm²), so the
-    /// reflected inertia `gear_ratio² · rotor_inertia` is 1.5e-3 kg·m², inside the range that a
-    /// prototype of the paper's controller needed to stay up (1.3–1.7e-3).
+    /// kg·m², motor side. Assumption: 1.25e-6 (a 25 mm class DC motor with its gear train's first
+    /// stage, about 12.5 g·cm²), so the reflected inertia `gear_ratio² · rotor_inertia` is
+    /// 2.0e-3 kg·m²: chosen with the damping by the walking search (README, "Walking").
     pub rotor_inertia: f32,
     /// N·m/A, motor side. Assumption: 0.0235 (25 mm class DC motor). Used for the Joule loss.
     pub torque_constant: f32,
@@ -112,8 +115,10 @@ pub struct Motor {
     pub winding_resistance: f32,
     /// N·m·s/rad, joint side: gearbox viscous friction plus whatever back-EMF damping the motor
     /// driver leaves (the paper does not say how its motors are driven, so this is one lumped value,
-    /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.13, inside the
-    /// 0.10–0.17 band in which a prototype of the paper's controller walked. Integrated implicitly.
+    /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.065 at the hips,
+    /// 0.18 at the knees, from the walking search (README, "Walking"): with Table 1 the gait exists
+    /// for hip damping of about 0.063–0.068 only, which says how finely the paper's gains are
+    /// matched to its robot. Integrated implicitly.
     pub damping: f32,
     /// N·m, joint side; commanded torques are clipped to ±this. Assumption: 2.0 N·m, the peak
     /// torque of a 25 mm class motor through a 40:1 gearbox, well above the CPG's |N_Tr| < 1 N·m.
@@ -141,10 +146,10 @@ pub struct KneeLimits {
 pub struct Contact {
     /// N/m. Assumption: 2e4 (about 1 mm sinkage per foot under the robot's weight on two feet).
     pub stiffness: f32,
-    /// N·s/m. Assumption: 150 (strongly damped landings, as on a rubber-soled foot).
+    /// N·s/m. Assumption: 130 (well damped landings, as on a rubber-soled foot).
     pub damping: f32,
-    /// Coulomb coefficient. Assumption: 0.85, inside the 0.76–0.97 band in which a prototype of
-    /// the paper's controller walked (rubber on a floor).
+    /// Coulomb coefficient. Assumption: 0.82 (rubber on a floor), from the walking search. Keep it
+    /// below 1: the stumble detection relies on flat-ground friction staying below the load.
     pub friction: f32,
     /// N/m, the stiction spring along the surface. Assumption: 1e4.
     pub tangential_stiffness: f32,
@@ -169,7 +174,7 @@ pub struct Sim {
 impl Default for Trunk {
     fn default() -> Self {
         Self {
-            mass: 4.0,
+            mass: 3.4,
             length: 0.36,
             height: 0.06,
             hip_x_fore: 0.12,
@@ -181,7 +186,7 @@ impl Default for Leg {
     fn default() -> Self {
         Self {
             thigh_length: 0.10,
-            thigh_mass: 0.15,
+            thigh_mass: 0.30,
             shank_length: 0.10,
             shank_mass: 0.14,
             foot_mass: 0.01,
@@ -191,16 +196,31 @@ impl Default for Leg {
         }
     }
 }
-impl Default for Motor {
-    fn default() -> Self {
+impl Motor {
+    /// The hip motor: see the field docs for each value's reason.
+    pub fn hip() -> Self {
         Self {
             gear_ratio: 40.0,
-            rotor_inertia: 9.4e-7,
+            rotor_inertia: 1.25e-6,
             torque_constant: 0.0235,
             winding_resistance: 2.3,
-            damping: 0.13,
+            damping: 0.065,
             torque_limit: 2.0,
         }
+    }
+
+    /// The knee motor: the hip's, with more damping (see `damping`).
+    pub fn knee() -> Self {
+        Self {
+            damping: 0.18,
+            ..Self::hip()
+        }
+    }
+}
+
+impl Default for Motor {
+    fn default() -> Self {
+        Self::hip()
     }
 }
 impl Default for KneeLimits {
@@ -217,8 +237,8 @@ impl Default for Contact {
     fn default() -> Self {
         Self {
             stiffness: 2.0e4,
-            damping: 150.0,
-            friction: 0.85,
+            damping: 130.0,
+            friction: 0.82,
             tangential_stiffness: 1.0e4,
             tangential_damping: 40.0,
         }
@@ -239,8 +259,8 @@ impl Default for Model {
         Self {
             trunk: Trunk::default(),
             leg: Leg::default(),
-            hip_motor: Motor::default(),
-            knee_motor: Motor::default(),
+            hip_motor: Motor::hip(),
+            knee_motor: Motor::knee(),
             knee_limits: KneeLimits::default(),
             contact: Contact::default(),
             sim: Sim::default(),

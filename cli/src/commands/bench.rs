@@ -24,8 +24,12 @@ struct BenchOut<'a> {
     batch: usize,
     steps: u32,
     wall_s: f64,
-    /// batch × steps / wall_s (instances that fall stop early but count in full).
+    /// Instance-steps actually taken (instances that fall or diverge stop early) per second.
     instance_steps_per_s: f64,
+    /// Instance-steps actually taken.
+    instance_steps: u64,
+    /// Instances that fell or diverged before the last step.
+    frozen: usize,
     threads: usize,
     terrain: &'a str,
     seed: u64,
@@ -61,13 +65,20 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     let wall_s = t0.elapsed().as_secs_f64();
     std::hint::black_box(&results);
 
+    let taken: u64 = results.iter().map(|r| u64::from(r.state.steps)).sum();
+    let frozen = results
+        .iter()
+        .filter(|r| r.state.status & engine::state::STATUS_FROZEN != 0)
+        .count();
     let out = BenchOut {
         backend: backend.name(),
         adapter: backend.adapter(),
         batch: n,
         steps,
         wall_s,
-        instance_steps_per_s: n as f64 * f64::from(steps) / wall_s.max(1e-9),
+        instance_steps_per_s: taken as f64 / wall_s.max(1e-9),
+        instance_steps: taken,
+        frozen,
         threads,
         terrain: terrains.name(),
         seed: a.seed,
