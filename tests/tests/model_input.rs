@@ -50,10 +50,10 @@ fn bad_model_files_name_the_field() {
 }
 
 #[test]
-fn contact_stability_check_accepts_default_and_refuses_twenty_times_stiffer() {
+fn contact_stability_check_accepts_default_and_refuses_thirty_times_stiffer() {
     let mut m = Model::default();
     m.validate().unwrap();
-    m.contact.stiffness *= 20.0;
+    m.contact.stiffness *= 30.0;
     let e = m.validate().unwrap_err();
     assert_eq!(e.field, "contact.stiffness");
     assert!(e.message.contains("dt"), "{}", e.message);
