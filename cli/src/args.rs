@@ -39,6 +39,49 @@ pub enum Command {
     Terrain(TerrainArgs),
     /// Throughput of a backend: instance-steps per second of the CPG controller on a batch.
     Bench(BenchArgs),
+    /// The paper's experiments: `ablation` (which reflexes cross which terrain, §4).
+    Experiment(ExperimentArgs),
+}
+
+/// Which experiment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExperimentName {
+    /// Reflex sets tsr, tsr+vsr, tsr+vsr+tr, all against flat, ±12°, 7°, a 3 cm step, 3 cm bumps
+    /// and the Fig. 12 course: crossed rate and mean crossing time over varied starts.
+    Ablation,
+}
+
+/// `experiment`.
+#[derive(Args, Debug)]
+pub struct ExperimentArgs {
+    /// The experiment.
+    #[arg(value_enum)]
+    pub name: ExperimentName,
+    /// Starts per cell (CPG phase and start x spread from --seed, as in simulate).
+    #[arg(long, value_name = "N", default_value_t = 16,
+          value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub starts: u64,
+    /// Simulated time per start, s.
+    #[arg(long, value_name = "S", default_value_t = 20.0, value_parser = positive_f32)]
+    pub duration: f32,
+    /// TOML model file.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Gain table, TOML or JSON.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
+    /// Seed of the starts' spread.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+    /// Which device steps the batch.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// CPU threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `--backend`.

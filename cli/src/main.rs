@@ -23,6 +23,7 @@ fn run(cli: &Cli) -> CliResult<()> {
         Command::Model(a) => commands::model::run(a),
         Command::Terrain(a) => commands::terrain::run(a),
         Command::Bench(a) => commands::bench::run(a),
+        Command::Experiment(a) => commands::experiment::run(a),
     }
 }
 

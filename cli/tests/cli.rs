@@ -432,3 +432,37 @@ fn usage_errors_exit_2_on_one_line() {
     assert_bad_input(&o, &["--duration"]);
     assert_bad_input(&quadcpg(&[]), &["simulate"]);
 }
+
+#[test]
+fn experiment_ablation_json_has_a_row_per_reflex_set_and_terrain() {
+    let v = json_of(&[
+        "experiment",
+        "ablation",
+        "--starts",
+        "2",
+        "--duration",
+        "0.5",
+        "--json",
+    ]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4 * 7);
+    for r in rows {
+        for k in ["reflexes", "terrain", "crossed_rate", "mean_time_s"] {
+            assert!(r.get(k).is_some(), "row lacks {k}: {r}");
+        }
+        let rate = r["crossed_rate"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&rate));
+        // Half a second is too short to reach any goal line (the nearest is 1.8 m away).
+        assert_eq!(rate, 0.0);
+        assert!(r["mean_time_s"].is_null());
+    }
+    assert_eq!(rows[0]["reflexes"], "tsr");
+    assert_eq!(rows[27]["reflexes"], "all");
+    assert_eq!(rows[27]["terrain"], "course");
+}
+
+#[test]
+fn experiment_with_an_unknown_name_is_bad_input() {
+    let o = quadcpg(&["experiment", "nonsense"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -177,6 +177,7 @@ impl ContactForces {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn apply(
     c: &ModelConsts,

@@ -201,6 +201,7 @@ fn solve3_spd(a: &[[f32; 3]; 3], b: &[f32; 3]) -> [f32; 3] {
     [x0, x1, x2]
 }
 
+#[allow(clippy::needless_range_loop)]
 /// The full symmetric mass matrix, dense (for tests and diagnostics; the step uses the blocks).
 pub fn dense_mass_matrix(mm: &MassMatrix) -> [[f32; NDOF]; NDOF] {
     let mut m = [[0.0f32; NDOF]; NDOF];

@@ -121,7 +121,7 @@ pub fn kinematics(c: &ModelConsts, q: &[f32], qd: &[f32]) -> Kinematics {
 
 /// Trunk corner `j` in the world: 0 front-bottom, 1 rear-bottom, 2 front-top, 3 rear-top.
 pub fn trunk_corner(c: &ModelConsts, kin: &Kinematics, j: usize) -> Vec2 {
-    let sx = if j % 2 == 0 {
+    let sx = if j.is_multiple_of(2) {
         c.trunk_half_length
     } else {
         -c.trunk_half_length

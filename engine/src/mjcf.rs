@@ -10,6 +10,7 @@
 use crate::model::{LEG_NAMES, Model, ModelConsts, NLEGS};
 
 /// The MJCF text of `model`.
+#[allow(clippy::needless_range_loop)]
 pub fn to_mjcf(model: &Model) -> String {
     let c = ModelConsts::from_model(model);
     let mut s = String::new();

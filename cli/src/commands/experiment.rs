@@ -1,0 +1,150 @@
+//! `quadcpg experiment ablation`: the paper's claims about which reflexes cross which terrain
+//! (§4), as a table of crossed rates over varied starts.
+
+use std::fmt::Write as _;
+
+use engine::terrains::{Profile, TerrainSet};
+use engine::{ControllerKind, Episode, EpisodeSetup, InstanceParams, ModelConsts};
+use serde::Serialize;
+
+use crate::args::{ExperimentArgs, ExperimentName};
+use crate::error::CliResult;
+use crate::inputs::{check_backend, load_gains, load_model, start_backend, steps_for};
+use crate::output::{print_json, print_stdout};
+use crate::rng::instance_starts;
+
+/// The rows: reflex sets, from the CPG with the tonic stretch reflex alone to all reflexes.
+pub const ABLATION_REFLEXES: [&str; 4] = ["tsr", "tsr,vsr", "tsr,vsr,tr", "all"];
+/// The columns: the terrains of the paper's §4 experiments.
+pub const ABLATION_TERRAINS: [&str; 7] = [
+    "flat",
+    "slope:7",
+    "slope:12",
+    "slope:-12",
+    "step:0.03",
+    "bumps:0.03",
+    "course",
+];
+
+#[derive(Serialize)]
+struct Row {
+    reflexes: &'static str,
+    terrain: &'static str,
+    /// Fraction of the starts that crossed the goal line.
+    crossed_rate: f32,
+    /// Mean time to the goal line over the starts that crossed, s (null if none did).
+    mean_time_s: Option<f32>,
+    fell_rate: f32,
+    mean_distance_m: f32,
+    starts: usize,
+}
+
+#[derive(Serialize)]
+struct AblationOut {
+    rows: Vec<Row>,
+    starts: usize,
+    duration_s: f32,
+    seed: u64,
+    backend: &'static str,
+    adapter: String,
+}
+
+/// Runs `experiment`.
+pub fn run(a: &ExperimentArgs) -> CliResult<()> {
+    match a.name {
+        ExperimentName::Ablation => ablation(a),
+    }
+}
+
+fn ablation(a: &ExperimentArgs) -> CliResult<()> {
+    check_backend(a.backend)?;
+    let model = load_model(a.model.as_deref(), None)?;
+    let gains = load_gains(a.gains.as_deref())?;
+    let steps = steps_for(a.duration, model.sim.dt)?;
+    let starts = instance_starts(a.seed, a.starts as usize);
+    let profiles: Vec<Profile> = ABLATION_TERRAINS
+        .iter()
+        .map(|s| Profile::from_spec(s).expect("built-in terrain specs are valid"))
+        .collect();
+    let set = TerrainSet::pack(&profiles);
+    let c = ModelConsts::from_model(&model);
+    let mut setups = Vec::new();
+    for reflexes in ABLATION_REFLEXES {
+        let bits = engine::controller::parse_reflexes(reflexes).expect("built-in reflex sets");
+        for t in 0..ABLATION_TERRAINS.len() {
+            let params = InstanceParams {
+                terrain: t as u32,
+                controller: ControllerKind::Cpg as u32,
+                flags: 0,
+                reflexes: bits,
+            };
+            for s in &starts {
+                setups.push(EpisodeSetup::standing(
+                    &c, &set, params, gains, s.x, s.phase,
+                ));
+            }
+        }
+    }
+    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    let results = backend
+        .run(&c, &set, &setups, steps)
+        .map_err(anyhow::Error::new)?;
+    let episodes: Vec<Episode> = results
+        .iter()
+        .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
+        .collect();
+    let n = starts.len();
+    let mut rows = Vec::new();
+    let mut cells = episodes.chunks(n);
+    for reflexes in ABLATION_REFLEXES {
+        for terrain in ABLATION_TERRAINS {
+            let cell = cells.next().expect("one chunk per cell");
+            let crossed: Vec<f32> = cell.iter().filter_map(|e| e.t_cross_s).collect();
+            rows.push(Row {
+                reflexes,
+                terrain,
+                crossed_rate: crossed.len() as f32 / n as f32,
+                mean_time_s: (!crossed.is_empty())
+                    .then(|| crossed.iter().sum::<f32>() / crossed.len() as f32),
+                fell_rate: cell.iter().filter(|e| e.fell).count() as f32 / n as f32,
+                mean_distance_m: cell.iter().map(|e| e.distance_m).sum::<f32>() / n as f32,
+                starts: n,
+            });
+        }
+    }
+    let out = AblationOut {
+        rows,
+        starts: n,
+        duration_s: a.duration,
+        seed: a.seed,
+        backend: backend.name(),
+        adapter: backend.adapter(),
+    };
+    if a.json {
+        return print_json(&out);
+    }
+    print_stdout(&table(&out))
+}
+
+/// The table as Markdown: a row per reflex set, a column per terrain, `crossed% (mean time)`.
+fn table(out: &AblationOut) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Crossed rate over {} starts ({} s each); mean crossing time in brackets.\n",
+        out.starts, out.duration_s
+    );
+    let _ = writeln!(s, "| reflexes | {} |", ABLATION_TERRAINS.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(ABLATION_TERRAINS.len()));
+    for chunk in out.rows.chunks(ABLATION_TERRAINS.len()) {
+        let cells: Vec<String> = chunk
+            .iter()
+            .map(|r| match r.mean_time_s {
+                Some(t) => format!("{:.0}% ({t:.1} s)", 100.0 * r.crossed_rate),
+                None => format!("{:.0}%", 100.0 * r.crossed_rate),
+            })
+            .collect();
+        let _ = writeln!(s, "| {} | {} |", chunk[0].reflexes, cells.join(" | "));
+    }
+    s
+}
