@@ -41,6 +41,14 @@ pub enum Command {
     Bench(BenchArgs),
     /// The paper's experiments: `ablation` (which reflexes cross which terrain, §4).
     Experiment(ExperimentArgs),
+    /// A gain-optimisation campaign: CMA-ES (+ refinement), random search at the same budget,
+    /// Table 1, a held-out test; with no CAMPAIGN.toml, the embedded default campaign.
+    #[command(long_about = OPTIMIZE_LONG)]
+    Optimize(OptimizeArgs),
+    /// Score a gain table on held-out scenarios the search never saw, beside Table 1.
+    Evaluate(EvaluateArgs),
+    /// A finished campaign's tuned table as toml, json, csv or md, on stdout.
+    Export(ExportArgs),
 }
 
 /// Which experiment.
@@ -49,6 +57,15 @@ pub enum ExperimentName {
     /// Reflex sets tsr, tsr+vsr, tsr+vsr+tr, all against flat, ±12°, 7°, a 3 cm step, 3 cm bumps
     /// and the Fig. 12 course: crossed rate and mean crossing time over varied starts.
     Ablation,
+    /// Fig. 4: one leg as a pendulum driven by one CPG with joint-angle feedback: half period
+    /// against k_tsr, beside the pendulum's natural half period.
+    Entrainment,
+    /// Fig. 5: half the CPG walking period against leg length (0.15–0.35 m), τ matched to the
+    /// swing leg's natural period.
+    LegLength,
+    /// Fig. 6: with 0.2 m legs, half the walking period and the Joule loss against half the
+    /// free CPG period.
+    CpgPeriod,
 }
 
 /// `experiment`.
@@ -73,6 +90,10 @@ pub struct ExperimentArgs {
     /// Seed of the starts' spread.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
+    /// Directory for the experiment's CSV, SVG and Markdown summary (entrainment, leg-length,
+    /// cpg-period; default: experiment-NAME).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     /// Which device steps the batch.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
@@ -190,6 +211,18 @@ pub struct SimulateArgs {
     /// mask and {leg}_foot_contact.
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
+    /// Record instance 0's telemetry as MCAP (zstd chunks, JSON-schema channels; open it in
+    /// Foxglove).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Record every N-th step (with --record).
+    #[arg(long, value_name = "N", default_value_t = 10,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub record_stride: u64,
+    /// Write SVG plots of instance 0 into DIR: N_Tr and vertical force per leg with the
+    /// supporting phases shaded, a gait diagram, the terrain with the trunk's path.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
     /// CPU threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
@@ -288,6 +321,120 @@ pub struct BenchArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+}
+
+const OPTIMIZE_LONG: &str = "Run a gain-optimisation campaign and write its run directory.
+
+Stages: CMA-ES (ask/tell, mirrored bounds, IPOP restarts) on per-generation scenario sets \
+(common random numbers), an optional clarabel trust-region refinement, random search at the same \
+number of evaluations, a selection among a few candidates on a validation set, and a held-out \
+test of the tuned gains, random search's best and Table 1 on fresh seeds.
+
+DIR receives campaign.toml (the resolved campaign), checkpoint.json (after every batch, written \
+atomically), history.csv, best.toml, best.json (the bare table, loadable with --gains), \
+best.provenance.json, best.csv and report.md. A DIR that is not empty is refused unless --resume \
+is given; --resume continues from checkpoint.json and ends as an uninterrupted run would (on the \
+CPU backend). `quadcpg optimize --print-default` prints the default campaign as a template.";
+
+/// `optimize`.
+#[derive(Args, Debug)]
+pub struct OptimizeArgs {
+    /// Campaign file (TOML); default: the embedded default campaign.
+    #[arg(value_name = "CAMPAIGN.toml")]
+    pub campaign: Option<PathBuf>,
+    /// Run directory (created if missing; must be empty unless --resume).
+    #[arg(long, value_name = "DIR", required_unless_present = "print_default")]
+    pub out: Option<PathBuf>,
+    /// Continue the campaign whose checkpoint.json is in DIR.
+    #[arg(long)]
+    pub resume: bool,
+    /// Stop (resumably) after N batches of this invocation.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub stop_after: Option<u64>,
+    /// Print the embedded default campaign (a template) and exit.
+    #[arg(long, conflicts_with_all = ["campaign", "resume"])]
+    pub print_default: bool,
+    /// TOML model file (default: the built-in Patrush-I analogue).
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Which device steps the batches.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// CPU threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print one JSON object on stdout at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `evaluate`.
+#[derive(Args, Debug)]
+pub struct EvaluateArgs {
+    /// Gain table to score, TOML or JSON (as export writes it).
+    #[arg(long, value_name = "FILE")]
+    pub gains: PathBuf,
+    /// Held-out episodes (scenarios drawn from the campaign's distribution).
+    #[arg(long, value_name = "N", default_value_t = 200,
+          value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub episodes: u64,
+    /// Seed of the held-out scenario set (its streams are disjoint from every search's).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Exit with status 3 when the success rate is below RATE (in [0, 1]).
+    #[arg(long, value_name = "RATE", value_parser = unit_f64)]
+    pub min_success: Option<f64>,
+    /// Campaign whose scenario distribution, duration and reflexes to use (default: the
+    /// embedded default campaign).
+    #[arg(long, value_name = "CAMPAIGN.toml")]
+    pub campaign: Option<PathBuf>,
+    /// TOML model file.
+    #[arg(long, value_name = "FILE")]
+    pub model: Option<PathBuf>,
+    /// Which device steps the batch.
+    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
+    pub backend: BackendChoice,
+    /// CPU threads (default: all cores).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
+    pub threads: Option<u64>,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `export --format`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// best.toml: the gain table, provenance in comments.
+    Toml,
+    /// best.json: the bare gain table.
+    Json,
+    /// best.csv: gain, value, Table 1, searched range; provenance in comments.
+    Csv,
+    /// report.md.
+    Md,
+}
+
+/// `export`.
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// A finished campaign's run directory.
+    #[arg(value_name = "RUN_DIR")]
+    pub run_dir: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = ExportFormat::Toml)]
+    pub format: ExportFormat,
+    /// Same as --format json.
+    #[arg(long, conflicts_with = "format")]
+    pub json: bool,
+}
+
+/// A number in [0, 1].
+fn unit_f64(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.0..=1.0).contains(&v) => Ok(v),
+        _ => Err("expected a number in [0, 1]".into()),
+    }
 }
 
 /// A finite number.

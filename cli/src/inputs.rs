@@ -252,25 +252,50 @@ pub fn build_terrains(flag: &str, spec: &str, n: usize) -> CliResult<Terrains> {
     })
 }
 
-/// Checks `--backend` (there is no GPU backend yet: `gpu` is bad input).
+/// Checks `--backend`: `gpu` needs a GPU adapter (bad input when there is none); `cpu` and
+/// `auto` always pass (`auto` falls back to the CPU in [`start_backend`]).
 pub fn check_backend(choice: BackendChoice) -> CliResult<()> {
     match choice {
-        BackendChoice::Gpu => Err(bad(
-            "--backend gpu: the GPU backend is not built yet; use --backend cpu (or auto)",
-        )),
+        BackendChoice::Gpu => kernels::probe_adapter()
+            .map(|_| ())
+            .map_err(|why| bad(format!("--backend gpu: no GPU adapter found: {why}"))),
         BackendChoice::Cpu | BackendChoice::Auto => Ok(()),
     }
 }
 
-/// The backend to run on, once every input is checked: the CPU backend (with `--threads`, its
-/// own pool), and how many threads it uses. `auto` says on stderr that it runs on the CPU.
+/// The backend to run on, once every input is checked, and how many CPU threads it uses: `gpu`
+/// the GPU backend (one host thread drives it); `cpu` the CPU backend (with `--threads`, its
+/// own pool); `auto` the GPU when an adapter exists, else the CPU, saying so in one line on
+/// stderr.
 pub fn start_backend(
     choice: BackendChoice,
     threads: Option<u64>,
 ) -> CliResult<(Box<dyn Backend>, usize)> {
     check_backend(choice)?;
-    if choice == BackendChoice::Auto {
-        note("--backend auto: no GPU backend is built yet, so this runs on the CPU");
+    if choice != BackendChoice::Cpu {
+        match kernels::GpuBackend::new() {
+            Ok(gpu) => return Ok((Box::new(gpu), 1)),
+            Err(e) if choice == BackendChoice::Gpu => {
+                return Err(match e {
+                    engine::BackendError::Unavailable(_, why) => {
+                        bad(format!("--backend gpu: no GPU adapter found: {why}"))
+                    }
+                    e => anyhow::Error::new(e)
+                        .context("starting the GPU backend")
+                        .into(),
+                });
+            }
+            Err(e) => {
+                let why = match e {
+                    engine::BackendError::Unavailable(_, why) => why,
+                    e => e.to_string(),
+                };
+                note(&format!(
+                    "--backend auto: no usable GPU ({}), so this runs on the CPU",
+                    one_line(&why)
+                ));
+            }
+        }
     }
     let backend = match threads {
         Some(n) => CpuBackend::with_threads(n as usize).map_err(anyhow::Error::new)?,

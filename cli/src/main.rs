@@ -6,7 +6,11 @@ mod commands;
 mod error;
 mod inputs;
 mod output;
+mod plot;
+mod provenance;
 mod rng;
+mod section3;
+mod telemetry;
 
 use std::process::ExitCode;
 
@@ -24,6 +28,9 @@ fn run(cli: &Cli) -> CliResult<()> {
         Command::Terrain(a) => commands::terrain::run(a),
         Command::Bench(a) => commands::bench::run(a),
         Command::Experiment(a) => commands::experiment::run(a),
+        Command::Optimize(a) => commands::optimize::run(a),
+        Command::Evaluate(a) => commands::evaluate::run(a),
+        Command::Export(a) => commands::export::run(a),
     }
 }
 

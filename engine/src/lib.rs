@@ -14,6 +14,7 @@ pub mod contact;
 pub mod controller;
 pub mod diagnostics;
 pub mod dynamics;
+pub mod experiments;
 pub mod gains;
 pub mod kinematics;
 pub mod mjcf;

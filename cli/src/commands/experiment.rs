@@ -53,6 +53,9 @@ struct AblationOut {
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
     match a.name {
         ExperimentName::Ablation => ablation(a),
+        ExperimentName::Entrainment | ExperimentName::LegLength | ExperimentName::CpgPeriod => {
+            crate::section3::run(a)
+        }
     }
 }
 

@@ -2,7 +2,10 @@
 
 pub mod bench;
 pub mod cpg;
+pub mod evaluate;
 pub mod experiment;
+pub mod export;
 pub mod model;
+pub mod optimize;
 pub mod simulate;
 pub mod terrain;

@@ -5,12 +5,8 @@ use std::time::Instant;
 
 use engine::controller::reflex_list;
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
-use engine::state::{FLAG_FIX_BASE, STATUS_FROZEN};
-use engine::terrains::TerrainSet;
-use engine::{
-    Episode, EpisodeSetup, InstanceParams, Metrics, ModelConsts, NLEGS, State, Summary,
-    TerrainView, step,
-};
+use engine::state::FLAG_FIX_BASE;
+use engine::{Episode, InstanceParams, ModelConsts, NLEGS, Summary};
 use serde::Serialize;
 
 use crate::args::SimulateArgs;
@@ -20,7 +16,32 @@ use crate::inputs::{
     parse_reflex_flag, start_backend, steps_for,
 };
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
+use crate::plot::plots;
+use crate::provenance::provenance;
 use crate::rng::instance_starts;
+use crate::telemetry::{Sample, run_instance, write_mcap};
+
+/// `--plot DIR`: DIR is created if missing, but its parent must exist and DIR must not be a file.
+fn check_plot_dir(dir: &std::path::Path) -> CliResult<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(crate::error::bad(format!(
+            "--plot {}: is a file; expected a directory",
+            dir.display()
+        )));
+    }
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => std::path::Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(crate::error::bad(format!(
+            "--plot {}: directory {} does not exist; create it first",
+            dir.display(),
+            parent.display()
+        )));
+    }
+    Ok(())
+}
 
 /// Instance lines the human table shows before "… N more".
 const TABLE_ROWS: usize = 20;
@@ -90,6 +111,12 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     if let Some(path) = &a.trace {
         check_output_path("--trace", path)?;
     }
+    if let Some(path) = &a.record {
+        check_output_path("--record", path)?;
+    }
+    if let Some(dir) = &a.plot {
+        check_plot_dir(dir)?;
+    }
 
     let c = ModelConsts::from_model(&model);
     let set = terrains.pack();
@@ -109,14 +136,66 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         .map_err(anyhow::Error::new)?;
     let wall_s = t0.elapsed().as_secs_f64();
 
-    if let Some(path) = &a.trace {
-        let (csv, state, metrics) = trace_instance(&c, &set, &setups[0], steps);
-        if state != results[0].state || metrics != results[0].metrics {
+    if a.trace.is_some() || a.record.is_some() || a.plot.is_some() {
+        let (samples, state, metrics) = run_instance(&c, &set, &setups[0], steps);
+        // On the CPU the batch and this step-by-step run are the same code: bitwise equal. (The
+        // GPU's arithmetic differs in the last bits, and chaotic gaits amplify that.)
+        if backend.name() == "cpu" && (state != results[0].state || metrics != results[0].metrics) {
             note(
-                "warning: the step-by-step trace of instance 0 ended differently from the batch run",
+                "warning: the step-by-step run of instance 0 ended differently from the batch run",
             );
         }
-        write_output("--trace", path, csv.as_bytes())?;
+        if let Some(path) = &a.trace {
+            write_output("--trace", path, trace_csv(&samples).as_bytes())?;
+        }
+        let profile = &terrains.profiles[terrains.index_of(0)];
+        if let Some(path) = &a.record {
+            let episode = Episode::from_metrics(&c, &state, &metrics);
+            let prov = provenance(&[
+                ("backend", backend.name().to_string()),
+                ("adapter", backend.adapter()),
+                ("seed", a.seed.to_string()),
+                ("terrain", profile.name.clone()),
+                ("controller", a.controller.name().to_string()),
+                ("reflexes", reflex_list(reflexes)),
+                ("dt_s", dt.to_string()),
+                ("record_stride", a.record_stride.to_string()),
+                (
+                    "model",
+                    a.model
+                        .as_ref()
+                        .map_or("built-in".into(), |p| p.display().to_string()),
+                ),
+                (
+                    "gains",
+                    a.gains
+                        .as_ref()
+                        .map_or("Table 1".into(), |p| p.display().to_string()),
+                ),
+            ]);
+            let metrics_json = serde_json::to_value(&episode).map_err(anyhow::Error::new)?;
+            let bytes = write_mcap(
+                &c,
+                profile,
+                &samples,
+                a.record_stride as usize,
+                &prov,
+                &metrics_json,
+            )
+            .map_err(|e| e.context("cannot write the MCAP recording"))?;
+            write_output("--record", path, &bytes)?;
+        }
+        if let Some(dir) = &a.plot {
+            std::fs::create_dir_all(dir).map_err(|e| {
+                anyhow::Error::new(e).context(format!(
+                    "--plot {}: cannot create the directory",
+                    dir.display()
+                ))
+            })?;
+            for f in plots(profile, &samples) {
+                write_output("--plot", &dir.join(f.name), f.contents.as_bytes())?;
+            }
+        }
     }
 
     let episodes: Vec<Episode> = results
@@ -183,40 +262,14 @@ fn trace_header() -> String {
     cols.join(",")
 }
 
-/// Steps one instance exactly as the batch does, one CSV row per step taken: time, q, qd,
-/// delivered hip and knee torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the
-/// contact bit mask and the feet's contact bits. Returns the CSV and the final state and
-/// metrics (to hold against the batch's).
-fn trace_instance(
-    c: &ModelConsts,
-    set: &TerrainSet,
-    setup: &EpisodeSetup,
-    steps: u32,
-) -> (String, State, Metrics) {
-    let terrain = TerrainView::of(set, setup.params.terrain as usize);
-    let mut state = setup.state;
-    let mut neural = setup.neural;
-    let mut metrics = Metrics::new(state.q[0]);
+/// The trace CSV of instance 0: one row per step taken: time, q, qd, delivered hip and knee
+/// torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the contact bit mask and the
+/// feet's contact bits.
+fn trace_csv(samples: &[Sample]) -> String {
     let mut csv = trace_header();
     csv.push('\n');
-    for _ in 0..steps {
-        if state.status & STATUS_FROZEN != 0 {
-            break;
-        }
-        let before = state.steps;
-        let r = step(
-            c,
-            &terrain,
-            &setup.params,
-            &setup.gains,
-            &mut state,
-            &mut neural,
-            &mut metrics,
-        );
-        if state.steps == before {
-            // A step that diverged is discarded by the engine: no new state to report.
-            continue;
-        }
+    for sample in samples {
+        let (state, r) = (&sample.state, &sample.report);
         let mut row = String::with_capacity(1024);
         let _ = write!(row, "{}", state.time);
         for v in state.q.iter().chain(state.qd.iter()) {
@@ -249,7 +302,7 @@ fn trace_instance(
         row.push('\n');
         csv.push_str(&row);
     }
-    (csv, state, metrics)
+    csv
 }
 
 /// The human table and summary.

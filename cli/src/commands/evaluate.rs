@@ -1,0 +1,174 @@
+//! `quadcpg evaluate --gains FILE`: a gain table's success rate on held-out scenarios (a split
+//! whose random streams no search uses), with its Wilson 95% interval, beside Table 1's on the
+//! same scenarios. `--min-success RATE` exits 3 when the rate is below RATE.
+
+use engine::Gains;
+use optimizer::objective::{Score, wilson95};
+use optimizer::rng::Split;
+use optimizer::scenario::scenarios_hash;
+use optimizer::{OptimizerError, Runner};
+use serde::Serialize;
+
+use crate::args::EvaluateArgs;
+use crate::commands::optimize::{default_campaign, load_campaign};
+use crate::error::{CliError, CliResult, bad};
+use crate::inputs::{check_backend, load_gains, load_model, start_backend};
+use crate::output::{print_json, print_stdout};
+
+/// One gain table's held-out result.
+#[derive(Serialize)]
+struct Side {
+    success_rate: f64,
+    ci95: [f64; 2],
+    crossed: u64,
+    mean_speed_mps: f64,
+    fell_rate: f64,
+    cvar_time_s: f64,
+    cvar_cot: f64,
+}
+
+impl Side {
+    fn of(s: &Score) -> Self {
+        Self {
+            success_rate: s.crossed_rate,
+            ci95: wilson95(s.crossed, s.episodes),
+            crossed: s.crossed,
+            mean_speed_mps: s.mean_speed_mps,
+            fell_rate: s.fell_rate,
+            cvar_time_s: s.cvar_time_s,
+            cvar_cot: s.cvar_cot,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct EvaluateOut {
+    gains: String,
+    episodes: u64,
+    success_rate: f64,
+    ci95: [f64; 2],
+    crossed: u64,
+    mean_speed_mps: f64,
+    fell_rate: f64,
+    cvar_time_s: f64,
+    cvar_cot: f64,
+    seed: u64,
+    table1: Side,
+    /// The tuned table's interval lies entirely above Table 1's.
+    beats_table1: bool,
+    min_success: Option<f64>,
+    passed: bool,
+    campaign: String,
+    duration_s: f64,
+    scenario_hash: String,
+    backend: &'static str,
+    adapter: String,
+}
+
+/// Runs `evaluate`.
+pub fn run(a: &EvaluateArgs) -> CliResult<()> {
+    let gains = load_gains(Some(&a.gains))?;
+    let campaign = match &a.campaign {
+        Some(p) => load_campaign(p)?,
+        None => default_campaign(),
+    };
+    let model = load_model(a.model.as_deref(), None)?;
+    check_backend(a.backend)?;
+    let scenarios =
+        campaign
+            .scenarios
+            .distribution()
+            .sample(a.seed, Split::Heldout, 0, a.episodes as usize);
+    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    let (name, adapter) = (backend.name(), backend.adapter());
+    let mut runner = Runner::new(backend.as_mut(), &model);
+    let outcomes = runner
+        .outcomes(
+            &[gains, Gains::default()],
+            &scenarios,
+            campaign.scenarios.duration_s,
+            campaign.reflex_bits(),
+        )
+        .map_err(|e| match e {
+            OptimizerError::Input(m) => bad(m),
+            other => CliError::Internal(anyhow::Error::new(other)),
+        })?;
+    let objective = campaign.objective();
+    let tuned = objective.score(&outcomes[0]);
+    let table1 = objective.score(&outcomes[1]);
+    let t = Side::of(&tuned);
+    let b = Side::of(&table1);
+    let passed = a.min_success.is_none_or(|m| tuned.crossed_rate >= m);
+    let out = EvaluateOut {
+        gains: a.gains.display().to_string(),
+        episodes: tuned.episodes,
+        success_rate: t.success_rate,
+        ci95: t.ci95,
+        crossed: t.crossed,
+        mean_speed_mps: t.mean_speed_mps,
+        fell_rate: t.fell_rate,
+        cvar_time_s: t.cvar_time_s,
+        cvar_cot: t.cvar_cot,
+        seed: a.seed,
+        beats_table1: t.ci95[0] > b.ci95[1],
+        table1: b,
+        min_success: a.min_success,
+        passed,
+        campaign: campaign.name.clone(),
+        duration_s: campaign.scenarios.duration_s,
+        scenario_hash: scenarios_hash(&scenarios),
+        backend: name,
+        adapter,
+    };
+    if a.json {
+        print_json(&out)?;
+    } else {
+        let row = |label: &str, s: &Side| {
+            format!(
+                "{label:<24} {:>5}/{:<5} {:>6.1}%  [{:.3}, {:.3}]  {:>6.1}%  {:>8.3}\n",
+                s.crossed,
+                out.episodes,
+                100.0 * s.success_rate,
+                s.ci95[0],
+                s.ci95[1],
+                100.0 * s.fell_rate,
+                s.mean_speed_mps
+            )
+        };
+        let mut text = format!(
+            "held-out evaluation: {} episodes of {} s (campaign {:?} scenarios, seed {}, set {}) on {name}\n",
+            out.episodes, out.duration_s, out.campaign, out.seed, out.scenario_hash
+        );
+        text.push_str(&format!(
+            "{:<24} {:>11} {:>7}  {:<16}  {:>7}  {:>8}\n",
+            "gains", "crossed", "rate", "Wilson 95%", "fell", "speed"
+        ));
+        let label = a
+            .gains
+            .file_name()
+            .map_or("gains".into(), |n| n.to_string_lossy().into_owned());
+        let t_side = Side::of(&tuned);
+        text.push_str(&row(&label, &t_side));
+        text.push_str(&row("Table 1", &out.table1));
+        text.push_str(&format!(
+            "intervals {}\n",
+            if out.beats_table1 {
+                "do not overlap: the table beats Table 1"
+            } else {
+                "overlap or the table does not beat Table 1"
+            }
+        ));
+        print_stdout(&text)?;
+    }
+    if let Some(m) = a.min_success {
+        if !passed {
+            eprintln!(
+                "quadcpg: evaluate: success rate {:.4} is below --min-success {m}",
+                tuned.crossed_rate
+            );
+            // A check the user asked for did not hold: exit status 3 (INTERFACE.md).
+            std::process::exit(3);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,424 @@
+//! SVG plots of one instance (hand-written SVG, no fonts needed), each with the CSV of its data
+//! series beside it:
+//! - `ntr_force.svg`/`.csv`: per leg, N_Tr and the force sensor's vertical force over time with
+//!   the supporting phases shaded (the paper's Figs. 10–11);
+//! - `gait.svg`/`.csv`: the gait diagram, a bar per leg while its foot is on the ground;
+//! - `terrain.svg` and `path.csv`: the terrain with the trunk's path.
+//!
+//! Every data polyline carries `data-series` and its axis mapping (`data-x0`, `data-xs`, `data-y0`,
+//! `data-ys`: screen = offset + scale·value), so a test can map its points back to the CSV.
+
+use std::fmt::Write as _;
+
+use engine::NLEGS;
+use engine::model::LEG_NAMES;
+use engine::state::foot_slot;
+use engine::terrains::Profile;
+
+use crate::telemetry::{Sample, supporting};
+
+/// At most this many points per plotted series.
+pub const MAX_POINTS: usize = 2000;
+
+/// A plot file: name and contents.
+pub struct PlotFile {
+    /// File name inside the plot directory.
+    pub name: &'static str,
+    /// Its contents.
+    pub contents: String,
+}
+
+/// Every sample index to plot (evenly decimated to at most [`MAX_POINTS`]).
+fn decimated(n: usize) -> Vec<usize> {
+    let k = n.div_ceil(MAX_POINTS).max(1);
+    (0..n).step_by(k).collect()
+}
+
+/// An axis mapping for one panel: value → screen.
+#[derive(Clone, Copy)]
+struct Axis {
+    x0: f64,
+    xs: f64,
+    y0: f64,
+    ys: f64,
+}
+
+impl Axis {
+    fn new(px: (f64, f64), py: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> Self {
+        let (xlo, xhi) = if xr.1 > xr.0 { xr } else { (xr.0, xr.0 + 1.0) };
+        let (ylo, yhi) = if yr.1 > yr.0 {
+            yr
+        } else {
+            (yr.0 - 1.0, yr.0 + 1.0)
+        };
+        let xs = (px.1 - px.0) / (xhi - xlo);
+        let ys = -(py.1 - py.0) / (yhi - ylo); // screen y grows downward
+        Self {
+            x0: px.0 - xs * xlo,
+            xs,
+            y0: py.1 - ys * ylo,
+            ys,
+        }
+    }
+    fn x(&self, v: f64) -> f64 {
+        self.x0 + self.xs * v
+    }
+    fn y(&self, v: f64) -> f64 {
+        self.y0 + self.ys * v
+    }
+}
+
+fn polyline(svg: &mut String, series: &str, axis: Axis, xs: &[f64], ys: &[f64], color: &str) {
+    let _ = write!(
+        svg,
+        "<polyline data-series=\"{series}\" data-x0=\"{}\" data-xs=\"{}\" data-y0=\"{}\" data-ys=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"1.2\" points=\"",
+        axis.x0, axis.xs, axis.y0, axis.ys
+    );
+    for (x, y) in xs.iter().zip(ys) {
+        let _ = write!(svg, "{:.3},{:.3} ", axis.x(*x), axis.y(*y));
+    }
+    svg.push_str("\"/>\n");
+}
+
+fn text(svg: &mut String, x: f64, y: f64, s: &str, size: u32) {
+    let _ = writeln!(
+        svg,
+        "<text x=\"{x:.1}\" y=\"{y:.1}\" font-family=\"sans-serif\" font-size=\"{size}\">{s}</text>"
+    );
+}
+
+fn range(v: &[f64]) -> (f64, f64) {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) }
+}
+
+/// Figs. 10–11 style: per leg, N_Tr and f_z with the supporting phases shaded.
+fn ntr_force(samples: &[Sample]) -> (String, String) {
+    let idx = decimated(samples.len());
+    let t: Vec<f64> = idx
+        .iter()
+        .map(|&i| f64::from(samples[i].state.time))
+        .collect();
+    let mut csv = String::from("time");
+    for leg in LEG_NAMES {
+        let _ = write!(csv, ",{leg}_ntr,{leg}_fz,{leg}_supporting");
+    }
+    csv.push('\n');
+    for (k, &i) in idx.iter().enumerate() {
+        let _ = write!(csv, "{}", t[k]);
+        for leg in 0..NLEGS {
+            let s = &samples[i];
+            let _ = write!(
+                csv,
+                ",{},{},{}",
+                s.report.feeds.ntr[leg],
+                s.report.contact.leg_force(leg).y,
+                supporting(s, leg) as u8
+            );
+        }
+        csv.push('\n');
+    }
+    let (w, panel_h, gap, left) = (1000.0, 90.0, 30.0, 70.0);
+    let h = 40.0 + NLEGS as f64 * 2.0 * (panel_h + gap);
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    text(
+        &mut svg,
+        left,
+        20.0,
+        "N_Tr (N·m) and vertical force f_z (N) per leg; grey: supporting phase",
+        14,
+    );
+    let trange = range(&t);
+    for leg in 0..NLEGS {
+        let ntr: Vec<f64> = idx
+            .iter()
+            .map(|&i| f64::from(samples[i].report.feeds.ntr[leg]))
+            .collect();
+        let fz: Vec<f64> = idx
+            .iter()
+            .map(|&i| f64::from(samples[i].report.contact.leg_force(leg).y))
+            .collect();
+        for (panel, (name, values, color)) in [("ntr", &ntr, "#c0392b"), ("fz", &fz, "#2c3e50")]
+            .into_iter()
+            .enumerate()
+        {
+            let top = 40.0 + (2 * leg + panel) as f64 * (panel_h + gap);
+            let axis = Axis::new(
+                (left, w - 20.0),
+                (top, top + panel_h),
+                trange,
+                range(values),
+            );
+            // Shade the supporting phases.
+            let mut start: Option<f64> = None;
+            for (k, &i) in idx.iter().enumerate() {
+                let sup = supporting(&samples[i], leg);
+                match (sup, start) {
+                    (true, None) => start = Some(t[k]),
+                    (false, Some(s0)) => {
+                        let _ = writeln!(
+                            svg,
+                            "<rect x=\"{:.2}\" y=\"{top}\" width=\"{:.2}\" height=\"{panel_h}\" fill=\"#ddd\"/>",
+                            axis.x(s0),
+                            axis.x(t[k]) - axis.x(s0)
+                        );
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+            if let Some(s0) = start {
+                let _ = writeln!(
+                    svg,
+                    "<rect x=\"{:.2}\" y=\"{top}\" width=\"{:.2}\" height=\"{panel_h}\" fill=\"#ddd\"/>",
+                    axis.x(s0),
+                    axis.x(trange.1) - axis.x(s0)
+                );
+            }
+            let _ = writeln!(
+                svg,
+                "<rect x=\"{left}\" y=\"{top}\" width=\"{}\" height=\"{panel_h}\" fill=\"none\" stroke=\"#888\"/>",
+                w - 20.0 - left
+            );
+            let zero = axis.y(0.0).clamp(top, top + panel_h);
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{left}\" y1=\"{zero:.2}\" x2=\"{}\" y2=\"{zero:.2}\" stroke=\"#aaa\" stroke-dasharray=\"3,3\"/>",
+                w - 20.0
+            );
+            polyline(
+                &mut svg,
+                &format!("{}_{name}", LEG_NAMES[leg]),
+                axis,
+                &t,
+                values,
+                color,
+            );
+            let (lo, hi) = range(values);
+            text(
+                &mut svg,
+                5.0,
+                top + 12.0,
+                &format!(
+                    "{} {}",
+                    LEG_NAMES[leg],
+                    if panel == 0 { "N_Tr" } else { "f_z" }
+                ),
+                12,
+            );
+            text(
+                &mut svg,
+                5.0,
+                top + panel_h,
+                &format!("{lo:.2}…{hi:.2}"),
+                10,
+            );
+        }
+    }
+    let bottom = h - 8.0;
+    text(
+        &mut svg,
+        left,
+        bottom,
+        &format!("time {:.2}–{:.2} s", trange.0, trange.1),
+        12,
+    );
+    svg.push_str("</svg>\n");
+    (svg, csv)
+}
+
+/// The gait diagram: per leg, the intervals its foot is on the ground.
+fn gait(samples: &[Sample]) -> (String, String) {
+    let mut csv = String::from("leg,start_s,end_s\n");
+    let mut bars: Vec<(usize, f64, f64)> = Vec::new();
+    for leg in 0..NLEGS {
+        let mut start: Option<f64> = None;
+        for s in samples {
+            let down = s.report.contact.contacts >> foot_slot(leg) & 1 == 1;
+            let t = f64::from(s.state.time);
+            match (down, start) {
+                (true, None) => start = Some(t),
+                (false, Some(t0)) => {
+                    bars.push((leg, t0, t));
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        if let (Some(t0), Some(last)) = (start, samples.last()) {
+            bars.push((leg, t0, f64::from(last.state.time)));
+        }
+    }
+    for (leg, a, b) in &bars {
+        let _ = writeln!(csv, "{},{a},{b}", LEG_NAMES[*leg]);
+    }
+    let t_end = samples.last().map_or(1.0, |s| f64::from(s.state.time));
+    let (w, row, left) = (1000.0, 30.0, 50.0);
+    let h = 60.0 + NLEGS as f64 * row;
+    let axis = Axis::new(
+        (left, w - 20.0),
+        (40.0, 40.0 + NLEGS as f64 * row),
+        (0.0, t_end),
+        (0.0, NLEGS as f64),
+    );
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    text(
+        &mut svg,
+        left,
+        20.0,
+        "Gait diagram: bars while the foot is on the ground",
+        14,
+    );
+    for (leg, a, b) in &bars {
+        let y = 40.0 + *leg as f64 * row + 4.0;
+        let _ = writeln!(
+            svg,
+            "<rect data-leg=\"{}\" data-start=\"{a}\" data-end=\"{b}\" x=\"{:.2}\" y=\"{y:.1}\" width=\"{:.2}\" height=\"{:.1}\" fill=\"#34495e\"/>",
+            LEG_NAMES[*leg],
+            axis.x(*a),
+            (axis.x(*b) - axis.x(*a)).max(0.5),
+            row - 8.0
+        );
+    }
+    for (leg, name) in LEG_NAMES.iter().enumerate() {
+        text(
+            &mut svg,
+            10.0,
+            40.0 + leg as f64 * row + row * 0.65,
+            name,
+            12,
+        );
+    }
+    text(&mut svg, left, h - 8.0, &format!("time 0–{t_end:.2} s"), 12);
+    svg.push_str("</svg>\n");
+    (svg, csv)
+}
+
+/// Every plot of one instance.
+pub fn plots(profile: &Profile, samples: &[Sample]) -> Vec<PlotFile> {
+    let (ntr_svg, ntr_csv) = ntr_force(samples);
+    let (gait_svg, gait_csv) = gait(samples);
+    let idx = decimated(samples.len());
+    let path: Vec<(f32, f32)> = idx
+        .iter()
+        .map(|&i| (samples[i].state.q[0], samples[i].state.q[1]))
+        .collect();
+    let mut path_csv = String::from("x_m,z_m\n");
+    for (x, z) in &path {
+        let _ = writeln!(path_csv, "{x},{z}");
+    }
+    let x_hi = path.iter().map(|p| p.0).fold(profile.goal_x, f32::max) + 0.5;
+    let terrain_svg = engine::terrains::profile_svg(profile, (-0.5, x_hi), Some(&path));
+    vec![
+        PlotFile {
+            name: "ntr_force.svg",
+            contents: ntr_svg,
+        },
+        PlotFile {
+            name: "ntr_force.csv",
+            contents: ntr_csv,
+        },
+        PlotFile {
+            name: "gait.svg",
+            contents: gait_svg,
+        },
+        PlotFile {
+            name: "gait.csv",
+            contents: gait_csv,
+        },
+        PlotFile {
+            name: "terrain.svg",
+            contents: terrain_svg,
+        },
+        PlotFile {
+            name: "path.csv",
+            contents: path_csv,
+        },
+    ]
+}
+
+/// A line chart of several series over one x axis (points with a missing y break the line), with
+/// a legend; each series is a `data-series` polyline like the other plots'.
+pub fn line_chart(
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[(&str, Vec<(f64, Option<f64>)>)],
+) -> String {
+    const COLORS: [&str; 6] = [
+        "#c0392b", "#2c3e50", "#27ae60", "#8e44ad", "#d35400", "#16a085",
+    ];
+    let (w, h, left, top, right, bottom) = (800.0, 480.0, 80.0, 50.0, 20.0, 60.0);
+    let xs: Vec<f64> = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().map(|q| q.0))
+        .collect();
+    let ys: Vec<f64> = series
+        .iter()
+        .flat_map(|(_, p)| p.iter().filter_map(|q| q.1))
+        .collect();
+    let (ylo, yhi) = range(&ys);
+    let pad = 0.05 * (yhi - ylo).max(1e-6);
+    let axis = Axis::new(
+        (left, w - right),
+        (top, h - bottom),
+        range(&xs),
+        (ylo - pad, yhi + pad),
+    );
+    let mut svg = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    text(&mut svg, left, 25.0, title, 15);
+    let _ = writeln!(
+        svg,
+        "<rect x=\"{left}\" y=\"{top}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
+        w - right - left,
+        h - bottom - top
+    );
+    let (xlo, xhi) = range(&xs);
+    for k in 0..=4 {
+        let xv = xlo + (xhi - xlo) * f64::from(k) / 4.0;
+        let yv = ylo + (yhi - ylo) * f64::from(k) / 4.0;
+        text(
+            &mut svg,
+            axis.x(xv) - 12.0,
+            h - bottom + 16.0,
+            &format!("{xv:.3}"),
+            11,
+        );
+        text(&mut svg, 8.0, axis.y(yv) + 4.0, &format!("{yv:.3}"), 11);
+    }
+    text(&mut svg, left + 0.4 * (w - left), h - 12.0, x_label, 12);
+    text(&mut svg, 8.0, top - 8.0, y_label, 12);
+    for (k, (name, points)) in series.iter().enumerate() {
+        let color = COLORS[k % COLORS.len()];
+        let (px, py): (Vec<f64>, Vec<f64>) = points
+            .iter()
+            .filter_map(|(x, y)| y.map(|y| (*x, y)))
+            .unzip();
+        polyline(&mut svg, name, axis, &px, &py, color);
+        for (x, y) in px.iter().zip(&py) {
+            let _ = writeln!(
+                svg,
+                "<circle cx=\"{:.2}\" cy=\"{:.2}\" r=\"2.5\" fill=\"{color}\"/>",
+                axis.x(*x),
+                axis.y(*y)
+            );
+        }
+        let ly = top + 16.0 + 16.0 * k as f64;
+        let _ = writeln!(
+            svg,
+            "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{color}\" stroke-width=\"2\"/>",
+            w - right - 230.0,
+            w - right - 205.0
+        );
+        text(&mut svg, w - right - 200.0, ly + 4.0, name, 11);
+    }
+    svg.push_str("</svg>\n");
+    svg
+}

@@ -1,0 +1,469 @@
+//! `quadcpg optimize`, `evaluate` and `export` against the contract: bad campaigns exit 2 naming
+//! the field and write nothing, a killed campaign (stopped, or SIGKILLed) resumes to exactly the
+//! uninterrupted result, corrupt checkpoints are refused and left alone, `--min-success` exits 3.
+//! Every campaign here is tiny (a few episodes of 1–3 s).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use serde_json::Value;
+
+fn quadcpg(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+        .args(args)
+        .output()
+        .expect("the quadcpg binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("optimize-{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> String {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.to_string_lossy().into_owned()
+}
+
+fn s(p: &Path) -> String {
+    p.to_string_lossy().into_owned()
+}
+
+/// Exit 2, exactly one stderr line containing every needle, no panic.
+fn assert_bad_input(o: &Output, needles: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(2), "expected exit 2, stderr: {err}");
+    assert_eq!(err.lines().count(), 1, "expected one stderr line: {err}");
+    assert!(!err.contains("panic"), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "stderr {err:?} should contain {n:?}");
+    }
+}
+
+/// A campaign of 3 CMA-ES generations of 4 on 3 scenarios of `duration` s, refinement on.
+fn tiny(seed: u64, duration: f64) -> String {
+    format!(
+        r#"
+name = "tiny"
+seed = {seed}
+
+[search]
+population = 4
+
+[search.bounds]
+k_tsr = [4.0, 12.0]
+k_er = [0.0, 10.0]
+
+[budget]
+evaluations = 15
+
+[refine]
+enabled = true
+evaluations = 3
+batch = 3
+
+[scenarios]
+per_generation = 3
+duration_s = {duration}
+
+[[scenarios.families]]
+kind = "step"
+difficulty = [0.1, 0.3]
+
+[[scenarios.families]]
+kind = "slope_down"
+
+[selection]
+candidates = 2
+scenarios = 3
+
+[report]
+test_episodes = 4
+"#
+    )
+}
+
+fn without_timestamps(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.contains("_at = "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+#[test]
+fn bad_campaigns_exit_2_naming_the_field_and_write_nothing() {
+    let dir = scratch("bad");
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (
+            "unknown.toml",
+            "[budget]\nevalutions = 10\n",
+            &["budget.evalutions", "unknown field"],
+        ),
+        (
+            "inverted.toml",
+            "[search.bounds]\nk_tsr = [20.0, 2.0]\n",
+            &["search.bounds.k_tsr", "inverted"],
+        ),
+        (
+            "zero.toml",
+            "[budget]\nevaluations = 0\n",
+            &["budget.evaluations", "zero budget"],
+        ),
+        (
+            "nan.toml",
+            "[search.bounds]\nk_tr = [nan, 2.0]\n",
+            &["search.bounds.k_tr", "NaN"],
+        ),
+        (
+            "name.toml",
+            "[search.bounds]\nk_wobble = [0.0, 2.0]\n",
+            &["search.bounds.k_wobble", "no gain is named"],
+        ),
+        (
+            "family.toml",
+            "[[scenarios.families]]\nkind = \"slope_up\"\ndifficulty = [0.9, 0.1]\n",
+            &["scenarios.families[0].difficulty"],
+        ),
+    ];
+    for (file, text, needles) in cases {
+        let path = write(&dir, file, text);
+        let out = dir.join(format!("out-{file}"));
+        let o = quadcpg(&["optimize", &path, "--out", &s(&out), "--backend", "cpu"]);
+        assert_bad_input(&o, needles);
+        assert!(stderr(&o).contains(file), "names the file: {}", stderr(&o));
+        assert!(!out.exists(), "{file}: nothing written");
+    }
+}
+
+#[test]
+fn a_non_empty_directory_is_refused_without_resume_and_left_alone() {
+    let dir = scratch("nonempty");
+    let out = dir.join("run");
+    std::fs::create_dir_all(&out).unwrap();
+    write(&out, "notes.txt", "mine");
+    let campaign = write(&dir, "c.toml", &tiny(1, 1.0));
+    let o = quadcpg(&["optimize", &campaign, "--out", &s(&out), "--backend", "cpu"]);
+    assert_bad_input(&o, &["--out", "not empty", "--resume"]);
+    assert_eq!(read(&out.join("notes.txt")), "mine");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    let o = quadcpg(&["optimize", &campaign, "--out", &s(&out), "--resume"]);
+    assert_bad_input(&o, &["checkpoint.json", "nothing to resume"]);
+}
+
+#[test]
+fn a_stopped_campaign_resumes_to_the_uninterrupted_best_toml() {
+    let dir = scratch("stop");
+    let campaign = write(&dir, "c.toml", &tiny(3, 1.0));
+    let whole = dir.join("whole");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&whole),
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_str(&stdout(&o)).expect("one JSON object on stdout");
+    assert_eq!(j["stage"], "done");
+    assert_eq!(j["cma_evaluations"], 12);
+    assert_eq!(j["refine_evaluations"], 3);
+    assert_eq!(j["random_evaluations"], 15);
+    assert_eq!(j["held_out"].as_array().unwrap().len(), 3);
+    for f in [
+        "campaign.toml",
+        "checkpoint.json",
+        "history.csv",
+        "best.toml",
+        "best.json",
+        "best.provenance.json",
+        "best.csv",
+        "report.md",
+    ] {
+        assert!(whole.join(f).is_file(), "{f} written");
+    }
+    let best = read(&whole.join("best.toml"));
+    for key in [
+        "git_revision",
+        "git_dirty",
+        "backend = cpu",
+        "master_seed = 3",
+        "scenario_hash",
+        "budget",
+        "objective",
+        "started_at",
+        "finished_at",
+        "version",
+    ] {
+        assert!(best.contains(key), "best.toml provenance has {key}");
+    }
+    // The history has one row per search evaluation: 12 + 3 + 15 and a header.
+    assert_eq!(read(&whole.join("history.csv")).lines().count(), 31);
+
+    let part = dir.join("part");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&part),
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "2",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!part.join("best.toml").exists(), "not finished yet");
+    let o = quadcpg(&[
+        "optimize",
+        "--out",
+        &s(&part),
+        "--resume",
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "3",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&part),
+        "--resume",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let resumed = read(&part.join("best.toml"));
+    assert!(
+        resumed.contains("resumed_at"),
+        "the resumes are in the provenance"
+    );
+    assert_eq!(without_timestamps(&resumed), without_timestamps(&best));
+    assert_eq!(
+        read(&part.join("history.csv")),
+        read(&whole.join("history.csv"))
+    );
+
+    // A different campaign file cannot resume it.
+    let other = write(&dir, "other.toml", &tiny(4, 1.0));
+    let o = quadcpg(&["optimize", &other, "--out", &s(&part), "--resume"]);
+    assert_bad_input(&o, &["other.toml", "differs"]);
+
+    // export renders exactly the run directory's files; the JSON table loads with --gains.
+    for (format, file) in [
+        ("toml", "best.toml"),
+        ("json", "best.json"),
+        ("csv", "best.csv"),
+        ("md", "report.md"),
+    ] {
+        let o = quadcpg(&["export", &s(&whole), "--format", format]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert_eq!(
+            stdout(&o),
+            read(&whole.join(file)),
+            "export --format {format}"
+        );
+    }
+    let exported = write(
+        &dir,
+        "exported.json",
+        &stdout(&quadcpg(&["export", &s(&whole), "--json"])),
+    );
+    for g in [exported, s(&whole.join("best.toml"))] {
+        let o = quadcpg(&[
+            "simulate",
+            "--gains",
+            &g,
+            "--duration",
+            "0.01",
+            "--backend",
+            "cpu",
+        ]);
+        assert!(o.status.success(), "--gains {g}: {}", stderr(&o));
+    }
+    let o = quadcpg(&["export", &s(&dir), "--format", "toml"]);
+    assert_bad_input(&o, &["checkpoint.json"]);
+}
+
+#[test]
+fn a_sigkilled_campaign_resumes_to_the_uninterrupted_best_toml() {
+    let dir = scratch("sigkill");
+    let campaign = write(&dir, "c.toml", &tiny(5, 3.0));
+    let whole = dir.join("whole");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&whole),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+
+    let part = dir.join("part");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+        .args([
+            "optimize",
+            &campaign,
+            "--out",
+            &s(&part),
+            "--backend",
+            "cpu",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it (SIGKILL) once two CMA-ES generations are checkpointed.
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(part.join("checkpoint.json")).unwrap_or_default();
+        if text.contains("\"cma_batches\":2") || start.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let text = read(&part.join("checkpoint.json"));
+    assert!(!text.contains("\"stage\":\"done\""), "killed mid-run");
+    assert!(!part.join("best.toml").exists());
+    let o = quadcpg(&[
+        "optimize",
+        "--out",
+        &s(&part),
+        "--resume",
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        without_timestamps(&read(&part.join("best.toml"))),
+        without_timestamps(&read(&whole.join("best.toml")))
+    );
+}
+
+#[test]
+fn a_corrupt_checkpoint_is_refused_and_never_overwritten() {
+    let dir = scratch("corrupt");
+    let campaign = write(&dir, "c.toml", &tiny(6, 1.0));
+    let out = dir.join("run");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&out),
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let path = out.join("checkpoint.json");
+    let good = read(&path);
+    for (what, text) in [
+        ("truncated", good[..good.len() / 3].to_string()),
+        (
+            "tampered",
+            good.replacen("\"cma_batches\":1", "\"cma_batches\":7", 1),
+        ),
+        ("garbage", "not json at all".to_string()),
+    ] {
+        std::fs::write(&path, &text).unwrap();
+        let o = quadcpg(&[
+            "optimize",
+            "--out",
+            &s(&out),
+            "--resume",
+            "--backend",
+            "cpu",
+        ]);
+        assert_bad_input(&o, &["checkpoint.json", "corrupt checkpoint"]);
+        assert_eq!(
+            read(&path),
+            text,
+            "{what}: the checkpoint is left as it was"
+        );
+    }
+}
+
+#[test]
+fn evaluate_reports_both_tables_and_min_success_exits_3() {
+    let dir = scratch("evaluate");
+    // Hard blocks: Table 1 crosses none of them in 1 s.
+    let campaign = write(
+        &dir,
+        "hard.toml",
+        "[scenarios]\nduration_s = 1.0\n[[scenarios.families]]\nkind = \"step\"\ndifficulty = [1.0, 1.0]\n",
+    );
+    let gains = write(&dir, "g.toml", "k_tsr = 9.0\n");
+    let args = |extra: &[&str]| {
+        let mut v = vec![
+            "evaluate",
+            "--gains",
+            gains.as_str(),
+            "--campaign",
+            campaign.as_str(),
+            "--episodes",
+            "4",
+            "--backend",
+            "cpu",
+            "--json",
+        ];
+        v.extend_from_slice(extra);
+        v.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        quadcpg(&a)
+    };
+    let o = run(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    for key in [
+        "episodes",
+        "success_rate",
+        "ci95",
+        "mean_speed_mps",
+        "fell_rate",
+        "seed",
+        "table1",
+    ] {
+        assert!(j.get(key).is_some(), "evaluate --json has {key}");
+    }
+    assert_eq!(j["episodes"], 4);
+    assert_eq!(j["success_rate"], 0.0);
+    assert_eq!(j["ci95"][0], 0.0);
+    assert!(
+        j["ci95"][1].as_f64().unwrap() > 0.4,
+        "Wilson upper bound for 0 of 4"
+    );
+    assert!(j["table1"]["ci95"].is_array());
+    let o = run(&["--min-success", "0.5"]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--min-success"));
+    let _: Value = serde_json::from_str(&stdout(&o)).expect("the result is still printed");
+    let o = run(&["--min-success", "0"]);
+    assert_eq!(o.status.code(), Some(0));
+    let o = run(&["--min-success", "1.5"]);
+    assert_bad_input(&o, &["--min-success"]);
+}

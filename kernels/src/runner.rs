@@ -1,0 +1,690 @@
+//! The host side of the step kernel: adapter and device, buffers, dispatches, readback.
+
+use std::sync::OnceLock;
+
+use engine::backend::check_setups;
+use engine::{
+    Backend, BackendError, EpisodeResult, EpisodeSetup, Gains, InstanceParams, Metrics,
+    ModelConsts, NeuralState, State,
+};
+use terrains::{TerrainHeader, TerrainSet, Vertex};
+use wgpu::util::DeviceExt;
+
+use crate::layout::{RunParams, uniform_bytes};
+use crate::{ENTRY_POINT, WORKGROUP_SIZE, shader_source};
+
+/// Steps per dispatch unless set otherwise: short enough that no dispatch runs for long.
+const DEFAULT_MAX_STEPS_PER_DISPATCH: u32 = 2000;
+
+/// Mesa's llvmpipe (lavapipe) ends every loop of an invocation, silently, once the invocation
+/// has run this many loop iterations in all (back-edges of every loop, nested or not).
+const SOFTWARE_LOOP_LIMIT: u64 = 65535;
+
+/// Loop iterations of one step outside the terrain queries, counted from the WGSL as if no loop
+/// were unrolled (an upper bound; llvmpipe unrolls most): `state_is_sane` 2×11, `kinematics` 4,
+/// `contact_forces` 4 + 4, `controller` 4 + 8, `actuators` 4, torque sum 4, `passive` 4,
+/// `mass_matrix_and_bias` 4, bias 11, `solve_accelerations` 4·(1 + 3·(1 + 3)) + 4·(1 + 3),
+/// `integrate` 2×11, `neural_is_finite` 4, `accumulate_metrics` 4, the step loop 1.
+const FIXED_LOOP_ITERATIONS_PER_STEP: u64 =
+    22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1;
+
+/// The kernel's `STATUS_LOOP_CUT` (see `bindings.wgsl`).
+const STATUS_LOOP_CUT: u32 = 0x8000_0000;
+
+/// The bindings in `bindings.wgsl`.
+const BINDINGS: [(u32, BindingKind); 9] = [
+    (0, BindingKind::Uniform),
+    (1, BindingKind::Uniform),
+    (2, BindingKind::ReadOnly),
+    (3, BindingKind::ReadOnly),
+    (4, BindingKind::ReadWrite),
+    (5, BindingKind::ReadWrite),
+    (6, BindingKind::ReadWrite),
+    (7, BindingKind::ReadOnly),
+    (8, BindingKind::ReadOnly),
+];
+
+#[derive(Clone, Copy)]
+enum BindingKind {
+    Uniform,
+    ReadOnly,
+    ReadWrite,
+}
+
+fn unavailable(e: impl std::fmt::Display) -> BackendError {
+    BackendError::Unavailable("GPU", e.to_string())
+}
+
+fn device_error(what: &str, e: impl std::fmt::Display) -> BackendError {
+    BackendError::Device(format!("{what}: {e}"))
+}
+
+/// `name (backend)`, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan)`.
+fn describe(info: &wgpu::AdapterInfo) -> String {
+    format!("{} ({:?})", info.name, info.backend)
+}
+
+/// Vulkan, Metal or DX12 (wgpu's primary backends; its OpenGL backend has no guaranteed
+/// compute support and probes the display), unless `WGPU_BACKEND` names others.
+async fn request_adapter() -> Result<wgpu::Adapter, BackendError> {
+    let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    desc.backends = wgpu::Backends::PRIMARY.with_env();
+    let instance = wgpu::Instance::new(desc);
+    instance
+        .request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            ..Default::default()
+        })
+        .await
+        .map_err(unavailable)
+}
+
+/// Whether a GPU adapter exists, and which (the description [`GpuBackend::adapter`] gives), or
+/// why not. Looked up once per process; cheap to call again.
+pub fn probe_adapter() -> Result<String, String> {
+    static PROBE: OnceLock<Result<String, String>> = OnceLock::new();
+    PROBE
+        .get_or_init(|| {
+            pollster::block_on(request_adapter())
+                .map(|a| describe(&a.get_info()))
+                .map_err(|e| match e {
+                    BackendError::Unavailable(_, m) => m,
+                    e => e.to_string(),
+                })
+        })
+        .clone()
+}
+
+/// The GPU backend: the step kernel compiled for one wgpu device.
+pub struct GpuBackend {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    bind_layout: wgpu::BindGroupLayout,
+    info: wgpu::AdapterInfo,
+    /// A software (CPU) adapter, whose compiler may cap an invocation's loop iterations.
+    loop_limited: bool,
+    max_instances_per_dispatch: usize,
+    max_binding_bytes: u64,
+    max_steps_per_dispatch: u32,
+}
+
+impl GpuBackend {
+    /// Opens the first high-performance adapter wgpu finds (`WGPU_BACKEND`, `WGPU_ADAPTER_NAME`
+    /// and the other wgpu environment variables apply) and compiles the step kernel for it.
+    /// [`BackendError::Unavailable`] when there is no adapter.
+    pub fn new() -> Result<Self, BackendError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    async fn new_async() -> Result<Self, BackendError> {
+        let adapter = request_adapter().await?;
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("quadcpg"),
+                required_features: wgpu::Features::empty(),
+                required_limits: limits.clone(),
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| unavailable(format!("{}: cannot open a device: {e}", describe(&info))))?;
+
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("quadcpg step"),
+            source: wgpu::ShaderSource::Wgsl(shader_source().into()),
+        });
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
+            .iter()
+            .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
+                binding,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: match kind {
+                        BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
+                        BindingKind::ReadOnly => {
+                            wgpu::BufferBindingType::Storage { read_only: true }
+                        }
+                        BindingKind::ReadWrite => {
+                            wgpu::BufferBindingType::Storage { read_only: false }
+                        }
+                    },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            })
+            .collect();
+        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("quadcpg step bindings"),
+            entries: &entries,
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("quadcpg step layout"),
+            bind_group_layouts: &[Some(&bind_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("quadcpg step"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some(ENTRY_POINT),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = scope.pop().await {
+            return Err(device_error("compiling the step kernel", e));
+        }
+
+        let max_binding_bytes = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size);
+        let max_dispatch_instances =
+            limits.max_compute_workgroups_per_dimension as usize * WORKGROUP_SIZE as usize;
+        let loop_limited = info.device_type == wgpu::DeviceType::Cpu;
+        Ok(Self {
+            device,
+            queue,
+            pipeline,
+            bind_layout,
+            loop_limited,
+            info,
+            max_instances_per_dispatch: instances_per_binding(max_binding_bytes)
+                .min(max_dispatch_instances),
+            max_binding_bytes,
+            max_steps_per_dispatch: DEFAULT_MAX_STEPS_PER_DISPATCH,
+        })
+    }
+
+    /// The adapter's wgpu description.
+    pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
+        &self.info
+    }
+
+    /// Instances per dispatch: the most that the device's storage-buffer and dispatch limits
+    /// allow. Larger batches run as several dispatches.
+    pub fn max_instances_per_dispatch(&self) -> usize {
+        self.max_instances_per_dispatch
+    }
+
+    /// Lowers (never raises) the instances per dispatch (at least 1): for tests of batch
+    /// splitting, or to bound memory.
+    pub fn set_max_instances_per_dispatch(&mut self, n: usize) {
+        self.max_instances_per_dispatch = self.max_instances_per_dispatch.min(n.max(1));
+    }
+
+    /// The largest storage binding, in bytes, that the backend plans with: the device's limit.
+    pub fn max_binding_bytes(&self) -> u64 {
+        self.max_binding_bytes
+    }
+
+    /// Lowers (never raises) the storage binding size the backend plans with, and the instances
+    /// per dispatch with it. A terrain set larger than it is uploaded per dispatch, each with
+    /// only the terrains its instances use: for tests of that path, or to bound memory.
+    pub fn set_max_binding_bytes(&mut self, bytes: u64) {
+        self.max_binding_bytes = self.max_binding_bytes.min(bytes);
+        self.set_max_instances_per_dispatch(instances_per_binding(self.max_binding_bytes));
+    }
+
+    /// Steps one dispatch takes at most (a longer run is several dispatches).
+    pub fn max_steps_per_dispatch(&self) -> u32 {
+        self.max_steps_per_dispatch
+    }
+
+    /// Whether dispatches are kept under a software adapter's loop limit (on by default for CPU
+    /// adapters such as lavapipe). Off, a long dispatch there is cut short and `run` returns
+    /// [`BackendError::Device`] rather than a wrong result: for testing that check.
+    pub fn set_software_loop_budget(&mut self, on: bool) {
+        self.loop_limited = on && self.info.device_type == wgpu::DeviceType::Cpu;
+    }
+
+    /// Steps per dispatch on `terrains` for `model`: [`Self::max_steps_per_dispatch`], and on a
+    /// software adapter (lavapipe) few enough that no invocation reaches llvmpipe's loop limit,
+    /// from a bound on one step's loop iterations on these terrains.
+    pub fn steps_per_dispatch(&self, model: &ModelConsts, terrains: &TerrainSet) -> u32 {
+        if !self.loop_limited {
+            return self.max_steps_per_dispatch;
+        }
+        let per_step = loop_iterations_per_step(model, terrains);
+        let budget = SOFTWARE_LOOP_LIMIT * 9 / 10;
+        ((budget / per_step).max(1) as u32).min(self.max_steps_per_dispatch)
+    }
+
+    /// Sets the steps per dispatch (at least 1).
+    pub fn set_max_steps_per_dispatch(&mut self, steps: u32) {
+        self.max_steps_per_dispatch = steps.max(1);
+    }
+
+    /// One instance's states every `every` steps for `steps` steps (the last snapshot after the
+    /// last step): a trace of one episode on the device, read back at each snapshot.
+    pub fn trace(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setup: &EpisodeSetup,
+        steps: u32,
+        every: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        let setups = std::slice::from_ref(setup);
+        check_setups(terrains, setups)?;
+        let every = every.max(1);
+        let global = self.global_terrain(terrains)?;
+        let chunk = self.upload_chunk(model, terrains, global.as_ref(), setups)?;
+        let per_dispatch = self.steps_per_dispatch(model, terrains);
+        let mut out = Vec::new();
+        let mut done = 0;
+        while done < steps {
+            let s = every.min(steps - done);
+            self.advance(&chunk, s, per_dispatch);
+            done += s;
+            out.extend(self.read_back(&chunk)?);
+        }
+        Ok(out)
+    }
+
+    fn storage(&self, label: &str, bytes: &[u8], writable: bool) -> wgpu::Buffer {
+        let mut usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+        if writable {
+            usage |= wgpu::BufferUsages::COPY_SRC;
+        }
+        // A binding may not be empty.
+        let padded;
+        let contents = if bytes.is_empty() {
+            padded = [0u8; 16];
+            &padded[..]
+        } else {
+            bytes
+        };
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+    }
+
+    fn uniform(&self, label: &str, bytes: &[u8]) -> wgpu::Buffer {
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytes,
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            })
+    }
+
+    /// The whole terrain set on the device, if it fits one binding (else each chunk uploads the
+    /// terrains it uses).
+    fn global_terrain(
+        &self,
+        terrains: &TerrainSet,
+    ) -> Result<Option<(wgpu::Buffer, wgpu::Buffer)>, BackendError> {
+        let all: Vec<u32> = (0..terrains.len() as u32).collect();
+        let (headers, points) = pack_points(terrains, &all);
+        if self.fits(&headers) && self.fits(&points) {
+            Ok(Some((
+                self.storage("terrain headers", bytemuck::cast_slice(&headers), false),
+                self.storage("terrain points", bytemuck::cast_slice(&points), false),
+            )))
+        } else {
+            Ok(None)
+        }
+    }
+
+    /// The batch cut into dispatches: at most `max_instances_per_dispatch` instances each and,
+    /// when the terrain set is not on the device as a whole, few enough distinct terrains that
+    /// each dispatch's own terrain upload fits one binding.
+    fn chunk_ranges(
+        &self,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+        global_terrain: bool,
+    ) -> Result<Vec<std::ops::Range<usize>>, BackendError> {
+        let max = self.max_instances_per_dispatch;
+        if global_terrain {
+            return Ok((0..setups.len())
+                .step_by(max)
+                .map(|a| a..(a + max).min(setups.len()))
+                .collect());
+        }
+        let point = std::mem::size_of::<Vertex>() as u64;
+        let header = std::mem::size_of::<TerrainHeader>() as u64;
+        let mut ranges = Vec::new();
+        let mut start = 0;
+        let mut used = std::collections::HashSet::new();
+        let (mut points, mut headers) = (0u64, 0u64);
+        for (i, s) in setups.iter().enumerate() {
+            let t = s.params.terrain as usize;
+            let cost =
+                point * (terrains.vertices_of(t).len() + terrains.corners_of(t).len()) as u64;
+            if cost > self.max_binding_bytes {
+                return Err(BackendError::BadInput(format!(
+                    "instance {i}: terrain {t} takes {cost} bytes, more than the device's \
+                     {}-byte storage binding",
+                    self.max_binding_bytes
+                )));
+            }
+            let new = !used.contains(&t);
+            let full = i - start == max
+                || (new
+                    && (points + cost > self.max_binding_bytes
+                        || headers + header > self.max_binding_bytes));
+            if full {
+                ranges.push(start..i);
+                start = i;
+                used.clear();
+                (points, headers) = (0, 0);
+            }
+            if used.insert(t) {
+                points += cost;
+                headers += header;
+            }
+        }
+        if start < setups.len() {
+            ranges.push(start..setups.len());
+        }
+        Ok(ranges)
+    }
+
+    fn fits<T>(&self, items: &[T]) -> bool {
+        (std::mem::size_of_val(items) as u64) <= self.max_binding_bytes
+    }
+
+    fn upload_chunk(
+        &self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        global: Option<&(wgpu::Buffer, wgpu::Buffer)>,
+        setups: &[EpisodeSetup],
+    ) -> Result<Chunk, BackendError> {
+        let n = setups.len();
+        let mut params: Vec<InstanceParams> = setups.iter().map(|s| s.params).collect();
+        let local;
+        let (headers, points) = match global {
+            Some((h, p)) => (h, p),
+            None => {
+                // Only this chunk's terrains, renumbered.
+                let mut used: Vec<u32> = params.iter().map(|p| p.terrain).collect();
+                used.sort_unstable();
+                used.dedup();
+                for p in &mut params {
+                    p.terrain = used.binary_search(&p.terrain).unwrap_or(0) as u32;
+                }
+                let (h, v) = pack_points(terrains, &used);
+                if !self.fits(&h) || !self.fits(&v) {
+                    return Err(BackendError::BadInput(format!(
+                        "the terrains of {n} instances take {} bytes, more than the device's \
+                         {}-byte storage binding",
+                        std::mem::size_of_val(&v[..]),
+                        self.max_binding_bytes
+                    )));
+                }
+                local = (
+                    self.storage("terrain headers", bytemuck::cast_slice(&h), false),
+                    self.storage("terrain points", bytemuck::cast_slice(&v), false),
+                );
+                (&local.0, &local.1)
+            }
+        };
+        let gains: Vec<Gains> = setups.iter().map(|s| s.gains).collect();
+        let states: Vec<State> = setups.iter().map(|s| s.state).collect();
+        let neural: Vec<NeuralState> = setups.iter().map(|s| s.neural).collect();
+        let metrics: Vec<Metrics> = setups.iter().map(|s| Metrics::new(s.state.q[0])).collect();
+        let model_buf = self.uniform("model", &uniform_bytes(model));
+        let run_buf = self.uniform("run", &uniform_bytes(&RunParams::default()));
+        let params_buf = self.storage("params", bytemuck::cast_slice(&params), false);
+        let gains_buf = self.storage("gains", bytemuck::cast_slice(&gains), false);
+        let states_buf = self.storage("states", bytemuck::cast_slice(&states), true);
+        let neural_buf = self.storage("neural", bytemuck::cast_slice(&neural), true);
+        let metrics_buf = self.storage("metrics", bytemuck::cast_slice(&metrics), true);
+        let buffers = [
+            &model_buf,
+            &run_buf,
+            &params_buf,
+            &gains_buf,
+            &states_buf,
+            &neural_buf,
+            &metrics_buf,
+            headers,
+            points,
+        ];
+        let entries: Vec<wgpu::BindGroupEntry> = buffers
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect();
+        let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("quadcpg step"),
+            layout: &self.bind_layout,
+            entries: &entries,
+        });
+        let sizes = [
+            std::mem::size_of_val(&states[..]) as u64,
+            std::mem::size_of_val(&neural[..]) as u64,
+            std::mem::size_of_val(&metrics[..]) as u64,
+        ];
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("readback"),
+            size: sizes.iter().sum::<u64>().max(16),
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        Ok(Chunk {
+            n,
+            run_buf,
+            bind_group,
+            outputs: [states_buf, neural_buf, metrics_buf],
+            sizes,
+            readback,
+        })
+    }
+
+    /// Queues `steps` steps of every instance of the chunk, in dispatches of at most
+    /// `per_dispatch` steps.
+    fn advance(&self, chunk: &Chunk, steps: u32, per_dispatch: u32) {
+        let mut left = steps;
+        let groups = (chunk.n as u32).div_ceil(WORKGROUP_SIZE);
+        while left > 0 && groups > 0 {
+            let s = left.min(per_dispatch);
+            let run = RunParams {
+                count: chunk.n as u32,
+                steps: s,
+                _pad: [0; 2],
+            };
+            // Applied before the next submission, after the previous ones.
+            self.queue
+                .write_buffer(&chunk.run_buf, 0, bytemuck::bytes_of(&run));
+            let mut encoder = self
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                    label: Some("quadcpg steps"),
+                });
+            {
+                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("quadcpg steps"),
+                    timestamp_writes: None,
+                });
+                pass.set_pipeline(&self.pipeline);
+                pass.set_bind_group(0, &chunk.bind_group, &[]);
+                pass.dispatch_workgroups(groups, 1, 1);
+            }
+            self.queue.submit([encoder.finish()]);
+            left -= s;
+        }
+    }
+
+    /// Copies the chunk's states, neural states and metrics back.
+    fn read_back(&self, chunk: &Chunk) -> Result<Vec<EpisodeResult>, BackendError> {
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("quadcpg readback"),
+            });
+        let mut at = 0;
+        for (buf, &size) in chunk.outputs.iter().zip(&chunk.sizes) {
+            encoder.copy_buffer_to_buffer(buf, 0, &chunk.readback, at, size);
+            at += size;
+        }
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        chunk.readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| device_error("waiting for the GPU", e))?;
+        rx.recv()
+            .map_err(|e| device_error("reading results back", e))?
+            .map_err(|e| device_error("reading results back", e))?;
+        let out: Vec<EpisodeResult> = {
+            let view = chunk
+                .readback
+                .get_mapped_range(..)
+                .map_err(|e| device_error("reading results back", e))?;
+            let bytes: &[u8] = &view;
+            let [s, n, _] = chunk.sizes.map(|x| x as usize);
+            let states: &[State] = bytemuck::cast_slice(&bytes[..s]);
+            let neural: &[NeuralState] = bytemuck::cast_slice(&bytes[s..s + n]);
+            let metrics: &[Metrics] =
+                bytemuck::cast_slice(&bytes[s + n..s + n + chunk.sizes[2] as usize]);
+            (0..chunk.n)
+                .map(|i| EpisodeResult {
+                    state: states[i],
+                    neural: neural[i],
+                    metrics: metrics[i],
+                })
+                .collect()
+        };
+        chunk.readback.unmap();
+        if let Some(i) = out
+            .iter()
+            .position(|r| r.state.status & STATUS_LOOP_CUT != 0)
+        {
+            return Err(BackendError::Device(format!(
+                "{}: the device ended a loop of the step kernel early (instance {i} of a \
+                 dispatch, after {} steps): its loop-iteration budget per dispatch was \
+                 underestimated; lower the steps per dispatch",
+                describe(&self.info),
+                out[i].state.steps
+            )));
+        }
+        Ok(out)
+    }
+}
+
+/// One dispatchable slice of a batch, resident on the device.
+struct Chunk {
+    n: usize,
+    run_buf: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    /// States, neural states, metrics.
+    outputs: [wgpu::Buffer; 3],
+    sizes: [u64; 3],
+    readback: wgpu::Buffer,
+}
+
+/// An upper bound on one step's loop iterations on the terrains of `set`: the fixed loops, and
+/// for each of the 12 circle queries (feet, knees, trunk corners) a binary search over the
+/// vertices plus a scan of the vertices within the circle's reach, and for each of the 4 shank
+/// queries a binary search over the corners plus a scan of the corners within the shank's reach.
+pub(crate) fn loop_iterations_per_step(c: &ModelConsts, set: &TerrainSet) -> u64 {
+    let bits = |n: usize| u64::from(usize::BITS - n.leading_zeros());
+    let circle_reach = 2.0 * c.foot_radius.max(c.knee_radius);
+    let shank_reach = c.thigh_length + c.shank_length + 2.0 * c.shank_radius;
+    let mut worst = 0;
+    for t in 0..set.len() {
+        let v = set.vertices_of(t);
+        let k = set.corners_of(t);
+        let circle = bits(v.len()) + 2 + max_in_window(v, circle_reach);
+        let shank = bits(k.len()) + 1 + max_in_window(k, shank_reach);
+        worst = worst.max(12 * circle + 4 * shank);
+    }
+    FIXED_LOOP_ITERATIONS_PER_STEP + worst
+}
+
+/// The most points (sorted by x) with x in any closed window of width `w`.
+fn max_in_window(points: &[Vertex], w: f32) -> u64 {
+    let mut best = 0;
+    let mut lo = 0;
+    for hi in 0..points.len() {
+        while points[hi].x - points[lo].x > w {
+            lo += 1;
+        }
+        best = best.max(hi + 1 - lo);
+    }
+    best as u64
+}
+
+/// How many instances' structs fit one storage binding of `bytes` (at least 1).
+fn instances_per_binding(bytes: u64) -> usize {
+    use std::mem::size_of;
+    let largest = size_of::<State>()
+        .max(size_of::<NeuralState>())
+        .max(size_of::<Metrics>())
+        .max(size_of::<Gains>())
+        .max(size_of::<InstanceParams>());
+    ((bytes / largest as u64) as usize).max(1)
+}
+
+/// Headers and points (vertices, then corners) of the terrains `used`, in that order, with
+/// offsets into the one points array (see `bindings.wgsl`).
+fn pack_points(set: &TerrainSet, used: &[u32]) -> (Vec<TerrainHeader>, Vec<Vertex>) {
+    let mut headers = Vec::with_capacity(used.len());
+    let mut vertices: Vec<Vertex> = Vec::new();
+    let mut corners: Vec<Vertex> = Vec::new();
+    for &t in used {
+        let t = t as usize;
+        let v = set.vertices_of(t);
+        let c = set.corners_of(t);
+        headers.push(TerrainHeader {
+            vertex_offset: vertices.len() as u32,
+            vertex_count: v.len() as u32,
+            corner_offset: corners.len() as u32,
+            corner_count: c.len() as u32,
+            goal_x: set.goal_x(t),
+            _pad: [0.0; 3],
+        });
+        vertices.extend_from_slice(v);
+        corners.extend_from_slice(c);
+    }
+    let nv = vertices.len() as u32;
+    for h in &mut headers {
+        h.corner_offset += nv;
+    }
+    vertices.extend_from_slice(&corners);
+    (headers, vertices)
+}
+
+impl Backend for GpuBackend {
+    fn name(&self) -> &'static str {
+        "gpu"
+    }
+
+    fn adapter(&self) -> String {
+        describe(&self.info)
+    }
+
+    fn run(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+        steps: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        check_setups(terrains, setups)?;
+        let global = self.global_terrain(terrains)?;
+        let per_dispatch = self.steps_per_dispatch(model, terrains);
+        let mut out = Vec::with_capacity(setups.len());
+        for range in self.chunk_ranges(terrains, setups, global.is_some())? {
+            let part = &setups[range];
+            let chunk = self.upload_chunk(model, terrains, global.as_ref(), part)?;
+            self.advance(&chunk, steps, per_dispatch);
+            out.extend(self.read_back(&chunk)?);
+        }
+        Ok(out)
+    }
+}

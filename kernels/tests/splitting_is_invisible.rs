@@ -1,0 +1,104 @@
+//! However a run is cut into dispatches — by instances (device buffer and dispatch limits), by
+//! steps (the per-dispatch step cap), by terrain uploads (a terrain set larger than a binding)
+//! or into a trace's snapshots — the results are bitwise those of one dispatch; and a run
+//! repeated on one device is bitwise the same (no atomics, no shared memory in the step).
+
+mod common;
+
+use common::{Draw, gpu_or_skip, model_consts, random_setup};
+use engine::{Backend, EpisodeResult};
+use terrains::TerrainSet;
+
+fn setups_on_many_terrains(n: usize) -> (TerrainSet, Vec<engine::EpisodeSetup>) {
+    let set = common::terrain_set(30);
+    let c = model_consts();
+    let mut d = Draw::new(11);
+    let setups = (0..n)
+        .map(|_| random_setup(&c, &set, &mut d, 0.004))
+        .collect();
+    (set, setups)
+}
+
+fn same(a: &[EpisodeResult], b: &[EpisodeResult]) {
+    assert_eq!(a.len(), b.len());
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert_eq!(
+            bytemuck::bytes_of(&x.state),
+            bytemuck::bytes_of(&y.state),
+            "instance {i}: state"
+        );
+        assert_eq!(
+            bytemuck::bytes_of(&x.neural),
+            bytemuck::bytes_of(&y.neural),
+            "instance {i}: neural"
+        );
+        assert_eq!(
+            bytemuck::bytes_of(&x.metrics),
+            bytemuck::bytes_of(&y.metrics),
+            "instance {i}: metrics"
+        );
+    }
+}
+
+#[test]
+fn split_batches_steps_and_terrain_uploads_give_bitwise_the_same_results() {
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    let c = model_consts();
+    let (set, setups) = setups_on_many_terrains(150);
+    let steps = 300;
+    let whole = gpu.run(&c, &set, &setups, steps).unwrap();
+    let again = gpu.run(&c, &set, &setups, steps).unwrap();
+    same(&whole, &again);
+
+    let mut split = gpu_or_skip().unwrap();
+    split.set_max_instances_per_dispatch(64);
+    split.set_max_steps_per_dispatch(37);
+    same(&whole, &split.run(&c, &set, &setups, steps).unwrap());
+
+    // A binding too small for the whole terrain set: each dispatch uploads its own terrains.
+    let mut small = gpu_or_skip().unwrap();
+    let terrain_bytes = std::mem::size_of_val(&set.vertices[..]) as u64;
+    small.set_max_binding_bytes(terrain_bytes / 2);
+    assert!(small.max_instances_per_dispatch() < setups.len());
+    same(&whole, &small.run(&c, &set, &setups, steps).unwrap());
+}
+
+#[test]
+fn a_trace_ends_where_the_run_does() {
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    let c = model_consts();
+    let (set, setups) = setups_on_many_terrains(4);
+    let steps = 250;
+    let run = gpu.run(&c, &set, &setups[..1], steps).unwrap();
+    let trace = gpu.trace(&c, &set, &setups[0], steps, 40).unwrap();
+    assert_eq!(
+        trace.len(),
+        7,
+        "snapshots after 40, 80, ..., 240 and 250 steps"
+    );
+    same(&run, &trace[trace.len() - 1..]);
+    let ran: Vec<u32> = trace.iter().map(|r| r.state.steps).collect();
+    let frozen = trace[trace.len() - 1].state.status & engine::state::STATUS_FROZEN != 0;
+    if !frozen {
+        assert_eq!(ran, [40, 80, 120, 160, 200, 240, 250]);
+    }
+}
+
+#[test]
+fn an_empty_batch_and_a_bad_terrain_index_are_handled() {
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    let c = model_consts();
+    let (set, mut setups) = setups_on_many_terrains(3);
+    assert!(gpu.run(&c, &set, &[], 100).unwrap().is_empty());
+    setups[1].params.terrain = set.len() as u32;
+    let e = gpu.run(&c, &set, &setups, 10).unwrap_err();
+    assert!(matches!(e, engine::BackendError::BadInput(_)), "{e}");
+    assert_eq!(gpu.name(), "gpu");
+    assert!(gpu.adapter().ends_with(')'), "{}", gpu.adapter());
+}

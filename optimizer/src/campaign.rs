@@ -1,0 +1,563 @@
+//! Campaign files (TOML): what to search, on which scenarios, with which budget. Every table
+//! refuses unknown fields, every field has a default (the embedded default campaign's value),
+//! and every error names its field.
+
+use std::collections::BTreeMap;
+
+use engine::controller::parse_reflexes;
+use serde::{Deserialize, Serialize};
+
+use crate::error::FieldError;
+use crate::objective::{LossKind, Objective};
+use crate::scenario::{Distribution, Family, FamilyKind, fnv1a_hex};
+use crate::space::SearchSpace;
+
+/// The embedded default campaign (what `quadcpg optimize` runs with no file).
+pub const DEFAULT_CAMPAIGN: &str = include_str!("default_campaign.toml");
+
+/// Where CMA-ES starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPoint {
+    /// The Table 1 values (clamped into the bounds).
+    Table1,
+    /// The centre of the bounds.
+    Center,
+}
+
+/// `[search]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchConfig {
+    /// `gain = [low, high]` for every searched gain.
+    pub bounds: BTreeMap<String, [f64; 2]>,
+    /// Initial mean of CMA-ES.
+    pub start: StartPoint,
+    /// Initial step size as a fraction of each gain's range.
+    pub sigma0: f64,
+    /// CMA-ES population λ (0: pycma's 4 + ⌊3 ln n⌋).
+    pub population: usize,
+    /// IPOP restarts (population doubled each time).
+    pub max_restarts: u64,
+    /// Reflexes on in every episode: none, all, or a list of tsr,vsr,tr,er,fr.
+    pub reflexes: String,
+}
+
+impl Default for SearchConfig {
+    fn default() -> Self {
+        let bounds = [
+            ("k_tsr", [2.0, 20.0]),
+            ("k_tr", [0.0, 15.0]),
+            ("k_er", [0.0, 15.0]),
+            ("k_fr", [0.0, 150.0]),
+            ("stumble_threshold", [3.0, 40.0]),
+            ("p_e", [0.06, 0.24]),
+            ("p_f", [0.04, 0.15]),
+        ];
+        Self {
+            bounds: bounds.iter().map(|(n, b)| (n.to_string(), *b)).collect(),
+            start: StartPoint::Table1,
+            sigma0: 0.25,
+            population: 12,
+            max_restarts: 4,
+            reflexes: "all".into(),
+        }
+    }
+}
+
+/// `[budget]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BudgetConfig {
+    /// Candidate evaluations of the search (CMA-ES plus refinement), each on one generation's
+    /// scenario set. Random search gets the same number.
+    pub evaluations: u64,
+}
+
+impl Default for BudgetConfig {
+    fn default() -> Self {
+        Self { evaluations: 144 }
+    }
+}
+
+/// `[refine]`: the clarabel trust-region refinement after CMA-ES.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RefineConfig {
+    /// Whether to refine.
+    pub enabled: bool,
+    /// Evaluations of the budget given to refinement (CMA-ES gets the rest).
+    pub evaluations: u64,
+    /// Points per refinement iteration (incumbent, model step, and exploration points).
+    pub batch: usize,
+    /// Initial trust radius (unit-box coordinates, where each gain's range is 1).
+    pub radius: f64,
+    /// Smallest trust radius.
+    pub min_radius: f64,
+    /// Largest trust radius.
+    pub max_radius: f64,
+    /// Nearest evaluated points used for the fit (0: twice the quadratic's coefficients).
+    pub neighbours: usize,
+}
+
+impl Default for RefineConfig {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            evaluations: 36,
+            batch: 6,
+            radius: 0.1,
+            min_radius: 0.01,
+            max_radius: 0.4,
+            neighbours: 0,
+        }
+    }
+}
+
+/// `[objective]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ObjectiveConfig {
+    /// Tie-breaking loss: time or cot.
+    pub loss: LossKind,
+    /// CVaR level (fraction of worst episodes averaged), in (0, 1].
+    pub cvar_alpha: f64,
+    /// J/(N·m): cap of the cost of transport.
+    pub cot_cap: f64,
+}
+
+impl Default for ObjectiveConfig {
+    fn default() -> Self {
+        Self {
+            loss: LossKind::Time,
+            cvar_alpha: 0.25,
+            cot_cap: 5.0,
+        }
+    }
+}
+
+/// `[scenarios]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ScenarioConfig {
+    /// Scenarios per generation: every candidate of a generation meets the same set.
+    pub per_generation: usize,
+    /// s simulated per episode.
+    pub duration_s: f64,
+    /// Initial CPG phase range.
+    pub phase: [f64; 2],
+    /// Trunk start x range, m.
+    pub start_x_m: [f64; 2],
+    /// Terrain families.
+    pub families: Vec<Family>,
+}
+
+fn family(kind: FamilyKind, difficulty: [f64; 2]) -> Family {
+    Family {
+        kind,
+        weight: 1.0,
+        difficulty,
+        position_m: [0.0, 0.3],
+        slope_run_m: 1.0,
+        bump_gap_m: [0.1, 0.25],
+        bump_count: 4,
+    }
+}
+
+impl Default for ScenarioConfig {
+    fn default() -> Self {
+        Self {
+            per_generation: 20,
+            duration_s: 8.0,
+            phase: [0.0, 1.0],
+            start_x_m: [-0.05, 0.05],
+            families: vec![
+                family(FamilyKind::SlopeUp, [0.1, 0.6]),
+                family(FamilyKind::SlopeDown, [0.1, 0.6]),
+                family(FamilyKind::Step, [0.1, 0.6]),
+                family(FamilyKind::Bumps, [0.1, 0.6]),
+            ],
+        }
+    }
+}
+
+impl ScenarioConfig {
+    /// The distribution part.
+    pub fn distribution(&self) -> Distribution {
+        Distribution {
+            families: self.families.clone(),
+            phase: self.phase,
+            start_x_m: self.start_x_m,
+        }
+    }
+}
+
+/// `[selection]`: the final choice among a few candidates on a validation set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SelectionConfig {
+    /// Candidates per method re-evaluated (the CMA-ES mean, the refined incumbent, and the best
+    /// scored points).
+    pub candidates: usize,
+    /// Validation scenarios.
+    pub scenarios: usize,
+}
+
+impl Default for SelectionConfig {
+    fn default() -> Self {
+        Self {
+            candidates: 4,
+            scenarios: 40,
+        }
+    }
+}
+
+/// `[report]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportConfig {
+    /// Held-out test episodes for each of the tuned gains, random search's and Table 1
+    /// (fresh seeds: never used by the search or the selection).
+    pub test_episodes: usize,
+    /// Run the random-search baseline at the same budget.
+    pub random_search: bool,
+}
+
+impl Default for ReportConfig {
+    fn default() -> Self {
+        Self {
+            test_episodes: 100,
+            random_search: true,
+        }
+    }
+}
+
+/// A campaign.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Campaign {
+    /// A name for reports.
+    pub name: String,
+    /// Master seed: every random stream is derived from it.
+    pub seed: u64,
+    /// What to search.
+    pub search: SearchConfig,
+    /// How much.
+    pub budget: BudgetConfig,
+    /// Local refinement.
+    pub refine: RefineConfig,
+    /// What to minimise.
+    pub objective: ObjectiveConfig,
+    /// On what.
+    pub scenarios: ScenarioConfig,
+    /// The final choice.
+    pub selection: SelectionConfig,
+    /// The report.
+    pub report: ReportConfig,
+}
+
+impl Default for Campaign {
+    fn default() -> Self {
+        Self {
+            name: "default".into(),
+            seed: 1,
+            search: SearchConfig::default(),
+            budget: BudgetConfig::default(),
+            refine: RefineConfig::default(),
+            objective: ObjectiveConfig::default(),
+            scenarios: ScenarioConfig::default(),
+            selection: SelectionConfig::default(),
+            report: ReportConfig::default(),
+        }
+    }
+}
+
+fn positive(field: &str, v: f64, what: &str) -> Result<(), FieldError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(FieldError::new(
+            field,
+            format!("{v}: expected a finite number > 0 ({what})"),
+        ))
+    }
+}
+
+impl Campaign {
+    /// Parses and validates campaign TOML.
+    pub fn from_toml(text: &str) -> Result<Self, FieldError> {
+        let de = toml::Deserializer::parse(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| {
+                    let line = text.as_bytes()[..s.start.min(text.len())]
+                        .iter()
+                        .filter(|&&b| b == b'\n')
+                        .count()
+                        + 1;
+                    format!("line {line}")
+                })
+                .unwrap_or_else(|| "toml".into());
+            FieldError::new(&at, e.message().to_string())
+        })?;
+        let c: Campaign = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let path = if path.is_empty() || path == "." {
+                "campaign".to_string()
+            } else {
+                path
+            };
+            FieldError::new(&path, e.inner().message().to_string())
+        })?;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// The resolved campaign as TOML (every field, defaults filled in).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a campaign always serialises")
+    }
+
+    /// Checks every field's value; the error names the field.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let s = &self.search;
+        let space = self.space()?;
+        positive("search.sigma0", s.sigma0, "fraction of each range")?;
+        if s.sigma0 > 1.0 {
+            return Err(FieldError::new(
+                "search.sigma0",
+                format!(
+                    "{}: expected at most 1 (a fraction of each range)",
+                    s.sigma0
+                ),
+            ));
+        }
+        if s.population == 1 || s.population > 4096 {
+            return Err(FieldError::new(
+                "search.population",
+                format!("{}: expected 0 (default) or 2 to 4096", s.population),
+            ));
+        }
+        if s.max_restarts > 20 {
+            return Err(FieldError::new(
+                "search.max_restarts",
+                format!("{}: expected at most 20", s.max_restarts),
+            ));
+        }
+        parse_reflexes(&s.reflexes).map_err(|m| FieldError::new("search.reflexes", m))?;
+        let lambda = self.population(space.dim());
+        if self.budget.evaluations == 0 {
+            return Err(FieldError::new(
+                "budget.evaluations",
+                "0: a zero budget; expected at least one generation of evaluations",
+            ));
+        }
+        if self.budget.evaluations > 10_000_000 {
+            return Err(FieldError::new(
+                "budget.evaluations",
+                format!("{}: expected at most 10000000", self.budget.evaluations),
+            ));
+        }
+        let cma_budget = self.cma_budget();
+        if cma_budget < lambda as u64 {
+            return Err(FieldError::new(
+                "budget.evaluations",
+                format!(
+                    "{} leaves {cma_budget} evaluations to CMA-ES (after {} for refinement), \
+                     less than one generation of {lambda}",
+                    self.budget.evaluations,
+                    self.refine_budget()
+                ),
+            ));
+        }
+        let r = &self.refine;
+        if r.enabled {
+            if r.batch < 2 || r.batch > 4096 {
+                return Err(FieldError::new(
+                    "refine.batch",
+                    format!("{}: expected 2 to 4096 points per iteration", r.batch),
+                ));
+            }
+            if r.evaluations < r.batch as u64 {
+                return Err(FieldError::new(
+                    "refine.evaluations",
+                    format!(
+                        "{}: expected at least one batch of refine.batch = {}",
+                        r.evaluations, r.batch
+                    ),
+                ));
+            }
+            if r.evaluations >= self.budget.evaluations {
+                return Err(FieldError::new(
+                    "refine.evaluations",
+                    format!(
+                        "{}: expected less than budget.evaluations = {}",
+                        r.evaluations, self.budget.evaluations
+                    ),
+                ));
+            }
+            positive("refine.radius", r.radius, "unit-box radius")?;
+            positive("refine.min_radius", r.min_radius, "unit-box radius")?;
+            positive("refine.max_radius", r.max_radius, "unit-box radius")?;
+            if !(r.min_radius <= r.radius && r.radius <= r.max_radius) {
+                return Err(FieldError::new(
+                    "refine.radius",
+                    format!(
+                        "{}: expected min_radius ({}) <= radius <= max_radius ({})",
+                        r.radius, r.min_radius, r.max_radius
+                    ),
+                ));
+            }
+        }
+        let o = &self.objective;
+        if !(o.cvar_alpha.is_finite() && o.cvar_alpha > 0.0 && o.cvar_alpha <= 1.0) {
+            return Err(FieldError::new(
+                "objective.cvar_alpha",
+                format!("{}: expected a fraction in (0, 1]", o.cvar_alpha),
+            ));
+        }
+        positive("objective.cot_cap", o.cot_cap, "J/(N·m)")?;
+        let sc = &self.scenarios;
+        if sc.per_generation == 0 || sc.per_generation > 100_000 {
+            return Err(FieldError::new(
+                "scenarios.per_generation",
+                format!("{}: expected 1 to 100000 scenarios", sc.per_generation),
+            ));
+        }
+        positive("scenarios.duration_s", sc.duration_s, "s")?;
+        if sc.duration_s > 600.0 {
+            return Err(FieldError::new(
+                "scenarios.duration_s",
+                format!("{}: expected at most 600 s", sc.duration_s),
+            ));
+        }
+        sc.distribution().validate("scenarios")?;
+        let sel = &self.selection;
+        if sel.candidates == 0 || sel.candidates > 64 {
+            return Err(FieldError::new(
+                "selection.candidates",
+                format!("{}: expected 1 to 64", sel.candidates),
+            ));
+        }
+        if sel.scenarios == 0 || sel.scenarios > 100_000 {
+            return Err(FieldError::new(
+                "selection.scenarios",
+                format!("{}: expected 1 to 100000", sel.scenarios),
+            ));
+        }
+        if self.report.test_episodes > 1_000_000 {
+            return Err(FieldError::new(
+                "report.test_episodes",
+                format!("{}: expected at most 1000000", self.report.test_episodes),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The search space.
+    pub fn space(&self) -> Result<SearchSpace, FieldError> {
+        let pairs: Vec<(String, [f64; 2])> = self
+            .search
+            .bounds
+            .iter()
+            .map(|(k, v)| (k.clone(), *v))
+            .collect();
+        SearchSpace::new("search.bounds", &pairs)
+    }
+
+    /// CMA-ES's population in dimension `n`.
+    pub fn population(&self, n: usize) -> usize {
+        if self.search.population > 0 {
+            self.search.population
+        } else {
+            4 + (3.0 * (n.max(1) as f64).ln()).floor() as usize
+        }
+    }
+
+    /// Evaluations given to refinement.
+    pub fn refine_budget(&self) -> u64 {
+        if self.refine.enabled {
+            self.refine.evaluations
+        } else {
+            0
+        }
+    }
+
+    /// Evaluations given to CMA-ES.
+    pub fn cma_budget(&self) -> u64 {
+        self.budget.evaluations.saturating_sub(self.refine_budget())
+    }
+
+    /// The objective.
+    pub fn objective(&self) -> Objective {
+        Objective {
+            loss: self.objective.loss,
+            cvar_alpha: self.objective.cvar_alpha,
+            horizon_s: self.scenarios.duration_s,
+            cot_cap: self.objective.cot_cap,
+        }
+    }
+
+    /// Reflex bits.
+    pub fn reflex_bits(&self) -> u32 {
+        parse_reflexes(&self.search.reflexes).unwrap_or(engine::controller::REFLEX_ALL)
+    }
+
+    /// The hash that identifies every scenario set of the campaign: its master seed, scenario
+    /// distribution, set sizes and duration.
+    pub fn scenario_hash(&self) -> String {
+        let key = serde_json::json!({
+            "seed": self.seed,
+            "scenarios": self.scenarios,
+            "selection_scenarios": self.selection.scenarios,
+            "test_episodes": self.report.test_episodes,
+        });
+        fnv1a_hex(key.to_string().as_bytes())
+    }
+
+    /// One line describing the objective.
+    pub fn objective_line(&self) -> String {
+        format!(
+            "maximise the crossed rate; ties broken by CVaR_{} of the {} loss",
+            self.objective.cvar_alpha,
+            self.objective.loss.name()
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_default_parses_to_the_defaults() {
+        let c = Campaign::from_toml(DEFAULT_CAMPAIGN).unwrap();
+        assert_eq!(c, Campaign::default());
+        let again = Campaign::from_toml(&c.to_toml()).unwrap();
+        assert_eq!(again, c, "the resolved campaign reads back to itself");
+    }
+
+    #[test]
+    fn errors_name_the_field() {
+        let field = |t: &str| Campaign::from_toml(t).unwrap_err().field;
+        assert_eq!(field("[budget]\nevalutions = 3\n"), "budget.evalutions");
+        assert_eq!(field("[budget]\nevaluations = 0\n"), "budget.evaluations");
+        assert_eq!(
+            field("[search.bounds]\nk_tsr = [20.0, 2.0]\n"),
+            "search.bounds.k_tsr"
+        );
+        assert_eq!(
+            field("[search.bounds]\nk_tsr = [nan, 2.0]\n"),
+            "search.bounds.k_tsr"
+        );
+        assert_eq!(
+            field("[search.bounds]\nk_nope = [0.0, 2.0]\n"),
+            "search.bounds.k_nope"
+        );
+        assert_eq!(field("seed = -1\n"), "seed");
+        assert_eq!(
+            field("[[scenarios.families]]\nkind = \"lava\"\n"),
+            "scenarios.families[0].kind"
+        );
+    }
+}

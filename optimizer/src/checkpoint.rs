@@ -1,0 +1,106 @@
+//! Checkpoints: the whole [`RunState`] as JSON, with a format name, a version and a checksum
+//! (FNV-1a of the state's JSON), written atomically (temporary file, fsync, rename, fsync of the
+//! directory), so that a campaign killed at any moment — SIGKILL included — leaves either the
+//! previous checkpoint or the new one, never a torn file.
+
+use std::fs::{self, File};
+use std::io::Write;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::run::{CHECKPOINT_FORMAT, CHECKPOINT_VERSION, RunState};
+use crate::scenario::fnv1a_hex;
+
+#[derive(Serialize)]
+struct FileOut<'a> {
+    format: &'a str,
+    version: u32,
+    checksum: String,
+    state: &'a RunState,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileIn {
+    format: String,
+    version: u32,
+    checksum: String,
+    state: RunState,
+}
+
+/// The checkpoint text of `state`.
+pub fn to_text(state: &RunState) -> String {
+    let body = serde_json::to_string(state).expect("a run state always serialises");
+    let out = FileOut {
+        format: CHECKPOINT_FORMAT,
+        version: CHECKPOINT_VERSION,
+        checksum: fnv1a_hex(body.as_bytes()),
+        state,
+    };
+    let mut text = serde_json::to_string(&out).expect("a run state always serialises");
+    text.push('\n');
+    text
+}
+
+/// Reads checkpoint text; the error says what is wrong with it (one line).
+pub fn from_text(text: &str) -> Result<RunState, String> {
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| {
+        format!(
+            "not valid JSON (line {}, column {}: {e})",
+            e.line(),
+            e.column()
+        )
+    })?;
+    match value.get("format").and_then(|f| f.as_str()) {
+        Some(f) if f == CHECKPOINT_FORMAT => {}
+        Some(f) => return Err(format!("format {f:?}; expected {CHECKPOINT_FORMAT:?}")),
+        None => return Err(format!("no \"format\": {CHECKPOINT_FORMAT:?} field")),
+    }
+    match value.get("version").and_then(|v| v.as_u64()) {
+        Some(v) if v == u64::from(CHECKPOINT_VERSION) => {}
+        Some(v) => {
+            return Err(format!(
+                "format version {v}; this quadcpg reads version {CHECKPOINT_VERSION}"
+            ));
+        }
+        None => return Err("no \"version\" field".into()),
+    }
+    let file: FileIn = serde_path_to_error::deserialize(value)
+        .map_err(|e| crate::error::one_line(&format!("field {}: {}", e.path(), e.inner())))?;
+    let _ = (&file.format, file.version);
+    let body = serde_json::to_string(&file.state).expect("a run state always serialises");
+    let sum = fnv1a_hex(body.as_bytes());
+    if sum != file.checksum {
+        return Err(format!(
+            "checksum mismatch (file says {}, content hashes to {sum}): it was modified or damaged",
+            file.checksum
+        ));
+    }
+    file.state.check()?;
+    Ok(file.state)
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename over `path`,
+/// fsync of the directory.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into());
+    let tmp = dir.join(format!(".{name}.tmp"));
+    {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    fs::rename(&tmp, path)?;
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}

@@ -1,0 +1,111 @@
+//! Running candidates on scenario sets through a [`Backend`]: every (candidate, scenario) pair is
+//! one episode, and a whole population meets its scenario set in one batch.
+
+use engine::terrains::{Profile, TerrainSet};
+use engine::{
+    Backend, ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts,
+};
+
+use crate::error::OptimizerError;
+use crate::objective::Outcome;
+use crate::scenario::Scenario;
+
+/// Most episodes handed to the backend at once (bounds memory on big held-out sets).
+pub const MAX_BATCH: usize = 1 << 16;
+
+/// A backend with the model it runs.
+pub struct Runner<'a> {
+    /// The device.
+    pub backend: &'a mut dyn Backend,
+    /// The model's constants.
+    pub consts: ModelConsts,
+    /// Time step, s.
+    pub dt: f64,
+    /// Episodes run so far.
+    pub episodes: u64,
+}
+
+impl<'a> Runner<'a> {
+    /// A runner of `model` on `backend`.
+    pub fn new(backend: &'a mut dyn Backend, model: &Model) -> Self {
+        Self {
+            backend,
+            consts: ModelConsts::from_model(model),
+            dt: f64::from(model.sim.dt),
+            episodes: 0,
+        }
+    }
+
+    /// Steps of a `duration_s` episode (at least one).
+    pub fn steps(&self, duration_s: f64) -> u32 {
+        (duration_s / self.dt)
+            .round()
+            .clamp(1.0, f64::from(u32::MAX)) as u32
+    }
+
+    /// The outcomes of every candidate on every scenario: `result[c][s]`.
+    pub fn outcomes(
+        &mut self,
+        candidates: &[Gains],
+        scenarios: &[Scenario],
+        duration_s: f64,
+        reflexes: u32,
+    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
+        let profiles: Vec<Profile> = scenarios.iter().map(Scenario::profile).collect();
+        let set = TerrainSet::pack(&profiles);
+        let steps = self.steps(duration_s);
+        let mut setups = Vec::with_capacity(candidates.len() * scenarios.len());
+        for g in candidates {
+            for (j, s) in scenarios.iter().enumerate() {
+                let params = InstanceParams {
+                    terrain: j as u32,
+                    controller: ControllerKind::Cpg as u32,
+                    flags: 0,
+                    reflexes,
+                };
+                setups.push(EpisodeSetup::standing(
+                    &self.consts,
+                    &set,
+                    params,
+                    *g,
+                    s.start_x_m as f32,
+                    s.phase as f32,
+                ));
+            }
+        }
+        let mut flat = Vec::with_capacity(setups.len());
+        for chunk in setups.chunks(MAX_BATCH) {
+            let results = self.backend.run(&self.consts, &set, chunk, steps)?;
+            if results.len() != chunk.len() {
+                return Err(OptimizerError::Internal(format!(
+                    "the {} backend returned {} results for {} episodes",
+                    self.backend.name(),
+                    results.len(),
+                    chunk.len()
+                )));
+            }
+            for (k, r) in results.iter().enumerate() {
+                let j = (flat.len() + k) % scenarios.len().max(1);
+                let e = Episode::from_metrics(&self.consts, &r.state, &r.metrics);
+                let goal = f64::from(profiles[j].goal_x) - scenarios[j].start_x_m;
+                let progress = f64::from(e.distance_m) / goal.max(1e-6);
+                let progress = if progress.is_finite() {
+                    progress.clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                flat.push(Outcome {
+                    crossed: e.crossed,
+                    fell: e.fell,
+                    t_cross_s: e.t_cross_s.map(f64::from),
+                    progress: if e.crossed { 1.0 } else { progress },
+                    speed_mps: f64::from(e.speed_mps),
+                    cost_of_transport: e.cost_of_transport.map(f64::from),
+                });
+            }
+        }
+        self.episodes += flat.len() as u64;
+        let per = scenarios.len().max(1);
+        Ok(flat.chunks(per).map(<[Outcome]>::to_vec).collect())
+    }
+}

@@ -1,0 +1,492 @@
+//! A finished campaign's outputs, each rendered from its [`RunState`] alone (so `export` and the
+//! run directory always agree): the tuned table as TOML (loadable with `--gains`, provenance in
+//! comments), JSON (the bare table, loadable with `--gains`), its provenance as JSON, CSV, the
+//! Markdown report, and the search history as CSV.
+
+use std::fmt::Write as _;
+
+use engine::{GAIN_BOUNDS, Gains};
+
+use crate::objective::Score;
+use crate::run::{Method, RunState, Stage};
+use crate::space::table_bounds;
+
+/// An export format.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// best.toml.
+    Toml,
+    /// best.json.
+    Json,
+    /// best.csv.
+    Csv,
+    /// report.md.
+    Md,
+}
+
+/// An f32 for TOML/CSV: shortest round-trip text, always with a decimal point.
+pub fn fmt_f32(v: f64) -> String {
+    let s = format!("{}", v as f32);
+    if s.contains(['.', 'e', 'E']) || s.contains("inf") || s.contains("NaN") {
+        s
+    } else {
+        format!("{s}.0")
+    }
+}
+
+fn pct(v: f64) -> String {
+    format!("{:.1}%", 100.0 * v)
+}
+
+/// `(key, value)` provenance lines; timestamp keys end in `_at`.
+pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
+    let p = &s.provenance;
+    let mut v = vec![
+        ("tool".to_string(), "quadcpg optimize".to_string()),
+        ("version".into(), p.version.clone()),
+        ("git_revision".into(), p.git_revision.clone()),
+        (
+            "git_dirty".into(),
+            p.git_dirty.map_or("unknown".into(), |d| d.to_string()),
+        ),
+        ("backend".into(), p.backend.clone()),
+        ("adapter".into(), p.adapter.clone()),
+        ("campaign".into(), s.campaign.name.clone()),
+        ("master_seed".into(), p.master_seed.to_string()),
+        ("scenario_hash".into(), p.scenario_hash.clone()),
+        ("test_set_hash".into(), s.test_set_hash()),
+        ("budget".into(), budget_line(s)),
+        ("objective".into(), p.objective.clone()),
+        ("started_at".into(), p.started_at.clone()),
+    ];
+    for r in &p.resumes {
+        v.push((
+            "resumed_at".into(),
+            format!(
+                "{} (at stage {}, backend {}, git {})",
+                r.at, r.stage, r.backend, r.git_revision
+            ),
+        ));
+    }
+    v.push((
+        "finished_at".into(),
+        p.finished_at.clone().unwrap_or_else(|| "unfinished".into()),
+    ));
+    v
+}
+
+/// The budget actually used, in words.
+pub fn budget_line(s: &RunState) -> String {
+    let c = &s.campaign;
+    let per = c.scenarios.per_generation;
+    let mut line = format!(
+        "{} candidate evaluations x {per} scenarios of {} s (CMA-ES {}, refinement {}; budget {})",
+        s.tuned_evaluations(),
+        c.scenarios.duration_s,
+        s.cma_evaluations,
+        s.refine_evaluations,
+        c.budget.evaluations
+    );
+    if c.report.random_search {
+        let _ = write!(line, "; random search {}", s.random_evaluations);
+    }
+    let _ = write!(line, "; {} episodes in all", s.episodes);
+    line
+}
+
+fn searched(s: &RunState) -> Vec<String> {
+    s.space().names().iter().map(|n| n.to_string()).collect()
+}
+
+fn bounds_of(s: &RunState, name: &str) -> Option<(f64, f64)> {
+    s.space()
+        .params
+        .iter()
+        .find(|p| p.name == name)
+        .map(|p| (p.lo, p.hi))
+}
+
+fn best_or_table1(s: &RunState) -> Gains {
+    s.best_gains().unwrap_or_default()
+}
+
+/// best.toml: every gain, loadable with `--gains`; provenance and the searched ranges in
+/// comments.
+pub fn best_toml(s: &RunState) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "# quadcpg tuned gain table (load with --gains FILE; missing gains keep Table 1 values)"
+    );
+    for (k, v) in provenance_lines(s) {
+        let _ = writeln!(t, "# {k} = {v}");
+    }
+    if let Some(r) = s.tested.first() {
+        let _ = writeln!(
+            t,
+            "# held_out = {} of {} crossed ({}), Wilson 95% [{:.3}, {:.3}]",
+            r.score.crossed,
+            r.score.episodes,
+            pct(r.score.crossed_rate),
+            r.ci95[0],
+            r.ci95[1]
+        );
+    }
+    let _ = writeln!(t);
+    let g = best_or_table1(s);
+    let table1 = Gains::default();
+    let names = searched(s);
+    for (name, v) in g.values() {
+        let v = f64::from(v);
+        let t1 = f64::from(table1.get(name).unwrap_or(f32::NAN));
+        let note = match bounds_of(s, name) {
+            Some((lo, hi)) => format!(
+                "  # searched in [{}, {}]; Table 1: {}",
+                fmt_f32(lo),
+                fmt_f32(hi),
+                fmt_f32(t1)
+            ),
+            None => String::new(),
+        };
+        let _ = writeln!(t, "{name} = {}{note}", fmt_f32(v));
+    }
+    let _ = names;
+    t
+}
+
+/// best.json: the bare gain table (loadable with `--gains`), in table order.
+pub fn best_json(s: &RunState) -> String {
+    let g = best_or_table1(s);
+    let body: Vec<String> = g
+        .values()
+        .iter()
+        .map(|(n, v)| {
+            format!(
+                "  \"{n}\": {}",
+                serde_json::to_string(v).expect("finite gains serialise")
+            )
+        })
+        .collect();
+    format!("{{\n{}\n}}\n", body.join(",\n"))
+}
+
+/// best.provenance.json: provenance, held-out results and searched ranges of best.json.
+pub fn provenance_json(s: &RunState) -> serde_json::Value {
+    let prov: serde_json::Map<String, serde_json::Value> = {
+        let mut m = serde_json::Map::new();
+        for (k, v) in provenance_lines(s) {
+            match m.get_mut(&k) {
+                Some(serde_json::Value::Array(a)) => a.push(v.into()),
+                Some(old) => {
+                    let first = old.take();
+                    *old = serde_json::Value::Array(vec![first, v.into()]);
+                }
+                None => {
+                    m.insert(k, v.into());
+                }
+            }
+        }
+        m
+    };
+    let space = s.space();
+    serde_json::json!({
+        "gains_file": "best.json",
+        "provenance": prov,
+        "provenance_struct": s.provenance,
+        "searched": space.params,
+        "held_out": s.tested,
+        "gains": gains_json_value(&best_or_table1(s)),
+    })
+}
+
+fn gains_json_value(g: &Gains) -> serde_json::Value {
+    serde_json::to_value(g).expect("gains serialise")
+}
+
+/// best.csv: `gain,value,table1,searched,low,high`, provenance as `#` comment lines.
+pub fn best_csv(s: &RunState) -> String {
+    let mut t = String::new();
+    for (k, v) in provenance_lines(s) {
+        let _ = writeln!(t, "# {k}: {v}");
+    }
+    let _ = writeln!(t, "gain,value,table1,searched,low,high");
+    let g = best_or_table1(s);
+    let table1 = Gains::default();
+    for (name, v) in g.values() {
+        let t1 = table1.get(name).unwrap_or(f32::NAN);
+        let (searched, lo, hi) = match bounds_of(s, name) {
+            Some((lo, hi)) => ("true", fmt_f32(lo), fmt_f32(hi)),
+            None => {
+                let (lo, hi) = table_bounds(name).unwrap_or((f32::NAN, f32::NAN));
+                ("false", fmt_f32(f64::from(lo)), fmt_f32(f64::from(hi)))
+            }
+        };
+        let _ = writeln!(
+            t,
+            "{name},{},{},{searched},{lo},{hi}",
+            fmt_f32(f64::from(v)),
+            fmt_f32(f64::from(t1))
+        );
+    }
+    t
+}
+
+/// history.csv: one row per search evaluation.
+pub fn history_csv(s: &RunState) -> String {
+    let mut t = String::new();
+    let names = searched(s);
+    let _ = writeln!(
+        t,
+        "method,batch,index,evaluation,role,step,episodes,crossed,crossed_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}",
+        names.join(",")
+    );
+    for r in &s.records {
+        let sc = &r.score;
+        let values: Vec<String> = r.values.iter().map(|v| fmt_f32(*v)).collect();
+        let _ = writeln!(
+            t,
+            "{},{},{},{},{},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.8},{}",
+            r.method.name(),
+            r.batch,
+            r.index,
+            r.evaluation,
+            r.role,
+            r.step,
+            sc.episodes,
+            sc.crossed,
+            sc.crossed_rate,
+            sc.fell_rate,
+            sc.mean_speed_mps,
+            sc.cvar_time_s,
+            sc.cvar_cot,
+            sc.score,
+            values.join(",")
+        );
+    }
+    t
+}
+
+fn score_cells(sc: &Score) -> String {
+    format!(
+        "{}/{} | {} | {} | {:.3} | {:.2} | {:.2}",
+        sc.crossed,
+        sc.episodes,
+        pct(sc.crossed_rate),
+        pct(sc.fell_rate),
+        sc.mean_speed_mps,
+        sc.cvar_time_s,
+        sc.cvar_cot
+    )
+}
+
+/// report.md.
+pub fn report_md(s: &RunState) -> String {
+    let c = &s.campaign;
+    let mut t = String::new();
+    let _ = writeln!(t, "# quadcpg campaign `{}`\n", c.name);
+    if s.stage != Stage::Done {
+        let _ = writeln!(
+            t,
+            "**Unfinished** (stage {}): resume with `quadcpg optimize --out DIR --resume`.\n",
+            s.stage.name()
+        );
+    }
+    let _ = writeln!(t, "Objective: {}.\n", c.objective_line());
+    let _ = writeln!(t, "Budget: {}.\n", budget_line(s));
+    if !s.tested.is_empty() {
+        let _ = writeln!(
+            t,
+            "## Held-out test\n\n{} fresh episodes per gain table (test split, seeds never used by the \
+             search or the selection; set hash {}). Success = crossed the goal line without falling.\n",
+            c.report.test_episodes,
+            s.test_set_hash()
+        );
+        let _ = writeln!(
+            t,
+            "| gains | crossed | rate | Wilson 95% | fell | mean speed m/s | CVaR time s | CVaR CoT |"
+        );
+        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+        for r in &s.tested {
+            let sc = &r.score;
+            let _ = writeln!(
+                t,
+                "| {} | {}/{} | {} | [{:.3}, {:.3}] | {} | {:.3} | {:.2} | {:.2} |",
+                r.label,
+                sc.crossed,
+                sc.episodes,
+                pct(sc.crossed_rate),
+                r.ci95[0],
+                r.ci95[1],
+                pct(sc.fell_rate),
+                sc.mean_speed_mps,
+                sc.cvar_time_s,
+                sc.cvar_cot
+            );
+        }
+        let tuned = s.tested.iter().find(|r| r.label == "tuned");
+        let t1 = s.tested.iter().find(|r| r.label == "table1");
+        if let (Some(a), Some(b)) = (tuned, t1) {
+            let verdict = if a.ci95[0] > b.ci95[1] {
+                "the tuned gains win with non-overlapping 95% intervals"
+            } else if a.score.crossed_rate > b.score.crossed_rate {
+                "the tuned gains cross more often, but the 95% intervals overlap"
+            } else {
+                "the tuned gains do not beat Table 1 here"
+            };
+            let _ = writeln!(t, "\nVerdict: {verdict}.");
+        }
+        let _ = writeln!(t);
+    }
+    let _ = writeln!(t, "## Tuned gains\n");
+    let _ = writeln!(t, "| gain | tuned | Table 1 | searched range |");
+    let _ = writeln!(t, "|---|---|---|---|");
+    let g = best_or_table1(s);
+    let table1 = Gains::default();
+    for p in s.space().params {
+        let _ = writeln!(
+            t,
+            "| {} | {} | {} | [{}, {}] |",
+            p.name,
+            fmt_f32(f64::from(g.get(&p.name).unwrap_or(f32::NAN))),
+            fmt_f32(f64::from(table1.get(&p.name).unwrap_or(f32::NAN))),
+            fmt_f32(p.lo),
+            fmt_f32(p.hi)
+        );
+    }
+    let _ = writeln!(
+        t,
+        "\nEvery other gain keeps its Table 1 value ({} gains in the table).\n",
+        GAIN_BOUNDS.len()
+    );
+    if !s.candidates.is_empty() {
+        let _ = writeln!(
+            t,
+            "## Selection\n\nThe final candidates on {} validation scenarios (a split of their own); \
+             the best of each method goes to the test.\n",
+            c.selection.scenarios
+        );
+        let _ = writeln!(
+            t,
+            "| candidate | chosen | crossed | rate | fell | mean speed m/s | CVaR time s | CVaR CoT |"
+        );
+        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+        for (i, cand) in s.candidates.iter().enumerate() {
+            let chosen = Some(i) == s.tuned || Some(i) == s.random_best;
+            if let Some(v) = &cand.validation {
+                let _ = writeln!(
+                    t,
+                    "| {} | {} | {} |",
+                    cand.label,
+                    if chosen { "yes" } else { "" },
+                    score_cells(v)
+                );
+            }
+        }
+        if let Some(v) = &s.table1_validation {
+            let _ = writeln!(t, "| Table 1 | | {} |", score_cells(v));
+        }
+        let _ = writeln!(t);
+    }
+    let _ = writeln!(t, "## Search\n");
+    let _ = writeln!(
+        t,
+        "Per batch: the best and mean crossed rate on that batch's scenario set ({} scenarios, common \
+         to the batch), and CMA-ES's σ or the trust radius.\n",
+        c.scenarios.per_generation
+    );
+    let _ = writeln!(
+        t,
+        "| method | batch | points | best rate | mean rate | best score | step |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|---|---|---|");
+    let mut i = 0;
+    while i < s.records.len() {
+        let (m, b) = (s.records[i].method, s.records[i].batch);
+        let j = s.records[i..]
+            .iter()
+            .position(|r| r.method != m || r.batch != b)
+            .map_or(s.records.len(), |k| i + k);
+        let group = &s.records[i..j];
+        let best = group
+            .iter()
+            .map(|r| r.score.score)
+            .fold(f64::INFINITY, f64::min);
+        let best_rate = group
+            .iter()
+            .map(|r| r.score.crossed_rate)
+            .fold(0.0, f64::max);
+        let mean_rate =
+            group.iter().map(|r| r.score.crossed_rate).sum::<f64>() / group.len() as f64;
+        let _ = writeln!(
+            t,
+            "| {} | {b} | {} | {} | {} | {best:.4} | {:.4} |",
+            m.name(),
+            group.len(),
+            pct(best_rate),
+            pct(mean_rate),
+            group[0].step
+        );
+        i = j;
+    }
+    let _ = writeln!(t);
+    if let Some(tr) = &s.trust {
+        let _ = writeln!(
+            t,
+            "## Refinement\n\n{} trust-region iterations ({} evaluations): {} model steps accepted, {} \
+             subproblems failed; final radius {:.4}.\n",
+            tr.iterations, s.refine_evaluations, tr.accepted, tr.failures, tr.radius
+        );
+    }
+    if !s.events.is_empty() {
+        let _ = writeln!(t, "## Events\n");
+        for e in &s.events {
+            let _ = writeln!(t, "- {} batch {}: {}", e.stage.name(), e.batch, e.message);
+        }
+        let _ = writeln!(t);
+    }
+    let _ = writeln!(t, "## Scenarios\n");
+    let _ = writeln!(
+        t,
+        "{} s per episode; CPG phase in [{}, {}], start x in [{}, {}] m.\n",
+        c.scenarios.duration_s,
+        c.scenarios.phase[0],
+        c.scenarios.phase[1],
+        c.scenarios.start_x_m[0],
+        c.scenarios.start_x_m[1]
+    );
+    let _ = writeln!(
+        t,
+        "| family | weight | difficulty | feature start after x = 1 m |"
+    );
+    let _ = writeln!(t, "|---|---|---|---|");
+    for f in &c.scenarios.families {
+        let _ = writeln!(
+            t,
+            "| {} | {} | [{}, {}] | [{}, {}] m |",
+            f.kind.name(),
+            f.weight,
+            f.difficulty[0],
+            f.difficulty[1],
+            f.position_m[0],
+            f.position_m[1]
+        );
+    }
+    let _ = writeln!(t, "\n## Provenance\n");
+    let _ = writeln!(t, "| key | value |");
+    let _ = writeln!(t, "|---|---|");
+    for (k, v) in provenance_lines(s) {
+        let _ = writeln!(t, "| {k} | {v} |");
+    }
+    let _ = Method::Table1;
+    t
+}
+
+/// The tuned table in `format`.
+pub fn export(s: &RunState, format: Format) -> String {
+    match format {
+        Format::Toml => best_toml(s),
+        Format::Json => best_json(s),
+        Format::Csv => best_csv(s),
+        Format::Md => report_md(s),
+    }
+}

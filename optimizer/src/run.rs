@@ -1,0 +1,833 @@
+//! A campaign as an explicit state machine: [`RunState`] holds everything (campaign, CMA-ES
+//! state, trust region, every evaluation, the counters that key the random streams), and
+//! [`RunState::advance`] runs one batch — a CMA-ES generation, a refinement iteration, a
+//! random-search batch, the selection or the held-out test — and updates it. A checkpoint is
+//! the state as JSON, so a campaign resumed from any checkpoint ends exactly as an uninterrupted
+//! one on the same backend.
+//!
+//! Stages: CMA-ES (with IPOP restarts) → trust-region refinement (if enabled) → random search at
+//! the same evaluation count → selection of the final candidates on a validation set →
+//! held-out test of the tuned gains, random search's best and Table 1 on fresh seeds → done.
+
+use engine::Gains;
+use serde::{Deserialize, Serialize};
+
+use crate::campaign::{Campaign, StartPoint};
+use crate::cmaes::{Bounds, CmaOptions, Ipop};
+use crate::error::OptimizerError;
+use crate::evaluate::Runner;
+use crate::linalg::{distance, norm};
+use crate::objective::{Score, wilson95};
+use crate::provenance::Provenance;
+use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
+use crate::rng::{Purpose, Split, Stream, stream_seed};
+use crate::scenario::{Scenario, scenarios_hash};
+use crate::space::SearchSpace;
+
+/// The checkpoint's format name.
+pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
+/// The checkpoint's format version.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// Where a campaign stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Stage {
+    /// CMA-ES generations.
+    Cma,
+    /// Trust-region refinement iterations.
+    Refine,
+    /// Random-search batches.
+    Random,
+    /// Final choice on the validation set.
+    Select,
+    /// Held-out test.
+    Test,
+    /// Finished.
+    Done,
+}
+
+impl Stage {
+    /// The name as history.csv writes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cma => "cma",
+            Self::Refine => "refine",
+            Self::Random => "random",
+            Self::Select => "select",
+            Self::Test => "test",
+            Self::Done => "done",
+        }
+    }
+}
+
+/// Who proposed a point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// CMA-ES.
+    Cma,
+    /// The trust-region refinement.
+    Refine,
+    /// Random search.
+    Random,
+    /// The paper's Table 1.
+    Table1,
+}
+
+impl Method {
+    /// The name as reports write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Cma => "cma",
+            Self::Refine => "refine",
+            Self::Random => "random",
+            Self::Table1 => "table1",
+        }
+    }
+
+    fn is_tuned(self) -> bool {
+        matches!(self, Self::Cma | Self::Refine)
+    }
+}
+
+/// One evaluated point of the search.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Who proposed it.
+    pub method: Method,
+    /// Its method's batch number (the key of its scenario set).
+    pub batch: u64,
+    /// Position in the batch.
+    pub index: u32,
+    /// The method's evaluation count after this one.
+    pub evaluation: u64,
+    /// Unit-box coordinates.
+    pub u: Vec<f64>,
+    /// The searched gains' values.
+    pub values: Vec<f64>,
+    /// Its score on the batch's scenario set.
+    pub score: Score,
+    /// CMA-ES σ (for CMA records) or the trust radius (for refinement records).
+    pub step: f64,
+    /// What the point was: `sample`, `incumbent`, `model_step`, `explore`.
+    pub role: String,
+}
+
+/// The trust region's state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrustRegion {
+    /// The incumbent (unit box).
+    pub center: Vec<f64>,
+    /// Trust radius.
+    pub radius: f64,
+    /// Iterations done.
+    pub iterations: u64,
+    /// Model steps accepted.
+    pub accepted: u64,
+    /// Subproblems that failed (reported, not fatal).
+    pub failures: u64,
+}
+
+/// A full gain table as `(name, value)` in table order (values as f64, exactly the f32 gains).
+pub type GainTable = Vec<(String, f64)>;
+
+/// The table of `g`.
+pub fn gain_table(g: &Gains) -> GainTable {
+    g.values()
+        .into_iter()
+        .map(|(n, v)| (n.to_string(), f64::from(v)))
+        .collect()
+}
+
+/// The gains of a table.
+pub fn gains_of(t: &GainTable) -> Gains {
+    let mut g = Gains::default();
+    for (n, v) in t {
+        g.set(n, *v as f32);
+    }
+    g
+}
+
+/// A candidate of the final selection.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Candidate {
+    /// What it is (`cma mean`, `refined incumbent`, `cma best #2`, …).
+    pub label: String,
+    /// Its method.
+    pub method: Method,
+    /// The full gain table.
+    pub gains: GainTable,
+    /// Its validation score (after the selection stage).
+    pub validation: Option<Score>,
+}
+
+/// A held-out result with its Wilson interval.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tested {
+    /// Which candidate.
+    pub label: String,
+    /// The score on the test set.
+    pub score: Score,
+    /// Wilson 95% interval of the crossed rate.
+    pub ci95: [f64; 2],
+}
+
+/// A budget-or-failure note of the campaign (a restart, a failed refinement subproblem, …).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Event {
+    /// Stage.
+    pub stage: Stage,
+    /// Batch.
+    pub batch: u64,
+    /// What happened.
+    pub message: String,
+}
+
+/// Everything a campaign is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    /// The resolved campaign.
+    pub campaign: Campaign,
+    /// The model as TOML (None: the built-in model).
+    pub model_toml: Option<String>,
+    /// Provenance.
+    pub provenance: Provenance,
+    /// Where the campaign stands.
+    pub stage: Stage,
+    /// CMA-ES with IPOP restarts.
+    pub ipop: Ipop,
+    /// CMA-ES generations run (over every restart).
+    pub cma_batches: u64,
+    /// CMA-ES evaluations.
+    pub cma_evaluations: u64,
+    /// The trust region, once refinement started.
+    pub trust: Option<TrustRegion>,
+    /// Refinement iterations run.
+    pub refine_batches: u64,
+    /// Refinement evaluations.
+    pub refine_evaluations: u64,
+    /// Random-search batches run.
+    pub random_batches: u64,
+    /// Random-search evaluations.
+    pub random_evaluations: u64,
+    /// Every search evaluation, in order.
+    pub records: Vec<Record>,
+    /// The final candidates (tuned first, then random search's) and Table 1's validation score.
+    pub candidates: Vec<Candidate>,
+    /// Table 1 on the validation set.
+    pub table1_validation: Option<Score>,
+    /// Index into `candidates` of the tuned choice.
+    pub tuned: Option<usize>,
+    /// Index into `candidates` of random search's choice.
+    pub random_best: Option<usize>,
+    /// Held-out results: tuned, random search (if run), Table 1.
+    pub tested: Vec<Tested>,
+    /// Notes.
+    pub events: Vec<Event>,
+    /// Episodes simulated.
+    pub episodes: u64,
+}
+
+/// What one `advance` did (for progress display).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    /// Stage of the batch just run.
+    pub stage: Stage,
+    /// Its batch number.
+    pub batch: u64,
+    /// Episodes run in it.
+    pub episodes: u64,
+}
+
+impl RunState {
+    /// A fresh campaign.
+    pub fn new(
+        campaign: Campaign,
+        model_toml: Option<String>,
+        provenance: Provenance,
+    ) -> Result<Self, OptimizerError> {
+        campaign
+            .validate()
+            .map_err(|e| OptimizerError::Input(e.to_string()))?;
+        let space = campaign
+            .space()
+            .map_err(|e| OptimizerError::Input(e.to_string()))?;
+        let n = space.dim();
+        let x0 = match campaign.search.start {
+            StartPoint::Table1 => space.unit_of(&Gains::default()),
+            StartPoint::Center => vec![0.5; n],
+        };
+        let options = CmaOptions {
+            popsize: campaign.population(n),
+            ..CmaOptions::default()
+        };
+        let seed = stream_seed(campaign.seed, Split::Search as u64, Purpose::Cma, 0, 0);
+        let ipop = Ipop::new(
+            &x0,
+            campaign.search.sigma0,
+            Some(Bounds::unit(n)),
+            options,
+            seed,
+            campaign.search.max_restarts,
+        )
+        .map_err(|e| OptimizerError::Input(format!("search: {e}")))?;
+        Ok(Self {
+            campaign,
+            model_toml,
+            provenance,
+            stage: Stage::Cma,
+            ipop,
+            cma_batches: 0,
+            cma_evaluations: 0,
+            trust: None,
+            refine_batches: 0,
+            refine_evaluations: 0,
+            random_batches: 0,
+            random_evaluations: 0,
+            records: Vec::new(),
+            candidates: Vec::new(),
+            table1_validation: None,
+            tuned: None,
+            random_best: None,
+            tested: Vec::new(),
+            events: Vec::new(),
+            episodes: 0,
+        })
+    }
+
+    /// The search space (valid: checked when the state was made or loaded).
+    pub fn space(&self) -> SearchSpace {
+        self.campaign
+            .space()
+            .expect("the campaign was validated when the state was built")
+    }
+
+    /// Checks a state read from a checkpoint hangs together.
+    pub fn check(&self) -> Result<(), String> {
+        self.campaign.validate().map_err(|e| e.to_string())?;
+        let n = self.space().dim();
+        if self.ipop.cma.n != n || self.ipop.cma.mean.len() != n || self.ipop.cma.cov.len() != n * n
+        {
+            return Err(format!(
+                "the CMA-ES state has dimension {} but the campaign searches {n} gains",
+                self.ipop.cma.n
+            ));
+        }
+        if let Some(r) = self.records.iter().find(|r| r.u.len() != n) {
+            return Err(format!(
+                "record {} of batch {} has {} coordinates; expected {n}",
+                r.index,
+                r.batch,
+                r.u.len()
+            ));
+        }
+        if let Some(t) = &self.trust {
+            if t.center.len() != n {
+                return Err("the trust region's dimension differs from the campaign's".into());
+            }
+        }
+        for idx in [self.tuned, self.random_best].into_iter().flatten() {
+            if idx >= self.candidates.len() {
+                return Err(format!(
+                    "candidate index {idx} but only {} candidates",
+                    self.candidates.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Evaluations of the tuned method (CMA-ES plus refinement).
+    pub fn tuned_evaluations(&self) -> u64 {
+        self.cma_evaluations + self.refine_evaluations
+    }
+
+    /// Episodes the whole campaign will have run when done (for an ETA; the search part is
+    /// exact, IPOP population changes aside).
+    pub fn planned_episodes(&self) -> u64 {
+        let c = &self.campaign;
+        let s = c.scenarios.per_generation as u64;
+        let search = c.budget.evaluations * s;
+        let random = if c.report.random_search { search } else { 0 };
+        let methods = if c.report.random_search { 2 } else { 1 };
+        let select = (methods * c.selection.candidates as u64 + 1) * c.selection.scenarios as u64;
+        let test = (methods + 1) * c.report.test_episodes as u64;
+        search + random + select + test
+    }
+
+    /// The best search score so far of the tuned method and of random search.
+    pub fn best_scores(&self) -> (Option<&Record>, Option<&Record>) {
+        let best = |tuned: bool| {
+            self.records
+                .iter()
+                .filter(|r| r.method.is_tuned() == tuned && r.method != Method::Table1)
+                .min_by(|a, b| a.score.score.total_cmp(&b.score.score))
+        };
+        (best(true), best(false))
+    }
+
+    fn search_set(&self, batch: u64) -> Vec<Scenario> {
+        self.campaign.scenarios.distribution().sample(
+            self.campaign.seed,
+            Split::Search,
+            batch,
+            self.campaign.scenarios.per_generation,
+        )
+    }
+
+    /// Scores of gain tables on a scenario set.
+    fn score(
+        &mut self,
+        runner: &mut Runner,
+        gains: &[Gains],
+        scenarios: &[Scenario],
+    ) -> Result<Vec<Score>, OptimizerError> {
+        let c = &self.campaign;
+        let outcomes =
+            runner.outcomes(gains, scenarios, c.scenarios.duration_s, c.reflex_bits())?;
+        self.episodes += (gains.len() * scenarios.len()) as u64;
+        let objective = c.objective();
+        Ok(outcomes.iter().map(|o| objective.score(o)).collect())
+    }
+
+    fn event(&mut self, batch: u64, message: String) {
+        self.events.push(Event {
+            stage: self.stage,
+            batch,
+            message,
+        });
+    }
+
+    /// The stage after the search.
+    fn after_search(&self) -> Stage {
+        if self.campaign.report.random_search {
+            Stage::Random
+        } else {
+            Stage::Select
+        }
+    }
+
+    /// Runs the next batch of the campaign (or moves to the next stage when the current one is
+    /// spent). Does nothing once done.
+    pub fn advance(&mut self, runner: &mut Runner) -> Result<Option<Progress>, OptimizerError> {
+        let before = self.episodes;
+        let (stage, batch) = (self.stage, self.batch_of(self.stage));
+        let ran = match self.stage {
+            Stage::Cma => self.cma_step(runner)?,
+            Stage::Refine => self.refine_step(runner)?,
+            Stage::Random => self.random_step(runner)?,
+            Stage::Select => self.select_step(runner)?,
+            Stage::Test => self.test_step(runner)?,
+            Stage::Done => false,
+        };
+        Ok(ran.then(|| Progress {
+            stage,
+            batch,
+            episodes: self.episodes - before,
+        }))
+    }
+
+    fn batch_of(&self, stage: Stage) -> u64 {
+        match stage {
+            Stage::Cma => self.cma_batches,
+            Stage::Refine => self.refine_batches,
+            Stage::Random => self.random_batches,
+            _ => 0,
+        }
+    }
+
+    fn cma_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+        let lambda = self.ipop.cma.lambda as u64;
+        if self.cma_evaluations + lambda > self.campaign.cma_budget() {
+            self.stage = if self.campaign.refine.enabled {
+                self.start_refine();
+                Stage::Refine
+            } else {
+                self.after_search()
+            };
+            return Ok(false);
+        }
+        let space = self.space();
+        let batch = self.cma_batches;
+        let pop = self.ipop.ask();
+        let gains: Vec<Gains> = pop
+            .iter()
+            .map(|u| space.gains(&Gains::default(), u))
+            .collect();
+        let scenarios = self.search_set(batch);
+        let scores = self.score(runner, &gains, &scenarios)?;
+        let sigma = self.ipop.cma.sigma;
+        for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
+            self.cma_evaluations += 1;
+            self.records.push(Record {
+                method: Method::Cma,
+                batch,
+                index: i as u32,
+                evaluation: self.cma_evaluations,
+                u: u.clone(),
+                values: space.values(u),
+                score: s.clone(),
+                step: sigma,
+                role: "sample".into(),
+            });
+        }
+        let values: Vec<f64> = scores.iter().map(|s| s.score).collect();
+        let restarts = self.ipop.restarts;
+        let stopped = self
+            .ipop
+            .tell(&values)
+            .map_err(|e| OptimizerError::Internal(format!("CMA-ES: {e}")))?;
+        self.cma_batches += 1;
+        if let Some(reason) = stopped {
+            let msg = if self.ipop.restarts > restarts {
+                format!(
+                    "CMA-ES run {restarts} stopped ({reason:?}); IPOP restart with population {}",
+                    self.ipop.cma.lambda
+                )
+            } else {
+                format!("CMA-ES stopped ({reason:?}); no restart left")
+            };
+            self.event(batch, msg);
+            if self.ipop.restarts == restarts {
+                self.stage = if self.campaign.refine.enabled {
+                    self.start_refine();
+                    Stage::Refine
+                } else {
+                    self.after_search()
+                };
+            }
+        }
+        Ok(true)
+    }
+
+    fn start_refine(&mut self) {
+        self.trust = Some(TrustRegion {
+            center: self.ipop.cma.mean_phenotype(),
+            radius: self.campaign.refine.radius,
+            iterations: 0,
+            accepted: 0,
+            failures: 0,
+        });
+    }
+
+    /// The model step of the refinement, or why there is none.
+    fn model_step(&self, center: &[f64], radius: f64) -> Result<(Vec<f64>, f64), String> {
+        let n = center.len();
+        let terms = quadratic_terms(n);
+        let want = if self.campaign.refine.neighbours > 0 {
+            self.campaign.refine.neighbours
+        } else {
+            2 * terms
+        };
+        let mut near: Vec<(f64, &Record)> = self
+            .records
+            .iter()
+            .filter(|r| r.method.is_tuned())
+            .map(|r| (distance(&r.u, center), r))
+            .collect();
+        near.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.evaluation.cmp(&b.1.evaluation))
+        });
+        near.truncate(want);
+        let points: Vec<Vec<f64>> = near.iter().map(|(_, r)| r.u.clone()).collect();
+        let values: Vec<f64> = near.iter().map(|(_, r)| r.score.score).collect();
+        let scale = near.last().map_or(radius, |(d, _)| d.max(radius));
+        let q = fit_quadratic(&points, &values, center, scale).map_err(|e| e.to_string())?;
+        let (q, _) = convexify(&q);
+        let lo = vec![0.0; n];
+        let hi = vec![1.0; n];
+        let step = trust_region_step(&q, center, &lo, &hi, radius).map_err(|e| e.to_string())?;
+        Ok((step.x, step.predicted_decrease))
+    }
+
+    fn refine_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+        let k = self.campaign.refine.batch;
+        let budget = self.campaign.budget.evaluations;
+        if self.tuned_evaluations() + k as u64 > budget {
+            self.stage = self.after_search();
+            return Ok(false);
+        }
+        let Some(tr) = self.trust.clone() else {
+            self.start_refine();
+            return Ok(false);
+        };
+        let space = self.space();
+        let n = space.dim();
+        let batch = self.refine_batches;
+        let step = self.model_step(&tr.center, tr.radius);
+        let mut points = vec![tr.center.clone()];
+        let mut roles = vec!["incumbent"];
+        let predicted = match &step {
+            Ok((x, pred)) => {
+                points.push(x.clone());
+                roles.push("model_step");
+                Some(*pred)
+            }
+            Err(e) => {
+                self.event(batch, format!("refinement subproblem failed: {e}"));
+                None
+            }
+        };
+        let mut rng = Stream::new(self.campaign.seed, Split::Search, Purpose::Refine, batch, 0);
+        while points.len() < k {
+            let z: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
+            let zn = norm(&z).max(1e-12);
+            let p: Vec<f64> = (0..n)
+                .map(|i| (tr.center[i] + tr.radius * z[i] / zn).clamp(0.0, 1.0))
+                .collect();
+            points.push(p);
+            roles.push("explore");
+        }
+        let gains: Vec<Gains> = points
+            .iter()
+            .map(|u| space.gains(&Gains::default(), u))
+            .collect();
+        // Refinement continues the search-set numbering after CMA-ES.
+        let scenarios = self.search_set(self.cma_batches + batch);
+        let scores = self.score(runner, &gains, &scenarios)?;
+        for (i, ((u, s), role)) in points.iter().zip(&scores).zip(&roles).enumerate() {
+            self.refine_evaluations += 1;
+            self.records.push(Record {
+                method: Method::Refine,
+                batch,
+                index: i as u32,
+                evaluation: self.cma_evaluations + self.refine_evaluations,
+                u: u.clone(),
+                values: space.values(u),
+                score: s.clone(),
+                step: tr.radius,
+                role: role.to_string(),
+            });
+        }
+        let r = &self.campaign.refine;
+        let (min_r, max_r) = (r.min_radius, r.max_radius);
+        let mut tr = tr;
+        tr.iterations += 1;
+        match predicted {
+            Some(pred) => {
+                let f0 = scores[0].score;
+                let f1 = scores[1].score;
+                let actual = f0 - f1;
+                let rho = if pred > 1e-12 { actual / pred } else { 0.0 };
+                let step_len = distance(&points[1], &tr.center);
+                if f1 < f0 {
+                    tr.center = points[1].clone();
+                    tr.accepted += 1;
+                }
+                if rho >= 0.75 && step_len >= 0.9 * tr.radius {
+                    tr.radius = (2.0 * tr.radius).min(max_r);
+                } else if rho < 0.25 {
+                    tr.radius = (0.5 * tr.radius).max(min_r);
+                }
+            }
+            None => {
+                tr.failures += 1;
+                tr.radius = (0.5 * tr.radius).max(min_r);
+            }
+        }
+        self.trust = Some(tr);
+        self.refine_batches += 1;
+        Ok(true)
+    }
+
+    fn random_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+        let total = self.tuned_evaluations();
+        if self.random_evaluations >= total {
+            self.stage = Stage::Select;
+            return Ok(false);
+        }
+        let space = self.space();
+        let n = space.dim();
+        let batch = self.random_batches;
+        let size = (self.campaign.population(n) as u64).min(total - self.random_evaluations);
+        let points: Vec<Vec<f64>> = (0..size)
+            .map(|i| {
+                let mut rng = Stream::new(
+                    self.campaign.seed,
+                    Split::Search,
+                    Purpose::RandomSearch,
+                    batch,
+                    i,
+                );
+                (0..n).map(|_| rng.unit()).collect()
+            })
+            .collect();
+        let gains: Vec<Gains> = points
+            .iter()
+            .map(|u| space.gains(&Gains::default(), u))
+            .collect();
+        let scenarios = self.search_set(batch);
+        let scores = self.score(runner, &gains, &scenarios)?;
+        for (i, (u, s)) in points.iter().zip(&scores).enumerate() {
+            self.random_evaluations += 1;
+            self.records.push(Record {
+                method: Method::Random,
+                batch,
+                index: i as u32,
+                evaluation: self.random_evaluations,
+                u: u.clone(),
+                values: space.values(u),
+                score: s.clone(),
+                step: 0.0,
+                role: "sample".into(),
+            });
+        }
+        self.random_batches += 1;
+        Ok(true)
+    }
+
+    /// The final candidates: for the tuned method the CMA-ES mean, the refined incumbent and its
+    /// best-scored points; for random search its best-scored points; as many for each.
+    fn make_candidates(&self) -> Vec<Candidate> {
+        let space = self.space();
+        let k = self.campaign.selection.candidates;
+        let table = |u: &[f64]| gain_table(&space.gains(&Gains::default(), u));
+        let mut out: Vec<Candidate> = Vec::new();
+        let mut tuned: Vec<(String, Vec<f64>)> =
+            vec![("cma mean".into(), self.ipop.cma.mean_phenotype())];
+        if let Some(t) = &self.trust {
+            tuned.push(("refined incumbent".into(), t.center.clone()));
+        }
+        let best_of = |pred: &dyn Fn(&Record) -> bool| {
+            let mut v: Vec<&Record> = self.records.iter().filter(|r| pred(r)).collect();
+            v.sort_by(|a, b| {
+                a.score
+                    .score
+                    .total_cmp(&b.score.score)
+                    .then(a.evaluation.cmp(&b.evaluation))
+            });
+            v
+        };
+        let tuned_best = best_of(&|r: &Record| r.method.is_tuned());
+        for (i, r) in tuned_best.iter().enumerate() {
+            if tuned.len() >= k {
+                break;
+            }
+            if tuned.iter().all(|(_, u)| distance(u, &r.u) > 1e-12) {
+                tuned.push((format!("{} best #{}", r.method.name(), i + 1), r.u.clone()));
+            }
+        }
+        tuned.truncate(k);
+        for (label, u) in tuned {
+            out.push(Candidate {
+                label,
+                method: Method::Cma,
+                gains: table(&u),
+                validation: None,
+            });
+        }
+        if self.campaign.report.random_search {
+            let random_best = best_of(&|r: &Record| r.method == Method::Random);
+            for (i, r) in random_best.iter().take(k).enumerate() {
+                out.push(Candidate {
+                    label: format!("random best #{}", i + 1),
+                    method: Method::Random,
+                    gains: table(&r.u),
+                    validation: None,
+                });
+            }
+        }
+        out
+    }
+
+    fn select_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+        let mut candidates = self.make_candidates();
+        let scenarios = self.campaign.scenarios.distribution().sample(
+            self.campaign.seed,
+            Split::Validation,
+            0,
+            self.campaign.selection.scenarios,
+        );
+        let mut gains: Vec<Gains> = candidates.iter().map(|c| gains_of(&c.gains)).collect();
+        gains.push(Gains::default());
+        let scores = self.score(runner, &gains, &scenarios)?;
+        for (c, s) in candidates.iter_mut().zip(&scores) {
+            c.validation = Some(s.clone());
+        }
+        self.table1_validation = scores.last().cloned();
+        let pick = |m: Method| {
+            candidates
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.method == m)
+                .min_by(|(i, a), (j, b)| {
+                    let (sa, sb) = (a.validation.as_ref(), b.validation.as_ref());
+                    let (sa, sb) = (
+                        sa.map_or(f64::INFINITY, |s| s.score),
+                        sb.map_or(f64::INFINITY, |s| s.score),
+                    );
+                    sa.total_cmp(&sb).then(i.cmp(j))
+                })
+                .map(|(i, _)| i)
+        };
+        self.tuned = pick(Method::Cma);
+        self.random_best = pick(Method::Random);
+        self.candidates = candidates;
+        self.stage = Stage::Test;
+        Ok(true)
+    }
+
+    fn test_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+        let n = self.campaign.report.test_episodes;
+        if n == 0 {
+            self.stage = Stage::Done;
+            return Ok(false);
+        }
+        let scenarios =
+            self.campaign
+                .scenarios
+                .distribution()
+                .sample(self.campaign.seed, Split::Test, 0, n);
+        let mut labelled: Vec<(String, Gains)> = Vec::new();
+        if let Some(i) = self.tuned {
+            labelled.push(("tuned".into(), gains_of(&self.candidates[i].gains)));
+        }
+        if let Some(i) = self.random_best {
+            labelled.push(("random search".into(), gains_of(&self.candidates[i].gains)));
+        }
+        labelled.push(("table1".into(), Gains::default()));
+        let gains: Vec<Gains> = labelled.iter().map(|(_, g)| *g).collect();
+        let scores = self.score(runner, &gains, &scenarios)?;
+        self.tested = labelled
+            .into_iter()
+            .zip(scores)
+            .map(|((label, _), score)| Tested {
+                label,
+                ci95: wilson95(score.crossed, score.episodes),
+                score,
+            })
+            .collect();
+        self.stage = Stage::Done;
+        Ok(true)
+    }
+
+    /// The tuned gain table (after selection).
+    pub fn best_gains(&self) -> Option<Gains> {
+        self.tuned.map(|i| gains_of(&self.candidates[i].gains))
+    }
+
+    /// The hash of the held-out test set.
+    pub fn test_set_hash(&self) -> String {
+        scenarios_hash(&self.campaign.scenarios.distribution().sample(
+            self.campaign.seed,
+            Split::Test,
+            0,
+            self.campaign.report.test_episodes,
+        ))
+    }
+
+    /// Runs the campaign to the end, calling `after` after every batch (to checkpoint).
+    pub fn run_to_end(
+        &mut self,
+        runner: &mut Runner,
+        mut after: impl FnMut(&RunState, Option<&Progress>) -> Result<(), OptimizerError>,
+    ) -> Result<(), OptimizerError> {
+        while self.stage != Stage::Done {
+            let p = self.advance(runner)?;
+            after(self, p.as_ref())?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,452 @@
+//! The scenario distribution: terrain families, each with a difficulty range (legged_gym style:
+//! every terrain parameter is the `terrains` crate's linear function of a difficulty in
+//! [0, 1]), the layout (where the feature starts, bump spacing), the initial CPG phase and the
+//! start x.
+//!
+//! A scenario set is drawn for a `(split, generation)`: every candidate of a generation meets
+//! the same set (common random numbers). Families are stratified by weight (largest remainder),
+//! difficulties are stratified within each family (one draw per equal-width stratum), and every
+//! other quantity is drawn from its own purpose's stream keyed by `(generation, index)`, so that
+//! changing e.g. the phase range does not move any terrain.
+
+use engine::terrains::{
+    GOAL_MARGIN, Piece, Profile, ProfileBuilder, bump_height_for, slope_deg_for, step_height_for,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::error::FieldError;
+use crate::rng::{Purpose, Split, Stream};
+
+/// A terrain family.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FamilyKind {
+    /// Level ground (difficulty unused).
+    Flat,
+    /// An incline up of `2 + 13 d` degrees.
+    SlopeUp,
+    /// An incline down of `2 + 13 d` degrees.
+    SlopeDown,
+    /// A block of `0.005 + 0.045 d` m across the path, 0.3 m long.
+    Step,
+    /// Raised-cosine bumps of `0.005 + 0.035 d` m, 0.2 m wide.
+    Bumps,
+    /// The Fig. 12 series (slope up, plateau, down, block, bumps) with each feature at `d`.
+    Course,
+}
+
+impl FamilyKind {
+    /// The name as campaign files write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Flat => "flat",
+            Self::SlopeUp => "slope_up",
+            Self::SlopeDown => "slope_down",
+            Self::Step => "step",
+            Self::Bumps => "bumps",
+            Self::Course => "course",
+        }
+    }
+}
+
+fn default_weight() -> f64 {
+    1.0
+}
+fn default_difficulty() -> [f64; 2] {
+    [0.0, 1.0]
+}
+fn default_position() -> [f64; 2] {
+    [0.0, 0.5]
+}
+fn default_run() -> f64 {
+    1.0
+}
+fn default_gap() -> [f64; 2] {
+    [0.1, 0.25]
+}
+fn default_count() -> u32 {
+    4
+}
+
+/// One family of the distribution, as a campaign file gives it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Family {
+    /// flat, slope_up, slope_down, step, bumps or course.
+    pub kind: FamilyKind,
+    /// Relative frequency (> 0).
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    /// Difficulty range `[low, high]` within [0, 1].
+    #[serde(default = "default_difficulty")]
+    pub difficulty: [f64; 2],
+    /// m of flat ground between x = 1.0 and the feature, drawn uniformly in this range.
+    #[serde(default = "default_position")]
+    pub position_m: [f64; 2],
+    /// m, horizontal run of a slope.
+    #[serde(default = "default_run")]
+    pub slope_run_m: f64,
+    /// m of flat between bumps, drawn uniformly in this range.
+    #[serde(default = "default_gap")]
+    pub bump_gap_m: [f64; 2],
+    /// Number of bumps.
+    #[serde(default = "default_count")]
+    pub bump_count: u32,
+}
+
+fn default_phase() -> [f64; 2] {
+    [0.0, 1.0]
+}
+fn default_start_x() -> [f64; 2] {
+    [-0.05, 0.05]
+}
+
+/// The distribution: families, initial phase and start x.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Distribution {
+    /// Terrain families.
+    pub families: Vec<Family>,
+    /// Initial CPG phase range within [0, 1].
+    #[serde(default = "default_phase")]
+    pub phase: [f64; 2],
+    /// Trunk start x range, m (within [-1, 0.9]: before the features).
+    #[serde(default = "default_start_x")]
+    pub start_x_m: [f64; 2],
+}
+
+fn check_range(field: &str, r: [f64; 2], lo: f64, hi: f64, what: &str) -> Result<(), FieldError> {
+    if !r[0].is_finite() || !r[1].is_finite() {
+        return Err(FieldError::new(
+            field,
+            format!("[{}, {}]: expected finite numbers ({what})", r[0], r[1]),
+        ));
+    }
+    if r[0] > r[1] {
+        return Err(FieldError::new(
+            field,
+            format!("[{}, {}]: inverted range; expected low <= high", r[0], r[1]),
+        ));
+    }
+    if r[0] < lo || r[1] > hi {
+        return Err(FieldError::new(
+            field,
+            format!("[{}, {}] leaves [{lo}, {hi}] ({what})", r[0], r[1]),
+        ));
+    }
+    Ok(())
+}
+
+impl Distribution {
+    /// Checks every field (`prefix` is the campaign's table, e.g. `scenarios`).
+    pub fn validate(&self, prefix: &str) -> Result<(), FieldError> {
+        if self.families.is_empty() {
+            return Err(FieldError::new(
+                &format!("{prefix}.families"),
+                "no terrain family; give at least one [[scenarios.families]] with a kind",
+            ));
+        }
+        for (i, f) in self.families.iter().enumerate() {
+            let p = format!("{prefix}.families[{i}]");
+            if !(f.weight.is_finite() && f.weight > 0.0) {
+                return Err(FieldError::new(
+                    &format!("{p}.weight"),
+                    format!("{}: expected a finite number > 0", f.weight),
+                ));
+            }
+            check_range(
+                &format!("{p}.difficulty"),
+                f.difficulty,
+                0.0,
+                1.0,
+                "difficulty",
+            )?;
+            check_range(&format!("{p}.position_m"), f.position_m, 0.0, 5.0, "m")?;
+            check_range(&format!("{p}.bump_gap_m"), f.bump_gap_m, 0.0, 2.0, "m")?;
+            if !(f.slope_run_m.is_finite() && f.slope_run_m > 0.0 && f.slope_run_m <= 10.0) {
+                return Err(FieldError::new(
+                    &format!("{p}.slope_run_m"),
+                    format!("{}: expected a run in (0, 10] m", f.slope_run_m),
+                ));
+            }
+            if !(1..=50).contains(&f.bump_count) {
+                return Err(FieldError::new(
+                    &format!("{p}.bump_count"),
+                    format!("{}: expected 1 to 50 bumps", f.bump_count),
+                ));
+            }
+        }
+        check_range(
+            &format!("{prefix}.phase"),
+            self.phase,
+            0.0,
+            1.0,
+            "CPG phase",
+        )?;
+        check_range(
+            &format!("{prefix}.start_x_m"),
+            self.start_x_m,
+            -1.0,
+            0.9,
+            "m",
+        )?;
+        Ok(())
+    }
+
+    /// How many scenarios of a set of `n` each family gets: proportional to the weights, by
+    /// largest remainder (ties to the earlier family).
+    pub fn family_counts(&self, n: usize) -> Vec<usize> {
+        let total: f64 = self.families.iter().map(|f| f.weight).sum();
+        let exact: Vec<f64> = self
+            .families
+            .iter()
+            .map(|f| n as f64 * f.weight / total)
+            .collect();
+        let mut counts: Vec<usize> = exact.iter().map(|e| e.floor() as usize).collect();
+        let mut left = n - counts.iter().sum::<usize>();
+        let mut order: Vec<usize> = (0..counts.len()).collect();
+        order.sort_by(|&a, &b| {
+            let ra = exact[a] - exact[a].floor();
+            let rb = exact[b] - exact[b].floor();
+            rb.total_cmp(&ra).then(a.cmp(&b))
+        });
+        for &k in order.iter().cycle() {
+            if left == 0 {
+                break;
+            }
+            counts[k] += 1;
+            left -= 1;
+        }
+        counts
+    }
+
+    /// The scenario set of `(master, split, generation)` with `n` scenarios.
+    pub fn sample(&self, master: u64, split: Split, generation: u64, n: usize) -> Vec<Scenario> {
+        let counts = self.family_counts(n);
+        let mut out = Vec::with_capacity(n);
+        let mut index = 0u64;
+        for (k, (fam, &count)) in self.families.iter().zip(&counts).enumerate() {
+            for stratum in 0..count {
+                let stream = |p: Purpose| Stream::new(master, split, p, generation, index);
+                let u = stream(Purpose::Difficulty).unit();
+                let [dlo, dhi] = fam.difficulty;
+                let difficulty = dlo + (dhi - dlo) * (stratum as f64 + u) / count as f64;
+                let mut layout = stream(Purpose::Layout);
+                let position_m = layout.uniform(fam.position_m[0], fam.position_m[1]);
+                let bump_gap_m = layout.uniform(fam.bump_gap_m[0], fam.bump_gap_m[1]);
+                let phase = stream(Purpose::Phase)
+                    .uniform(self.phase[0], self.phase[1])
+                    .min(1.0 - 1e-7);
+                let start_x_m =
+                    stream(Purpose::StartX).uniform(self.start_x_m[0], self.start_x_m[1]);
+                out.push(Scenario {
+                    family: k,
+                    kind: fam.kind,
+                    difficulty,
+                    position_m,
+                    slope_run_m: fam.slope_run_m,
+                    bump_gap_m,
+                    bump_count: fam.bump_count,
+                    phase,
+                    start_x_m,
+                });
+                index += 1;
+            }
+        }
+        out
+    }
+}
+
+/// One drawn scenario: everything an episode needs besides the gains.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Scenario {
+    /// Index of its family in the distribution.
+    pub family: usize,
+    /// The family's kind.
+    pub kind: FamilyKind,
+    /// Difficulty in [0, 1].
+    pub difficulty: f64,
+    /// m of flat between x = 1.0 and the feature.
+    pub position_m: f64,
+    /// m, run of a slope.
+    pub slope_run_m: f64,
+    /// m, flat between bumps.
+    pub bump_gap_m: f64,
+    /// Number of bumps.
+    pub bump_count: u32,
+    /// Initial CPG phase.
+    pub phase: f64,
+    /// m, trunk start x.
+    pub start_x_m: f64,
+}
+
+impl Scenario {
+    /// The feature's pieces (after the positioning flat).
+    fn pieces(&self) -> Vec<Piece> {
+        let d = self.difficulty as f32;
+        let deg = slope_deg_for(d);
+        let run = self.slope_run_m as f32;
+        let bumps = Piece::Bumps {
+            height: bump_height_for(d),
+            count: self.bump_count,
+            width: 0.2,
+            gap: self.bump_gap_m as f32,
+        };
+        match self.kind {
+            FamilyKind::Flat => vec![Piece::Flat { length: 0.5 }],
+            FamilyKind::SlopeUp => vec![Piece::Slope { deg, run }],
+            FamilyKind::SlopeDown => vec![Piece::Slope { deg: -deg, run }],
+            FamilyKind::Step => vec![Piece::step(step_height_for(d))],
+            FamilyKind::Bumps => vec![bumps],
+            FamilyKind::Course => vec![
+                Piece::Slope { deg, run },
+                Piece::Flat { length: 0.5 },
+                Piece::Slope { deg: -deg, run },
+                Piece::Flat { length: 0.5 },
+                Piece::step(step_height_for(d)),
+                Piece::Flat { length: 0.5 },
+                bumps,
+            ],
+        }
+    }
+
+    /// A short description: family, feature size and position.
+    pub fn describe(&self) -> String {
+        let d = self.difficulty as f32;
+        let what = match self.kind {
+            FamilyKind::Flat => "flat".to_string(),
+            FamilyKind::SlopeUp => format!("slope up {:.1} deg", slope_deg_for(d)),
+            FamilyKind::SlopeDown => format!("slope down {:.1} deg", slope_deg_for(d)),
+            FamilyKind::Step => format!("step {:.1} cm", 100.0 * step_height_for(d)),
+            FamilyKind::Bumps => format!(
+                "{} bumps {:.1} cm, {:.2} m apart",
+                self.bump_count,
+                100.0 * bump_height_for(d),
+                self.bump_gap_m
+            ),
+            FamilyKind::Course => format!("course at difficulty {d:.2}"),
+        };
+        format!("{what} at x = {:.2} m", 1.0 + self.position_m)
+    }
+
+    /// The terrain profile.
+    pub fn profile(&self) -> Profile {
+        let mut b = ProfileBuilder::new();
+        b.push(&Piece::Flat {
+            length: self.position_m as f32,
+        });
+        b.extend(&self.pieces());
+        b.finish(self.describe(), GOAL_MARGIN)
+    }
+}
+
+/// FNV-1a, 64 bits, as 16 hex digits: the scenario-set hash of provenance.
+pub fn fnv1a_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The hash of a list of scenarios (their JSON).
+pub fn scenarios_hash(s: &[Scenario]) -> String {
+    fnv1a_hex(
+        serde_json::to_string(s)
+            .expect("scenarios always serialise")
+            .as_bytes(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fam(kind: FamilyKind, weight: f64) -> Family {
+        Family {
+            kind,
+            weight,
+            difficulty: [0.2, 0.6],
+            position_m: default_position(),
+            slope_run_m: 1.0,
+            bump_gap_m: default_gap(),
+            bump_count: 4,
+        }
+    }
+
+    fn dist() -> Distribution {
+        Distribution {
+            families: vec![
+                fam(FamilyKind::SlopeUp, 1.0),
+                fam(FamilyKind::Step, 2.0),
+                fam(FamilyKind::Bumps, 1.0),
+            ],
+            phase: [0.0, 1.0],
+            start_x_m: [-0.05, 0.05],
+        }
+    }
+
+    #[test]
+    fn family_counts_follow_the_weights() {
+        let d = dist();
+        assert_eq!(d.family_counts(8), vec![2, 4, 2]);
+        assert_eq!(d.family_counts(5), vec![1, 3, 1]);
+        assert_eq!(d.family_counts(0), vec![0, 0, 0]);
+        assert_eq!(d.family_counts(7).iter().sum::<usize>(), 7);
+    }
+
+    #[test]
+    fn sets_repeat_per_generation_and_differ_between_generations_and_splits() {
+        let d = dist();
+        let a = d.sample(5, Split::Search, 3, 8);
+        assert_eq!(a, d.sample(5, Split::Search, 3, 8));
+        assert_ne!(a, d.sample(5, Split::Search, 4, 8));
+        assert_ne!(a, d.sample(5, Split::Heldout, 3, 8));
+        for s in &a {
+            assert!((0.2..=0.6).contains(&s.difficulty));
+            assert!((0.0..1.0).contains(&s.phase));
+            s.profile().validate().unwrap();
+        }
+        // Difficulties are stratified within a family: the step family's four scenarios fall in
+        // four distinct quarters of [0.2, 0.6].
+        let mut q: Vec<usize> = a
+            .iter()
+            .filter(|s| s.kind == FamilyKind::Step)
+            .map(|s| ((s.difficulty - 0.2) / 0.1) as usize)
+            .collect();
+        q.sort();
+        assert_eq!(q, vec![0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn changing_the_phase_range_moves_no_terrain() {
+        let d = dist();
+        let mut e = dist();
+        e.phase = [0.0, 0.5];
+        let (a, b) = (
+            d.sample(1, Split::Search, 0, 8),
+            e.sample(1, Split::Search, 0, 8),
+        );
+        for (x, y) in a.iter().zip(&b) {
+            assert_eq!(x.profile(), y.profile());
+            assert!(y.phase < 0.5);
+        }
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let mut d = dist();
+        d.families[1].difficulty = [0.8, 0.2];
+        assert_eq!(
+            d.validate("scenarios").unwrap_err().field,
+            "scenarios.families[1].difficulty"
+        );
+        let mut d = dist();
+        d.families[0].weight = 0.0;
+        assert_eq!(
+            d.validate("scenarios").unwrap_err().field,
+            "scenarios.families[0].weight"
+        );
+    }
+}

@@ -1,0 +1,148 @@
+//! Campaigns end to end on the CPU backend: a tiny campaign stopped after k batches, written to
+//! a checkpoint, read back and resumed ends exactly as the uninterrupted run; corrupt
+//! checkpoints are refused.
+
+use engine::{CpuBackend, Model};
+use optimizer::Runner;
+use optimizer::campaign::Campaign;
+use optimizer::checkpoint::{from_text, to_text};
+use optimizer::provenance::Provenance;
+use optimizer::report::{best_toml, history_csv, report_md};
+use optimizer::run::{RunState, Stage};
+
+const TINY: &str = r#"
+name = "tiny"
+seed = 11
+
+[search]
+population = 4
+sigma0 = 0.3
+
+[search.bounds]
+k_tsr = [4.0, 12.0]
+k_er = [0.0, 10.0]
+
+[budget]
+evaluations = 11
+
+[refine]
+enabled = true
+evaluations = 3
+batch = 3
+
+[scenarios]
+per_generation = 3
+duration_s = 1.0
+
+[[scenarios.families]]
+kind = "step"
+difficulty = [0.1, 0.3]
+
+[[scenarios.families]]
+kind = "slope_up"
+
+[selection]
+candidates = 2
+scenarios = 3
+
+[report]
+test_episodes = 4
+"#;
+
+fn provenance(c: &Campaign) -> Provenance {
+    Provenance {
+        version: "test".into(),
+        git_revision: "unknown".into(),
+        git_dirty: None,
+        backend: "cpu".into(),
+        adapter: "test".into(),
+        master_seed: c.seed,
+        scenario_hash: c.scenario_hash(),
+        budget: "tiny".into(),
+        objective: c.objective_line(),
+        started_at: "2000-01-01T00:00:00Z".into(),
+        finished_at: None,
+        resumes: vec![],
+    }
+}
+
+fn fresh() -> RunState {
+    let c = Campaign::from_toml(TINY).unwrap();
+    let p = provenance(&c);
+    RunState::new(c, None, p).unwrap()
+}
+
+fn without_timestamps(text: &str) -> String {
+    text.lines()
+        .filter(|l| !l.contains("_at = "))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_identically() {
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut whole = fresh();
+    let mut runner = Runner::new(&mut backend, &model);
+    let mut batches = 0;
+    whole
+        .run_to_end(&mut runner, |_, p| {
+            batches += p.is_some() as u32;
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(whole.stage, Stage::Done);
+    // 2 CMA-ES generations of 4, 1 refinement iteration of 3, random search 11 in batches of 4
+    // (4, 4, 3), the selection and the test.
+    assert_eq!(batches, 2 + 1 + 3 + 1 + 1);
+    assert_eq!(whole.cma_evaluations, 8);
+    assert_eq!(whole.refine_evaluations, 3);
+    assert_eq!(whole.random_evaluations, 11);
+    assert_eq!(whole.tested.len(), 3);
+
+    for k in [1, 3, 5] {
+        let mut part = fresh();
+        let mut runner = Runner::new(&mut backend, &model);
+        let mut done = 0;
+        while done < k {
+            if part.advance(&mut runner).unwrap().is_some() {
+                done += 1;
+            }
+        }
+        // "Kill": only the checkpoint text survives.
+        let text = to_text(&part);
+        drop(part);
+        let mut resumed = from_text(&text).unwrap();
+        let mut runner = Runner::new(&mut backend, &model);
+        resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+        assert_eq!(
+            without_timestamps(&best_toml(&resumed)),
+            without_timestamps(&best_toml(&whole)),
+            "best.toml after a stop at batch {k}"
+        );
+        assert_eq!(history_csv(&resumed), history_csv(&whole));
+        assert_eq!(resumed, whole, "the whole state, stop at batch {k}");
+    }
+    assert!(report_md(&whole).contains("Held-out test"));
+}
+
+#[test]
+fn a_corrupt_checkpoint_is_refused_with_a_reason() {
+    let s = fresh();
+    let text = to_text(&s);
+    assert_eq!(from_text(&text).unwrap(), s);
+    let truncated = &text[..text.len() / 2];
+    let e = from_text(truncated).unwrap_err();
+    assert!(e.contains("not valid JSON"), "{e}");
+    // One digit changed inside the state: valid JSON, wrong checksum.
+    let tampered = text.replacen("\"cma_batches\":0", "\"cma_batches\":1", 1);
+    assert_ne!(tampered, text);
+    let e = from_text(&tampered).unwrap_err();
+    assert!(e.contains("checksum mismatch"), "{e}");
+    let e = from_text("{\"format\": \"something else\"}").unwrap_err();
+    assert!(e.contains("format"), "{e}");
+    let other = text.replacen("\"version\":1", "\"version\":99", 1);
+    let e = from_text(&other).unwrap_err();
+    assert!(e.contains("version 99"), "{e}");
+}
