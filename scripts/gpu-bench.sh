@@ -21,8 +21,11 @@ if [[ -z "${QUADCPG:-}" ]]; then
   QUADCPG="${CARGO_TARGET_DIR:-target}/release/quadcpg"
 fi
 
-field() { # field NAME JSON: the value of a top-level number or string field
-  sed -n "s/.*\"$1\": *\"\{0,1\}\([^\",}]*\)\"\{0,1\}.*/\1/p" <<<"$2"
+num() { # num NAME JSON: a top-level number field
+  sed -n "s/.*\"$1\": *\([-+0-9.eE]*\).*/\1/p" <<<"$2"
+}
+str() { # str NAME JSON: a top-level string field (no escaped quotes in it)
+  sed -n "s/.*\"$1\": *\"\([^\"]*\)\".*/\1/p" <<<"$2"
 }
 
 echo "| batch | steps | wall_s | instance-steps/s | frozen | adapter |"
@@ -31,6 +34,6 @@ for b in $BATCHES; do
   json=$("$QUADCPG" bench --backend gpu --batch "$b" --steps "$STEPS" --terrain "$TERRAIN" --json)
   json=$(tr -d '\n' <<<"$json")
   printf '| %s | %s | %.3f | %.3e | %s | %s |\n' \
-    "$(field batch "$json")" "$(field steps "$json")" "$(field wall_s "$json")" \
-    "$(field instance_steps_per_s "$json")" "$(field frozen "$json")" "$(field adapter "$json")"
+    "$(num batch "$json")" "$(num steps "$json")" "$(num wall_s "$json")" \
+    "$(num instance_steps_per_s "$json")" "$(num frozen "$json")" "$(str adapter "$json")"
 done

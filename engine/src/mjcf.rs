@@ -3,7 +3,11 @@
 //! Joints come in the model's coordinate order (x, z, pitch, then hip and knee of LF, RF, LH, RH)
 //! with the same signs and zero positions: hinge axes are −y for pitch and hips (counter-clockwise
 //! in the x–z plane, nose up / foot forward) and +y for knees (flexion folds the shank backward),
-//! so a state `q` carries over one to one (`qpos = q`, `qvel = qd`). MuJoCo's soft contacts are
+//! so a state `q` carries over one to one (`qpos = q`, `qvel = qd`). Every body carries an
+//! explicit `<inertial>` with quadcpg's mass, centre of mass and pitch inertia (the geoms only
+//! collide and draw), so MuJoCo's mass matrix and bias forces are quadcpg's exactly; the
+//! roll and yaw inertias, which the planar model never uses, are set to the pitch inertia.
+//! MuJoCo's soft contacts are
 //! not quadcpg's penalty contacts: `solref` is set to the same stiffness and damping per unit
 //! mass of a foot's share of the robot, close but not identical.
 
@@ -15,7 +19,6 @@ pub fn to_mjcf(model: &Model) -> String {
     let c = ModelConsts::from_model(model);
     let mut s = String::new();
     let f = |x: f32| format!("{x}");
-    let leg = &model.leg;
     // MuJoCo's solref (timeconst, dampratio) for a spring k and damper b on a quarter of the mass.
     let m_foot = 0.25 * c.total_mass;
     let omega = (c.contact_stiffness / m_foot).sqrt();
@@ -37,11 +40,19 @@ pub fn to_mjcf(model: &Model) -> String {
     s += "      <joint name=\"x\" type=\"slide\" axis=\"1 0 0\"/>\n";
     s += "      <joint name=\"z\" type=\"slide\" axis=\"0 0 1\"/>\n";
     s += "      <joint name=\"pitch\" type=\"hinge\" axis=\"0 -1 0\"/>\n";
+    let inertial = |indent: &str, z: f32, mass: f32, inertia: f32| {
+        format!(
+            "{indent}<inertial pos=\"0 0 {}\" mass=\"{}\" diaginertia=\"{2:e} {2:e} {2:e}\"/>\n",
+            f(z),
+            f(mass),
+            inertia.max(1e-9)
+        )
+    };
+    s += &inertial("      ", 0.0, c.trunk_mass, c.trunk_inertia);
     s += &format!(
-        "      <geom name=\"trunk\" type=\"box\" size=\"{} 0.12 {}\" mass=\"{}\" contype=\"1\" conaffinity=\"0\"/>\n",
+        "      <geom name=\"trunk\" type=\"box\" size=\"{} 0.12 {}\" mass=\"0\" contype=\"1\" conaffinity=\"0\"/>\n",
         f(c.trunk_half_length),
-        f(c.trunk_half_height),
-        f(c.trunk_mass)
+        f(c.trunk_half_height)
     );
     for i in 0..NLEGS {
         let name = LEG_NAMES[i];
@@ -56,10 +67,10 @@ pub fn to_mjcf(model: &Model) -> String {
             f(c.hip_damping),
             f(c.hip_armature)
         );
+        s += &inertial("        ", -c.thigh_com, c.thigh_mass, c.thigh_inertia);
         s += &format!(
-            "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"0.01\" mass=\"{}\"/>\n",
-            f(c.thigh_length),
-            f(leg.thigh_mass)
+            "        <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"0.01\" mass=\"0\"/>\n",
+            f(c.thigh_length)
         );
         s += &format!(
             "        <geom type=\"sphere\" pos=\"0 0 -{}\" size=\"{}\" mass=\"0\" contype=\"1\" conaffinity=\"0\"/>\n",
@@ -77,17 +88,16 @@ pub fn to_mjcf(model: &Model) -> String {
             f(c.knee_min),
             f(c.knee_max)
         );
+        s += &inertial("          ", -c.shank_com, c.shank_mass, c.shank_inertia);
         s += &format!(
-            "          <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"{}\" mass=\"{}\"/>\n",
+            "          <geom type=\"capsule\" fromto=\"0 0 0 0 0 -{}\" size=\"{}\" mass=\"0\"/>\n",
             f(c.shank_length),
-            f(c.shank_radius),
-            f(leg.shank_mass)
+            f(c.shank_radius)
         );
         s += &format!(
-            "          <geom name=\"{name}_foot\" type=\"sphere\" pos=\"0 0 -{}\" size=\"{}\" mass=\"{}\" contype=\"1\" conaffinity=\"0\" solref=\"{} {}\"/>\n",
+            "          <geom name=\"{name}_foot\" type=\"sphere\" pos=\"0 0 -{}\" size=\"{}\" mass=\"0\" contype=\"1\" conaffinity=\"0\" solref=\"{} {}\"/>\n",
             f(c.shank_length),
             f(c.foot_radius),
-            f(leg.foot_mass.max(1e-6)),
             f(timeconst),
             f(dampratio)
         );

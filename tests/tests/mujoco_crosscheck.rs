@@ -1,0 +1,84 @@
+//! An independent engine: MuJoCo, on the model `quadcpg model --mjcf` exports, must give the same
+//! joint-space mass matrix and bias forces (Coriolis, centrifugal, gravity) at random states.
+//! Runs `scripts/mujoco_crosscheck.py` when Python's `mujoco` is installed; without it the test
+//! skips with a message, unless QUADCPG_REQUIRE_MUJOCO=1.
+
+use engine::dynamics::{dense_mass_matrix, mass_matrix_and_bias};
+use engine::kinematics::kinematics;
+use engine::mjcf::to_mjcf;
+use engine::model::{hip_index, knee_index};
+use engine::{Model, ModelConsts, NDOF};
+use quadcpg_tests::TestRng;
+use std::process::Command;
+
+#[test]
+fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
+    let required = std::env::var("QUADCPG_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
+    let probe = Command::new("python3")
+        .args(["-c", "import mujoco, numpy"])
+        .output();
+    if !probe.is_ok_and(|o| o.status.success()) {
+        assert!(
+            !required,
+            "QUADCPG_REQUIRE_MUJOCO=1 but Python's mujoco is missing"
+        );
+        eprintln!(
+            "skipping: Python's mujoco is not installed (pip install mujoco numpy; set QUADCPG_REQUIRE_MUJOCO=1 to fail instead)"
+        );
+        return;
+    }
+    let model = Model::default();
+    let c = ModelConsts::from_model(&model);
+    let mut rng = TestRng(2024);
+    let mut cases = Vec::new();
+    for _ in 0..8 {
+        let mut q = [0.0f32; NDOF];
+        let mut qd = [0.0f32; NDOF];
+        q[0] = rng.uniform(-1.0, 1.0);
+        q[1] = rng.uniform(0.1, 0.5);
+        q[2] = rng.uniform(-0.5, 0.5);
+        for j in 0..3 {
+            qd[j] = rng.uniform(-1.0, 1.0);
+        }
+        for i in 0..4 {
+            q[hip_index(i)] = rng.uniform(-0.8, 0.8);
+            q[knee_index(i)] = rng.uniform(0.0, 1.5);
+            qd[hip_index(i)] = rng.uniform(-4.0, 4.0);
+            qd[knee_index(i)] = rng.uniform(-4.0, 4.0);
+        }
+        let kin = kinematics(&c, &q, &qd);
+        let (mm, bias) = mass_matrix_and_bias(&c, &kin);
+        let dense = dense_mass_matrix(&mm);
+        cases.push(serde_json::json!({"q": q, "qd": qd, "M": dense, "bias": bias}));
+    }
+    let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mujoco_cases.json");
+    std::fs::write(
+        &file,
+        serde_json::json!({"mjcf": to_mjcf(&model), "cases": cases}).to_string(),
+    )
+    .unwrap();
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scripts/mujoco_crosscheck.py"
+    );
+    let out = Command::new("python3")
+        .args([script, file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "crosscheck script: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["nv"], 11, "MuJoCo sees 11 degrees of freedom");
+    // f32 against MuJoCo's f64: agreement to about 1e-5 of the largest entry.
+    assert!(
+        v["M_rel"].as_f64().unwrap() < 1e-4,
+        "mass matrix differs: {v}"
+    );
+    assert!(
+        v["bias_rel"].as_f64().unwrap() < 1e-4,
+        "bias forces differ: {v}"
+    );
+}
