@@ -110,9 +110,9 @@ pub struct ExperimentArgs {
 pub enum BackendChoice {
     /// The rayon CPU backend.
     Cpu,
-    /// The GPU backend (not built yet).
+    /// The WGSL/wgpu GPU backend (any adapter, software ones included).
     Gpu,
-    /// GPU when an adapter exists, else CPU (says which on stderr).
+    /// A hardware GPU when one exists, else the CPU (saying so on stderr).
     Auto,
 }
 

@@ -274,6 +274,14 @@ pub fn start_backend(
     check_backend(choice)?;
     if choice != BackendChoice::Cpu {
         match kernels::GpuBackend::new() {
+            // `auto` takes a real GPU only: on a software adapter (Mesa's llvmpipe, say) the
+            // rayon CPU backend is faster and is the reference, so `auto` stays on the CPU.
+            Ok(gpu) if choice == BackendChoice::Auto && gpu.is_software() => {
+                note(&format!(
+                    "--backend auto: the only GPU adapter is a software one ({}), so this runs on the CPU; --backend gpu uses it anyway",
+                    gpu.adapter()
+                ));
+            }
             Ok(gpu) => return Ok((Box::new(gpu), 1)),
             Err(e) if choice == BackendChoice::Gpu => {
                 return Err(match e {

@@ -20,6 +20,16 @@ use clap::error::ErrorKind;
 use crate::args::{Cli, Command};
 use crate::error::{CliError, CliResult};
 
+/// Mesa's Vulkan device-select layer prints "XDG_RUNTIME_DIR is invalid" on stderr whenever a
+/// Vulkan instance starts without a desktop session; quadcpg picks its device itself, so the layer
+/// is switched off (unless the user set NODEVICE_SELECT), keeping bad-input errors to one line.
+fn quiet_vulkan_layers() {
+    if std::env::var_os("NODEVICE_SELECT").is_none() {
+        // SAFETY: called first thing in `main`, before any other thread exists.
+        unsafe { std::env::set_var("NODEVICE_SELECT", "1") };
+    }
+}
+
 fn run(cli: &Cli) -> CliResult<()> {
     match &cli.command {
         Command::Simulate(a) => commands::simulate::run(a),
@@ -49,6 +59,7 @@ fn clap_one_line(e: &clap::Error) -> String {
 }
 
 fn main() -> ExitCode {
+    quiet_vulkan_layers();
     // A panic is an internal error: one line, exit 1, no backtrace.
     std::panic::set_hook(Box::new(|info| {
         let msg = info

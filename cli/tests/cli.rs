@@ -88,7 +88,16 @@ const SUMMARY_KEYS: [&str; 5] = [
 
 #[test]
 fn simulate_json_is_one_object_with_every_interface_key() {
-    let v = json_of(&["simulate", "--duration", "0.5", "--batch", "3", "--backend", "cpu", "--json"]);
+    let v = json_of(&[
+        "simulate",
+        "--duration",
+        "0.5",
+        "--batch",
+        "3",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     let obj = v.as_object().expect("a JSON object");
     let instances = obj["instances"].as_array().expect("instances is an array");
     assert_eq!(instances.len(), 3, "--batch 3 gives 3 instances");
@@ -230,7 +239,14 @@ fn bad_gains_and_reflexes_exit_2_naming_the_field() {
 #[test]
 fn the_gpu_backend_runs_or_is_one_line_of_bad_input() {
     // With an adapter (lavapipe in CI) `--backend gpu` runs; without one it is bad input.
-    let o = quadcpg(&["simulate", "--backend", "gpu", "--duration", "0.1", "--json"]);
+    let o = quadcpg(&[
+        "simulate",
+        "--backend",
+        "gpu",
+        "--duration",
+        "0.1",
+        "--json",
+    ]);
     if o.status.success() {
         let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
         assert_eq!(v["summary"]["backend"], "gpu");
@@ -419,7 +435,16 @@ fn cpg_with_table_1_oscillates_and_with_strong_mutual_inhibition_does_not() {
 
 #[test]
 fn bench_reports_its_throughput() {
-    let v = json_of(&["bench", "--batch", "8", "--steps", "50", "--backend", "cpu", "--json"]);
+    let v = json_of(&[
+        "bench",
+        "--batch",
+        "8",
+        "--steps",
+        "50",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     assert_eq!(v["batch"], 8);
     assert_eq!(v["steps"], 50);
     assert_eq!(v["backend"], "cpu");

@@ -198,6 +198,11 @@ impl GpuBackend {
         })
     }
 
+    /// Whether the adapter is a software rasteriser on the CPU (Mesa's llvmpipe, say).
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// The adapter's wgpu description.
     pub fn adapter_info(&self) -> &wgpu::AdapterInfo {
         &self.info
