@@ -88,3 +88,15 @@ impl TestRng {
         lo + (hi - lo) * ((z >> 40) as f32 / (1u64 << 24) as f32)
     }
 }
+
+/// The obstacle sweep of the contact and controller tests: trunk held in the air (use with
+/// `FLAG_FIX_BASE`), LF hip 2.5 cm before the face of a block at x = 1.0, feet 5 mm above the
+/// floor, LF's hip swinging forward at 6 rad/s. Returns `(q, qd)`.
+pub fn obstacle_sweep_state(c: &ModelConsts) -> ([f32; engine::NDOF], [f32; engine::NDOF]) {
+    let mut q = [0.0; engine::NDOF];
+    q[0] = 0.975 - c.hip_x[0];
+    q[1] = c.standing_height() + 0.005;
+    let mut qd = [0.0; engine::NDOF];
+    qd[engine::model::hip_index(0)] = 6.0;
+    (q, qd)
+}

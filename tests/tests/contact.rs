@@ -5,7 +5,7 @@ use engine::model::{hip_index, knee_index};
 use engine::state::{FLAG_FIX_BASE, NCONTACTS, foot_slot, shank_slot};
 use engine::terrains::TerrainSet;
 use engine::{ControllerKind, EpisodeSetup, Gains, Model, ModelConsts, NDOF, standing_state};
-use quadcpg_tests::{params, run_watching, setup_with_state, terrain};
+use quadcpg_tests::{obstacle_sweep_state, params, run_watching, setup_with_state, terrain};
 
 fn stand_on(c: &ModelConsts, set: &TerrainSet) -> EpisodeSetup {
     EpisodeSetup::standing(
@@ -132,11 +132,7 @@ fn shank_swept_into_3cm_step_reads_horizontal_force_opposing_swing() {
     let m = Model::default();
     let c = ModelConsts::from_model(&m);
     let set = terrain("step:0.03");
-    let mut q = [0.0; NDOF];
-    q[0] = 0.975 - c.hip_x[0];
-    q[1] = c.standing_height() + 0.005;
-    let mut qd = [0.0; NDOF];
-    qd[hip_index(0)] = 6.0;
+    let (q, qd) = obstacle_sweep_state(&c);
     let setup = setup_with_state(params(ControllerKind::None, FLAG_FIX_BASE), q, qd);
     let mut min_fx = 0.0f32;
     let mut max_fx = 0.0f32;

@@ -10,7 +10,7 @@ use engine::terrains::{Profile, TerrainSet};
 use engine::{
     ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts, NDOF,
 };
-use quadcpg_tests::{run_watching, setup_with_state, terrain};
+use quadcpg_tests::{obstacle_sweep_state, run_watching, setup_with_state, terrain};
 
 fn osc(g: &Gains) -> FreeOscillation {
     free_oscillator(g, 30.0, 1e-4)
@@ -250,11 +250,7 @@ fn shank_stopped_by_obstacle_face_is_a_stumble_and_fires_the_flexor_response() {
     let m = Model::default();
     let c = ModelConsts::from_model(&m);
     let set = terrain("step:0.03");
-    let mut q = [0.0; NDOF];
-    q[0] = 0.975 - c.hip_x[0];
-    q[1] = c.standing_height() + 0.005;
-    let mut qd = [0.0; NDOF];
-    qd[hip_index(0)] = 6.0;
+    let (q, qd) = obstacle_sweep_state(&c);
     let mut setup = setup_with_state(
         InstanceParams {
             terrain: 0,
