@@ -11,7 +11,10 @@ pub fn provenance(extra: &[(&str, String)]) -> BTreeMap<String, String> {
     let (rev, dirty) = git_info(source_dir());
     let mut m = BTreeMap::new();
     m.insert("git_revision".into(), rev);
-    m.insert("git_dirty".into(), dirty.map_or("unknown".into(), |d| d.to_string()));
+    m.insert(
+        "git_dirty".into(),
+        dirty.map_or("unknown".into(), |d| d.to_string()),
+    );
     m.insert("crate_version".into(), env!("CARGO_PKG_VERSION").into());
     m.insert("created_utc".into(), now_utc());
     for (k, v) in extra {

@@ -51,13 +51,13 @@ impl Default for SearchConfig {
             ("k_er", [0.0, 15.0]),
             ("k_fr", [0.0, 150.0]),
             ("stumble_threshold", [3.0, 40.0]),
-            ("p_e", [0.06, 0.24]),
-            ("p_f", [0.04, 0.15]),
+            ("p_e", [0.06, 0.3]),
+            ("p_f", [0.04, 0.3]),
         ];
         Self {
             bounds: bounds.iter().map(|(n, b)| (n.to_string(), *b)).collect(),
             start: StartPoint::Table1,
-            sigma0: 0.25,
+            sigma0: 0.15,
             population: 12,
             max_restarts: 4,
             reflexes: "all".into(),
@@ -80,7 +80,9 @@ impl Default for BudgetConfig {
     }
 }
 
-/// `[refine]`: the clarabel trust-region refinement after CMA-ES.
+/// `[refine]`: the clarabel trust-region refinement after CMA-ES. Off by default: on the default
+/// campaign at equal budget it did not measurably help (8 seeds, held-out success rates on 1000
+/// episodes each: mean −0.9 points, median +0.6, two seeds 6–10 points worse).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RefineConfig {
@@ -207,7 +209,7 @@ impl Default for SelectionConfig {
     fn default() -> Self {
         Self {
             candidates: 4,
-            scenarios: 40,
+            scenarios: 120,
         }
     }
 }
@@ -226,7 +228,7 @@ pub struct ReportConfig {
 impl Default for ReportConfig {
     fn default() -> Self {
         Self {
-            test_episodes: 100,
+            test_episodes: 200,
             random_search: true,
         }
     }
@@ -320,6 +322,12 @@ impl Campaign {
 
     /// Checks every field's value; the error names the field.
     pub fn validate(&self) -> Result<(), FieldError> {
+        if self.name.chars().count() > 100 || self.name.chars().any(char::is_control) {
+            return Err(FieldError::new(
+                "name",
+                "expected one line of at most 100 characters",
+            ));
+        }
         let s = &self.search;
         let space = self.space()?;
         positive("search.sigma0", s.sigma0, "fraction of each range")?;

@@ -420,8 +420,8 @@ impl CmaEs {
             })
             .collect();
         let csn = (self.cs * (2.0 - self.cs) * self.mueff).sqrt();
-        for i in 0..n {
-            self.ps[i] = (1.0 - self.cs) * self.ps[i] + csn * inv_sqrt_y[i];
+        for (p, y) in self.ps.iter_mut().zip(&inv_sqrt_y) {
+            *p = (1.0 - self.cs) * *p + csn * y;
         }
         let ps_norm = norm(&self.ps);
         let gen1 = (self.generation + 1) as f64;
@@ -429,8 +429,8 @@ impl CmaEs {
             < 1.4 + 2.0 / (n as f64 + 1.0);
         let ccn = (self.cc * (2.0 - self.cc) * self.mueff).sqrt();
         let h = if hsig { 1.0 } else { 0.0 };
-        for i in 0..n {
-            self.pc[i] = (1.0 - self.cc) * self.pc[i] + h * ccn * yw[i];
+        for (p, y) in self.pc.iter_mut().zip(&yw) {
+            *p = (1.0 - self.cc) * *p + h * ccn * y;
         }
         let c1a = self.c1 * (1.0 - (1.0 - h * h) * self.cc * (2.0 - self.cc));
         let decay = 1.0 - c1a - self.cmu;
@@ -607,10 +607,13 @@ impl Ipop {
     /// reason of a run that ended with this tell.
     pub fn tell(&mut self, values: &[f64]) -> Result<Option<StopReason>, CmaError> {
         self.cma.tell(values)?;
-        if let Some((x, f)) = &self.cma.best {
-            if self.best.as_ref().is_none_or(|(_, b)| f < b) {
-                self.best = Some((x.clone(), *f));
-            }
+        let improved = match (&self.cma.best, &self.best) {
+            (Some((_, f)), Some((_, b))) => f < b,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        if improved {
+            self.best = self.cma.best.clone();
         }
         let Some(reason) = self.cma.should_stop() else {
             return Ok(None);

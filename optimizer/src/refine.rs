@@ -311,15 +311,6 @@ pub fn trust_region_step(
 mod tests {
     use super::*;
 
-    fn diag(h: &[f64]) -> Vec<f64> {
-        let n = h.len();
-        let mut m = vec![0.0; n * n];
-        for i in 0..n {
-            m[i * n + i] = h[i];
-        }
-        m
-    }
-
     #[test]
     fn a_quadratic_is_recovered_from_exact_samples() {
         // f(x) = 1 + (x0 - 0.3)^2 + 2 (x1 - 0.6)^2 + 0.5 x0 x1 around (0.5, 0.5).

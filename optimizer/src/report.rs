@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use engine::{GAIN_BOUNDS, Gains};
 
 use crate::objective::Score;
-use crate::run::{Method, RunState, Stage};
+use crate::run::{RunState, Stage};
 use crate::space::table_bounds;
 
 /// An export format.
@@ -135,7 +135,6 @@ pub fn best_toml(s: &RunState) -> String {
     let _ = writeln!(t);
     let g = best_or_table1(s);
     let table1 = Gains::default();
-    let names = searched(s);
     for (name, v) in g.values() {
         let v = f64::from(v);
         let t1 = f64::from(table1.get(name).unwrap_or(f32::NAN));
@@ -150,7 +149,6 @@ pub fn best_toml(s: &RunState) -> String {
         };
         let _ = writeln!(t, "{name} = {}{note}", fmt_f32(v));
     }
-    let _ = names;
     t
 }
 
@@ -477,7 +475,6 @@ pub fn report_md(s: &RunState) -> String {
     for (k, v) in provenance_lines(s) {
         let _ = writeln!(t, "| {k} | {v} |");
     }
-    let _ = Method::Table1;
     t
 }
 

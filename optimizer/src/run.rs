@@ -322,10 +322,8 @@ impl RunState {
                 r.u.len()
             ));
         }
-        if let Some(t) = &self.trust {
-            if t.center.len() != n {
-                return Err("the trust region's dimension differs from the campaign's".into());
-            }
+        if self.trust.as_ref().is_some_and(|t| t.center.len() != n) {
+            return Err("the trust region's dimension differs from the campaign's".into());
         }
         for idx in [self.tuned, self.random_best].into_iter().flatten() {
             if idx >= self.candidates.len() {
@@ -501,9 +499,23 @@ impl RunState {
         Ok(true)
     }
 
+    /// The trust region starts at the best-scored point of CMA-ES (under noise a lucky one, but
+    /// every iteration re-evaluates the incumbent beside its challengers on a fresh common set),
+    /// or at the CMA-ES mean when nothing was evaluated.
     fn start_refine(&mut self) {
+        let best = self
+            .records
+            .iter()
+            .filter(|r| r.method.is_tuned())
+            .min_by(|a, b| {
+                a.score
+                    .score
+                    .total_cmp(&b.score.score)
+                    .then(a.evaluation.cmp(&b.evaluation))
+            })
+            .map(|r| r.u.clone());
         self.trust = Some(TrustRegion {
-            center: self.ipop.cma.mean_phenotype(),
+            center: best.unwrap_or_else(|| self.ipop.cma.mean_phenotype()),
             radius: self.campaign.refine.radius,
             iterations: 0,
             accepted: 0,

@@ -140,7 +140,7 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
             out.episodes, out.duration_s, out.campaign, out.seed, out.scenario_hash
         );
         text.push_str(&format!(
-            "{:<24} {:>11} {:>7}  {:<16}  {:>7}  {:>8}\n",
+            "{:<24} {:>11} {:>7}  {:<14}  {:>7}  {:>8}\n",
             "gains", "crossed", "rate", "Wilson 95%", "fell", "speed"
         ));
         let label = a
@@ -160,15 +160,13 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         ));
         print_stdout(&text)?;
     }
-    if let Some(m) = a.min_success {
-        if !passed {
-            eprintln!(
-                "quadcpg: evaluate: success rate {:.4} is below --min-success {m}",
-                tuned.crossed_rate
-            );
-            // A check the user asked for did not hold: exit status 3 (INTERFACE.md).
-            std::process::exit(3);
-        }
+    if let (Some(m), false) = (a.min_success, passed) {
+        eprintln!(
+            "quadcpg: evaluate: success rate {:.4} is below --min-success {m}",
+            tuned.crossed_rate
+        );
+        // A check the user asked for did not hold: exit status 3 (INTERFACE.md).
+        std::process::exit(3);
     }
     Ok(())
 }

@@ -109,22 +109,18 @@ fn load_resume(
             path.display()
         ))
     })?;
-    if let Some((file, c)) = campaign {
-        if *c != state.campaign {
-            return Err(bad(format!(
-                "{}: differs from the campaign in {} (see its campaign.toml); resume without a CAMPAIGN file or with the same one",
-                file.display(),
-                path.display()
-            )));
-        }
+    if let Some((file, _)) = campaign.filter(|(_, c)| **c != state.campaign) {
+        return Err(bad(format!(
+            "{}: differs from the campaign in {} (see its campaign.toml); resume without a CAMPAIGN file or with the same one",
+            file.display(),
+            path.display()
+        )));
     }
-    if let Some(m) = model_toml {
-        if state.model_toml.as_ref() != Some(m) {
-            return Err(bad(format!(
-                "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
-                path.display()
-            )));
-        }
+    if model_toml.is_some_and(|m| state.model_toml.as_ref() != Some(m)) {
+        return Err(bad(format!(
+            "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
+            path.display()
+        )));
     }
     Ok(state)
 }
