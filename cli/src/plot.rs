@@ -422,3 +422,84 @@ pub fn line_chart(
     svg.push_str("</svg>\n");
     svg
 }
+
+/// A campaign's convergence from its `history.csv`: per method and batch (generation), the best
+/// and the median crossed rate of the candidates it sampled. Returns `(svg, csv)`.
+pub fn campaign_plot(history_csv: &str) -> (String, String) {
+    let mut lines = history_csv.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (Some(m), Some(b), Some(r), Some(c)) = (
+        col("method"),
+        col("batch"),
+        col("role"),
+        col("crossed_rate"),
+    ) else {
+        return (
+            line_chart(
+                "campaign objective (no history)",
+                "generation",
+                "crossed rate",
+                &[],
+            ),
+            String::new(),
+        );
+    };
+    let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = Default::default();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() <= m.max(b).max(r).max(c) || f[r] != "sample" {
+            continue;
+        }
+        if let (Ok(batch), Ok(rate)) = (f[b].parse::<usize>(), f[c].parse::<f64>()) {
+            groups
+                .entry((f[m].to_string(), batch))
+                .or_default()
+                .push(rate);
+        }
+    }
+    let mut csv = String::from("method,generation,best_crossed_rate,median_crossed_rate\n");
+    let mut series: Vec<(String, Vec<(f64, Option<f64>)>)> = Vec::new();
+    let methods: Vec<String> = {
+        let mut v: Vec<String> = groups.keys().map(|k| k.0.clone()).collect();
+        v.dedup();
+        v
+    };
+    for method in methods {
+        let mut best = Vec::new();
+        let mut median = Vec::new();
+        for ((mm, batch), rates) in &groups {
+            if *mm != method {
+                continue;
+            }
+            let mut v = rates.clone();
+            v.sort_by(|a, b| a.total_cmp(b));
+            let top = *v.last().unwrap_or(&0.0);
+            let mid = if v.is_empty() {
+                0.0
+            } else if v.len() % 2 == 1 {
+                v[v.len() / 2]
+            } else {
+                0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
+            };
+            let _ = writeln!(csv, "{method},{batch},{top},{mid}");
+            best.push((*batch as f64, Some(top)));
+            median.push((*batch as f64, Some(mid)));
+        }
+        series.push((format!("{method} best"), best));
+        series.push((format!("{method} median"), median));
+    }
+    let named: Vec<(&str, Vec<(f64, Option<f64>)>)> = series
+        .iter()
+        .map(|(n, p)| (n.as_str(), p.clone()))
+        .collect();
+    (
+        line_chart(
+            "Campaign: crossed rate of the sampled candidates per generation",
+            "generation",
+            "crossed rate",
+            &named,
+        ),
+        csv,
+    )
+}

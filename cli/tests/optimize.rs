@@ -216,6 +216,22 @@ fn a_stopped_campaign_resumes_to_the_uninterrupted_best_toml() {
     }
     // The history has one row per search evaluation: 12 + 3 + 15 and a header.
     assert_eq!(read(&whole.join("history.csv")).lines().count(), 31);
+    // The convergence plot: a best and a median per method and generation, best ≥ median, and
+    // its SVG draws one series per CSV column pair.
+    let objective = read(&whole.join("objective.csv"));
+    let rows: Vec<Vec<&str>> = objective
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert!(!rows.is_empty());
+    for r in &rows {
+        let (best, median): (f64, f64) = (r[2].parse().unwrap(), r[3].parse().unwrap());
+        assert!(best >= median && (0.0..=1.0).contains(&best), "{r:?}");
+    }
+    let methods: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0]).collect();
+    let svg = read(&whole.join("objective.svg"));
+    assert_eq!(svg.matches("data-series=").count(), 2 * methods.len());
 
     let part = dir.join("part");
     let o = quadcpg(&[

@@ -52,7 +52,11 @@ fn from_optimizer(e: OptimizerError) -> CliError {
 
 /// Writes every output of the run directory.
 fn write_outputs(dir: &Path, s: &RunState) -> CliResult<()> {
-    write_file(&dir.join("history.csv"), &history_csv(s))?;
+    let history = history_csv(s);
+    write_file(&dir.join("history.csv"), &history)?;
+    let (svg, csv) = crate::plot::campaign_plot(&history);
+    write_file(&dir.join("objective.svg"), &svg)?;
+    write_file(&dir.join("objective.csv"), &csv)?;
     write_file(&dir.join("report.md"), &report_md(s))?;
     if s.stage == Stage::Done {
         write_file(&dir.join("best.toml"), &best_toml(s))?;
