@@ -17,6 +17,9 @@ use engine::terrains::Profile;
 
 use crate::telemetry::{Sample, supporting};
 
+/// One series of a line chart: `(x, y)` points, a missing y breaking the line.
+pub type Series = Vec<(f64, Option<f64>)>;
+
 /// At most this many points per plotted series.
 pub const MAX_POINTS: usize = 2000;
 
@@ -94,6 +97,7 @@ fn range(v: &[f64]) -> (f64, f64) {
 }
 
 /// Figs. 10–11 style: per leg, N_Tr and f_z with the supporting phases shaded.
+#[allow(clippy::needless_range_loop)]
 fn ntr_force(samples: &[Sample]) -> (String, String) {
     let idx = decimated(samples.len());
     let t: Vec<f64> = idx
@@ -344,12 +348,7 @@ pub fn plots(profile: &Profile, samples: &[Sample]) -> Vec<PlotFile> {
 
 /// A line chart of several series over one x axis (points with a missing y break the line), with
 /// a legend; each series is a `data-series` polyline like the other plots'.
-pub fn line_chart(
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    series: &[(&str, Vec<(f64, Option<f64>)>)],
-) -> String {
+pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Series)]) -> String {
     const COLORS: [&str; 6] = [
         "#c0392b", "#2c3e50", "#27ae60", "#8e44ad", "#d35400", "#16a085",
     ];
@@ -459,7 +458,7 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
         }
     }
     let mut csv = String::from("method,generation,best_crossed_rate,median_crossed_rate\n");
-    let mut series: Vec<(String, Vec<(f64, Option<f64>)>)> = Vec::new();
+    let mut series: Vec<(String, Series)> = Vec::new();
     let methods: Vec<String> = {
         let mut v: Vec<String> = groups.keys().map(|k| k.0.clone()).collect();
         v.dedup();
@@ -489,7 +488,7 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
         series.push((format!("{method} best"), best));
         series.push((format!("{method} median"), median));
     }
-    let named: Vec<(&str, Vec<(f64, Option<f64>)>)> = series
+    let named: Vec<(&str, Series)> = series
         .iter()
         .map(|(n, p)| (n.as_str(), p.clone()))
         .collect();
