@@ -12,7 +12,7 @@
 
 use crate::backend::{Backend, CpuBackend};
 use crate::batch::{Episode, EpisodeSetup};
-use crate::controller::{free_oscillator, matsuoka_step, neuron_output, oscillator_torque};
+use crate::controller::{free_oscillator, matsuoka_step, oscillator_torque};
 use crate::gains::Gains;
 use crate::model::{Model, ModelConsts};
 use crate::state::{ControllerKind, InstanceParams};
@@ -116,7 +116,6 @@ pub fn entrainment(
                     }
                 }
             }
-            let _ = (neuron_output(ue), ve, vf);
             let amplitude = 0.5 * (hi - lo);
             let half = (crossings.len() >= 3 && amplitude > 1e-3).then(|| {
                 0.5 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32

@@ -1,7 +1,7 @@
 //! Batch stepping: bitwise determinism whatever the thread count, and divergence isolation.
 
 use engine::controller::REFLEX_ALL;
-use engine::state::{STATUS_DIVERGED, STATUS_FROZEN};
+use engine::state::STATUS_DIVERGED;
 use engine::terrains::{Profile, TerrainSet, random_profile};
 use engine::{
     Backend, ControllerKind, CpuBackend, EpisodeResult, EpisodeSetup, Gains, InstanceParams, Model,
@@ -102,7 +102,6 @@ fn divergence_isolation_nan_instance_is_frozen_others_bitwise_unchanged() {
         );
         assert_eq!(clean[i].state.status & STATUS_DIVERGED, 0);
     }
-    let _ = STATUS_FROZEN;
 }
 
 #[test]

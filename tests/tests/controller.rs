@@ -4,7 +4,7 @@
 use engine::contact::ContactForces;
 use engine::controller::*;
 use engine::kinematics::Kinematics;
-use engine::model::{hip_index, knee_index};
+use engine::model::hip_index;
 use engine::state::{FLAG_FIX_BASE, NeuralState, shank_slot};
 use engine::terrains::{Profile, TerrainSet};
 use engine::{
@@ -156,11 +156,11 @@ fn trot_network_puts_diagonals_in_phase_and_the_others_half_a_cycle_apart() {
     );
 }
 
-fn contact_with_leg_force(leg: usize, f: glam::Vec2, slot: usize) -> ContactForces {
+/// Contact forces with one slot touching, carrying force `f`.
+fn contact_with_leg_force(f: glam::Vec2, slot: usize) -> ContactForces {
     let mut c = ContactForces::default();
     c.forces[slot] = f;
     c.contacts = 1 << slot;
-    let _ = leg;
     c
 }
 
@@ -223,7 +223,7 @@ fn vestibulospinal_response_excites_the_extensor_walking_uphill() {
 
 #[test]
 fn tendon_response_rises_as_a_supporting_leg_slows() {
-    let load = contact_with_leg_force(0, glam::Vec2::new(0.0, 20.0), 0);
+    let load = contact_with_leg_force(glam::Vec2::new(0.0, 20.0), 0);
     let mut qd = [0.0; NDOF];
     let mut feed = |rate: f32| {
         qd[hip_index(0)] = rate;
@@ -270,7 +270,6 @@ fn shank_stopped_by_obstacle_face_is_a_stumble_and_fires_the_flexor_response() {
     });
     assert!(stumbles > 0, "the face's push is a stumble");
     assert!(fired, "the flexor response fired");
-    let _ = shank_slot(0);
 }
 
 fn walk(reflexes: u32, seconds: f32, mut watch: impl FnMut(&engine::StepReport)) -> Episode {
@@ -333,11 +332,10 @@ fn each_reflex_switched_off_leaves_its_feed_exactly_zero() {
     });
     assert_eq!(stretch, 0.0, "no reflex: no feed at all");
     let (q, qd) = ([0.0; NDOF], [0.0; NDOF]);
-    let hit = contact_with_leg_force(0, glam::Vec2::new(-30.0, 2.0), shank_slot(0));
+    let hit = contact_with_leg_force(glam::Vec2::new(-30.0, 2.0), shank_slot(0));
     let f = feeds_for(all_but(REFLEX_ER | REFLEX_FR), q, qd, 0.0, hit);
     assert_eq!(f.extensor_response, [0.0; 4]);
     assert_eq!(f.flexor_response, [0.0; 4]);
-    let _ = knee_index(0);
 }
 
 #[test]
