@@ -27,8 +27,10 @@ fn mixed_batch(c: &ModelConsts, n: usize) -> (TerrainSet, Vec<EpisodeSetup>) {
                 flags: 0,
                 reflexes: REFLEX_ALL,
             };
-            let mut gains = Gains::default();
-            gains.torque_gain = rng.uniform(0.8, 2.5);
+            let gains = Gains {
+                torque_gain: rng.uniform(0.8, 2.5),
+                ..Gains::default()
+            };
             EpisodeSetup::standing(
                 c,
                 &set,

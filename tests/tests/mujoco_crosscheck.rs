@@ -37,8 +37,8 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
         q[0] = rng.uniform(-1.0, 1.0);
         q[1] = rng.uniform(0.1, 0.5);
         q[2] = rng.uniform(-0.5, 0.5);
-        for j in 0..3 {
-            qd[j] = rng.uniform(-1.0, 1.0);
+        for v in &mut qd[..3] {
+            *v = rng.uniform(-1.0, 1.0);
         }
         for i in 0..4 {
             q[hip_index(i)] = rng.uniform(-0.8, 0.8);
