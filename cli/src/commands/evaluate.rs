@@ -45,13 +45,9 @@ impl Side {
 struct EvaluateOut {
     gains: String,
     episodes: u64,
-    success_rate: f64,
-    ci95: [f64; 2],
-    crossed: u64,
-    mean_speed_mps: f64,
-    fell_rate: f64,
-    cvar_time_s: f64,
-    cvar_cot: f64,
+    /// The tuned table's result, at the top level (`success_rate`, `ci95`, ...).
+    #[serde(flatten)]
+    tuned: Side,
     seed: u64,
     table1: Side,
     /// The tuned table's interval lies entirely above Table 1's.
@@ -102,15 +98,9 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
     let out = EvaluateOut {
         gains: a.gains.display().to_string(),
         episodes: tuned.episodes,
-        success_rate: t.success_rate,
-        ci95: t.ci95,
-        crossed: t.crossed,
-        mean_speed_mps: t.mean_speed_mps,
-        fell_rate: t.fell_rate,
-        cvar_time_s: t.cvar_time_s,
-        cvar_cot: t.cvar_cot,
         seed: a.seed,
         beats_table1: t.ci95[0] > b.ci95[1],
+        tuned: t,
         table1: b,
         min_success: a.min_success,
         passed,
@@ -147,8 +137,7 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
             .gains
             .file_name()
             .map_or("gains".into(), |n| n.to_string_lossy().into_owned());
-        let t_side = Side::of(&tuned);
-        text.push_str(&row(&label, &t_side));
+        text.push_str(&row(&label, &out.tuned));
         text.push_str(&row("Table 1", &out.table1));
         text.push_str(&format!(
             "intervals {}\n",
