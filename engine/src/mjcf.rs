@@ -25,6 +25,9 @@ pub fn to_mjcf(model: &Model) -> String {
     let timeconst = 1.0 / omega;
     let dampratio = c.contact_damping / (2.0 * (c.contact_stiffness * m_foot).sqrt());
     s += "<mujoco model=\"quadcpg_patrush\">\n";
+    // MJCF reads angles (joint ranges among them) in degrees unless told otherwise; every angle
+    // here is in radians, as in quadcpg.
+    s += "  <compiler angle=\"radian\"/>\n";
     s += &format!(
         "  <option timestep=\"{}\" integrator=\"implicitfast\" gravity=\"0 0 -{}\"/>\n",
         f(model.sim.dt),
