@@ -66,6 +66,10 @@ pub enum ExperimentName {
     /// Fig. 6: with 0.2 m legs, half the walking period and the Joule loss against half the
     /// free CPG period.
     CpgPeriod,
+    /// The basin: every unstated model value scaled alone over ±--span and all together in a
+    /// Latin hypercube at ±--span/2; per value, the range over which flat walking (≥ 90% of
+    /// starts) and the Fig. 12 course (≥ 60%) still hold.
+    Sensitivity,
 }
 
 /// `experiment`.
@@ -103,6 +107,16 @@ pub struct ExperimentArgs {
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
+    /// sensitivity: the one-at-a-time sweep's half-width as a fraction (default 0.3: ±30%); the
+    /// Latin hypercube uses half of it.
+    #[arg(long, value_name = "FRACTION")]
+    pub span: Option<f32>,
+    /// sensitivity: Latin hypercube samples (default 32; 0 for none).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=10000))]
+    pub lhs: Option<u64>,
+    /// sensitivity: a comma list of the unstated values to sweep (default: all of them).
+    #[arg(long, value_name = "LIST")]
+    pub values: Option<String>,
 }
 
 /// `--backend`.

@@ -42,7 +42,9 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         ExperimentName::Entrainment => "entrainment",
         ExperimentName::LegLength => "leg-length",
         ExperimentName::CpgPeriod => "cpg-period",
-        ExperimentName::Ablation => unreachable!("ablation has its own runner"),
+        ExperimentName::Ablation | ExperimentName::Sensitivity => {
+            unreachable!("ablation and sensitivity have their own runners")
+        }
     };
     let dir = a
         .out
@@ -130,7 +132,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             );
             serde_json::to_value(Out { experiment: name, rows, files: vec![], starts, duration_s: a.duration, reflexes: reflex_list(SECTION3_REFLEXES) })
         }
-        ExperimentName::Ablation => unreachable!(),
+        ExperimentName::Ablation | ExperimentName::Sensitivity => unreachable!(),
     }
     .map_err(anyhow::Error::new)?;
     put("summary.md", &summary)?;

@@ -495,3 +495,87 @@ fn experiment_with_an_unknown_name_is_bad_input() {
     let o = quadcpg(&["experiment", "nonsense"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn experiment_sensitivity_writes_its_files_and_the_tornado_maps_back_to_the_json() {
+    let dir = scratch("sensitivity");
+    let out = dir.join("sens");
+    let out_s = out.to_string_lossy().into_owned();
+    // Six seconds: long enough for instance 0 to cross flat ground (4.4 s), not the course.
+    let v = json_of(&[
+        "experiment",
+        "sensitivity",
+        "--values",
+        "hip_motor.damping",
+        "--lhs",
+        "3",
+        "--starts",
+        "1",
+        "--duration",
+        "6",
+        "--span",
+        "0.3",
+        "--backend",
+        "cpu",
+        "--out",
+        &out_s,
+        "--json",
+    ]);
+    let sweep = &v["values"][0];
+    assert_eq!(sweep["name"], "hip_motor.damping");
+    assert_eq!(sweep["factors"].as_array().unwrap().len(), 7);
+    assert_eq!(v["baseline"]["flat_rate"], 1.0, "instance 0 crosses flat");
+    assert_eq!(
+        v["baseline"]["course_rate"], 0.0,
+        "6 s is too short for the course"
+    );
+    assert!(sweep["course_range"].is_null());
+    // The hip damping's knife-edge: ±10% already loses the gait.
+    let range = sweep["flat_range"].as_array().unwrap();
+    let (lo, hi) = (range[0].as_f64().unwrap(), range[1].as_f64().unwrap());
+    assert!(
+        lo <= 1.0 && hi >= 1.0,
+        "the range holds the default: {range:?}"
+    );
+    assert_eq!(v["lhs"].as_array().unwrap().len(), 3);
+    let csv = std::fs::read_to_string(out.join("sensitivity.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 7, "header + one row per factor");
+    let svg = std::fs::read_to_string(out.join("sensitivity.svg")).unwrap();
+    let needle = format!(
+        "data-value=\"hip_motor.damping\" data-range=\"{} {}\"",
+        range[0].as_f64().unwrap() as f32,
+        range[1].as_f64().unwrap() as f32
+    );
+    assert!(
+        svg.contains(&needle),
+        "the SVG's bar is the JSON's range: {needle}"
+    );
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("| `hip_motor.damping` | 0.065 |"),
+        "{summary}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("lhs.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        1 + 3
+    );
+}
+
+#[test]
+fn sensitivity_flags_are_checked_and_refused_elsewhere() {
+    assert_bad_input(
+        &quadcpg(&["experiment", "sensitivity", "--values", "trunk.colour"]),
+        &["--values", "trunk.colour", "hip_motor.damping"],
+    );
+    assert_bad_input(
+        &quadcpg(&["experiment", "sensitivity", "--span", "1.5"]),
+        &["--span", "(0, 1)"],
+    );
+    assert_bad_input(
+        &quadcpg(&["experiment", "ablation", "--lhs", "4"]),
+        &["--lhs", "sensitivity"],
+    );
+}

@@ -81,6 +81,56 @@ pub const TROT_NEIGHBOURS: [[usize; 2]; NLEGS] = [[1, 2], [0, 3], [3, 0], [2, 1]
 /// in its supporting phase (the paper's f_z < 0).
 pub const SUPPORT_FORCE: f32 = 1.0;
 
+/// Knee phase code: supporting since a touchdown; the next swing waits for the extensor (N_Tr ≤ 0).
+pub const KNEE_STANCE_LANDED: f32 = 0.0;
+/// Knee phase code: supporting, armed: the next flexor onset (N_Tr > 0) starts a swing.
+pub const KNEE_STANCE_ARMED: f32 = 1.0;
+/// Knee phase code: swinging, the foot may still carry load (lift-off).
+pub const KNEE_SWING_LIFTING: f32 = 2.0;
+/// Knee phase code: swinging, the foot has left the ground; the next load is a touchdown.
+pub const KNEE_SWING_AIRBORNE: f32 = 3.0;
+
+/// The knee's supporting/swinging phase for eq. (4), advanced by one step. The swinging phase
+/// starts at the flexor's onset (N_Tr turns positive, as the knee's phase followed N_Tr before) and
+/// ends at the first touchdown after the foot has left the ground, or when the extensor takes over
+/// (N_Tr ≤ 0), whichever comes first. A leg that lands while its flexor is still active therefore
+/// supports on a straight knee (the paper's supporting phase, "f_z < 0" in Fig. 10) instead of
+/// landing on a bent one, and a loaded leg still lifts off at the flexor's onset.
+#[inline(always)]
+pub fn knee_phase_step(phase: f32, ntr: f32, supporting: bool) -> f32 {
+    if phase == KNEE_STANCE_LANDED {
+        if ntr <= 0.0 {
+            KNEE_STANCE_ARMED
+        } else {
+            KNEE_STANCE_LANDED
+        }
+    } else if phase == KNEE_STANCE_ARMED {
+        if ntr > 0.0 {
+            KNEE_SWING_LIFTING
+        } else {
+            KNEE_STANCE_ARMED
+        }
+    } else if ntr <= 0.0 {
+        KNEE_STANCE_ARMED
+    } else if phase == KNEE_SWING_LIFTING {
+        if supporting {
+            KNEE_SWING_LIFTING
+        } else {
+            KNEE_SWING_AIRBORNE
+        }
+    } else if supporting {
+        KNEE_STANCE_LANDED
+    } else {
+        KNEE_SWING_AIRBORNE
+    }
+}
+
+/// Whether a knee phase code is one of the swinging phases.
+#[inline(always)]
+pub fn knee_swinging(phase: f32) -> bool {
+    phase >= KNEE_SWING_LIFTING
+}
+
 /// What the neural controller fed into each oscillator this step (for traces and tests).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Feeds {
@@ -248,7 +298,14 @@ pub fn cpg_controller(
         // dominates (N_Tr > 0) and in its supporting phase otherwise. (Deciding by the force
         // sensor instead, a loaded leg never flexes its knee and so never lifts off: all four feet
         // stay planted and the robot collapses within a second.)
-        let knee_target = if ntr > 0.0 {
+        let phase = knee_phase_step(n.knee_phase[i], ntr, supporting);
+        neural.knee_phase[i] = phase;
+        let swinging = if g.knee_touchdown > 0.5 {
+            knee_swinging(phase)
+        } else {
+            ntr > 0.0
+        };
+        let knee_target = if swinging {
             (g.knee_swing_gain * ntr + g.knee_swing_offset).clamp(c.knee_min, c.knee_max)
         } else {
             g.knee_stance
@@ -322,6 +379,7 @@ pub fn cpg_controller(
 pub fn trot_initial_neural(g: &Gains, phase: f32) -> NeuralState {
     let mut n = NeuralState {
         flexor_timer: [-1.0; NLEGS],
+        knee_phase: [KNEE_STANCE_ARMED; NLEGS],
         ..Default::default()
     };
     let a = g.u0 / (1.0 + g.beta);

@@ -18,12 +18,12 @@ macro_rules! gain_table {
             $( $(#[doc = $doc])* pub $name: f32, )*
             /// Padding to a multiple of 16 bytes (not a gain).
             #[serde(skip)]
-            pub _pad: [f32; 2],
+            pub _pad: [f32; 1],
         }
 
         impl Default for Gains {
             fn default() -> Self {
-                Self { $( $name: $default, )* _pad: [0.0; 2] }
+                Self { $( $name: $default, )* _pad: [0.0; 1] }
             }
         }
 
@@ -83,6 +83,12 @@ gain_table! {
     knee_swing_gain: 1.7, [0.0, 10.0];
     /// rad: knee target offset in the swinging phase, eq. (4) (0.26).
     knee_swing_offset: 0.26, [-1.0, 2.0];
+    /// Which rule sets the knee's phase in eq. (4): 0 — the knee swings while N_Tr > 0 (the
+    /// oscillator's flexor dominates); 1 — the swing starts at the flexor's onset and ends at the
+    /// foot's touchdown, so a leg that lands while its flexor is still active supports on the
+    /// stance knee angle (the paper's supporting phase, "f_z < 0" in Fig. 10). Not a paper value:
+    /// a switch between two readings of §2.3, so that `experiment ablation` can compare them.
+    knee_touchdown: 0.0, [0.0, 1.0];
     /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 2.6, from the walking
     /// search (README, "Walking").
     knee_kp: 2.6, [0.0, 100.0];

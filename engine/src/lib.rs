@@ -21,6 +21,7 @@ pub mod mjcf;
 pub mod model;
 pub mod state;
 pub mod step;
+pub mod unstated;
 
 pub use backend::{Backend, BackendError, CpuBackend, EpisodeResult};
 pub use batch::{Batch, Episode, EpisodeSetup, Summary, standing_state, step_batch};

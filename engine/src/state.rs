@@ -69,6 +69,9 @@ pub struct NeuralState {
     pub flexor_timer: [f32; NLEGS],
     /// 1.0 while the leg's last stumble triggered the extensor response (eq. 8), else 0.
     pub extensor_active: [f32; NLEGS],
+    /// Each leg's phase for the knee PD of eq. (4), a `KNEE_*` code of the controller: supporting
+    /// (after a touchdown, or armed for the next swing) or swinging (lifting off, or airborne).
+    pub knee_phase: [f32; NLEGS],
 }
 
 /// Episode metrics of one instance, accumulated by the step.

@@ -19,7 +19,8 @@ use std::fmt::Write as _;
 use std::mem::{align_of, offset_of, size_of};
 
 use engine::controller::{
-    REFLEX_ER, REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
+    KNEE_STANCE_ARMED, KNEE_STANCE_LANDED, KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, REFLEX_ER,
+    REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
 };
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::state::{
@@ -306,7 +307,15 @@ pub fn struct_layouts() -> Vec<StructLayout> {
         struct_layout!(
             NeuralState,
             Space::Storage,
-            [u_e, u_f, v_e, v_f, flexor_timer, extensor_active]
+            [
+                u_e,
+                u_f,
+                v_e,
+                v_f,
+                flexor_timer,
+                extensor_active,
+                knee_phase
+            ]
         ),
         struct_layout!(
             Metrics,
@@ -353,6 +362,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 knee_stance,
                 knee_swing_gain,
                 knee_swing_offset,
+                knee_touchdown,
                 knee_kp,
                 knee_kd,
                 torque_gain,
@@ -430,6 +440,10 @@ pub fn shared_constants() -> String {
         let _ = writeln!(s, "const {name}: f32 = {};", f32_literal(v));
     };
     f(&mut s, "SUPPORT_FORCE", SUPPORT_FORCE);
+    f(&mut s, "KNEE_STANCE_LANDED", KNEE_STANCE_LANDED);
+    f(&mut s, "KNEE_STANCE_ARMED", KNEE_STANCE_ARMED);
+    f(&mut s, "KNEE_SWING_LIFTING", KNEE_SWING_LIFTING);
+    f(&mut s, "KNEE_SWING_AIRBORNE", KNEE_SWING_AIRBORNE);
     f(&mut s, "TOUCHDOWN_DEBOUNCE", TOUCHDOWN_DEBOUNCE);
     f(&mut s, "GAIT_SETTLE", GAIT_SETTLE);
     let nb: Vec<String> = TROT_NEIGHBOURS

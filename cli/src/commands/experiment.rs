@@ -51,8 +51,22 @@ struct AblationOut {
 
 /// Runs `experiment`.
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
+    if a.name != ExperimentName::Sensitivity {
+        for (flag, given) in [
+            ("--span", a.span.is_some()),
+            ("--lhs", a.lhs.is_some()),
+            ("--values", a.values.is_some()),
+        ] {
+            if given {
+                return Err(crate::error::bad(format!(
+                    "{flag}: only experiment sensitivity takes it"
+                )));
+            }
+        }
+    }
     match a.name {
         ExperimentName::Ablation => ablation(a),
+        ExperimentName::Sensitivity => super::sensitivity::run(a),
         ExperimentName::Entrainment | ExperimentName::LegLength | ExperimentName::CpgPeriod => {
             crate::section3::run(a)
         }

@@ -7,5 +7,6 @@ pub mod experiment;
 pub mod export;
 pub mod model;
 pub mod optimize;
+pub mod sensitivity;
 pub mod simulate;
 pub mod terrain;

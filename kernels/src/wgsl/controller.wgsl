@@ -68,6 +68,28 @@ fn stumbled(contact: ptr<function, ContactForces>, leg: u32) -> bool {
 
 /// The controller stage: commanded joint torques per leg into `tau`; advances the neural state
 /// by `dt` for the `cpg` controller.
+/// The knee's supporting/swinging phase for eq. (4), advanced by one step (see the CPU stage).
+fn knee_phase_step(phase: f32, ntr: f32, supporting: bool) -> f32 {
+    if phase == KNEE_STANCE_LANDED {
+        return select(KNEE_STANCE_LANDED, KNEE_STANCE_ARMED, ntr <= 0.0);
+    }
+    if phase == KNEE_STANCE_ARMED {
+        return select(KNEE_STANCE_ARMED, KNEE_SWING_LIFTING, ntr > 0.0);
+    }
+    if ntr <= 0.0 {
+        return KNEE_STANCE_ARMED;
+    }
+    if phase == KNEE_SWING_LIFTING {
+        return select(KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, supporting);
+    }
+    return select(KNEE_SWING_AIRBORNE, KNEE_STANCE_LANDED, supporting);
+}
+
+/// Whether a knee phase code is one of the swinging phases.
+fn knee_swinging(phase: f32) -> bool {
+    return phase >= KNEE_SWING_LIFTING;
+}
+
 fn controller(
     p: InstanceParams,
     q: ptr<function, array<f32, NDOF>>,
@@ -117,9 +139,15 @@ fn cpg_controller(
         let k = knee_index(i);
         let ntr = oscillator_torque(n.u_e[i], n.u_f[i]);
         let supporting = leg_force(contact, i).y > SUPPORT_FORCE;
-        // Eq. (4): the knee PD, swinging while the oscillator's flexor dominates.
+        // Eq. (4): the knee PD; its phase by the rule `knee_touchdown` picks.
+        let phase = knee_phase_step(n.knee_phase[i], ntr, supporting);
+        (*neural).knee_phase[i] = phase;
+        var swinging = ntr > 0.0;
+        if g.knee_touchdown > 0.5 {
+            swinging = knee_swinging(phase);
+        }
         var knee_target = g.knee_stance;
-        if ntr > 0.0 {
+        if swinging {
             knee_target = clamp(g.knee_swing_gain * ntr + g.knee_swing_offset, c.knee_min, c.knee_max);
         }
         (*tau)[i] = vec2<f32>(
