@@ -259,7 +259,9 @@ pub fn controller(
             for (i, t) in tau.iter_mut().enumerate() {
                 let (h, k) = (hip_index(i), knee_index(i));
                 t[0] = -g.stand_hip_kp * q[h] - g.stand_hip_kd * qd[h];
-                t[1] = g.knee_kp * (g.knee_stance - q[k]) - g.knee_kd * qd[k];
+                // The posture hold's own PD at the knee too: the CPG's knee PD (eq. 4) is soft
+                // by design and does not hold a standing robot up on its own.
+                t[1] = g.stand_hip_kp * (g.knee_stance - q[k]) - g.stand_hip_kd * qd[k];
             }
             (tau, Feeds::default())
         }

@@ -174,23 +174,23 @@ pub struct Sim {
 impl Default for Trunk {
     fn default() -> Self {
         Self {
-            mass: 3.4,
+            mass: 3.2908,
             length: 0.36,
             height: 0.06,
-            hip_x_fore: 0.12,
-            hip_x_hind: -0.12,
+            hip_x_fore: 0.1765,
+            hip_x_hind: -0.1765,
         }
     }
 }
 impl Default for Leg {
     fn default() -> Self {
         Self {
-            thigh_length: 0.10,
-            thigh_mass: 0.30,
-            shank_length: 0.10,
+            thigh_length: 0.15,
+            thigh_mass: 0.3273,
+            shank_length: 0.15,
             shank_mass: 0.14,
             foot_mass: 0.01,
-            foot_radius: 0.01,
+            foot_radius: 0.017,
             knee_radius: 0.015,
             shank_radius: 0.01,
         }
@@ -201,10 +201,10 @@ impl Motor {
     pub fn hip() -> Self {
         Self {
             gear_ratio: 40.0,
-            rotor_inertia: 1.25e-6,
+            rotor_inertia: 2.0e-6,
             torque_constant: 0.0235,
             winding_resistance: 2.3,
-            damping: 0.065,
+            damping: 0.1307,
             torque_limit: 2.0,
         }
     }
@@ -212,7 +212,7 @@ impl Motor {
     /// The knee motor: the hip's, with more damping (see `damping`).
     pub fn knee() -> Self {
         Self {
-            damping: 0.18,
+            damping: 0.0938,
             ..Self::hip()
         }
     }
@@ -237,8 +237,8 @@ impl Default for Contact {
     fn default() -> Self {
         Self {
             stiffness: 2.0e4,
-            damping: 130.0,
-            friction: 0.82,
+            damping: 170.6,
+            friction: 0.9077,
             tangential_stiffness: 1.0e4,
             tangential_damping: 40.0,
         }

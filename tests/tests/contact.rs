@@ -59,6 +59,10 @@ fn stand_on_slope(c: &ModelConsts, deg: f32) -> (TerrainSet, EpisodeSetup) {
     q[2] = theta;
     let mut setup = setup_with_state(params(ControllerKind::Stand, 0), q, [0.0; NDOF]);
     setup.gains.knee_stance = 0.0;
+    // A firm posture hold: this test is about stiction, and 0.3 m legs lean the trunk's weight
+    // further out over the slope than the default posture PD holds without sagging.
+    setup.gains.stand_hip_kp = 30.0;
+    setup.gains.stand_hip_kd = 0.6;
     (set, setup)
 }
 
@@ -169,11 +173,11 @@ fn shank_against_obstacle_edge_feels_the_corner() {
     // the shank back, away from the corner, along the normal, with k·depth.
     let m = Model::default();
     let c = ModelConsts::from_model(&m);
-    let set = terrain("step:0.08");
+    let set = terrain("step:0.15");
     let phi = -0.15f32;
     let u = glam::Vec2::new(phi.sin(), -phi.cos());
     let n = glam::Vec2::new(u.y, -u.x); // normal to the shank, pointing back and up
-    let corner = glam::Vec2::new(1.0, 0.08);
+    let corner = glam::Vec2::new(1.0, 0.15);
     let depth = 0.002;
     let axis_point = corner + n * (c.shank_radius - depth);
     let knee = axis_point - u * 0.05;

@@ -3,10 +3,12 @@
 use engine::{Gains, Model};
 
 #[test]
-fn default_model_weighs_the_papers_5_2_kg_with_0_2_m_legs() {
+fn default_model_weighs_the_papers_5_2_kg_and_stands_about_its_33_cm() {
     let m = Model::default();
     assert!((m.total_mass() - 5.2).abs() < 1e-4, "{}", m.total_mass());
-    assert!((m.leg.thigh_length + m.leg.shank_length - 0.2).abs() < 1e-6);
+    // Foot to the top of the trunk with straight legs: 34.7 cm, the paper's 33 cm within 2 cm.
+    let height = m.leg_length() + 0.5 * m.trunk.height;
+    assert!((height - 0.33).abs() < 0.02, "{height}");
     assert_eq!(m.trunk.length, 0.36);
     assert_eq!(m.hip_motor.gear_ratio, 40.0);
     m.validate().unwrap();

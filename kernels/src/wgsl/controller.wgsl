@@ -108,7 +108,7 @@ fn controller(
             let k = knee_index(i);
             (*tau)[i] = vec2<f32>(
                 -g.stand_hip_kp * (*q)[h] - g.stand_hip_kd * (*qd)[h],
-                g.knee_kp * (g.knee_stance - (*q)[k]) - g.knee_kd * (*qd)[k],
+                g.stand_hip_kp * (g.knee_stance - (*q)[k]) - g.stand_hip_kd * (*qd)[k],
             );
         }
     } else if p.controller == CONTROLLER_CPG {
