@@ -13,18 +13,7 @@ use std::process::Command;
 
 #[test]
 fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
-    let required = std::env::var("QUADCPG_REQUIRE_MUJOCO").is_ok_and(|v| v == "1");
-    let probe = Command::new("python3")
-        .args(["-c", "import mujoco, numpy"])
-        .output();
-    if !probe.is_ok_and(|o| o.status.success()) {
-        assert!(
-            !required,
-            "QUADCPG_REQUIRE_MUJOCO=1 but Python's mujoco is missing"
-        );
-        eprintln!(
-            "skipping: Python's mujoco is not installed (pip install mujoco numpy; set QUADCPG_REQUIRE_MUJOCO=1 to fail instead)"
-        );
+    if !mujoco_available() {
         return;
     }
     let model = Model::default();
