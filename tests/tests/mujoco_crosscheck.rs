@@ -46,20 +46,7 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
         serde_json::json!({"mjcf": to_mjcf(&model), "cases": cases}).to_string(),
     )
     .unwrap();
-    let script = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../scripts/mujoco_crosscheck.py"
-    );
-    let out = Command::new("python3")
-        .args([script, file.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "crosscheck script: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = run_script("mujoco_crosscheck.py", &file);
     assert_eq!(v["nv"], 11, "MuJoCo sees 11 degrees of freedom");
     // f32 against MuJoCo's f64: agreement to about 1e-5 of the largest entry.
     assert!(
@@ -70,6 +57,22 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
         v["bias_rel"].as_f64().unwrap() < 1e-4,
         "bias forces differ: {v}"
     );
+}
+
+/// Runs `scripts/NAME` on the cases file and returns the one JSON object it prints.
+fn run_script(name: &str, cases: &std::path::Path) -> serde_json::Value {
+    let script = format!("{}/../scripts/{name}", env!("CARGO_MANIFEST_DIR"));
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(cases)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{name}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
 }
 
 /// Whether Python's `mujoco` is importable; panics if it is missing and QUADCPG_REQUIRE_MUJOCO=1.
@@ -136,17 +139,7 @@ fn mujoco_passive_flight_trajectory_matches_the_engine() {
             .to_string(),
     )
     .unwrap();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/../scripts/mujoco_flight.py");
-    let out = Command::new("python3")
-        .args([script, file.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "flight script: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = run_script("mujoco_flight.py", &file);
     let range = v["knee_range"].as_array().unwrap();
     assert!(
         (range[1].as_f64().unwrap() - c.knee_max as f64).abs() < 1e-6,
