@@ -21,7 +21,7 @@ m = mujoco.MjModel.from_xml_string(spec["mjcf"])
 m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
 m.opt.timestep = spec["dt"]
 d = mujoco.MjData(m)
-worst = {"q_abs": 0.0, "qd_abs": 0.0, "nv": int(m.nv), "knee_range": m.jnt_range[4].tolist()}
+worst = {"q_abs": 0.0, "qd_abs": 0.0, "nv": int(m.nv), "knee_range": m.jnt_range[4].tolist(), "hip_range": m.jnt_range[3].tolist()}
 for case in spec["cases"]:
     mujoco.mj_resetData(m, d)
     d.qpos[:] = case["q0"]

@@ -27,7 +27,7 @@ pub fn actuators(c: &ModelConsts, command: &JointTorques) -> (JointTorques, f32)
     (out, power)
 }
 
-/// The passive joint forces: knee end stops (a one-sided spring-damper outside
+/// The passive joint forces: hip and knee end stops (a one-sided spring-damper outside
 /// `[knee_min, knee_max]`) and the explicit part of the motors' viscous damping, `−d·q̇ₙ` (the
 /// implicit part, `−d·dt·q̈`, is on the mass matrix's diagonal). Adds them to `tau`.
 #[inline]
@@ -36,15 +36,32 @@ pub fn passive(c: &ModelConsts, q: &[f32; NDOF], qd: &[f32; NDOF], tau: &mut [f3
         let (h, k) = (hip_index(i), knee_index(i));
         tau[h] -= c.hip_damping * qd[h];
         tau[k] -= c.knee_damping * qd[k];
-        let angle = q[k];
-        if angle < c.knee_min {
-            tau[k] += (c.knee_limit_stiffness * (c.knee_min - angle)
-                - c.knee_limit_damping * qd[k])
-                .max(0.0);
-        } else if angle > c.knee_max {
-            tau[k] += (c.knee_limit_stiffness * (c.knee_max - angle)
-                - c.knee_limit_damping * qd[k])
-                .min(0.0);
-        }
+        tau[h] += end_stop(
+            q[h],
+            qd[h],
+            [c.hip_min, c.hip_max],
+            c.hip_limit_stiffness,
+            c.hip_limit_damping,
+        );
+        tau[k] += end_stop(
+            q[k],
+            qd[k],
+            [c.knee_min, c.knee_max],
+            c.knee_limit_stiffness,
+            c.knee_limit_damping,
+        );
+    }
+}
+
+/// A joint's end stop: a one-sided spring-damper that pushes the angle back inside `[min, max]`
+/// and never pulls it out.
+#[inline(always)]
+pub fn end_stop(angle: f32, rate: f32, [min, max]: [f32; 2], stiffness: f32, damping: f32) -> f32 {
+    if angle < min {
+        (stiffness * (min - angle) - damping * rate).max(0.0)
+    } else if angle > max {
+        (stiffness * (max - angle) - damping * rate).min(0.0)
+    } else {
+        0.0
     }
 }

@@ -66,9 +66,11 @@ pub fn to_mjcf(model: &Model) -> String {
             f(y)
         );
         s += &format!(
-            "        <joint name=\"{name}_hip\" type=\"hinge\" axis=\"0 -1 0\" damping=\"{}\" armature=\"{}\"/>\n",
+            "        <joint name=\"{name}_hip\" type=\"hinge\" axis=\"0 -1 0\" damping=\"{}\" armature=\"{}\" limited=\"true\" range=\"{} {}\"/>\n",
             f(c.hip_damping),
-            f(c.hip_armature)
+            f(c.hip_armature),
+            f(c.hip_min),
+            f(c.hip_max)
         );
         s += &inertial("        ", -c.thigh_com, c.thigh_mass, c.thigh_inertia);
         s += &format!(

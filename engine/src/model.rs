@@ -45,8 +45,10 @@ pub struct Model {
     pub hip_motor: Motor,
     /// Knee actuators.
     pub knee_motor: Motor,
+    /// Mechanical end stops of the hips.
+    pub hip_limits: JointLimits,
     /// Mechanical end stops of the knees.
-    pub knee_limits: KneeLimits,
+    pub knee_limits: JointLimits,
     /// Penalty contact between the robot and the terrain.
     pub contact: Contact,
     /// Integration and episode settings.
@@ -125,13 +127,16 @@ pub struct Motor {
     pub torque_limit: f32,
 }
 
-/// Knee end stops, a one-sided spring-damper outside [min, max].
+/// A joint's mechanical end stops, a one-sided spring-damper outside [min, max].
+///
+/// Knees (the default): −0.05 rad (a little hyperextension) to 2.0 rad (a folded leg). Hips
+/// ([`JointLimits::hip`]): see there.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct KneeLimits {
-    /// rad (flexion positive). Assumption: −0.05 (a little hyperextension).
+pub struct JointLimits {
+    /// rad, the joint angle's lower stop.
     pub min: f32,
-    /// rad. Assumption: 2.0 (a folded leg).
+    /// rad, the upper stop.
     pub max: f32,
     /// N·m/rad. Assumption: 50.
     pub stiffness: f32,
@@ -223,7 +228,7 @@ impl Default for Motor {
         Self::hip()
     }
 }
-impl Default for KneeLimits {
+impl Default for JointLimits {
     fn default() -> Self {
         Self {
             min: -0.05,
@@ -233,6 +238,24 @@ impl Default for KneeLimits {
         }
     }
 }
+impl JointLimits {
+    /// The hips' stops: ±[`HIP_RANGE`] rad. Assumption: the paper gives no hip range, but a real
+    /// leg has stops. Flat walking swings the hips within about ±0.6 rad; without stops, a flexor
+    /// response (eq. 9) at the torque limit swung a hip to 2.1 rad (120°) on the bumps and threw
+    /// the trunk nose-down. ±1.0 rad (57°) keeps the foot within reach of the ground; measured on
+    /// the ablation (seed 5, all reflexes): −12° 69% → 100%, the step 75% → 88%, the bumps 0% →
+    /// 12%, the others unchanged.
+    pub fn hip() -> Self {
+        Self {
+            min: -HIP_RANGE,
+            max: HIP_RANGE,
+            ..Self::default()
+        }
+    }
+}
+
+/// rad, the hips' symmetric range (see [`JointLimits::hip`]).
+pub const HIP_RANGE: f32 = 1.0;
 impl Default for Contact {
     fn default() -> Self {
         Self {
@@ -261,7 +284,8 @@ impl Default for Model {
             leg: Leg::default(),
             hip_motor: Motor::hip(),
             knee_motor: Motor::knee(),
-            knee_limits: KneeLimits::default(),
+            hip_limits: JointLimits::hip(),
+            knee_limits: JointLimits::default(),
             contact: Contact::default(),
             sim: Sim::default(),
         }
@@ -357,7 +381,7 @@ impl Model {
                 ));
             }
         }
-        let non_negative: [(&str, f32); 12] = [
+        let non_negative: [(&str, f32); 14] = [
             ("leg.foot_mass", self.leg.foot_mass),
             ("hip_motor.rotor_inertia", self.hip_motor.rotor_inertia),
             (
@@ -373,6 +397,8 @@ impl Model {
             ("knee_motor.damping", self.knee_motor.damping),
             ("knee_limits.stiffness", self.knee_limits.stiffness),
             ("knee_limits.damping", self.knee_limits.damping),
+            ("hip_limits.stiffness", self.hip_limits.stiffness),
+            ("hip_limits.damping", self.hip_limits.damping),
             ("contact.damping", self.contact.damping),
             ("contact.friction", self.contact.friction),
             (
@@ -393,6 +419,8 @@ impl Model {
             ("trunk.hip_x_hind", self.trunk.hip_x_hind),
             ("knee_limits.min", self.knee_limits.min),
             ("knee_limits.max", self.knee_limits.max),
+            ("hip_limits.min", self.hip_limits.min),
+            ("hip_limits.max", self.hip_limits.max),
         ] {
             if !v.is_finite() {
                 return Err(ModelError::new(
@@ -417,6 +445,15 @@ impl Model {
                 format!(
                     "{} m must lie in [-trunk.length/2 = {}, 0) m",
                     self.trunk.hip_x_hind, -half
+                ),
+            ));
+        }
+        if self.hip_limits.min >= self.hip_limits.max {
+            return Err(ModelError::new(
+                "hip_limits.min",
+                format!(
+                    "{} rad must be below hip_limits.max = {} rad",
+                    self.hip_limits.min, self.hip_limits.max
                 ),
             ));
         }
@@ -572,6 +609,14 @@ pub struct ModelConsts {
     /// Ω/(N·m)² at the knee.
     pub knee_joule_per_torque2: f32,
     /// rad.
+    pub hip_min: f32,
+    /// rad.
+    pub hip_max: f32,
+    /// N·m/rad.
+    pub hip_limit_stiffness: f32,
+    /// N·m·s/rad.
+    pub hip_limit_damping: f32,
+    /// rad.
     pub knee_min: f32,
     /// rad.
     pub knee_max: f32,
@@ -600,7 +645,7 @@ pub struct ModelConsts {
     /// kg.
     pub total_mass: f32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [f32; 2],
+    pub _pad: [f32; 3],
 }
 
 impl ModelConsts {
@@ -654,6 +699,10 @@ impl ModelConsts {
             knee_torque_limit: m.knee_motor.torque_limit,
             hip_joule_per_torque2: joule(&m.hip_motor),
             knee_joule_per_torque2: joule(&m.knee_motor),
+            hip_min: m.hip_limits.min,
+            hip_max: m.hip_limits.max,
+            hip_limit_stiffness: m.hip_limits.stiffness,
+            hip_limit_damping: m.hip_limits.damping,
             knee_min: m.knee_limits.min,
             knee_max: m.knee_limits.max,
             knee_limit_stiffness: m.knee_limits.stiffness,
@@ -668,7 +717,7 @@ impl ModelConsts {
             pitch_limit: m.sim.pitch_limit,
             blowup: m.sim.blowup,
             total_mass: m.total_mass(),
-            _pad: [0.0; 2],
+            _pad: [0.0; 3],
         }
     }
 

@@ -79,6 +79,8 @@ pub const UNSTATED: &[Unstated] = &[
     model_value!("knee_motor.rotor_inertia", knee_motor.rotor_inertia),
     model_value!("knee_motor.damping", knee_motor.damping),
     model_value!("knee_motor.torque_limit", knee_motor.torque_limit),
+    model_value!("hip_limits.min", hip_limits.min),
+    model_value!("hip_limits.max", hip_limits.max),
     model_value!("knee_limits.stiffness", knee_limits.stiffness),
     model_value!("contact.stiffness", contact.stiffness),
     model_value!("contact.damping", contact.damping),

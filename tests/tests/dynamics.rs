@@ -234,6 +234,8 @@ fn energy_error(seed: u64, dt: f32) -> (f64, f64) {
     let mut m = undamped_model();
     m.knee_limits.min = -10.0;
     m.knee_limits.max = 10.0;
+    m.hip_limits.min = -10.0;
+    m.hip_limits.max = 10.0;
     m.sim.dt = dt;
     // Weak gravity: over 2 s of free fall at 9.81 m/s² the robot would reach the ground.
     m.sim.gravity = 0.1;
@@ -332,4 +334,50 @@ fn mass_matrix_kinetic_energy_equals_sum_over_bodies() {
             "seed {seed}: {quad} vs {kinetic}"
         );
     }
+}
+
+#[test]
+fn end_stop_pushes_back_inside_its_range_and_never_pulls() {
+    use engine::actuator::end_stop;
+    let range = [-1.0, 1.0];
+    assert_eq!(
+        end_stop(0.3, 5.0, range, 50.0, 0.5),
+        0.0,
+        "inside: no torque"
+    );
+    // 0.1 rad past the upper stop, still moving out: spring and damper both push back.
+    assert!((end_stop(1.1, 2.0, range, 50.0, 0.5) - (-5.0 - 1.0)).abs() < 1e-5);
+    assert!((end_stop(-1.1, -2.0, range, 50.0, 0.5) - (5.0 + 1.0)).abs() < 1e-5);
+    // Past the stop but returning fast: the damper would pull it out again, so nothing acts.
+    assert_eq!(end_stop(1.01, -10.0, range, 50.0, 0.5), 0.0);
+}
+
+#[test]
+fn a_hip_swung_hard_forward_is_caught_by_its_end_stop() {
+    let m = Model::default();
+    let c = ModelConsts::from_model(&m);
+    let mut q = [0.0f32; NDOF];
+    let mut qd = [0.0f32; NDOF];
+    q[1] = 1.0;
+    qd[hip_index(0)] = 20.0;
+    let setup = setup_with_state(params(ControllerKind::None, FLAG_FIX_BASE), q, qd);
+    let mut peak = f32::NEG_INFINITY;
+    run_watching(&c, &terrain("flat"), &setup, 1000, |s, _| {
+        peak = peak.max(s.q[hip_index(0)]);
+    });
+    // From 20 rad/s the damped leg swings to about 1.45 rad without a stop (measured); the
+    // 50 N·m/rad stop holds it to about 0.09 rad past its 1.0 rad range (measured 1.086).
+    assert!(peak > c.hip_max, "the swing reaches the stop: {peak}");
+    assert!(peak < c.hip_max + 0.15, "the stop catches it: {peak}");
+    let mut free = m.clone();
+    free.hip_limits.max = 10.0;
+    let cf = ModelConsts::from_model(&free);
+    let mut free_peak = f32::NEG_INFINITY;
+    run_watching(&cf, &terrain("flat"), &setup, 1000, |s, _| {
+        free_peak = free_peak.max(s.q[hip_index(0)]);
+    });
+    assert!(
+        free_peak > c.hip_max + 0.3,
+        "without it the leg swings on: {free_peak}"
+    );
 }

@@ -145,6 +145,12 @@ fn mujoco_passive_flight_trajectory_matches_the_engine() {
         (range[1].as_f64().unwrap() - c.knee_max as f64).abs() < 1e-6,
         "MuJoCo reads the knee range as quadcpg's radians: {v}"
     );
+    let hip = v["hip_range"].as_array().unwrap();
+    assert!(
+        (hip[0].as_f64().unwrap() - c.hip_min as f64).abs() < 1e-6
+            && (hip[1].as_f64().unwrap() - c.hip_max as f64).abs() < 1e-6,
+        "MuJoCo has quadcpg's hip range: {v}"
+    );
     // f32 against f64 over 300 steps of 0.5 ms: the two agree to about 1e-5.
     assert!(v["q_abs"].as_f64().unwrap() < 1e-4, "q differs: {v}");
     assert!(v["qd_abs"].as_f64().unwrap() < 1e-3, "qd differs: {v}");

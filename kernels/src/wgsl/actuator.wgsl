@@ -15,7 +15,7 @@ fn actuators(
     return power;
 }
 
-/// The passive joint forces: knee end stops and the explicit part of the motors' damping.
+/// The passive joint forces: hip and knee end stops and the explicit part of the motors' damping.
 fn passive(
     q: ptr<function, array<f32, NDOF>>,
     qd: ptr<function, array<f32, NDOF>>,
@@ -26,11 +26,17 @@ fn passive(
         let k = knee_index(i);
         (*tau)[h] -= c.hip_damping * (*qd)[h];
         (*tau)[k] -= c.knee_damping * (*qd)[k];
-        let angle = (*q)[k];
-        if angle < c.knee_min {
-            (*tau)[k] += max(c.knee_limit_stiffness * (c.knee_min - angle) - c.knee_limit_damping * (*qd)[k], 0.0);
-        } else if angle > c.knee_max {
-            (*tau)[k] += min(c.knee_limit_stiffness * (c.knee_max - angle) - c.knee_limit_damping * (*qd)[k], 0.0);
-        }
+        (*tau)[h] += end_stop((*q)[h], (*qd)[h], vec2<f32>(c.hip_min, c.hip_max), c.hip_limit_stiffness, c.hip_limit_damping);
+        (*tau)[k] += end_stop((*q)[k], (*qd)[k], vec2<f32>(c.knee_min, c.knee_max), c.knee_limit_stiffness, c.knee_limit_damping);
     }
+}
+
+/// A joint's end stop: a one-sided spring-damper back inside `[range.x, range.y]`.
+fn end_stop(angle: f32, rate: f32, range: vec2<f32>, stiffness: f32, damping: f32) -> f32 {
+    if angle < range.x {
+        return max(stiffness * (range.x - angle) - damping * rate, 0.0);
+    } else if angle > range.y {
+        return min(stiffness * (range.y - angle) - damping * rate, 0.0);
+    }
+    return 0.0;
 }
