@@ -63,7 +63,7 @@ pub enum ExperimentName {
     /// Fig. 5: half the CPG walking period against leg length (0.15–0.35 m), τ matched to the
     /// swing leg's natural period.
     LegLength,
-    /// Fig. 6: with 0.2 m legs, half the walking period and the Joule loss against half the
+    /// Fig. 6: with the model's legs, half the walking period and the Joule loss against half the
     /// free CPG period.
     CpgPeriod,
     /// The basin: every unstated model value scaled alone over ±--span and all together in a

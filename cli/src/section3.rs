@@ -99,10 +99,14 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             serde_json::to_value(Out { experiment: name, rows, files: vec![], starts: 1, duration_s: a.duration, reflexes: "tsr".into() })
         }
         ExperimentName::LegLength | ExperimentName::CpgPeriod => {
+            let fig6_title = format!(
+                "Fig. 6: half walking period against half the free CPG period ({:.2} m legs)",
+                model.leg.thigh_length + model.leg.shank_length
+            );
             let (rows, xname, xlabel, title): (Vec<WalkRow>, &str, &str, &str) = if a.name == ExperimentName::LegLength {
                 (leg_length_sweep(&model, &gains, SECTION3_REFLEXES, &LEG_LENGTHS, starts, a.duration), "leg_length_m", "leg length (m)", "Fig. 5: half walking period against leg length (T_cpg matched to T_sw)")
             } else {
-                (cpg_period_sweep(&model, &gains, SECTION3_REFLEXES, &cpg_half_periods(), starts, a.duration), "free_cpg_half_period_s", "half free CPG period (s)", "Fig. 6: half walking period against half the free CPG period (0.2 m legs)")
+                (cpg_period_sweep(&model, &gains, SECTION3_REFLEXES, &cpg_half_periods(), starts, a.duration), "free_cpg_half_period_s", "half free CPG period (s)", &fig6_title)
             };
             let x = |r: &WalkRow| if a.name == ExperimentName::LegLength { f64::from(r.leg_length_m) } else { f64::from(r.free_cpg_half_period_s) };
             let mut csv = String::from("leg_length_m,free_cpg_half_period_s,natural_half_period_s,walking_half_period_s,stance_free_duration_s,stable_rate,joule_per_m,speed_mps\n");

@@ -455,3 +455,44 @@ pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
         y_final: [neuron_output(ue), neuron_output(uf)],
     }
 }
+
+/// The free trot network (`quadcpg cpg`, `network_period_s`): the four oscillators coupled by
+/// [`TROT_NEIGHBOURS`] with w_ij as in [`cpg_controller`], no feeds, from the trot's start state
+/// ([`trot_initial_neural`] at phase 0), integrated for `duration` s at `dt`. Returns the period
+/// of LF's `u_e − u_f` over the second half (None when it does not oscillate). The extensor links
+/// inhibit each neuron further, so the coupled network runs at another period than one free
+/// oscillator ([`free_oscillator`]).
+pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
+    let steps = (duration / dt).max(4.0) as usize;
+    let mut n = trot_initial_neural(g, 0.0);
+    let mut crossings: Vec<f32> = Vec::new();
+    let mut prev_d = n.u_e[0] - n.u_f[0];
+    let (mut d_min, mut d_max) = (f32::INFINITY, f32::NEG_INFINITY);
+    for step in 0..steps {
+        let y_e = n.u_e.map(neuron_output);
+        let mut next = n;
+        for i in 0..NLEGS {
+            let [a, b] = TROT_NEIGHBOURS[i];
+            let network = g.w_ij * (y_e[a] + y_e[b]);
+            let (ue, uf, ve, vf) =
+                matsuoka_step(g, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0);
+            next.u_e[i] = ue;
+            next.u_f[i] = uf;
+            next.v_e[i] = ve;
+            next.v_f[i] = vf;
+        }
+        n = next;
+        let d = n.u_e[0] - n.u_f[0];
+        if step >= steps / 2 {
+            if prev_d < 0.0 && d >= 0.0 {
+                crossings.push((step as f32 + prev_d / (prev_d - d)) * dt);
+            }
+            d_min = d_min.min(d);
+            d_max = d_max.max(d);
+        }
+        prev_d = d;
+    }
+    let oscillates = crossings.len() >= 2 && d_max - d_min > 1e-3 * g.u0.abs().max(1e-3);
+    oscillates
+        .then(|| (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32)
+}

@@ -347,3 +347,23 @@ fn reflex_lists_parse_and_name_bad_entries() {
     let e = parse_reflexes("tsr,xyz").unwrap_err();
     assert!(e.contains("xyz"), "{e}");
 }
+
+#[test]
+fn uncoupled_network_runs_at_the_single_oscillator_period_and_the_trot_links_slow_it() {
+    use engine::controller::{free_network_period, free_oscillator};
+    let g = Gains::default();
+    let single = free_oscillator(&g, 30.0, 1e-4).period_s.unwrap();
+    // With w_ij = 0 the four oscillators are independent: each runs at the single period.
+    let uncoupled = free_network_period(&Gains { w_ij: 0.0, ..g }, 30.0, 1e-4).unwrap();
+    assert!(
+        (uncoupled - single).abs() < 0.01 * single,
+        "uncoupled {uncoupled} vs single {single}"
+    );
+    // The trot network's extra extensor inhibition lengthens the cycle (measured: 2.287 s
+    // against 1.911 s with Table 1).
+    let coupled = free_network_period(&g, 30.0, 1e-4).unwrap();
+    assert!(
+        coupled > 1.1 * single && coupled < 1.5 * single,
+        "coupled {coupled} vs single {single}"
+    );
+}

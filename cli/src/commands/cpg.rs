@@ -2,7 +2,7 @@
 //! gains: does it oscillate, its period and amplitude.
 
 use engine::Gains;
-use engine::controller::{FreeOscillation, free_oscillator};
+use engine::controller::{FreeOscillation, free_network_period, free_oscillator};
 use serde::Serialize;
 
 use crate::args::CpgArgs;
@@ -29,6 +29,9 @@ struct OscillatorGains {
 struct CpgOut {
     #[serde(flatten)]
     result: FreeOscillation,
+    /// s: the period of the four oscillators coupled by the trot network, no feeds (null when
+    /// it does not oscillate).
+    network_period_s: Option<f32>,
     gains: OscillatorGains,
     duration_s: f32,
     dt_s: f32,
@@ -78,6 +81,7 @@ pub fn run(a: &CpgArgs) -> CliResult<()> {
     let result = free_oscillator(&g, a.duration, a.dt);
     let out = CpgOut {
         result,
+        network_period_s: free_network_period(&g, a.duration, a.dt),
         gains: OscillatorGains {
             u0: g.u0,
             tau: g.tau,
@@ -108,6 +112,13 @@ pub fn run(a: &CpgArgs) -> CliResult<()> {
             r.y_final[0], r.y_final[1]
         )
     };
+    let text = text
+        + &format!(
+            "coupled trot network (four oscillators, w_ij = {}, no feeds): {}\n",
+            g.w_ij,
+            out.network_period_s
+                .map_or("does not oscillate".into(), |p| format!("period {p:.4} s"))
+        );
     let gains = format!(
         "u0 {}, tau {} s, tau' {} s, beta {}, w_fe {}, p_e {}, p_f {} ({} s at dt {} s)\n",
         g.u0, g.tau, g.tau_prime, g.beta, g.w_fe, g.p_e, g.p_f, a.duration, a.dt
