@@ -273,11 +273,22 @@ pub fn smallest_contact_effective_mass(c: &ModelConsts) -> f32 {
 
 /// Effective inertia (kg·m²) the knee end-stop meets in the nominal posture: `1/(M⁻¹)_kk`.
 pub fn knee_effective_inertia(c: &ModelConsts) -> f32 {
+    joint_effective_inertia(c, knee_index(0))
+}
+
+/// kg·m²: the effective inertia a hip presents in the nominal posture (see
+/// [`knee_effective_inertia`]).
+pub fn hip_effective_inertia(c: &ModelConsts) -> f32 {
+    joint_effective_inertia(c, hip_index(0))
+}
+
+/// kg·m²: 1 / (the acceleration of joint `j` under a unit torque on it) in the nominal posture.
+fn joint_effective_inertia(c: &ModelConsts, j: usize) -> f32 {
     let q = nominal_posture(c);
     let kin = kinematics(c, &q, &[0.0; NDOF]);
     let (mm, _) = mass_matrix_and_bias(c, &kin);
     let mut tau = [0.0f32; NDOF];
-    tau[knee_index(0)] = 1.0;
+    tau[j] = 1.0;
     let qdd = solve_accelerations(&mm, &tau, [0.0, 0.0], false);
-    1.0 / qdd[knee_index(0)]
+    1.0 / qdd[j]
 }

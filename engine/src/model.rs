@@ -517,6 +517,21 @@ impl Model {
                 ),
             ));
         }
+        let hip_inertia = crate::dynamics::hip_effective_inertia(&consts);
+        let hip = ratio(
+            self.hip_limits.stiffness,
+            self.hip_limits.damping,
+            hip_inertia,
+        );
+        if hip >= STABILITY_LIMIT {
+            return Err(ModelError::new(
+                "hip_limits.stiffness",
+                format!(
+                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the hip's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
+                    self.hip_limits.stiffness, self.hip_limits.damping, dt, hip_inertia, hip
+                ),
+            ));
+        }
         let knee_inertia = crate::dynamics::knee_effective_inertia(&consts);
         let knee = ratio(
             self.knee_limits.stiffness,

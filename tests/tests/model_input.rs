@@ -103,3 +103,17 @@ fn bad_gain_tables_name_the_field() {
     let round = Gains::parse(&serde_json::to_string(&Gains::default()).unwrap(), true).unwrap();
     assert_eq!(round, Gains::default());
 }
+
+#[test]
+fn hip_stops_are_checked_for_order_and_stability() {
+    assert_eq!(
+        field_of("[hip_limits]\nmin = 0.5\nmax = -0.5\n"),
+        "hip_limits.min"
+    );
+    // The default stop (50 N·m/rad) is far inside the bound; a million times stiffer is not.
+    assert_eq!(
+        field_of("[hip_limits]\nstiffness = 5.0e7\n"),
+        "hip_limits.stiffness"
+    );
+    Model::from_toml_str("[hip_limits]\nmin = -1.2\nmax = 1.2\n").unwrap();
+}
