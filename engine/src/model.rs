@@ -571,7 +571,8 @@ impl Model {
     }
 }
 
-/// The derived constants the step reads: flat, `#[repr(C)]`, 16-byte aligned for a GPU uniform.
+/// The derived constants the step reads: flat and `#[repr(C)]` (4-byte aligned), its size padded
+/// to a multiple of 16 bytes, as a GPU uniform block needs (a test holds it to that).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct ModelConsts {

@@ -135,4 +135,6 @@ fn model_consts_is_a_valid_uniform() {
     )
     .validate(&m)
     .unwrap();
+    // Its size is a multiple of 16 bytes on the Rust side too, as its doc says.
+    assert_eq!(std::mem::size_of::<engine::ModelConsts>() % 16, 0);
 }
