@@ -426,9 +426,14 @@ fn cpg_with_table_1_oscillates_and_with_strong_mutual_inhibition_does_not() {
     assert!(v["period_s"].as_f64().unwrap() > 0.0);
     assert!(v["y_max"].as_f64().unwrap() > 0.0);
     assert!(v["ntr_min"].as_f64().unwrap() < 0.0 && v["ntr_max"].as_f64().unwrap() > 0.0);
+    assert!(
+        v["network_period_s"].as_f64().unwrap() > v["period_s"].as_f64().unwrap(),
+        "the trot links slow the network: {v}"
+    );
     let v = json_of(&["cpg", "--w-fe", "-3", "--json"]);
     assert_eq!(v["oscillates"], false, "|w_fe| > 1 + beta: {v}");
     assert_eq!(v["period_s"], Value::Null);
+    assert_eq!(v["network_period_s"], Value::Null);
     assert_eq!(v["gains"]["w_fe"], -3.0);
     assert_bad_input(&quadcpg(&["cpg", "--tau", "-1"]), &["--tau", "tau"]);
 }
