@@ -405,7 +405,13 @@ fn model_json_derives_the_paper_s_total_mass() {
     ] {
         assert!(d[k].as_f64().unwrap() > 0.0, "{k}: {}", d[k]);
     }
-    assert!((v["parameters"]["trunk"]["mass"].as_f64().unwrap() - 3.2908).abs() < 1e-6);
+    // The trunk carries what the four legs leave of the 5.2 kg.
+    let p = &v["parameters"];
+    let leg: f64 = ["thigh_mass", "shank_mass", "foot_mass"]
+        .iter()
+        .map(|k| p["leg"][k].as_f64().unwrap())
+        .sum();
+    assert!((p["trunk"]["mass"].as_f64().unwrap() + 4.0 * leg - 5.2).abs() < 1e-4);
 }
 
 #[test]
@@ -556,10 +562,8 @@ fn experiment_sensitivity_writes_its_files_and_the_tornado_maps_back_to_the_json
         "the SVG's bar is the JSON's range: {needle}"
     );
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
-    assert!(
-        summary.contains("| `hip_motor.damping` | 0.1307 |"),
-        "{summary}"
-    );
+    let row = format!("| `hip_motor.damping` | {} |", sweep["default"]);
+    assert!(summary.contains(&row), "{row} in {summary}");
     assert_eq!(
         std::fs::read_to_string(out.join("lhs.csv"))
             .unwrap()

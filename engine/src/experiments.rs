@@ -10,6 +10,7 @@
 //!   flat ground, its walking period, stability and Joule loss as the leg length or the free CPG
 //!   period changes.
 
+use crate::actuator::end_stop;
 use crate::backend::{Backend, CpuBackend};
 use crate::batch::{Episode, EpisodeSetup};
 use crate::controller::{free_oscillator, matsuoka_step, oscillator_torque};
@@ -99,7 +100,16 @@ pub fn entrainment(
             let mut crossings = Vec::new();
             let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
             for n in 0..steps {
-                let torque = g.torque_gain * oscillator_torque(&g, ue, uf);
+                // The hip motor as in the robot: clipped at its torque limit, inside its end stops.
+                let torque = (g.torque_gain * oscillator_torque(&g, ue, uf))
+                    .clamp(-c.hip_torque_limit, c.hip_torque_limit)
+                    + end_stop(
+                        th,
+                        om,
+                        [c.hip_min, c.hip_max],
+                        c.hip_limit_stiffness,
+                        c.hip_limit_damping,
+                    );
                 // Semi-implicit Euler on the pendulum, the motor's damping implicit.
                 let acc =
                     (torque - mgd * th.sin() - c.hip_damping * om) / (inertia + dt * c.hip_damping);
@@ -144,13 +154,17 @@ pub struct WalkRow {
     pub walking_half_period_s: Option<f32>,
     /// The inverted pendulum's free-motion duration for the measured stance (Appendix A), s.
     pub stance_free_duration_s: Option<f32>,
-    /// Fraction of the starts that walked the whole time without falling.
+    /// Fraction of the starts that walked the whole time without falling, at a mean speed of at
+    /// least [`WALKING_SPEED`] (a robot that stands or stamps in place is not walking).
     pub stable_rate: f32,
     /// Mean Joule loss per metre walked over the stable starts, J/m.
     pub joule_per_m: Option<f32>,
     /// Mean speed of the stable starts, m/s.
     pub speed_mps: Option<f32>,
 }
+
+/// m/s: the least mean speed at which a start that did not fall counts as walking in Figs. 5–6.
+pub const WALKING_SPEED: f32 = 0.1;
 
 /// Appendix A: the duration of the free motion of an inverted pendulum of length `l` that sweeps
 /// from −θ0 to θ0 with speed `v` at its ends (θ(T) = −θ(0), θ̇(T) = θ̇(0)):
@@ -182,7 +196,7 @@ fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration
     let stable: Vec<Episode> = results
         .iter()
         .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
-        .filter(|e| !e.fell && !e.diverged)
+        .filter(|e| !e.fell && !e.diverged && e.speed_mps >= WALKING_SPEED)
         .collect();
     let mean = |f: &dyn Fn(&Episode) -> Option<f32>| {
         let v: Vec<f32> = stable.iter().filter_map(f).collect();

@@ -91,13 +91,13 @@ gain_table! {
     knee_touchdown: 0.0, [0.0, 1.0];
     /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 2.6, from the walking
     /// search (README, "Walking").
-    knee_kp: 2.147, [0.0, 100.0];
+    knee_kp: 1.838, [0.0, 100.0];
     /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.19, from the walking
     /// search.
-    knee_kd: 0.091, [0.0, 10.0];
+    knee_kd: 0.1036, [0.0, 10.0];
     /// Joint-side torque per unit of N_Tr at the hip. The paper does not say whether p_e and p_f
     /// give joint-side or motor-side torque; 1.0 takes eq. (2) literally as joint torque.
-    torque_gain: 2.73, [0.1, 10.0];
+    torque_gain: 4.971, [0.1, 10.0];
     /// N·m/rad: hip and knee stiffness of the `stand` posture controller (not a paper value).
     stand_hip_kp: 8.0, [0.0, 100.0];
     /// N·m·s/rad: hip and knee damping of the `stand` posture controller.

@@ -179,11 +179,11 @@ pub struct Sim {
 impl Default for Trunk {
     fn default() -> Self {
         Self {
-            mass: 3.2908,
+            mass: 3.3248,
             length: 0.36,
             height: 0.06,
-            hip_x_fore: 0.1765,
-            hip_x_hind: -0.1765,
+            hip_x_fore: 0.1799,
+            hip_x_hind: -0.1799,
         }
     }
 }
@@ -191,11 +191,11 @@ impl Default for Leg {
     fn default() -> Self {
         Self {
             thigh_length: 0.15,
-            thigh_mass: 0.3273,
+            thigh_mass: 0.3188,
             shank_length: 0.15,
             shank_mass: 0.14,
             foot_mass: 0.01,
-            foot_radius: 0.017,
+            foot_radius: 0.01431,
             knee_radius: 0.015,
             shank_radius: 0.01,
         }
@@ -206,10 +206,10 @@ impl Motor {
     pub fn hip() -> Self {
         Self {
             gear_ratio: 40.0,
-            rotor_inertia: 2.0e-6,
+            rotor_inertia: 2.962e-6,
             torque_constant: 0.0235,
             winding_resistance: 2.3,
-            damping: 0.1307,
+            damping: 0.2971,
             torque_limit: 2.0,
         }
     }
@@ -217,7 +217,7 @@ impl Motor {
     /// The knee motor: the hip's, with more damping (see `damping`).
     pub fn knee() -> Self {
         Self {
-            damping: 0.0938,
+            damping: 0.03591,
             ..Self::hip()
         }
     }
@@ -255,13 +255,13 @@ impl JointLimits {
 }
 
 /// rad, the hips' symmetric range (see [`JointLimits::hip`]).
-pub const HIP_RANGE: f32 = 1.0;
+pub const HIP_RANGE: f32 = 0.9695;
 impl Default for Contact {
     fn default() -> Self {
         Self {
             stiffness: 2.0e4,
-            damping: 170.6,
-            friction: 0.9077,
+            damping: 160.4,
+            friction: 0.9795,
             tangential_stiffness: 1.0e4,
             tangential_damping: 40.0,
         }

@@ -354,19 +354,20 @@ fn end_stop_pushes_back_inside_its_range_and_never_pulls() {
 
 #[test]
 fn a_hip_swung_hard_forward_is_caught_by_its_end_stop() {
-    let m = Model::default();
+    let m = undamped_model();
     let c = ModelConsts::from_model(&m);
     let mut q = [0.0f32; NDOF];
     let mut qd = [0.0f32; NDOF];
     q[1] = 1.0;
-    qd[hip_index(0)] = 20.0;
+    qd[hip_index(0)] = 12.0;
     let setup = setup_with_state(params(ControllerKind::None, FLAG_FIX_BASE), q, qd);
     let mut peak = f32::NEG_INFINITY;
     run_watching(&c, &terrain("flat"), &setup, 1000, |s, _| {
         peak = peak.max(s.q[hip_index(0)]);
     });
-    // From 20 rad/s the damped leg swings to about 1.45 rad without a stop (measured); the
-    // 50 N·m/rad stop holds it to about 0.09 rad past its 1.0 rad range (measured 1.086).
+    // From 12 rad/s the undamped leg swings to 2.78 rad without a stop (measured); the
+    // 50 N·m/rad stop holds it to about 0.11 rad past its range (measured 1.081 at a 0.97 rad
+    // range).
     assert!(peak > c.hip_max, "the swing reaches the stop: {peak}");
     assert!(peak < c.hip_max + 0.15, "the stop catches it: {peak}");
     let mut free = m.clone();

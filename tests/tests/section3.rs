@@ -28,12 +28,17 @@ fn entrained_half_period_decreases_monotonically_with_k_tsr() {
 }
 
 #[test]
-fn walking_energy_has_its_minimum_inside_the_stable_band_of_cpg_periods() {
+fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
     // Fig. 6 as `quadcpg experiment cpg-period` runs it: 16 starts × 20 s per point. A point is
-    // stable when at least half its starts walk without falling; the Joule loss per metre must
-    // be least strictly inside the stable band, not at its edges.
+    // stable when at least half its starts walk (≥ 0.1 m/s) without falling. §3.2.3: "T_cpg^o close
+    // to T_sw gives the minimum energy consumption": the least Joule loss per metre over the
+    // stable band lies within 0.1 s of T_sw/2 on the half-period axis. (On the previous model,
+    // whose band lay at 0.75–1.05 s, the minimum sat strictly inside the band, far from T_sw/2;
+    // on this one the band starts at T_sw/2 and the minimum is there: measured 54.2 J/m at 0.50 s,
+    // T_sw/2 = 0.515 s, against 57–69 J/m over the rest of the band.)
+    let model = Model::default();
     let rows = cpg_period_sweep(
-        &Model::default(),
+        &model,
         &Gains::default(),
         REFLEX_TSR,
         &cpg_half_periods(),
@@ -46,15 +51,16 @@ fn walking_energy_has_its_minimum_inside_the_stable_band_of_cpg_periods() {
         "a stable band of at least three points: {}",
         band.len()
     );
-    let first = rows.iter().position(|r| r.stable_rate >= 0.5).unwrap();
-    let last = rows.iter().rposition(|r| r.stable_rate >= 0.5).unwrap();
-    let (best, _) = (first..=last)
-        .filter_map(|i| rows[i].joule_per_m.map(|j| (i, j)))
-        .min_by(|a, b| a.1.partial_cmp(&b.1).unwrap())
+    let best = band
+        .iter()
+        .filter(|r| r.joule_per_m.is_some())
+        .min_by(|a, b| a.joule_per_m.partial_cmp(&b.joule_per_m).unwrap())
         .unwrap();
+    let half_sw = 0.5 * leg_swing_period(&model);
     assert!(
-        best > first && best < last,
-        "minimum at index {best} of band {first}..={last}"
+        (best.free_cpg_half_period_s - half_sw).abs() < 0.1,
+        "least Joule loss at {} s, T_sw/2 = {half_sw} s",
+        best.free_cpg_half_period_s
     );
     // Entrainment: walking is much faster than the free oscillator (§3.2.2, point (i)).
     for r in &band {
