@@ -129,7 +129,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             };
             let best = stable.iter().filter(|r| r.joule_per_m.is_some()).min_by(|p, q| p.joule_per_m.partial_cmp(&q.joule_per_m).unwrap());
             summary = format!(
-                "# {title}\n\nCPG with the tonic stretch reflex, {starts} starts per point, {} s each on flat ground. A point is stable when at least half of its starts walk without falling.\n\n- stable band ({xname}): {band}\n- least Joule loss per metre: {}\n\n| {xname} | walking half period (s) | stable | J/m |\n|---|---|---|---|\n{}",
+                "# {title}\n\nCPG with the tonic stretch reflex, {starts} starts per point, {} s each on flat ground. A point is stable when at least half of its starts walk (at 0.1 m/s or more) without falling.\n\n- stable band ({xname}): {band}\n- least Joule loss per metre: {}\n\n| {xname} | walking half period (s) | stable | J/m |\n|---|---|---|---|\n{}",
                 a.duration,
                 best.map_or("—".into(), |r| format!("{:.2} J/m at {:.3}", r.joule_per_m.unwrap(), x(r))),
                 rows.iter().map(|r| format!("| {:.3} | {} | {:.0}% | {} |\n", x(r), r.walking_half_period_s.map_or("—".into(), |v| format!("{v:.3}")), 100.0 * r.stable_rate, r.joule_per_m.map_or("—".into(), |v| format!("{v:.2}")))).collect::<String>()
