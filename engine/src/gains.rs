@@ -89,14 +89,16 @@ gain_table! {
     /// stance knee angle (the paper's supporting phase, "f_z < 0" in Fig. 10). Not a paper value:
     /// a switch between two readings of §2.3, so that `experiment ablation` can compare them.
     knee_touchdown: 0.0, [0.0, 1.0];
-    /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 2.6, from the walking
-    /// search (README, "Walking").
+    /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 1.838, a compliant knee,
+    /// from the refit (README, "Walking"; was 2.6).
     knee_kp: 1.838, [0.0, 100.0];
-    /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.19, from the walking
-    /// search.
+    /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.1036, from the refit
+    /// (was 0.19).
     knee_kd: 0.1036, [0.0, 10.0];
-    /// Joint-side torque per unit of N_Tr at the hip. The paper does not say whether p_e and p_f
-    /// give joint-side or motor-side torque; 1.0 takes eq. (2) literally as joint torque.
+    /// Joint-side torque per unit of N_Tr at the hip. The paper does not say how its driver turns
+    /// eq. (2)'s N_Tr into motor torque (1.0 would take it literally as joint torque). Assumption:
+    /// 4.971, from the refit (README, "Walking"; was 1.0): with the hip motor's 2 N·m limit the
+    /// hip then saturates like a DC motor on a voltage amplifier.
     torque_gain: 4.971, [0.1, 10.0];
     /// N·m/rad: hip and knee stiffness of the `stand` posture controller (not a paper value).
     stand_hip_kp: 8.0, [0.0, 100.0];

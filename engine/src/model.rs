@@ -59,17 +59,16 @@ pub struct Model {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Trunk {
-    /// kg. Assumption: 3.4 kg, so that with 0.45 kg per leg the robot weighs the paper's 5.2 kg.
-    /// (The MuJoCo peer's 4.0 kg trunk with 0.3 kg legs did not walk with Table 1: see
-    /// `leg.thigh_mass`.)
+    /// kg. Assumption: 3.3248 kg, so that with 0.4688 kg per leg the robot weighs the paper's
+    /// 5.2 kg.
     pub mass: f32,
     /// m, along x. The paper: the robot is 36 cm long.
     pub length: f32,
     /// m, along z. Assumption: 6 cm (the MuJoCo peer's box); only the trunk's inertia and its
     /// corners' contact (which marks a fall) depend on it.
     pub height: f32,
-    /// m, hip position of the fore legs ahead of the trunk's centre of mass. Assumption: 0.12 m,
-    /// a third of the length (the MuJoCo peer).
+    /// m, hip position of the fore legs ahead of the trunk's centre of mass. Assumption: 0.1799 m,
+    /// at the ends of the 36 cm body, from the refit (README, "Walking"; `scripts/refit/`) (was 0.12 m, the MuJoCo peer's).
     pub hip_x_fore: f32,
     /// m, hip position of the hind legs (negative: behind the centre of mass).
     pub hip_x_hind: f32,
@@ -79,12 +78,13 @@ pub struct Trunk {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Leg {
-    /// m. The paper: "leg about 0.2 m" (Patrush-II with 0.2 m legs); split evenly (assumption).
+    /// m. Assumption: 0.15 m, with the shank the same: the paper's Patrush-I is 33 cm high, which
+    /// 0.30 m legs, the foot and half the trunk make (34.4 cm). The "0.2 m" legs are Patrush-II's
+    /// in §3; on 0.2 m legs no refit crossed the step or ±12° (README, "Walking"; `scripts/refit/`).
     pub thigh_length: f32,
-    /// kg, a uniform rod. Assumption: 0.30 kg. Patrush's knee motors ride on its thighs, so its
-    /// thighs are heavier than its shanks; the MuJoCo peer's 0.15 kg is the bare-link starting
-    /// point. A search over the unstated values (README, "Walking") found Table 1 walking only with
-    /// heavier thighs or a larger actuator gain; 0.30 kg walks with eq. (2) taken literally.
+    /// kg, a uniform rod. Assumption: 0.3188 kg, from the refit (README, "Walking"; `scripts/refit/`). Patrush's knee motors
+    /// ride on its thighs, so its thighs are heavier than its shanks; the MuJoCo peer's 0.15 kg is
+    /// the bare-link starting point.
     pub thigh_mass: f32,
     /// m, knee to foot centre.
     pub shank_length: f32,
@@ -93,7 +93,8 @@ pub struct Leg {
     /// kg, lumped at the foot centre. Assumption (MuJoCo peer): 0.01 kg.
     pub foot_mass: f32,
     /// m. The passive ankle is modelled as a round foot of this radius rigid with the shank
-    /// (a rolling contact, so a passive ankle's free rotation costs nothing). Assumption: 1 cm.
+    /// (a rolling contact, so a passive ankle's free rotation costs nothing). Assumption: 1.431 cm,
+    /// from the refit (was 1 cm).
     pub foot_radius: f32,
     /// m, contact radius of the knee. Assumption: 1.5 cm (a motor housing).
     pub knee_radius: f32,
@@ -107,9 +108,9 @@ pub struct Leg {
 pub struct Motor {
     /// The paper: 40 at the hips and knees.
     pub gear_ratio: f32,
-    /// kg·m², motor side. Assumption: 1.25e-6 (a 25 mm class DC motor with its gear train's first
-    /// stage, about 12.5 g·cm²), so the reflected inertia `gear_ratio² · rotor_inertia` is
-    /// 2.0e-3 kg·m²: chosen with the damping by the walking search (README, "Walking").
+    /// kg·m², motor side. Assumption: 2.962e-6 (about 30 g·cm²: a 25 mm class DC motor with its
+    /// gear train), so the reflected inertia `gear_ratio² · rotor_inertia` is 4.7e-3 kg·m²: from
+    /// the refit (README, "Walking"; `scripts/refit/`), at its search bound of 3e-6 (was 1.25e-6).
     pub rotor_inertia: f32,
     /// N·m/A, motor side. Assumption: 0.0235 (25 mm class DC motor). Used for the Joule loss.
     pub torque_constant: f32,
@@ -117,10 +118,10 @@ pub struct Motor {
     pub winding_resistance: f32,
     /// N·m·s/rad, joint side: gearbox viscous friction plus whatever back-EMF damping the motor
     /// driver leaves (the paper does not say how its motors are driven, so this is one lumped value,
-    /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.065 at the hips,
-    /// 0.18 at the knees, from the walking search (README, "Walking"): with Table 1 the gait exists
-    /// for hip damping of about 0.063–0.068 only, which says how finely the paper's gains are
-    /// matched to its robot. Integrated implicitly.
+    /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.2971 at the hips,
+    /// 0.03591 at the knees, from the refit (README, "Walking"; `scripts/refit/`) (was 0.065 and 0.18, where the gait existed
+    /// for hip damping of 0.063–0.068 only). The hip's value is close to the back-EMF damping of a
+    /// voltage drive, (G·K_t)²/R = 0.38. Integrated implicitly.
     pub damping: f32,
     /// N·m, joint side; commanded torques are clipped to ±this. Assumption: 2.0 N·m, the peak
     /// torque of a 25 mm class motor through a 40:1 gearbox, well above the CPG's |N_Tr| < 1 N·m.
@@ -151,10 +152,11 @@ pub struct JointLimits {
 pub struct Contact {
     /// N/m. Assumption: 2e4 (about 1 mm sinkage per foot under the robot's weight on two feet).
     pub stiffness: f32,
-    /// N·s/m. Assumption: 130 (well damped landings, as on a rubber-soled foot).
+    /// N·s/m. Assumption: 160.4 (well damped landings, as on a rubber-soled foot), from the refit
+    /// (was 130).
     pub damping: f32,
-    /// Coulomb coefficient. Assumption: 0.82 (rubber on a floor), from the walking search. Keep it
-    /// below 1: the stumble detection relies on flat-ground friction staying below the load.
+    /// Coulomb coefficient. Assumption: 0.9795 (rubber on a floor), from the refit (was 0.82). Keep
+    /// it below 1: the stumble detection relies on flat-ground friction staying below the load.
     pub friction: f32,
     /// N/m, the stiction spring along the surface. Assumption: 1e4.
     pub tangential_stiffness: f32,
@@ -242,9 +244,9 @@ impl JointLimits {
     /// The hips' stops: ±[`HIP_RANGE`] rad. Assumption: the paper gives no hip range, but a real
     /// leg has stops. Flat walking swings the hips within about ±0.6 rad; without stops, a flexor
     /// response (eq. 9) at the torque limit swung a hip to 2.1 rad (120°) on the bumps and threw
-    /// the trunk nose-down. ±1.0 rad (57°) keeps the foot within reach of the ground; measured on
-    /// the ablation (seed 5, all reflexes): −12° 69% → 100%, the step 75% → 88%, the bumps 0% →
-    /// 12%, the others unchanged.
+    /// the trunk nose-down. ±1.0 rad (57°), added to the first refit's model, raised the ablation
+    /// (seed 5, all reflexes) on −12° from 69% to 100%, the step from 75% to 88% and the bumps from
+    /// 0% to 12%; the later refit (README, "Walking"; `scripts/refit/`) set it to ±0.9695 rad.
     pub fn hip() -> Self {
         Self {
             min: -HIP_RANGE,

@@ -1,7 +1,10 @@
 # Refit of the unstated values, rounds 2-4 (README, "Walking"): the search space P (13 values, hip stops
 # included), the cells run through `quadcpg simulate`, and the paper's reflex-set claims as cells with
-# targets. Run directly it is the CMA-ES of round 3: python3 scripts/refit/cells.py SEED (reads
-# start5.json, the starting point, and logs to fit5_SEED.log in the working directory).
+# targets. Run directly it is a CMA-ES from start5.json (a point as decode() gives it; copy one of
+# points/*.json there), logging to fit5_SEED.log in the working directory:
+#   round 3 (adopted: points/round3_best_default.json), from points/round2_best.json:
+#     REFIT_CLAIMS=0 python3 scripts/refit/cells.py 4
+#   round 4 (with the claims; points/round4_claims_best.json): python3 scripts/refit/cells.py 5
 import json, subprocess, sys, os, tempfile, math, time
 import numpy as np, cma
 BIN = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../target/release/quadcpg")
@@ -55,6 +58,9 @@ def run_cell(d, t, starts, seed, reflexes):
 # The paper's claims as cells with targets: (reflexes, terrain, kind, target)
 CLAIMS = [("tsr,vsr","slope:12","min",0.75),("tsr,vsr","slope:-12","min",0.75),
           ("tsr","slope:12","max",0.25),("tsr","step:0.03","max",0.25)]
+if os.environ.get("REFIT_CLAIMS", "1") == "0":
+    # Round 3, the adopted one: the all-reflex cells alone.
+    CLAIMS = []
 def evaluate(v, starts=10, seed=11, reflexes="all", terr=TERR, detail=False):
     d = tempfile.mkdtemp()
     files(v, d)
