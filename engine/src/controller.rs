@@ -338,8 +338,13 @@ pub fn cpg_controller(
             neural.extensor_active[i] = 1.0;
             feed_e += er;
         }
+        // The flexor response answers a stumble of a swinging leg: one whose flexor is active
+        // (N_Tr > 0) and that has not touched down since its swing began. A leg that has landed
+        // (while its flexor is still active) is supporting; a push on it is not a stumble, and
+        // lifting it threw the robot on the bumps (ablation, all reflexes, seeds 5 / 0: bumps
+        // 88% / 88% → 100% / 100%, the course 81% / 88% → 75% / 100%, the rest unchanged).
         if reflexes & REFLEX_FR != 0 {
-            if stumble && ntr > 0.0 && neural.flexor_timer[i] < 0.0 {
+            if stumble && ntr > 0.0 && phase != KNEE_STANCE_LANDED && neural.flexor_timer[i] < 0.0 {
                 neural.flexor_timer[i] = 0.0;
             }
             if neural.flexor_timer[i] >= 0.0 {

@@ -367,3 +367,33 @@ fn uncoupled_network_runs_at_the_single_oscillator_period_and_the_trot_links_slo
         "coupled {coupled} vs single {single}"
     );
 }
+
+#[test]
+fn a_leg_that_has_landed_this_swing_does_not_answer_a_push_with_the_flexor_response() {
+    // The same sweep, but LF has already touched down since its swing began (knee phase
+    // "landed"): the face's push still reads as a stumble, but a supporting leg is not lifted.
+    let m = Model::default();
+    let c = ModelConsts::from_model(&m);
+    let set = terrain("step:0.03");
+    let (q, qd) = obstacle_sweep_state(&c);
+    let mut setup = setup_with_state(
+        InstanceParams {
+            terrain: 0,
+            controller: ControllerKind::Cpg as u32,
+            flags: FLAG_FIX_BASE,
+            reflexes: REFLEX_FR,
+        },
+        q,
+        qd,
+    );
+    setup.neural = trot_initial_neural(&setup.gains, 0.5);
+    setup.neural.knee_phase[0] = KNEE_STANCE_LANDED;
+    let mut stumbles = 0;
+    let mut fired = false;
+    run_watching(&c, &set, &setup, 400, |_, r| {
+        stumbles += stumbled(&setup.gains, &r.contact, 0) as u32;
+        fired |= r.feeds.flexor_response[0] > 0.0;
+    });
+    assert!(stumbles > 0, "the face's push is a stumble");
+    assert!(!fired, "but the landed leg's flexor response stays off");
+}

@@ -175,7 +175,7 @@ fn cpg_controller(
             feed_e += er;
         }
         if (reflexes & REFLEX_FR) != 0u {
-            if stumble && ntr > 0.0 && (*neural).flexor_timer[i] < 0.0 {
+            if stumble && ntr > 0.0 && phase != KNEE_STANCE_LANDED && (*neural).flexor_timer[i] < 0.0 {
                 (*neural).flexor_timer[i] = 0.0;
             }
             if (*neural).flexor_timer[i] >= 0.0 {
