@@ -1,5 +1,7 @@
-//! `quadcpg`: the command line of the quadcpg simulator. Exit status 0 on success, 2 on bad
-//! input (one line on stderr), 1 on an internal error.
+//! `quadcpg`: the command line of the quadcpg simulator (`simulate`, `cpg`, `model`, `terrain`,
+//! `bench`, `experiment`, `optimize`, `evaluate`, `export`). Exit status 0 on success, 2 on bad
+//! input (one line on stderr), 3 when a check the user asked for did not hold (`evaluate
+//! --min-success`), 1 on an internal error.
 
 mod args;
 mod commands;
