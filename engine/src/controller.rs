@@ -424,40 +424,71 @@ pub struct FreeOscillation {
 pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
     let steps = (duration / dt).max(4.0) as usize;
     let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
-    let mut crossings: Vec<f32> = Vec::new();
-    let mut prev_d = ue - uf;
+    let mut cycle = CycleMeter::new(steps, ue - uf);
     let (mut y_max, mut ntr_min, mut ntr_max) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
-    let (mut d_min, mut d_max) = (f32::INFINITY, f32::NEG_INFINITY);
     for n in 0..steps {
         (ue, uf, ve, vf) = matsuoka_step(g, dt, ue, uf, ve, vf, 0.0, 0.0);
-        let d = ue - uf;
-        if n >= steps / 2 {
-            if prev_d < 0.0 && d >= 0.0 {
-                let frac = prev_d / (prev_d - d);
-                crossings.push((n as f32 + frac) * dt);
-            }
+        if cycle.push(n, ue - uf, dt) {
             y_max = y_max.max(neuron_output(ue)).max(neuron_output(uf));
             let ntr = oscillator_torque(g, ue, uf);
             ntr_min = ntr_min.min(ntr);
             ntr_max = ntr_max.max(ntr);
-            d_min = d_min.min(d);
-            d_max = d_max.max(d);
         }
-        prev_d = d;
     }
-    // A limit cycle swings the pair's difference through zero with an amplitude that does not
-    // vanish; at a fixed point (or a decaying spiral) the late swing is tiny.
-    let swing = d_max - d_min;
-    let oscillates = crossings.len() >= 2 && swing > 1e-3 * g.u0.abs().max(1e-3);
-    let period_s = oscillates
-        .then(|| (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32);
+    let period_s = cycle.period(g);
     FreeOscillation {
-        oscillates,
+        oscillates: period_s.is_some(),
         period_s,
         y_max,
         ntr_min,
         ntr_max,
         y_final: [neuron_output(ue), neuron_output(uf)],
+    }
+}
+
+/// The period of an oscillator pair's `u_e − u_f` from its upward zero crossings over the second
+/// half of a run of `steps` steps, for [`free_oscillator`] and [`free_network_period`].
+struct CycleMeter {
+    half: usize,
+    prev: f32,
+    crossings: Vec<f32>,
+    lo: f32,
+    hi: f32,
+}
+
+impl CycleMeter {
+    fn new(steps: usize, first: f32) -> Self {
+        Self {
+            half: steps / 2,
+            prev: first,
+            crossings: Vec::new(),
+            lo: f32::INFINITY,
+            hi: f32::NEG_INFINITY,
+        }
+    }
+
+    /// Takes the difference `d` after step `n`; true when the step is in the measured half.
+    fn push(&mut self, n: usize, d: f32, dt: f32) -> bool {
+        let measured = n >= self.half;
+        if measured {
+            if self.prev < 0.0 && d >= 0.0 {
+                self.crossings
+                    .push((n as f32 + self.prev / (self.prev - d)) * dt);
+            }
+            self.lo = self.lo.min(d);
+            self.hi = self.hi.max(d);
+        }
+        self.prev = d;
+        measured
+    }
+
+    /// The period, or None at a fixed point: a limit cycle swings the pair's difference through
+    /// zero with an amplitude that does not vanish; at a fixed point (or a decaying spiral) the
+    /// late swing is tiny.
+    fn period(&self, g: &Gains) -> Option<f32> {
+        let c = &self.crossings;
+        let oscillates = c.len() >= 2 && self.hi - self.lo > 1e-3 * g.u0.abs().max(1e-3);
+        oscillates.then(|| (c[c.len() - 1] - c[0]) / (c.len() - 1) as f32)
     }
 }
 
@@ -470,9 +501,7 @@ pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
 pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
     let steps = (duration / dt).max(4.0) as usize;
     let mut n = trot_initial_neural(g, 0.0);
-    let mut crossings: Vec<f32> = Vec::new();
-    let mut prev_d = n.u_e[0] - n.u_f[0];
-    let (mut d_min, mut d_max) = (f32::INFINITY, f32::NEG_INFINITY);
+    let mut cycle = CycleMeter::new(steps, n.u_e[0] - n.u_f[0]);
     for step in 0..steps {
         let y_e = n.u_e.map(neuron_output);
         let mut next = n;
@@ -487,17 +516,7 @@ pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
             next.v_f[i] = vf;
         }
         n = next;
-        let d = n.u_e[0] - n.u_f[0];
-        if step >= steps / 2 {
-            if prev_d < 0.0 && d >= 0.0 {
-                crossings.push((step as f32 + prev_d / (prev_d - d)) * dt);
-            }
-            d_min = d_min.min(d);
-            d_max = d_max.max(d);
-        }
-        prev_d = d;
+        cycle.push(step, n.u_e[0] - n.u_f[0], dt);
     }
-    let oscillates = crossings.len() >= 2 && d_max - d_min > 1e-3 * g.u0.abs().max(1e-3);
-    oscillates
-        .then(|| (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32)
+    cycle.period(g)
 }
