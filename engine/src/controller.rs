@@ -505,8 +505,7 @@ pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
     for step in 0..steps {
         let y_e = n.u_e.map(neuron_output);
         let mut next = n;
-        for i in 0..NLEGS {
-            let [a, b] = TROT_NEIGHBOURS[i];
+        for (i, &[a, b]) in TROT_NEIGHBOURS.iter().enumerate() {
             let network = g.w_ij * (y_e[a] + y_e[b]);
             let (ue, uf, ve, vf) =
                 matsuoka_step(g, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0);

@@ -137,15 +137,15 @@ fn run_point(
 /// A Latin hypercube sample of `n` points in `dims` dimensions, each coordinate in [0, 1): every
 /// dimension's n strata are each hit once, in an order shuffled by `rng`.
 pub fn latin_hypercube(n: usize, dims: usize, rng: &mut SplitMix64) -> Vec<Vec<f64>> {
-    let mut out = vec![vec![0.0; dims]; n];
-    for d in 0..dims {
+    let mut out = vec![Vec::with_capacity(dims); n];
+    for _ in 0..dims {
         let mut perm: Vec<usize> = (0..n).collect();
         for i in (1..n).rev() {
             let j = (rng.next_u64() % (i as u64 + 1)) as usize;
             perm.swap(i, j);
         }
-        for (i, p) in perm.into_iter().enumerate() {
-            out[i][d] = (p as f64 + rng.next_unit()) / n as f64;
+        for (row, p) in out.iter_mut().zip(perm) {
+            row.push((p as f64 + rng.next_unit()) / n as f64);
         }
     }
     out
