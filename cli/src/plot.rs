@@ -432,7 +432,7 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
         col("method"),
         col("batch"),
         col("role"),
-        col("crossed_rate"),
+        col("success_rate"),
     ) else {
         return (
             line_chart(
@@ -457,7 +457,7 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
                 .push(rate);
         }
     }
-    let mut csv = String::from("method,generation,best_crossed_rate,median_crossed_rate\n");
+    let mut csv = String::from("method,generation,best_success_rate,median_success_rate\n");
     let mut series: Vec<(String, Series)> = Vec::new();
     let methods: Vec<String> = {
         let mut v: Vec<String> = groups.keys().map(|k| k.0.clone()).collect();

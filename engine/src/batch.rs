@@ -10,7 +10,7 @@ use crate::gains::Gains;
 use crate::model::{ModelConsts, NDOF, NLEGS, knee_index};
 use crate::state::{
     InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
-    STATUS_FROZEN, State,
+    STATUS_FROZEN, STATUS_STOOD, State,
 };
 use crate::step::step;
 use rayon::prelude::*;
@@ -154,8 +154,10 @@ pub struct Episode {
     pub fell: bool,
     /// The state blew up; the instance was frozen.
     pub diverged: bool,
-    /// The trunk reached the goal line without falling.
+    /// The trunk reached the goal line without falling (it may have fallen afterwards).
     pub crossed: bool,
+    /// The episode succeeded: it crossed and was still standing `sim.success_hold` s later.
+    pub success: bool,
     /// s, time of the fall.
     pub t_fall_s: Option<f32>,
     /// s, time the goal line was reached.
@@ -205,6 +207,7 @@ impl Episode {
             fell: state.status & STATUS_FELL != 0,
             diverged: state.status & STATUS_DIVERGED != 0,
             crossed: state.status & STATUS_CROSSED != 0,
+            success: state.status & STATUS_STOOD != 0,
             t_fall_s: (m.t_fall >= 0.0).then_some(m.t_fall),
             t_cross_s: (m.t_cross >= 0.0).then_some(m.t_cross),
             distance_m: m.distance,
@@ -226,6 +229,8 @@ pub struct Summary {
     pub count: usize,
     /// Fraction that crossed the goal line.
     pub crossed_rate: f32,
+    /// Fraction that succeeded: crossed, and still standing `sim.success_hold` s later.
+    pub success_rate: f32,
     /// Fraction that fell.
     pub fell_rate: f32,
     /// Fraction that diverged.
@@ -244,6 +249,7 @@ impl Summary {
         Self {
             count: episodes.len(),
             crossed_rate: rate(|e| e.crossed),
+            success_rate: rate(|e| e.success),
             fell_rate: rate(|e| e.fell),
             diverged_rate: rate(|e| e.diverged),
             mean_speed_mps: episodes.iter().map(|e| e.speed_mps).sum::<f32>() / n,

@@ -176,6 +176,11 @@ pub struct Sim {
     pub pitch_limit: f32,
     /// A state with |q| or |qd| beyond this (SI units) is "diverged": numerically blown up.
     pub blowup: f32,
+    /// s: an episode succeeds when the robot is still standing this long after its trunk reached
+    /// the goal line (a robot that crosses and then falls has not crossed the terrain). 2 s: a
+    /// full gait cycle and more on the level ground after the goal, where a fall provoked by the
+    /// last feature shows.
+    pub success_hold: f32,
 }
 
 impl Default for Trunk {
@@ -276,6 +281,7 @@ impl Default for Sim {
             gravity: 9.81,
             pitch_limit: 1.0,
             blowup: 1.0e3,
+            success_hold: 2.0,
         }
     }
 }
@@ -345,7 +351,7 @@ impl Model {
 
     /// Checks every value's range and the contact's numerical stability at `sim.dt`.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let positive: [(&str, f32); 22] = [
+        let positive: [(&str, f32); 23] = [
             ("trunk.mass", self.trunk.mass),
             ("trunk.length", self.trunk.length),
             ("trunk.height", self.trunk.height),
@@ -374,6 +380,7 @@ impl Model {
             ("sim.gravity", self.sim.gravity),
             ("sim.pitch_limit", self.sim.pitch_limit),
             ("sim.blowup", self.sim.blowup),
+            ("sim.success_hold", self.sim.success_hold),
         ];
         for (name, v) in positive {
             if !v.is_finite() || v <= 0.0 {
@@ -662,8 +669,10 @@ pub struct ModelConsts {
     pub blowup: f32,
     /// kg.
     pub total_mass: f32,
+    /// s, `sim.success_hold`.
+    pub success_hold: f32,
     /// Padding to a multiple of 16 bytes.
-    pub _pad: [f32; 3],
+    pub _pad: [f32; 2],
 }
 
 impl ModelConsts {
@@ -735,7 +744,8 @@ impl ModelConsts {
             pitch_limit: m.sim.pitch_limit,
             blowup: m.sim.blowup,
             total_mass: m.total_mass(),
-            _pad: [0.0; 3],
+            success_hold: m.sim.success_hold,
+            _pad: [0.0; 2],
         }
     }
 

@@ -30,8 +30,15 @@ pub const STATUS_FELL: u32 = 1;
 pub const STATUS_DIVERGED: u32 = 2;
 /// `State::status` bit: the trunk reached the terrain's goal line before any fall.
 pub const STATUS_CROSSED: u32 = 4;
+/// `State::status` bit: the robot was still standing `sim.success_hold` s after its trunk reached
+/// the goal line: the episode succeeded. Set whether or not the episode then stops; a later fall
+/// (in a run that goes on) sets `STATUS_FELL` beside it but does not undo the success.
+pub const STATUS_STOOD: u32 = 8;
+/// `State::status` bit: the episode's outcome was decided (it stood, see [`STATUS_STOOD`]) and
+/// its instance carries [`FLAG_STOP_WHEN_DECIDED`], so it is no longer stepped.
+pub const STATUS_STOPPED: u32 = 16;
 /// An instance with any of these bits set is no longer stepped.
-pub const STATUS_FROZEN: u32 = STATUS_FELL | STATUS_DIVERGED;
+pub const STATUS_FROZEN: u32 = STATUS_FELL | STATUS_DIVERGED | STATUS_STOPPED;
 
 /// The mechanical state of one instance.
 #[repr(C)]
@@ -153,6 +160,11 @@ impl ControllerKind {
 
 /// `InstanceParams::flags` bit: the trunk is held fixed in the air.
 pub const FLAG_FIX_BASE: u32 = 1;
+/// `InstanceParams::flags` bit: stop stepping the instance once its outcome is decided, when it
+/// has stood `sim.success_hold` s past the goal line (a fall always stops an instance). The
+/// campaign, `evaluate` and the experiments set it, so that a batch spends no steps on walking
+/// past the goal; `simulate` does not, so that its traces and gait metrics run the whole duration.
+pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
 
 /// What distinguishes one instance from another besides its state and gains.
 #[repr(C)]

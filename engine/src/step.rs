@@ -22,8 +22,9 @@ use crate::gains::Gains;
 use crate::kinematics::kinematics;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
 use crate::state::{
-    FLAG_FIX_BASE, InstanceParams, Metrics, NeuralState, STATUS_CROSSED, STATUS_DIVERGED,
-    STATUS_FELL, STATUS_FROZEN, State, TRUNK_CONTACT_MASK, foot_slot,
+    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics, NeuralState, STATUS_CROSSED,
+    STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, State,
+    TRUNK_CONTACT_MASK, foot_slot,
 };
 
 /// What a step measured, for traces and tests (the step itself keeps only the state).
@@ -112,7 +113,7 @@ pub fn step(
     state.steps += 1;
     let prev_contacts = state.contacts;
     state.contacts = report.contact.contacts;
-    check_status(c, terrain, state, metrics);
+    check_status(c, terrain, params, state, metrics);
     accumulate_metrics(c, state, prev_contacts, metrics, power);
     report
 }
@@ -166,9 +167,16 @@ fn neural_is_finite(n: &NeuralState) -> bool {
         .all(|&x| is_finite_bits(x))
 }
 
-/// Falls (trunk contact, or pitch beyond the limit) and the goal line.
+/// Falls (trunk contact, or pitch beyond the limit), the goal line, and success: still standing
+/// `success_hold` s after the goal line (then, under `FLAG_STOP_WHEN_DECIDED`, the episode stops).
 #[inline(always)]
-pub fn check_status(c: &ModelConsts, terrain: &TerrainView, state: &mut State, m: &mut Metrics) {
+pub fn check_status(
+    c: &ModelConsts,
+    terrain: &TerrainView,
+    params: &InstanceParams,
+    state: &mut State,
+    m: &mut Metrics,
+) {
     let fell = state.contacts & TRUNK_CONTACT_MASK != 0 || state.q[2].abs() > c.pitch_limit;
     if fell {
         state.status |= STATUS_FELL;
@@ -176,6 +184,13 @@ pub fn check_status(c: &ModelConsts, terrain: &TerrainView, state: &mut State, m
     } else if state.status & STATUS_CROSSED == 0 && state.q[0] >= terrain.goal_x {
         state.status |= STATUS_CROSSED;
         m.t_cross = state.time;
+    } else if state.status & (STATUS_CROSSED | STATUS_STOOD | STATUS_FELL) == STATUS_CROSSED
+        && state.time - m.t_cross >= c.success_hold
+    {
+        state.status |= STATUS_STOOD;
+        if params.flags & FLAG_STOP_WHEN_DECIDED != 0 {
+            state.status |= STATUS_STOPPED;
+        }
     }
 }
 

@@ -24,8 +24,9 @@ use engine::controller::{
 };
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::state::{
-    FLAG_FIX_BASE, NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN,
-    TRUNK_CONTACT_MASK, foot_slot, knee_slot, shank_slot, trunk_slot,
+    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
+    STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, TRUNK_CONTACT_MASK, foot_slot, knee_slot,
+    shank_slot, trunk_slot,
 };
 use engine::step::{GAIT_SETTLE, TOUCHDOWN_DEBOUNCE};
 use engine::{ControllerKind, Gains, InstanceParams, Metrics, ModelConsts, NeuralState, State};
@@ -299,6 +300,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 pitch_limit,
                 blowup,
                 total_mass,
+                success_hold,
                 _pad,
             ]
         ),
@@ -429,8 +431,11 @@ pub fn shared_constants() -> String {
     u(&mut s, "STATUS_FELL", STATUS_FELL);
     u(&mut s, "STATUS_DIVERGED", STATUS_DIVERGED);
     u(&mut s, "STATUS_CROSSED", STATUS_CROSSED);
+    u(&mut s, "STATUS_STOOD", STATUS_STOOD);
+    u(&mut s, "STATUS_STOPPED", STATUS_STOPPED);
     u(&mut s, "STATUS_FROZEN", STATUS_FROZEN);
     u(&mut s, "FLAG_FIX_BASE", FLAG_FIX_BASE);
+    u(&mut s, "FLAG_STOP_WHEN_DECIDED", FLAG_STOP_WHEN_DECIDED);
     u(&mut s, "TRUNK_CONTACT_MASK", TRUNK_CONTACT_MASK);
     u(&mut s, "REFLEX_TSR", REFLEX_TSR);
     u(&mut s, "REFLEX_VSR", REFLEX_VSR);

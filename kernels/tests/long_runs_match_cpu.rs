@@ -15,8 +15,12 @@ mod common;
 
 use common::{gpu_or_skip, model_consts};
 use engine::controller::REFLEX_ALL;
-use engine::state::{STATUS_CROSSED, STATUS_FELL};
-use engine::{Backend, ControllerKind, CpuBackend, EpisodeSetup, Gains, InstanceParams};
+use engine::state::{
+    FLAG_STOP_WHEN_DECIDED, STATUS_CROSSED, STATUS_FELL, STATUS_STOOD, STATUS_STOPPED,
+};
+use engine::{
+    Backend, ControllerKind, CpuBackend, EpisodeSetup, Gains, InstanceParams, ModelConsts,
+};
 use terrains::{Profile, TerrainSet};
 
 /// Bound on |gpu − cpu| of every coordinate after 1000 steps (m, rad): 100 times the largest
@@ -98,7 +102,12 @@ fn on_256_random_terrains_the_outcomes_agree_with_the_cpu() {
     let Some(mut gpu) = gpu_or_skip() else {
         return;
     };
-    let c = model_consts();
+    // A short success hold, so that within the run some stand past the goal and, under
+    // FLAG_STOP_WHEN_DECIDED (every other instance), stop there.
+    let c = ModelConsts {
+        success_hold: 0.3,
+        ..model_consts()
+    };
     let n = 256;
     let profiles: Vec<Profile> = (0..n)
         .map(|i| terrains::random_profile(1000 + i as u64, (i % 8) as f32 / 7.0))
@@ -111,7 +120,11 @@ fn on_256_random_terrains_the_outcomes_agree_with_the_cpu() {
             let params = InstanceParams {
                 terrain: i as u32,
                 controller: ControllerKind::Cpg as u32,
-                flags: 0,
+                flags: if i % 2 == 0 {
+                    FLAG_STOP_WHEN_DECIDED
+                } else {
+                    0
+                },
                 reflexes: REFLEX_ALL,
             };
             let back = 0.1 + 0.8 * ((i * 37) % n) as f32 / n as f32;
@@ -122,7 +135,7 @@ fn on_256_random_terrains_the_outcomes_agree_with_the_cpu() {
     let steps = 2400;
     let g = gpu.run(&c, &set, &setups, steps).unwrap();
     let r = CpuBackend::new().run(&c, &set, &setups, steps).unwrap();
-    let flag = |s: u32| (s & STATUS_CROSSED != 0, s & STATUS_FELL != 0);
+    let flag = |s: u32| s & (STATUS_CROSSED | STATUS_FELL | STATUS_STOOD | STATUS_STOPPED);
     let agree = g
         .iter()
         .zip(&r)
@@ -144,9 +157,19 @@ fn on_256_random_terrains_the_outcomes_agree_with_the_cpu() {
         "{n} instances, {steps} steps: flags agree for {agree}; on the CPU {crossed} crossed, \
          {fell} fell; mean distance gpu {dg:.4} m, cpu {dc:.4} m"
     );
+    let stopped = r
+        .iter()
+        .filter(|e| e.state.status & STATUS_STOPPED != 0)
+        .count();
+    eprintln!("{stopped} stood past the goal and stopped");
     assert!(
-        crossed > 0 && crossed < n,
+        crossed > 0 && crossed < n && stopped > 0,
         "the population must mix outcomes"
+    );
+    assert!(
+        r.iter()
+            .all(|e| e.state.status & STATUS_STOPPED == 0 || e.state.status & STATUS_STOOD != 0),
+        "only an instance that stood is stopped"
     );
     assert!(
         agree * 100 >= 98 * n,

@@ -1,6 +1,7 @@
 //! Running candidates on scenario sets through a [`Backend`]: every (candidate, scenario) pair is
 //! one episode, and a whole population meets its scenario set in one batch.
 
+use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
 use engine::{
     Backend, ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts,
@@ -60,7 +61,9 @@ impl<'a> Runner<'a> {
                 let params = InstanceParams {
                     terrain: j as u32,
                     controller: ControllerKind::Cpg as u32,
-                    flags: 0,
+                    // An episode stops once decided: it fell, or it stood `sim.success_hold` s
+                    // past the goal line.
+                    flags: FLAG_STOP_WHEN_DECIDED,
                     reflexes,
                 };
                 setups.push(EpisodeSetup::standing(
@@ -95,10 +98,11 @@ impl<'a> Runner<'a> {
                     0.0
                 };
                 flat.push(Outcome {
+                    success: e.success,
                     crossed: e.crossed,
                     fell: e.fell,
                     t_cross_s: e.t_cross_s.map(f64::from),
-                    progress: if e.crossed { 1.0 } else { progress },
+                    progress: if e.success { 1.0 } else { progress },
                     speed_mps: f64::from(e.speed_mps),
                     cost_of_transport: e.cost_of_transport.map(f64::from),
                 });

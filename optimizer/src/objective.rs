@@ -36,7 +36,10 @@ impl LossKind {
 /// One episode's outcome, as the objective needs it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Outcome {
-    /// Reached the goal line without falling.
+    /// Succeeded: reached the goal line without falling and was still standing `sim.success_hold`
+    /// s later (the engine's `STATUS_STOOD`).
+    pub success: bool,
+    /// Reached the goal line without falling (it may have fallen afterwards).
     pub crossed: bool,
     /// Fell.
     pub fell: bool,
@@ -68,10 +71,10 @@ pub struct Objective {
 pub struct Score {
     /// Episodes.
     pub episodes: u64,
-    /// Episodes that crossed.
-    pub crossed: u64,
-    /// crossed / episodes.
-    pub crossed_rate: f64,
+    /// Episodes that succeeded (crossed and still standing `sim.success_hold` s later).
+    pub successes: u64,
+    /// successes / episodes.
+    pub success_rate: f64,
     /// Fraction that fell.
     pub fell_rate: f64,
     /// Mean speed, m/s.
@@ -98,7 +101,7 @@ pub fn cvar(values: &[f64], alpha: f64) -> f64 {
 impl Objective {
     /// The time loss of one episode, s.
     pub fn time_loss(&self, o: &Outcome) -> f64 {
-        match (o.crossed, o.t_cross_s) {
+        match (o.success, o.t_cross_s) {
             (true, Some(t)) => t.clamp(0.0, self.horizon_s),
             _ => self.horizon_s * (2.0 - o.progress.clamp(0.0, 1.0)),
         }
@@ -106,7 +109,7 @@ impl Objective {
 
     /// The cost-of-transport loss of one episode, J/(N·m).
     pub fn cot_loss(&self, o: &Outcome) -> f64 {
-        match (o.crossed, o.cost_of_transport) {
+        match (o.success, o.cost_of_transport) {
             (true, Some(c)) if c.is_finite() => c.clamp(0.0, self.cot_cap),
             (true, _) => self.cot_cap,
             _ => self.cot_cap * (2.0 - o.progress.clamp(0.0, 1.0)),
@@ -117,7 +120,7 @@ impl Objective {
     pub fn score(&self, outcomes: &[Outcome]) -> Score {
         let n = outcomes.len();
         let nf = n.max(1) as f64;
-        let crossed = outcomes.iter().filter(|o| o.crossed).count();
+        let successes = outcomes.iter().filter(|o| o.success).count();
         let times: Vec<f64> = outcomes.iter().map(|o| self.time_loss(o)).collect();
         let cots: Vec<f64> = outcomes.iter().map(|o| self.cot_loss(o)).collect();
         let cvar_time_s = cvar(&times, self.cvar_alpha);
@@ -126,7 +129,7 @@ impl Objective {
             LossKind::Time => cvar_time_s / (2.0 * self.horizon_s),
             LossKind::Cot => cvar_cot / (2.0 * self.cot_cap),
         };
-        let crossed_rate = crossed as f64 / nf;
+        let success_rate = successes as f64 / nf;
         let speed = |o: &Outcome| {
             if o.speed_mps.is_finite() {
                 o.speed_mps
@@ -136,13 +139,13 @@ impl Objective {
         };
         Score {
             episodes: n as u64,
-            crossed: crossed as u64,
-            crossed_rate,
+            successes: successes as u64,
+            success_rate,
             fell_rate: outcomes.iter().filter(|o| o.fell).count() as f64 / nf,
             mean_speed_mps: outcomes.iter().map(speed).sum::<f64>() / nf,
             cvar_time_s,
             cvar_cot,
-            score: (1.0 - crossed_rate) + norm.clamp(0.0, 1.0) / (nf + 1.0),
+            score: (1.0 - success_rate) + norm.clamp(0.0, 1.0) / (nf + 1.0),
         }
     }
 }
@@ -177,6 +180,7 @@ mod tests {
 
     fn crossed(t: f64) -> Outcome {
         Outcome {
+            success: true,
             crossed: true,
             fell: false,
             t_cross_s: Some(t),
@@ -188,6 +192,7 @@ mod tests {
 
     fn failed(progress: f64) -> Outcome {
         Outcome {
+            success: false,
             crossed: false,
             fell: true,
             t_cross_s: None,
@@ -208,7 +213,7 @@ mod tests {
         let a = o.score(&[crossed(3.0), crossed(4.0), failed(0.9), failed(0.9)]);
         let b = o.score(&[crossed(3.0), crossed(4.0), failed(0.2), failed(0.2)]);
         assert!(a.score < b.score);
-        assert_eq!(a.crossed_rate, 0.5);
+        assert_eq!(a.success_rate, 0.5);
         assert_eq!(a.cvar_time_s, 11.0);
     }
 

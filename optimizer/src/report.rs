@@ -125,9 +125,9 @@ pub fn best_toml(s: &RunState) -> String {
         let _ = writeln!(
             t,
             "# held_out = {} of {} crossed ({}), Wilson 95% [{:.3}, {:.3}]",
-            r.score.crossed,
+            r.score.successes,
             r.score.episodes,
-            pct(r.score.crossed_rate),
+            pct(r.score.success_rate),
             r.ci95[0],
             r.ci95[1]
         );
@@ -235,7 +235,7 @@ pub fn history_csv(s: &RunState) -> String {
     let names = searched(s);
     let _ = writeln!(
         t,
-        "method,batch,index,evaluation,role,step,episodes,crossed,crossed_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}",
+        "method,batch,index,evaluation,role,step,episodes,successes,success_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}",
         names.join(",")
     );
     for r in &s.records {
@@ -251,8 +251,8 @@ pub fn history_csv(s: &RunState) -> String {
             r.role,
             r.step,
             sc.episodes,
-            sc.crossed,
-            sc.crossed_rate,
+            sc.successes,
+            sc.success_rate,
             sc.fell_rate,
             sc.mean_speed_mps,
             sc.cvar_time_s,
@@ -267,9 +267,9 @@ pub fn history_csv(s: &RunState) -> String {
 fn score_cells(sc: &Score) -> String {
     format!(
         "{}/{} | {} | {} | {:.3} | {:.2} | {:.2}",
-        sc.crossed,
+        sc.successes,
         sc.episodes,
-        pct(sc.crossed_rate),
+        pct(sc.success_rate),
         pct(sc.fell_rate),
         sc.mean_speed_mps,
         sc.cvar_time_s,
@@ -310,9 +310,9 @@ pub fn report_md(s: &RunState) -> String {
                 t,
                 "| {} | {}/{} | {} | [{:.3}, {:.3}] | {} | {:.3} | {:.2} | {:.2} |",
                 r.label,
-                sc.crossed,
+                sc.successes,
                 sc.episodes,
-                pct(sc.crossed_rate),
+                pct(sc.success_rate),
                 r.ci95[0],
                 r.ci95[1],
                 pct(sc.fell_rate),
@@ -326,7 +326,7 @@ pub fn report_md(s: &RunState) -> String {
         if let (Some(a), Some(b)) = (tuned, t1) {
             let verdict = if a.ci95[0] > b.ci95[1] {
                 "the tuned gains win with non-overlapping 95% intervals"
-            } else if a.score.crossed_rate > b.score.crossed_rate {
+            } else if a.score.success_rate > b.score.success_rate {
                 "the tuned gains cross more often, but the 95% intervals overlap"
             } else {
                 "the tuned gains do not beat Table 1 here"
@@ -411,10 +411,10 @@ pub fn report_md(s: &RunState) -> String {
             .fold(f64::INFINITY, f64::min);
         let best_rate = group
             .iter()
-            .map(|r| r.score.crossed_rate)
+            .map(|r| r.score.success_rate)
             .fold(0.0, f64::max);
         let mean_rate =
-            group.iter().map(|r| r.score.crossed_rate).sum::<f64>() / group.len() as f64;
+            group.iter().map(|r| r.score.success_rate).sum::<f64>() / group.len() as f64;
         let _ = writeln!(
             t,
             "| {} | {b} | {} | {} | {} | {best:.4} | {:.4} |",

@@ -807,7 +807,7 @@ impl RunState {
             .zip(scores)
             .map(|((label, _), score)| Tested {
                 label,
-                ci95: wilson95(score.crossed, score.episodes),
+                ci95: wilson95(score.successes, score.episodes),
                 score,
             })
             .collect();

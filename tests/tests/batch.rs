@@ -1,11 +1,16 @@
-//! Batch stepping: bitwise determinism whatever the thread count, and divergence isolation.
+//! Batch stepping: bitwise determinism whatever the thread count, divergence isolation, and the
+//! episode's decision (success = crossed and still standing `sim.success_hold` s later).
 
 use engine::controller::REFLEX_ALL;
-use engine::state::STATUS_DIVERGED;
+use engine::state::{
+    FLAG_STOP_WHEN_DECIDED, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN,
+    STATUS_STOOD, STATUS_STOPPED,
+};
+use engine::step::check_status;
 use engine::terrains::{Profile, TerrainSet, random_profile};
 use engine::{
-    Backend, ControllerKind, CpuBackend, EpisodeResult, EpisodeSetup, Gains, InstanceParams, Model,
-    ModelConsts,
+    Backend, ControllerKind, CpuBackend, Episode, EpisodeResult, EpisodeSetup, Gains,
+    InstanceParams, Metrics, Model, ModelConsts, TerrainView,
 };
 use quadcpg_tests::TestRng;
 
@@ -130,4 +135,84 @@ fn blown_up_state_is_flagged_and_the_last_finite_state_kept() {
             .all(|v| v.is_finite() && v.abs() <= 50.0)
     );
     assert_eq!(out[0].state.status & STATUS_DIVERGED, 0);
+}
+
+fn walker_near_the_goal(c: &ModelConsts, set: &TerrainSet, flags: u32) -> EpisodeSetup {
+    let params = InstanceParams {
+        terrain: 0,
+        controller: ControllerKind::Cpg as u32,
+        flags,
+        reflexes: REFLEX_ALL,
+    };
+    EpisodeSetup::standing(c, set, params, Gains::default(), 0.0, 0.0)
+}
+
+#[test]
+fn an_episode_succeeds_when_it_stands_past_the_goal_and_stops_there_only_when_asked() {
+    let c = ModelConsts::from_model(&Model::default());
+    let set = TerrainSet::pack(&[Profile::from_spec("flat").unwrap()]);
+    let setups = [
+        walker_near_the_goal(&c, &set, 0),
+        walker_near_the_goal(&c, &set, FLAG_STOP_WHEN_DECIDED),
+    ];
+    let steps = (8.0 / c.dt).round() as u32;
+    let out = CpuBackend::new().run(&c, &set, &setups, steps).unwrap();
+    let (full, stopped) = (&out[0], &out[1]);
+    for r in [full, stopped] {
+        assert_eq!(
+            r.state.status & (STATUS_CROSSED | STATUS_STOOD | STATUS_FELL),
+            STATUS_CROSSED | STATUS_STOOD,
+            "status {:#x}",
+            r.state.status
+        );
+    }
+    // The same dynamics up to the decision: the same crossing time, bit for bit.
+    assert_eq!(
+        full.metrics.t_cross.to_bits(),
+        stopped.metrics.t_cross.to_bits()
+    );
+    assert!(full.metrics.t_cross > 1.0 && full.metrics.t_cross < 5.5);
+    // Stopped within one step of t_cross + success_hold; the other ran all its steps.
+    assert_ne!(stopped.state.status & STATUS_STOPPED, 0);
+    assert_eq!(full.state.status & STATUS_STOPPED, 0);
+    let decided = full.metrics.t_cross + c.success_hold;
+    assert!(
+        (stopped.state.time - decided).abs() <= 1.01 * c.dt,
+        "stopped at {} s, decided at {decided} s",
+        stopped.state.time
+    );
+    assert_eq!(full.state.steps, steps);
+    assert!(stopped.state.steps < steps);
+    let e = Episode::from_metrics(&c, &stopped.state, &stopped.metrics);
+    assert!(e.success && e.crossed && !e.fell);
+}
+
+#[test]
+fn crossing_and_then_falling_within_the_hold_is_not_a_success() {
+    let c = ModelConsts::from_model(&Model::default());
+    let set = TerrainSet::pack(&[Profile::from_spec("flat").unwrap()]);
+    let terrain = TerrainView::of(&set, 0);
+    let params = walker_near_the_goal(&c, &set, FLAG_STOP_WHEN_DECIDED).params;
+    let mut state = walker_near_the_goal(&c, &set, 0).state;
+    let mut m = Metrics::new(state.q[0]);
+    // Past the goal line at t = 1 s: crossed.
+    state.q[0] = set.goal_x(0) + 0.01;
+    state.time = 1.0;
+    check_status(&c, &terrain, &params, &mut state, &mut m);
+    assert_eq!(state.status, STATUS_CROSSED);
+    assert_eq!(m.t_cross, 1.0);
+    // Still up just before the hold ends: undecided.
+    state.time = 1.0 + 0.99 * c.success_hold;
+    check_status(&c, &terrain, &params, &mut state, &mut m);
+    assert_eq!(state.status & (STATUS_STOOD | STATUS_FROZEN), 0);
+    // The trunk pitches past the limit before the hold ends: a fall, never a success.
+    state.q[2] = 1.1 * c.pitch_limit;
+    check_status(&c, &terrain, &params, &mut state, &mut m);
+    state.q[2] = 0.0;
+    state.time = 1.0 + 2.0 * c.success_hold;
+    check_status(&c, &terrain, &params, &mut state, &mut m);
+    assert_eq!(state.status & STATUS_STOOD, 0, "status {:#x}", state.status);
+    assert_ne!(state.status & STATUS_FELL, 0);
+    let e = Episode::from_metrics(&c, &state, &m);
+    assert!(e.crossed && e.fell && !e.success);
 }

@@ -20,7 +20,7 @@ use crate::output::{print_json, print_stdout};
 struct Side {
     success_rate: f64,
     ci95: [f64; 2],
-    crossed: u64,
+    successes: u64,
     mean_speed_mps: f64,
     fell_rate: f64,
     cvar_time_s: f64,
@@ -30,9 +30,9 @@ struct Side {
 impl Side {
     fn of(s: &Score) -> Self {
         Self {
-            success_rate: s.crossed_rate,
-            ci95: wilson95(s.crossed, s.episodes),
-            crossed: s.crossed,
+            success_rate: s.success_rate,
+            ci95: wilson95(s.successes, s.episodes),
+            successes: s.successes,
             mean_speed_mps: s.mean_speed_mps,
             fell_rate: s.fell_rate,
             cvar_time_s: s.cvar_time_s,
@@ -94,7 +94,7 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
     let table1 = objective.score(&outcomes[1]);
     let t = Side::of(&tuned);
     let b = Side::of(&table1);
-    let passed = a.min_success.is_none_or(|m| tuned.crossed_rate >= m);
+    let passed = a.min_success.is_none_or(|m| tuned.success_rate >= m);
     let out = EvaluateOut {
         gains: a.gains.display().to_string(),
         episodes: tuned.episodes,
@@ -116,7 +116,7 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         let row = |label: &str, s: &Side| {
             format!(
                 "{label:<24} {:>5}/{:<5} {:>6.1}%  [{:.3}, {:.3}]  {:>6.1}%  {:>8.3}\n",
-                s.crossed,
+                s.successes,
                 out.episodes,
                 100.0 * s.success_rate,
                 s.ci95[0],
@@ -152,7 +152,7 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
     if let (Some(m), false) = (a.min_success, passed) {
         eprintln!(
             "quadcpg: evaluate: success rate {:.4} is below --min-success {m}",
-            tuned.crossed_rate
+            tuned.success_rate
         );
         // A check the user asked for did not hold: exit status 3 (INTERFACE.md).
         std::process::exit(3);

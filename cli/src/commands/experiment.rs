@@ -3,6 +3,7 @@
 
 use std::fmt::Write as _;
 
+use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
 use engine::{ControllerKind, Episode, EpisodeSetup, InstanceParams, ModelConsts};
 use serde::Serialize;
@@ -32,6 +33,9 @@ struct Row {
     terrain: &'static str,
     /// Fraction of the starts that crossed the goal line.
     crossed_rate: f32,
+    /// Fraction of the starts that succeeded: crossed, and still standing `sim.success_hold` s
+    /// later.
+    success_rate: f32,
     /// Mean time to the goal line over the starts that crossed, s (null if none did).
     mean_time_s: Option<f32>,
     fell_rate: f32,
@@ -92,7 +96,7 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
             let params = InstanceParams {
                 terrain: t as u32,
                 controller: ControllerKind::Cpg as u32,
-                flags: 0,
+                flags: FLAG_STOP_WHEN_DECIDED,
                 reflexes: bits,
             };
             for s in &starts {
@@ -121,6 +125,7 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
                 reflexes,
                 terrain,
                 crossed_rate: crossed.len() as f32 / n as f32,
+                success_rate: cell.iter().filter(|e| e.success).count() as f32 / n as f32,
                 mean_time_s: (!crossed.is_empty())
                     .then(|| crossed.iter().sum::<f32>() / crossed.len() as f32),
                 fell_rate: cell.iter().filter(|e| e.fell).count() as f32 / n as f32,
@@ -143,12 +148,13 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     print_stdout(&table(&out))
 }
 
-/// The table as Markdown: a row per reflex set, a column per terrain, `crossed% (mean time)`.
+/// The table as Markdown: a row per reflex set, a column per terrain, `success% (mean time)`.
 fn table(out: &AblationOut) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Crossed rate over {} starts ({} s each); mean crossing time in brackets.\n",
+        "Success rate (crossed the goal line and still standing 2 s later) over {} starts \
+         ({} s each); mean crossing time in brackets.\n",
         out.starts, out.duration_s
     );
     let _ = writeln!(s, "| reflexes | {} |", ABLATION_TERRAINS.join(" | "));
@@ -157,8 +163,8 @@ fn table(out: &AblationOut) -> String {
         let cells: Vec<String> = chunk
             .iter()
             .map(|r| match r.mean_time_s {
-                Some(t) => format!("{:.0}% ({t:.1} s)", 100.0 * r.crossed_rate),
-                None => format!("{:.0}%", 100.0 * r.crossed_rate),
+                Some(t) => format!("{:.0}% ({t:.1} s)", 100.0 * r.success_rate),
+                None => format!("{:.0}%", 100.0 * r.success_rate),
             })
             .collect();
         let _ = writeln!(s, "| {} | {} |", chunk[0].reflexes, cells.join(" | "));

@@ -183,7 +183,7 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
         r.map_or("-".to_string(), |r| {
             format!(
                 "{:.1}% crossed (CVaR time {:.1} s)",
-                100.0 * r.score.crossed_rate,
+                100.0 * r.score.success_rate,
                 r.score.cvar_time_s
             )
         })
@@ -414,9 +414,9 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             text.push_str(&format!(
                 "  {:<14} {:>4}/{:<4} crossed = {:5.1}%  Wilson 95% [{:.3}, {:.3}]  fell {:5.1}%  {:.3} m/s\n",
                 r.label,
-                r.score.crossed,
+                r.score.successes,
                 r.score.episodes,
-                100.0 * r.score.crossed_rate,
+                100.0 * r.score.success_rate,
                 r.ci95[0],
                 r.ci95[1],
                 100.0 * r.score.fell_rate,

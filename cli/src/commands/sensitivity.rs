@@ -11,6 +11,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use engine::controller::REFLEX_ALL;
+use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
 use engine::unstated::{UNSTATED, Unstated, unstated, unstated_names};
 use engine::{Backend, ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model};
@@ -108,7 +109,7 @@ fn run_point(
         let params = InstanceParams {
             terrain: t as u32,
             controller: ControllerKind::Cpg as u32,
-            flags: 0,
+            flags: FLAG_STOP_WHEN_DECIDED,
             reflexes: REFLEX_ALL,
         };
         for s in starts {
@@ -122,7 +123,7 @@ fn run_point(
         .map_err(anyhow::Error::new)?;
     let rate = |cell: &[engine::EpisodeResult]| {
         cell.iter()
-            .filter(|r| Episode::from_metrics(&c, &r.state, &r.metrics).crossed)
+            .filter(|r| Episode::from_metrics(&c, &r.state, &r.metrics).success)
             .count() as f32
             / cell.len() as f32
     };

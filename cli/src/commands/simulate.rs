@@ -318,6 +318,13 @@ fn human(out: &SimulateOut) -> String {
         let e = &inst.episode;
         let outcome = if e.diverged {
             "diverged".to_string()
+        } else if e.success {
+            // Stood `sim.success_hold` s past the goal (a later fall is shown beside it).
+            if e.fell {
+                format!("ok,fell@{:.1}", e.t_fall_s.unwrap_or(0.0))
+            } else {
+                "success".to_string()
+            }
         } else if e.fell {
             format!("fell@{:.2}", e.t_fall_s.unwrap_or(0.0))
         } else if e.crossed {
@@ -360,7 +367,8 @@ fn human(out: &SimulateOut) -> String {
     );
     let _ = writeln!(
         t,
-        "crossed {:.0}%, fell {:.0}%, diverged {:.0}%, mean speed {:.3} m/s, mean distance {:.3} m",
+        "success {:.0}% (crossed {:.0}%), fell {:.0}%, diverged {:.0}%, mean speed {:.3} m/s, mean distance {:.3} m",
+        100.0 * s.summary.success_rate,
         100.0 * s.summary.crossed_rate,
         100.0 * s.summary.fell_rate,
         100.0 * s.summary.diverged_rate,

@@ -48,8 +48,9 @@ fn neural_is_finite(n: ptr<function, NeuralState>) -> bool {
     return ok;
 }
 
-/// Falls (trunk contact, or pitch beyond the limit) and the goal line.
-fn check_status(state: ptr<function, State>, m: ptr<function, Metrics>) {
+/// Falls (trunk contact, or pitch beyond the limit), the goal line, and success: still standing
+/// `success_hold` s after the goal line (then, under `FLAG_STOP_WHEN_DECIDED`, the episode stops).
+fn check_status(p: InstanceParams, state: ptr<function, State>, m: ptr<function, Metrics>) {
     let fell = ((*state).contacts & TRUNK_CONTACT_MASK) != 0u || abs((*state).q[2]) > c.pitch_limit;
     if fell {
         (*state).status |= STATUS_FELL;
@@ -57,6 +58,12 @@ fn check_status(state: ptr<function, State>, m: ptr<function, Metrics>) {
     } else if ((*state).status & STATUS_CROSSED) == 0u && (*state).q[0] >= terrain.goal_x {
         (*state).status |= STATUS_CROSSED;
         (*m).t_cross = (*state).time;
+    } else if ((*state).status & (STATUS_CROSSED | STATUS_STOOD | STATUS_FELL)) == STATUS_CROSSED
+        && (*state).time - (*m).t_cross >= c.success_hold {
+        (*state).status |= STATUS_STOOD;
+        if (p.flags & FLAG_STOP_WHEN_DECIDED) != 0u {
+            (*state).status |= STATUS_STOPPED;
+        }
     }
 }
 
@@ -141,7 +148,7 @@ fn step(
     (*state).steps += 1u;
     let prev_contacts = (*state).contacts;
     (*state).contacts = contact.contacts;
-    check_status(state, m);
+    check_status(p, state, m);
     accumulate_metrics(state, prev_contacts, m, power);
 }
 
