@@ -398,6 +398,10 @@ pub struct EvaluateArgs {
     /// Exit with status 3 when the success rate is below RATE (in [0, 1]).
     #[arg(long, value_name = "RATE", value_parser = unit_f64)]
     pub min_success: Option<f64>,
+    /// Do not run Table 1 beside the table (`table1` is then null): half the episodes, for
+    /// studies that score many tables on one held-out set.
+    #[arg(long)]
+    pub no_table1: bool,
     /// Campaign whose scenario distribution, duration and reflexes to use (default: the
     /// embedded default campaign).
     #[arg(long, value_name = "CAMPAIGN.toml")]

@@ -91,6 +91,7 @@ scenarios = 3
 
 [report]
 test_episodes = 4
+random_search = true
 "#
     )
 }
@@ -186,6 +187,12 @@ fn a_stopped_campaign_resumes_to_the_uninterrupted_best_toml() {
     assert_eq!(j["cma_evaluations"], 12);
     assert_eq!(j["refine_evaluations"], 3);
     assert_eq!(j["random_evaluations"], 15);
+    assert_eq!(j["random_episodes"], 45);
+    assert_eq!(
+        j["cma_episodes"].as_u64().unwrap() + j["refine_episodes"].as_u64().unwrap(),
+        45,
+        "random search spends exactly the search's episodes"
+    );
     assert_eq!(j["held_out"].as_array().unwrap().len(), 3);
     for f in [
         "campaign.toml",
@@ -474,6 +481,20 @@ fn evaluate_reports_both_tables_and_min_success_exits_3() {
         "Wilson upper bound for 0 of 4"
     );
     assert!(j["table1"]["ci95"].is_array());
+    let fam = j["families"].as_array().unwrap();
+    assert_eq!(fam.len(), 1);
+    assert_eq!(fam[0]["family"], "step");
+    assert_eq!(fam[0]["episodes"], 4);
+    assert_eq!(fam[0]["success_rate"], j["success_rate"]);
+    assert_eq!(fam[0]["table1_success_rate"], j["table1"]["success_rate"]);
+    let o = run(&["--no-table1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let k: Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    assert!(k["table1"].is_null());
+    assert_eq!(
+        k["success_rate"], j["success_rate"],
+        "the same held-out set"
+    );
     let o = run(&["--min-success", "0.5"]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert!(stderr(&o).contains("--min-success"));

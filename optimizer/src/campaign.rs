@@ -65,18 +65,64 @@ impl Default for SearchConfig {
     }
 }
 
-/// `[budget]`.
+/// The default search budget in episodes.
+pub const DEFAULT_EPISODES: u64 = 12_000;
+
+/// `[budget]`. (Each field defaults to absent, so that a file can give either.)
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+#[serde(deny_unknown_fields)]
 pub struct BudgetConfig {
-    /// Candidate evaluations of the search (CMA-ES plus refinement), each on one generation's
-    /// scenario set. Random search gets the same number.
-    pub evaluations: u64,
+    /// Episodes of the search: CMA-ES (with the noise treatment's extra episodes) plus
+    /// refinement. Random search runs exactly as many. One account for everything the search
+    /// spends.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub episodes: Option<u64>,
+    /// The older way to say it, in candidate evaluations: `episodes = evaluations ×
+    /// scenarios.per_generation`. A file gives one of the two; the resolved campaign is in
+    /// episodes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub evaluations: Option<u64>,
 }
 
 impl Default for BudgetConfig {
     fn default() -> Self {
-        Self { evaluations: 144 }
+        Self {
+            episodes: Some(DEFAULT_EPISODES),
+            evaluations: None,
+        }
+    }
+}
+
+/// `[noise]`: the treatment of a noisy ranking (after UH-CMA-ES, Hansen et al. 2009). Each CMA-ES
+/// generation scores its candidates on a shared scenario set, split into two interleaved halves;
+/// the rank correlation (Spearman) between the two halves' rankings says whether the noise of the
+/// episodes scrambles the ranking. Below `low` the next generation gets `factor` times as many
+/// episodes per candidate (up to `max_per_generation`), above `high` it gets `factor` times fewer
+/// (down to `scenarios.per_generation`). Candidates are ranked on the whole set.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseConfig {
+    /// Adapt the episodes per candidate (false: always `scenarios.per_generation`).
+    pub adaptive: bool,
+    /// Most episodes per candidate in one generation.
+    pub max_per_generation: usize,
+    /// Rank correlation between the halves below which the episodes grow.
+    pub low: f64,
+    /// Rank correlation above which they shrink.
+    pub high: f64,
+    /// Growth (and shrink) factor, > 1.
+    pub factor: f64,
+}
+
+impl Default for NoiseConfig {
+    fn default() -> Self {
+        Self {
+            adaptive: true,
+            max_per_generation: 120,
+            low: 0.3,
+            high: 0.7,
+            factor: 1.5,
+        }
     }
 }
 
@@ -170,14 +216,16 @@ impl Default for ScenarioConfig {
     fn default() -> Self {
         Self {
             per_generation: 20,
-            duration_s: 8.0,
+            duration_s: 20.0,
             phase: [0.0, 1.0],
             start_x_m: [-0.05, 0.05],
             families: vec![
-                family(FamilyKind::SlopeUp, [0.1, 0.6]),
-                family(FamilyKind::SlopeDown, [0.1, 0.6]),
-                family(FamilyKind::Step, [0.1, 0.6]),
-                family(FamilyKind::Bumps, [0.1, 0.6]),
+                family(FamilyKind::SlopeUp, [0.0, 0.85]),
+                family(FamilyKind::SlopeDown, [0.0, 0.85]),
+                family(FamilyKind::Step, [0.0, 0.7]),
+                family(FamilyKind::Bumps, [0.0, 0.85]),
+                family(FamilyKind::Pair, [0.0, 0.7]),
+                family(FamilyKind::Course, [0.3, 0.7]),
             ],
         }
     }
@@ -209,7 +257,7 @@ impl Default for SelectionConfig {
     fn default() -> Self {
         Self {
             candidates: 4,
-            scenarios: 120,
+            scenarios: 300,
         }
     }
 }
@@ -228,8 +276,8 @@ pub struct ReportConfig {
 impl Default for ReportConfig {
     fn default() -> Self {
         Self {
-            test_episodes: 200,
-            random_search: true,
+            test_episodes: 2000,
+            random_search: false,
         }
     }
 }
@@ -246,6 +294,8 @@ pub struct Campaign {
     pub search: SearchConfig,
     /// How much.
     pub budget: BudgetConfig,
+    /// The noise treatment of the ranking.
+    pub noise: NoiseConfig,
     /// Local refinement.
     pub refine: RefineConfig,
     /// What to minimise.
@@ -265,6 +315,7 @@ impl Default for Campaign {
             seed: 1,
             search: SearchConfig::default(),
             budget: BudgetConfig::default(),
+            noise: NoiseConfig::default(),
             refine: RefineConfig::default(),
             objective: ObjectiveConfig::default(),
             scenarios: ScenarioConfig::default(),
@@ -311,8 +362,47 @@ impl Campaign {
             };
             FieldError::new(&path, e.inner().message().to_string())
         })?;
+        let mut c = c;
+        c.resolve_budget()?;
         c.validate()?;
         Ok(c)
+    }
+
+    /// Turns a budget given in candidate evaluations into episodes (the resolved form).
+    fn resolve_budget(&mut self) -> Result<(), FieldError> {
+        match (self.budget.episodes, self.budget.evaluations) {
+            (Some(_), Some(_)) => Err(FieldError::new(
+                "budget.evaluations",
+                "given beside budget.episodes; expected one of the two (episodes, or candidate \
+                 evaluations of scenarios.per_generation episodes each)",
+            )),
+            (None, Some(0)) => Err(FieldError::new(
+                "budget.evaluations",
+                "0: a zero budget; expected at least one generation of evaluations",
+            )),
+            (None, Some(e)) => {
+                self.budget.episodes = Some(e.saturating_mul(self.scenarios.per_generation as u64));
+                self.budget.evaluations = None;
+                Ok(())
+            }
+            (None, None) => {
+                self.budget.episodes = Some(DEFAULT_EPISODES);
+                Ok(())
+            }
+            (Some(_), None) => Ok(()),
+        }
+    }
+
+    /// The search budget in episodes.
+    pub fn search_episodes(&self) -> u64 {
+        self.budget
+            .episodes
+            .or_else(|| {
+                self.budget
+                    .evaluations
+                    .map(|e| e.saturating_mul(self.scenarios.per_generation as u64))
+            })
+            .unwrap_or(DEFAULT_EPISODES)
     }
 
     /// The resolved campaign as TOML (every field, defaults filled in).
@@ -354,28 +444,65 @@ impl Campaign {
         }
         parse_reflexes(&s.reflexes).map_err(|m| FieldError::new("search.reflexes", m))?;
         let lambda = self.population(space.dim());
-        if self.budget.evaluations == 0 {
+        let per = self.scenarios.per_generation as u64;
+        let episodes = self.search_episodes();
+        let field = if self.budget.evaluations.is_some() && self.budget.episodes.is_none() {
+            "budget.evaluations"
+        } else {
+            "budget.episodes"
+        };
+        if episodes == 0 {
             return Err(FieldError::new(
-                "budget.evaluations",
-                "0: a zero budget; expected at least one generation of evaluations",
+                field,
+                "0: a zero budget; expected at least one generation of episodes",
             ));
         }
-        if self.budget.evaluations > 10_000_000 {
+        if episodes > 1_000_000_000 {
             return Err(FieldError::new(
-                "budget.evaluations",
-                format!("{}: expected at most 10000000", self.budget.evaluations),
+                field,
+                format!("{episodes} episodes: expected at most 1000000000"),
             ));
         }
         let cma_budget = self.cma_budget();
-        if cma_budget < lambda as u64 {
+        if cma_budget < lambda as u64 * per {
             return Err(FieldError::new(
-                "budget.evaluations",
+                field,
                 format!(
-                    "{} leaves {cma_budget} evaluations to CMA-ES (after {} for refinement), \
-                     less than one generation of {lambda}",
-                    self.budget.evaluations,
+                    "{episodes} episodes leave {cma_budget} to CMA-ES (after {} for refinement), \
+                     less than one generation of {lambda} candidates x {per} scenarios",
                     self.refine_budget()
                 ),
+            ));
+        }
+        let nz = &self.noise;
+        if nz.max_per_generation < self.scenarios.per_generation || nz.max_per_generation > 100_000
+        {
+            return Err(FieldError::new(
+                "noise.max_per_generation",
+                format!(
+                    "{}: expected scenarios.per_generation ({per}) to 100000",
+                    nz.max_per_generation
+                ),
+            ));
+        }
+        if !(nz.low.is_finite()
+            && nz.high.is_finite()
+            && -1.0 <= nz.low
+            && nz.low <= nz.high
+            && nz.high <= 1.0)
+        {
+            return Err(FieldError::new(
+                "noise.low",
+                format!(
+                    "low = {}, high = {}: expected rank correlations with -1 <= low <= high <= 1",
+                    nz.low, nz.high
+                ),
+            ));
+        }
+        if !(nz.factor.is_finite() && nz.factor > 1.0 && nz.factor <= 10.0) {
+            return Err(FieldError::new(
+                "noise.factor",
+                format!("{}: expected a factor in (1, 10]", nz.factor),
             ));
         }
         let r = &self.refine;
@@ -395,12 +522,13 @@ impl Campaign {
                     ),
                 ));
             }
-            if r.evaluations >= self.budget.evaluations {
+            if r.evaluations.saturating_mul(per) >= episodes {
                 return Err(FieldError::new(
                     "refine.evaluations",
                     format!(
-                        "{}: expected less than budget.evaluations = {}",
-                        r.evaluations, self.budget.evaluations
+                        "{} evaluations x {per} scenarios: expected fewer episodes than the \
+                         budget's {episodes}",
+                        r.evaluations
                     ),
                 ));
             }
@@ -482,18 +610,20 @@ impl Campaign {
         }
     }
 
-    /// Evaluations given to refinement.
+    /// Episodes given to refinement (its evaluations of `scenarios.per_generation` each).
     pub fn refine_budget(&self) -> u64 {
         if self.refine.enabled {
-            self.refine.evaluations
+            self.refine
+                .evaluations
+                .saturating_mul(self.scenarios.per_generation as u64)
         } else {
             0
         }
     }
 
-    /// Evaluations given to CMA-ES.
+    /// Episodes given to CMA-ES.
     pub fn cma_budget(&self) -> u64 {
-        self.budget.evaluations.saturating_sub(self.refine_budget())
+        self.search_episodes().saturating_sub(self.refine_budget())
     }
 
     /// The objective.
@@ -546,10 +676,29 @@ mod tests {
     }
 
     #[test]
+    fn a_budget_in_evaluations_resolves_to_episodes() {
+        let c = Campaign::from_toml("[budget]\nevaluations = 30\n[scenarios]\nper_generation = 8\n[[scenarios.families]]\nkind = \"flat\"\n").unwrap();
+        assert_eq!(c.budget.episodes, Some(240));
+        assert_eq!(c.budget.evaluations, None);
+        assert_eq!(c.search_episodes(), 240);
+        assert_eq!(Campaign::from_toml(&c.to_toml()).unwrap(), c);
+    }
+
+    #[test]
     fn errors_name_the_field() {
         let field = |t: &str| Campaign::from_toml(t).unwrap_err().field;
         assert_eq!(field("[budget]\nevalutions = 3\n"), "budget.evalutions");
         assert_eq!(field("[budget]\nevaluations = 0\n"), "budget.evaluations");
+        assert_eq!(field("[budget]\nepisodes = 0\n"), "budget.episodes");
+        assert_eq!(
+            field("[budget]\nepisodes = 900\nevaluations = 3\n"),
+            "budget.evaluations"
+        );
+        assert_eq!(field("[noise]\nfactor = 1.0\n"), "noise.factor");
+        assert_eq!(
+            field("[noise]\nmax_per_generation = 2\n"),
+            "noise.max_per_generation"
+        );
         assert_eq!(
             field("[search.bounds]\nk_tsr = [20.0, 2.0]\n"),
             "search.bounds.k_tsr"

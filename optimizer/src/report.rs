@@ -78,17 +78,23 @@ pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
 /// The budget actually used, in words.
 pub fn budget_line(s: &RunState) -> String {
     let c = &s.campaign;
-    let per = c.scenarios.per_generation;
     let mut line = format!(
-        "{} candidate evaluations x {per} scenarios of {} s (CMA-ES {}, refinement {}; budget {})",
-        s.tuned_evaluations(),
+        "{} of {} search episodes of {} s (CMA-ES {} episodes in {} candidate evaluations, \
+         refinement {} in {})",
+        s.tuned_episodes(),
+        c.search_episodes(),
         c.scenarios.duration_s,
+        s.cma_episodes,
         s.cma_evaluations,
+        s.refine_episodes,
         s.refine_evaluations,
-        c.budget.evaluations
     );
     if c.report.random_search {
-        let _ = write!(line, "; random search {}", s.random_evaluations);
+        let _ = write!(
+            line,
+            "; random search {} episodes in {} evaluations",
+            s.random_episodes, s.random_evaluations
+        );
     }
     let _ = write!(line, "; {} episodes in all", s.episodes);
     line

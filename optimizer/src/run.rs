@@ -17,7 +17,7 @@ use crate::cmaes::{Bounds, CmaOptions, Ipop};
 use crate::error::OptimizerError;
 use crate::evaluate::Runner;
 use crate::linalg::{distance, norm};
-use crate::objective::{Score, wilson95};
+use crate::objective::{Outcome, Score, wilson95};
 use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
@@ -27,7 +27,7 @@ use crate::space::SearchSpace;
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
 /// The checkpoint's format version.
-pub const CHECKPOINT_VERSION: u32 = 1;
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 /// Where a campaign stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -184,6 +184,59 @@ pub struct Event {
     pub message: String,
 }
 
+/// What the noise treatment saw in one CMA-ES generation.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationNote {
+    /// CMA-ES batch.
+    pub batch: u64,
+    /// Episodes each candidate was scored on.
+    pub per_candidate: usize,
+    /// Spearman rank correlation between the candidates' scores on the two interleaved halves of
+    /// the generation's scenario set (0 when either half ranks every candidate equal).
+    pub rank_correlation: f64,
+}
+
+/// The Spearman rank correlation of two equally long samples (average ranks for ties); 0 when
+/// either has no spread.
+pub fn rank_correlation(a: &[f64], b: &[f64]) -> f64 {
+    fn ranks(v: &[f64]) -> Vec<f64> {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&i, &j| v[i].total_cmp(&v[j]).then(i.cmp(&j)));
+        let mut r = vec![0.0; v.len()];
+        let mut k = 0;
+        while k < idx.len() {
+            let mut e = k;
+            while e + 1 < idx.len() && v[idx[e + 1]] == v[idx[k]] {
+                e += 1;
+            }
+            let avg = 0.5 * (k + e) as f64;
+            for &i in &idx[k..=e] {
+                r[i] = avg;
+            }
+            k = e + 1;
+        }
+        r
+    }
+    let n = a.len().min(b.len());
+    if n < 2 {
+        return 0.0;
+    }
+    let (ra, rb) = (ranks(&a[..n]), ranks(&b[..n]));
+    let mean = (n as f64 - 1.0) / 2.0;
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for i in 0..n {
+        let (x, y) = (ra[i] - mean, rb[i] - mean);
+        sab += x * y;
+        saa += x * x;
+        sbb += y * y;
+    }
+    if saa <= 0.0 || sbb <= 0.0 {
+        0.0
+    } else {
+        sab / (saa * sbb).sqrt()
+    }
+}
+
 /// Everything a campaign is.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunState {
@@ -201,16 +254,26 @@ pub struct RunState {
     pub cma_batches: u64,
     /// CMA-ES evaluations.
     pub cma_evaluations: u64,
+    /// Episodes CMA-ES has spent.
+    pub cma_episodes: u64,
+    /// Episodes per candidate of the next CMA-ES generation (the noise treatment adapts it).
+    pub cma_per_candidate: usize,
+    /// Per CMA-ES generation: episodes per candidate and the halves' rank correlation.
+    pub generations: Vec<GenerationNote>,
     /// The trust region, once refinement started.
     pub trust: Option<TrustRegion>,
     /// Refinement iterations run.
     pub refine_batches: u64,
     /// Refinement evaluations.
     pub refine_evaluations: u64,
+    /// Episodes refinement has spent.
+    pub refine_episodes: u64,
     /// Random-search batches run.
     pub random_batches: u64,
     /// Random-search evaluations.
     pub random_evaluations: u64,
+    /// Episodes random search has spent.
+    pub random_episodes: u64,
     /// Every search evaluation, in order.
     pub records: Vec<Record>,
     /// The final candidates (tuned first, then random search's) and Table 1's validation score.
@@ -273,6 +336,7 @@ impl RunState {
         )
         .map_err(|e| OptimizerError::Input(format!("search: {e}")))?;
         Ok(Self {
+            cma_per_candidate: campaign.scenarios.per_generation,
             campaign,
             model_toml,
             provenance,
@@ -280,11 +344,15 @@ impl RunState {
             ipop,
             cma_batches: 0,
             cma_evaluations: 0,
+            cma_episodes: 0,
+            generations: Vec::new(),
             trust: None,
             refine_batches: 0,
             refine_evaluations: 0,
+            refine_episodes: 0,
             random_batches: 0,
             random_evaluations: 0,
+            random_episodes: 0,
             records: Vec::new(),
             candidates: Vec::new(),
             table1_validation: None,
@@ -341,12 +409,16 @@ impl RunState {
         self.cma_evaluations + self.refine_evaluations
     }
 
+    /// Episodes the tuned method (CMA-ES plus refinement) has spent.
+    pub fn tuned_episodes(&self) -> u64 {
+        self.cma_episodes + self.refine_episodes
+    }
+
     /// Episodes the whole campaign will have run when done (for an ETA; the search part is
     /// exact, IPOP population changes aside).
     pub fn planned_episodes(&self) -> u64 {
         let c = &self.campaign;
-        let s = c.scenarios.per_generation as u64;
-        let search = c.budget.evaluations * s;
+        let search = c.search_episodes();
         let random = if c.report.random_search { search } else { 0 };
         let methods = if c.report.random_search { 2 } else { 1 };
         let select = (methods * c.selection.candidates as u64 + 1) * c.selection.scenarios as u64;
@@ -365,13 +437,25 @@ impl RunState {
         (best(true), best(false))
     }
 
-    fn search_set(&self, batch: u64) -> Vec<Scenario> {
-        self.campaign.scenarios.distribution().sample(
-            self.campaign.seed,
-            Split::Search,
-            batch,
-            self.campaign.scenarios.per_generation,
-        )
+    fn search_set(&self, batch: u64, n: usize) -> Vec<Scenario> {
+        self.campaign
+            .scenarios
+            .distribution()
+            .sample(self.campaign.seed, Split::Search, batch, n)
+    }
+
+    /// Outcomes of gain tables on a scenario set: `result[candidate][scenario]`.
+    fn outcomes(
+        &mut self,
+        runner: &mut Runner,
+        gains: &[Gains],
+        scenarios: &[Scenario],
+    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
+        let c = &self.campaign;
+        let outcomes =
+            runner.outcomes(gains, scenarios, c.scenarios.duration_s, c.reflex_bits())?;
+        self.episodes += (gains.len() * scenarios.len()) as u64;
+        Ok(outcomes)
     }
 
     /// Scores of gain tables on a scenario set.
@@ -381,12 +465,27 @@ impl RunState {
         gains: &[Gains],
         scenarios: &[Scenario],
     ) -> Result<Vec<Score>, OptimizerError> {
-        let c = &self.campaign;
-        let outcomes =
-            runner.outcomes(gains, scenarios, c.scenarios.duration_s, c.reflex_bits())?;
-        self.episodes += (gains.len() * scenarios.len()) as u64;
-        let objective = c.objective();
+        let outcomes = self.outcomes(runner, gains, scenarios)?;
+        let objective = self.campaign.objective();
         Ok(outcomes.iter().map(|o| objective.score(o)).collect())
+    }
+
+    /// The noise treatment: the next generation's episodes per candidate, from this one's and the
+    /// rank correlation between its halves.
+    fn adapt_per_candidate(&self, per: usize, rho: f64) -> usize {
+        let nz = &self.campaign.noise;
+        let min = self.campaign.scenarios.per_generation;
+        if !nz.adaptive {
+            return min;
+        }
+        let next = if rho < nz.low {
+            (per as f64 * nz.factor).ceil() as usize
+        } else if rho > nz.high {
+            (per as f64 / nz.factor).floor() as usize
+        } else {
+            per
+        };
+        next.clamp(min, nz.max_per_generation.max(min))
     }
 
     fn event(&mut self, batch: u64, message: String) {
@@ -437,7 +536,12 @@ impl RunState {
 
     fn cma_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
         let lambda = self.ipop.cma.lambda as u64;
-        if self.cma_evaluations + lambda > self.campaign.cma_budget() {
+        let left = self.campaign.cma_budget().saturating_sub(self.cma_episodes);
+        let min = self.campaign.scenarios.per_generation as u64;
+        // The generation's episodes per candidate: as the noise treatment asks, or what the
+        // budget has left (at least `scenarios.per_generation`).
+        let per = (self.cma_per_candidate as u64).min(left / lambda.max(1));
+        if per < min {
             self.stage = if self.campaign.refine.enabled {
                 self.start_refine();
                 Stage::Refine
@@ -453,8 +557,26 @@ impl RunState {
             .iter()
             .map(|u| space.gains(&Gains::default(), u))
             .collect();
-        let scenarios = self.search_set(batch);
-        let scores = self.score(runner, &gains, &scenarios)?;
+        let per = per as usize;
+        let scenarios = self.search_set(batch, per);
+        let outcomes = self.outcomes(runner, &gains, &scenarios)?;
+        self.cma_episodes += (gains.len() * per) as u64;
+        let objective = self.campaign.objective();
+        let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
+        // The halves interleave, so that each holds every family (sets are family-ordered).
+        let half = |o: &[Outcome], k: usize| -> f64 {
+            let part: Vec<Outcome> = o.iter().skip(k).step_by(2).copied().collect();
+            objective.score(&part).score
+        };
+        let a: Vec<f64> = outcomes.iter().map(|o| half(o, 0)).collect();
+        let b: Vec<f64> = outcomes.iter().map(|o| half(o, 1)).collect();
+        let rho = rank_correlation(&a, &b);
+        self.generations.push(GenerationNote {
+            batch,
+            per_candidate: per,
+            rank_correlation: rho,
+        });
+        self.cma_per_candidate = self.adapt_per_candidate(per, rho);
         let sigma = self.ipop.cma.sigma;
         for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
             self.cma_evaluations += 1;
@@ -556,8 +678,9 @@ impl RunState {
 
     fn refine_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
         let k = self.campaign.refine.batch;
-        let budget = self.campaign.budget.evaluations;
-        if self.tuned_evaluations() + k as u64 > budget {
+        let per = self.campaign.scenarios.per_generation;
+        let budget = self.campaign.search_episodes();
+        if self.tuned_episodes() + (k * per) as u64 > budget {
             self.stage = self.after_search();
             return Ok(false);
         }
@@ -597,8 +720,9 @@ impl RunState {
             .map(|u| space.gains(&Gains::default(), u))
             .collect();
         // Refinement continues the search-set numbering after CMA-ES.
-        let scenarios = self.search_set(self.cma_batches + batch);
+        let scenarios = self.search_set(self.cma_batches + batch, per);
         let scores = self.score(runner, &gains, &scenarios)?;
+        self.refine_episodes += (gains.len() * per) as u64;
         for (i, ((u, s), role)) in points.iter().zip(&scores).zip(&roles).enumerate() {
             self.refine_evaluations += 1;
             self.records.push(Record {
@@ -644,16 +768,21 @@ impl RunState {
         Ok(true)
     }
 
+    /// Random search: uniform points of the box, each on `scenarios.per_generation` episodes of
+    /// the batch's set, until it has spent exactly as many episodes as the tuned method (the last
+    /// point on the rest: a prefix of the set).
     fn random_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
-        let total = self.tuned_evaluations();
-        if self.random_evaluations >= total {
+        let total = self.tuned_episodes();
+        if self.random_episodes >= total {
             self.stage = Stage::Select;
             return Ok(false);
         }
         let space = self.space();
         let n = space.dim();
         let batch = self.random_batches;
-        let size = (self.campaign.population(n) as u64).min(total - self.random_evaluations);
+        let per = self.campaign.scenarios.per_generation as u64;
+        let left = total - self.random_episodes;
+        let size = (self.campaign.population(n) as u64).min(left.div_ceil(per));
         let points: Vec<Vec<f64>> = (0..size)
             .map(|i| {
                 let mut rng = Stream::new(
@@ -670,10 +799,16 @@ impl RunState {
             .iter()
             .map(|u| space.gains(&Gains::default(), u))
             .collect();
-        let scenarios = self.search_set(batch);
-        let scores = self.score(runner, &gains, &scenarios)?;
-        for (i, (u, s)) in points.iter().zip(&scores).enumerate() {
+        let scenarios = self.search_set(batch, per as usize);
+        let outcomes = self.outcomes(runner, &gains, &scenarios)?;
+        let objective = self.campaign.objective();
+        let mut left = left;
+        for (i, (u, o)) in points.iter().zip(&outcomes).enumerate() {
+            let take = per.min(left);
+            left -= take;
+            let s = objective.score(&o[..take as usize]);
             self.random_evaluations += 1;
+            self.random_episodes += take;
             self.records.push(Record {
                 method: Method::Random,
                 batch,
@@ -681,7 +816,7 @@ impl RunState {
                 evaluation: self.random_evaluations,
                 u: u.clone(),
                 values: space.values(u),
-                score: s.clone(),
+                score: s,
                 step: 0.0,
                 role: "sample".into(),
             });
@@ -841,5 +976,25 @@ impl RunState {
             after(self, p.as_ref())?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rank_correlation;
+
+    #[test]
+    fn rank_correlation_is_spearmans_rho() {
+        // Same order: 1; reversed: -1; ties get average ranks.
+        assert_eq!(rank_correlation(&[1.0, 2.0, 3.0], &[10.0, 20.0, 30.0]), 1.0);
+        assert_eq!(rank_correlation(&[1.0, 2.0, 3.0], &[3.0, 2.0, 1.0]), -1.0);
+        // x = 1..5, y = 2,1,4,3,5: Σd² = 4, ρ = 1 − 6·4/(5·24) = 0.8.
+        let r = rank_correlation(&[1.0, 2.0, 3.0, 4.0, 5.0], &[2.0, 1.0, 4.0, 3.0, 5.0]);
+        assert!((r - 0.8).abs() < 1e-12, "{r}");
+        // No spread in one half: no information, 0.
+        assert_eq!(rank_correlation(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]), 0.0);
+        // Ties: [1, 1, 2] ranks (0.5, 0.5, 2) against (0, 1, 2): ρ = 0.866.
+        let r = rank_correlation(&[1.0, 1.0, 2.0], &[1.0, 2.0, 3.0]);
+        assert!((r - 0.75f64.sqrt()).abs() < 1e-12, "{r}");
     }
 }

@@ -33,7 +33,18 @@ pub enum FamilyKind {
     Bumps,
     /// The Fig. 12 series (slope up, plateau, down, block, bumps) with each feature at `d`.
     Course,
+    /// Two features, each drawn from slope up, slope down, step and bumps, at `d`, with 0.5 m of
+    /// flat between them: a mixed pair.
+    Pair,
 }
+
+/// The features a [`FamilyKind::Pair`] draws from.
+pub const PAIR_FEATURES: [FamilyKind; 4] = [
+    FamilyKind::SlopeUp,
+    FamilyKind::SlopeDown,
+    FamilyKind::Step,
+    FamilyKind::Bumps,
+];
 
 impl FamilyKind {
     /// The name as campaign files write it.
@@ -45,6 +56,7 @@ impl FamilyKind {
             Self::Step => "step",
             Self::Bumps => "bumps",
             Self::Course => "course",
+            Self::Pair => "pair",
         }
     }
 }
@@ -234,6 +246,14 @@ impl Distribution {
                 let mut layout = stream(Purpose::Layout);
                 let position_m = layout.uniform(fam.position_m[0], fam.position_m[1]);
                 let bump_gap_m = layout.uniform(fam.bump_gap_m[0], fam.bump_gap_m[1]);
+                let pair = (fam.kind == FamilyKind::Pair).then(|| {
+                    let mut pick = stream(Purpose::Family);
+                    let mut one = || {
+                        let k = (pick.unit() * PAIR_FEATURES.len() as f64) as usize;
+                        PAIR_FEATURES[k.min(PAIR_FEATURES.len() - 1)]
+                    };
+                    [one(), one()]
+                });
                 let phase = stream(Purpose::Phase)
                     .uniform(self.phase[0], self.phase[1])
                     .min(1.0 - 1e-7);
@@ -249,6 +269,7 @@ impl Distribution {
                     bump_count: fam.bump_count,
                     phase,
                     start_x_m,
+                    pair,
                 });
                 index += 1;
             }
@@ -278,11 +299,18 @@ pub struct Scenario {
     pub phase: f64,
     /// m, trunk start x.
     pub start_x_m: f64,
+    /// The two features of a [`FamilyKind::Pair`] scenario, in order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair: Option<[FamilyKind; 2]>,
 }
 
 impl Scenario {
     /// The feature's pieces (after the positioning flat).
     fn pieces(&self) -> Vec<Piece> {
+        self.pieces_of(self.kind)
+    }
+
+    fn pieces_of(&self, kind: FamilyKind) -> Vec<Piece> {
         let d = self.difficulty as f32;
         let deg = slope_deg_for(d);
         let run = self.slope_run_m as f32;
@@ -292,8 +320,15 @@ impl Scenario {
             width: 0.2,
             gap: self.bump_gap_m as f32,
         };
-        match self.kind {
+        match kind {
             FamilyKind::Flat => vec![Piece::Flat { length: 0.5 }],
+            FamilyKind::Pair => {
+                let [a, b] = self.pair.unwrap_or([FamilyKind::Step, FamilyKind::Bumps]);
+                let mut v = self.pieces_of(a);
+                v.push(Piece::Flat { length: 0.5 });
+                v.extend(self.pieces_of(b));
+                v
+            }
             FamilyKind::SlopeUp => vec![Piece::Slope { deg, run }],
             FamilyKind::SlopeDown => vec![Piece::Slope { deg: -deg, run }],
             FamilyKind::Step => vec![Piece::step(step_height_for(d))],
@@ -325,6 +360,10 @@ impl Scenario {
                 self.bump_gap_m
             ),
             FamilyKind::Course => format!("course at difficulty {d:.2}"),
+            FamilyKind::Pair => {
+                let [a, b] = self.pair.unwrap_or([FamilyKind::Step, FamilyKind::Bumps]);
+                format!("{} then {} at difficulty {d:.2}", a.name(), b.name())
+            }
         };
         format!("{what} at x = {:.2} m", 1.0 + self.position_m)
     }

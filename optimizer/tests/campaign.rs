@@ -47,6 +47,7 @@ scenarios = 3
 
 [report]
 test_episodes = 4
+random_search = true
 "#;
 
 fn provenance(c: &Campaign) -> Provenance {
@@ -99,6 +100,10 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
     assert_eq!(whole.cma_evaluations, 8);
     assert_eq!(whole.refine_evaluations, 3);
     assert_eq!(whole.random_evaluations, 11);
+    // One account of episodes: 33 for the search, exactly as many for random search.
+    assert_eq!(whole.tuned_episodes(), 33);
+    assert_eq!(whole.random_episodes, 33);
+    assert_eq!(whole.generations.len(), 2);
     assert_eq!(whole.tested.len(), 3);
 
     for k in [1, 3, 5] {
@@ -142,7 +147,7 @@ fn a_corrupt_checkpoint_is_refused_with_a_reason() {
     assert!(e.contains("checksum mismatch"), "{e}");
     let e = from_text("{\"format\": \"something else\"}").unwrap_err();
     assert!(e.contains("format"), "{e}");
-    let other = text.replacen("\"version\":1", "\"version\":99", 1);
+    let other = text.replacen("\"version\":2", "\"version\":99", 1);
     let e = from_text(&other).unwrap_err();
     assert!(e.contains("version 99"), "{e}");
 }

@@ -41,6 +41,15 @@ impl Side {
     }
 }
 
+/// One terrain family's held-out result.
+#[derive(Serialize)]
+struct FamilyRow {
+    family: &'static str,
+    episodes: u64,
+    success_rate: f64,
+    table1_success_rate: Option<f64>,
+}
+
 #[derive(Serialize)]
 struct EvaluateOut {
     gains: String,
@@ -49,9 +58,11 @@ struct EvaluateOut {
     #[serde(flatten)]
     tuned: Side,
     seed: u64,
-    table1: Side,
+    table1: Option<Side>,
     /// The tuned table's interval lies entirely above Table 1's.
     beats_table1: bool,
+    /// Per terrain family of the distribution, in its order.
+    families: Vec<FamilyRow>,
     min_success: Option<f64>,
     passed: bool,
     campaign: String,
@@ -78,9 +89,14 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
     let (mut backend, _) = start_backend(a.backend, a.threads)?;
     let (name, adapter) = (backend.name(), backend.adapter());
     let mut runner = Runner::new(backend.as_mut(), &model);
+    let tables: Vec<Gains> = if a.no_table1 {
+        vec![gains]
+    } else {
+        vec![gains, Gains::default()]
+    };
     let outcomes = runner
         .outcomes(
-            &[gains, Gains::default()],
+            &tables,
             &scenarios,
             campaign.scenarios.duration_s,
             campaign.reflex_bits(),
@@ -91,17 +107,42 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         })?;
     let objective = campaign.objective();
     let tuned = objective.score(&outcomes[0]);
-    let table1 = objective.score(&outcomes[1]);
+    let table1 = outcomes.get(1).map(|o| objective.score(o));
     let t = Side::of(&tuned);
-    let b = Side::of(&table1);
+    let b = table1.as_ref().map(Side::of);
     let passed = a.min_success.is_none_or(|m| tuned.success_rate >= m);
+    let families = campaign
+        .scenarios
+        .families
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let rate = |o: &[optimizer::objective::Outcome]| {
+                let of: Vec<_> = o
+                    .iter()
+                    .zip(&scenarios)
+                    .filter(|(_, s)| s.family == k)
+                    .map(|(o, _)| *o)
+                    .collect();
+                (of.len() as u64, objective.score(&of).success_rate)
+            };
+            let (episodes, success_rate) = rate(&outcomes[0]);
+            FamilyRow {
+                family: f.kind.name(),
+                episodes,
+                success_rate,
+                table1_success_rate: outcomes.get(1).map(|o| rate(o).1),
+            }
+        })
+        .collect();
     let out = EvaluateOut {
         gains: a.gains.display().to_string(),
         episodes: tuned.episodes,
         seed: a.seed,
-        beats_table1: t.ci95[0] > b.ci95[1],
+        beats_table1: b.as_ref().is_some_and(|b| t.ci95[0] > b.ci95[1]),
         tuned: t,
         table1: b,
+        families,
         min_success: a.min_success,
         passed,
         campaign: campaign.name.clone(),
@@ -138,15 +179,28 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
             .file_name()
             .map_or("gains".into(), |n| n.to_string_lossy().into_owned());
         text.push_str(&row(&label, &out.tuned));
-        text.push_str(&row("Table 1", &out.table1));
-        text.push_str(&format!(
-            "intervals {}\n",
-            if out.beats_table1 {
-                "do not overlap: the table beats Table 1"
-            } else {
-                "overlap or the table does not beat Table 1"
-            }
-        ));
+        if let Some(b) = &out.table1 {
+            text.push_str(&row("Table 1", b));
+            text.push_str(&format!(
+                "intervals {}\n",
+                if out.beats_table1 {
+                    "do not overlap: the table beats Table 1"
+                } else {
+                    "overlap or the table does not beat Table 1"
+                }
+            ));
+        }
+        text.push_str("per family (success rate; Table 1 beside it):\n");
+        for f in &out.families {
+            text.push_str(&format!(
+                "  {:<11} {:>5} episodes  {:>6.1}%{}\n",
+                f.family,
+                f.episodes,
+                100.0 * f.success_rate,
+                f.table1_success_rate
+                    .map_or(String::new(), |r| format!("  ({:.1}%)", 100.0 * r))
+            ));
+        }
         print_stdout(&text)?;
     }
     if let (Some(m), false) = (a.min_success, passed) {

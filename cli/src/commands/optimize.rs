@@ -83,6 +83,9 @@ struct OptimizeOut<'a> {
     cma_evaluations: u64,
     refine_evaluations: u64,
     random_evaluations: u64,
+    cma_episodes: u64,
+    refine_episodes: u64,
+    random_episodes: u64,
     episodes: u64,
     wall_s: f64,
     budget: String,
@@ -182,26 +185,33 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
     let best = |r: Option<&optimizer::run::Record>| {
         r.map_or("-".to_string(), |r| {
             format!(
-                "{:.1}% crossed (CVaR time {:.1} s)",
+                "{:.1}% success (CVaR time {:.1} s)",
                 100.0 * r.score.success_rate,
                 r.score.cvar_time_s
             )
         })
     };
-    let budget = s.campaign.budget.evaluations;
+    let budget = s.campaign.search_episodes();
     match p.stage {
         Stage::Cma | Stage::Refine => format!(
-            "{} batch {}: evaluations {}/{budget}, best {}",
+            "{} batch {}: episodes {}/{budget}{}, best {}",
             p.stage.name(),
             p.batch,
-            s.tuned_evaluations(),
+            s.tuned_episodes(),
+            s.generations
+                .last()
+                .filter(|_| p.stage == Stage::Cma)
+                .map_or(String::new(), |g| format!(
+                    " ({} per candidate, halves' rank correlation {:.2})",
+                    g.per_candidate, g.rank_correlation
+                )),
             best(tuned)
         ),
         Stage::Random => format!(
-            "random search batch {}: evaluations {}/{}, best {}",
+            "random search batch {}: episodes {}/{}, best {}",
             p.batch,
-            s.random_evaluations,
-            s.tuned_evaluations(),
+            s.random_episodes,
+            s.tuned_episodes(),
             best(random)
         ),
         Stage::Select => format!(
@@ -282,10 +292,10 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                 master_seed: campaign.seed,
                 scenario_hash: campaign.scenario_hash(),
                 budget: format!(
-                    "{} candidate evaluations x {} scenarios of {} s; random search the same",
-                    campaign.budget.evaluations,
+                    "{} search episodes of {} s (at least {} per candidate); random search the same",
+                    campaign.search_episodes(),
+                    campaign.scenarios.duration_s,
                     campaign.scenarios.per_generation,
-                    campaign.scenarios.duration_s
                 ),
                 objective: campaign.objective_line(),
                 started_at: now_utc(),
@@ -394,6 +404,9 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             cma_evaluations: state.cma_evaluations,
             refine_evaluations: state.refine_evaluations,
             random_evaluations: state.random_evaluations,
+            cma_episodes: state.cma_episodes,
+            refine_episodes: state.refine_episodes,
+            random_episodes: state.random_episodes,
             episodes: state.episodes,
             wall_s,
             budget: budget_line(&state),
