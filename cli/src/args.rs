@@ -233,6 +233,10 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "N", default_value_t = 10,
           value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub record_stride: u64,
+    /// Write a self-contained animated SVG of instance 0 walking over its terrain (opens in any
+    /// browser; keyframes every 0.04 s of the trace, the view following the trunk).
+    #[arg(long, value_name = "FILE.svg")]
+    pub animate: Option<PathBuf>,
     /// Write SVG plots of instance 0 into DIR: N_Tr and vertical force per leg with the
     /// supporting phases shaded, a gait diagram, the terrain with the trunk's path.
     #[arg(long, value_name = "DIR")]

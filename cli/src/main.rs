@@ -3,6 +3,7 @@
 //! input (one line on stderr), 3 when a check the user asked for did not hold (`evaluate
 //! --min-success`), 1 on an internal error.
 
+mod animate;
 mod args;
 mod commands;
 mod error;

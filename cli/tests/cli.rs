@@ -588,3 +588,115 @@ fn sensitivity_flags_are_checked_and_refused_elsewhere() {
         &["--lhs", "sensitivity"],
     );
 }
+
+/// The `values` list of the `<animate>` inside the element with `id`.
+fn animated_values(svg: &str, id: &str) -> Vec<Vec<(f64, f64)>> {
+    let at = svg.find(&format!("id=\"{id}\"")).expect("element present");
+    let rest = &svg[at..];
+    let v = rest.find("values=\"").expect("animated") + 8;
+    let end = rest[v..].find('"').unwrap();
+    rest[v..v + end]
+        .split(';')
+        .map(|frame| {
+            frame
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse().unwrap(), y.parse().unwrap())
+                })
+                .collect()
+        })
+        .collect()
+}
+
+fn attr<'a>(svg: &'a str, name: &str) -> &'a str {
+    let a = svg.find(&format!("{name}=\"")).expect("attribute present") + name.len() + 2;
+    &svg[a..a + svg[a..].find('"').unwrap()]
+}
+
+#[test]
+fn simulate_animate_keyframes_map_back_to_the_trace() {
+    let dir = scratch("animate");
+    let svg_path = dir.join("walk.svg");
+    let csv_path = dir.join("walk.csv");
+    let o = quadcpg(&[
+        "simulate",
+        "--terrain",
+        "step:0.02",
+        "--duration",
+        "1.0",
+        "--backend",
+        "cpu",
+        "--animate",
+        svg_path.to_str().unwrap(),
+        "--trace",
+        csv_path.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
+    assert!(svg.trim_end().ends_with("</svg>"));
+    let csv = std::fs::read_to_string(&csv_path).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    let steps: Vec<usize> = attr(&svg, "data-frame-steps")
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    let times: Vec<f64> = attr(&svg, "data-frame-times")
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect();
+    // 1 s at 0.04 s per frame: 25 keyframes, every 80th step of 0.5 ms.
+    assert_eq!(steps.len(), 25);
+    assert_eq!(steps[1] - steps[0], 80);
+    let trunk = animated_values(&svg, "trunk");
+    let legs: Vec<_> = ["LF", "RF", "LH", "RH"]
+        .iter()
+        .map(|l| animated_values(&svg, &format!("leg-{l}")))
+        .collect();
+    assert_eq!(trunk.len(), steps.len());
+    for (k, &r) in steps.iter().enumerate() {
+        let row = &rows[r];
+        assert!((times[k] - row[col("time")]).abs() < 1e-4, "frame {k} time");
+        // The trunk's centre is (q_x, q_z) (SVG y = -z), its long side has the trunk's pitch.
+        let c = trunk[k]
+            .iter()
+            .fold((0.0, 0.0), |a, p| (a.0 + p.0 / 4.0, a.1 + p.1 / 4.0));
+        assert!((c.0 - row[col("q_x")]).abs() < 2e-4, "frame {k}: x {c:?}");
+        assert!((-c.1 - row[col("q_z")]).abs() < 2e-4, "frame {k}: z {c:?}");
+        let (front, rear) = (trunk[k][0], trunk[k][3]);
+        let pitch = (-(front.1 - rear.1)).atan2(front.0 - rear.0);
+        assert!(
+            (pitch.abs() - row[col("q_pitch")].abs()).abs() < 2e-3,
+            "frame {k}: pitch {pitch} vs {}",
+            row[col("q_pitch")]
+        );
+        // Each leg is hip, knee, foot: a 0.15 m thigh and a 0.15 m shank.
+        for leg in &legs {
+            let p = &leg[k];
+            assert_eq!(p.len(), 3);
+            let d =
+                |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+            assert!((d(p[0], p[1]) - 0.15).abs() < 5e-4 && (d(p[1], p[2]) - 0.15).abs() < 5e-4);
+        }
+    }
+    // Bad output path: exit 2, nothing written.
+    let o = quadcpg(&[
+        "simulate",
+        "--duration",
+        "0.1",
+        "--animate",
+        dir.join("no/such/dir/a.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--animate"), "{}", stderr(&o));
+}

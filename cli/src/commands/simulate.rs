@@ -117,6 +117,9 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     if let Some(dir) = &a.plot {
         check_plot_dir(dir)?;
     }
+    if let Some(path) = &a.animate {
+        check_output_path("--animate", path)?;
+    }
 
     let c = ModelConsts::from_model(&model);
     let set = terrains.pack();
@@ -136,7 +139,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         .map_err(anyhow::Error::new)?;
     let wall_s = t0.elapsed().as_secs_f64();
 
-    if a.trace.is_some() || a.record.is_some() || a.plot.is_some() {
+    if a.trace.is_some() || a.record.is_some() || a.plot.is_some() || a.animate.is_some() {
         let (samples, state, metrics) = run_instance(&c, &set, &setups[0], steps);
         // On the CPU the batch and this step-by-step run are the same code: bitwise equal. (The
         // GPU's arithmetic differs in the last bits, and chaotic gaits amplify that.)
@@ -184,6 +187,16 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             )
             .map_err(|e| e.context("cannot write the MCAP recording"))?;
             write_output("--record", path, &bytes)?;
+        }
+        if let Some(path) = &a.animate {
+            let title = format!(
+                "quadcpg: instance 0 on {}, {} s, reflexes {}",
+                profile.name,
+                a.duration,
+                reflex_list(reflexes)
+            );
+            let svg = crate::animate::animation_svg(&c, profile, &samples, &title);
+            write_output("--animate", path, svg.as_bytes())?;
         }
         if let Some(dir) = &a.plot {
             std::fs::create_dir_all(dir).map_err(|e| {

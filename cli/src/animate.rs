@@ -1,0 +1,176 @@
+//! `simulate --animate FILE.svg`: a self-contained animated SVG of instance 0 walking over its
+//! terrain, for any browser (SMIL `<animate>`, no script). The trunk and each leg are one
+//! polygon or polyline whose `points` are animated through keyframes taken every
+//! [`FRAME_S`] of the trace; the view follows the trunk. Every keyframe is a state of the trace:
+//! the root carries `data-frame-times` (s) and `data-frame-steps` (the trace row of each
+//! keyframe), so that a reader or a test can map a frame back to its row.
+
+use std::fmt::Write as _;
+
+use engine::ModelConsts;
+use engine::kinematics::{kinematics, trunk_corner};
+use engine::model::NLEGS;
+use engine::terrains::Profile;
+
+use crate::telemetry::Sample;
+
+/// s between keyframes (25 frames per second of simulated time, played in real time).
+pub const FRAME_S: f32 = 0.04;
+/// m: the width of the view that follows the trunk.
+const VIEW_W: f32 = 1.6;
+/// m: the height of the view.
+const VIEW_H: f32 = 0.8;
+
+/// Leg names in leg order, with their stroke colours (fore legs blue, hind legs red; the far
+/// side lighter).
+const LEGS: [(&str, &str); NLEGS] = [
+    ("LF", "#1f5fbf"),
+    ("RF", "#8fb3ea"),
+    ("LH", "#bf3f1f"),
+    ("RH", "#eaa08f"),
+];
+
+/// The keyframes' trace rows: every `stride`-th step, `stride` = FRAME_S / dt.
+pub fn frame_rows(samples: usize, dt: f32) -> Vec<usize> {
+    let stride = ((FRAME_S / dt).round() as usize).max(1);
+    (0..samples).step_by(stride).collect()
+}
+
+fn pt(s: &mut String, x: f32, z: f32) {
+    // SVG's y axis points down: y = -z.
+    let _ = write!(s, "{:.4},{:.4} ", x, -z);
+}
+
+/// The animated SVG of `samples` (one per step of instance 0) over `profile`.
+pub fn animation_svg(
+    c: &ModelConsts,
+    profile: &Profile,
+    samples: &[Sample],
+    title: &str,
+) -> String {
+    let rows = frame_rows(samples.len(), c.dt);
+    let n = rows.len().max(1);
+    let dur = n as f32 * FRAME_S;
+    let mut trunk = Vec::with_capacity(n);
+    let mut legs: Vec<Vec<String>> = vec![Vec::with_capacity(n); NLEGS];
+    let mut views = Vec::with_capacity(n);
+    for &r in &rows {
+        let st = &samples[r].state;
+        let kin = kinematics(c, &st.q, &st.qd);
+        let mut p = String::new();
+        for j in [0, 2, 3, 1] {
+            let v = trunk_corner(c, &kin, j);
+            pt(&mut p, v.x, v.y);
+        }
+        trunk.push(p.trim_end().to_string());
+        for (i, leg) in kin.legs.iter().enumerate() {
+            let mut p = String::new();
+            for v in [leg.hip, leg.knee, leg.foot] {
+                pt(&mut p, v.x, v.y);
+            }
+            legs[i].push(p.trim_end().to_string());
+        }
+        let (x, z) = (st.q[0], profile.height_at(st.q[0]));
+        views.push(format!(
+            "{:.4} {:.4} {VIEW_W} {VIEW_H}",
+            x - 0.5 * VIEW_W,
+            -(z + 0.6 * VIEW_H)
+        ));
+    }
+    let times: Vec<String> = rows
+        .iter()
+        .map(|&r| format!("{:.4}", samples[r].state.time))
+        .collect();
+    let steps: Vec<String> = rows.iter().map(|r| r.to_string()).collect();
+    let mut s = String::new();
+    let first_view = views
+        .first()
+        .cloned()
+        .unwrap_or_else(|| format!("-0.8 -0.6 {VIEW_W} {VIEW_H}"));
+    let _ = writeln!(
+        s,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"480\" viewBox=\"{first_view}\" \
+         data-frame-s=\"{FRAME_S}\" data-frame-times=\"{}\" data-frame-steps=\"{}\">",
+        times.join(" "),
+        steps.join(" ")
+    );
+    let _ = writeln!(s, "<title>{}</title>", xml(title));
+    let anim = |attr: &str, values: &[String]| {
+        format!(
+            "<animate attributeName=\"{attr}\" dur=\"{dur:.3}s\" repeatCount=\"indefinite\" values=\"{}\"/>",
+            values.join(";")
+        )
+    };
+    if views.len() > 1 {
+        let _ = writeln!(s, "{}", anim("viewBox", &views));
+    }
+    // The sky and the ground: the profile closed below its lowest point.
+    let lo = profile.vertices.iter().map(|v| v.z).fold(0.0f32, f32::min) - 1.0;
+    let (x0, x1) = (
+        profile.vertices.first().map_or(-1.0, |v| v.x).min(-2.0),
+        profile
+            .vertices
+            .last()
+            .map_or(1.0, |v| v.x)
+            .max(profile.goal_x + 3.0),
+    );
+    let _ = writeln!(
+        s,
+        "<rect x=\"{x0}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"#f4f8fc\"/>",
+        -(lo + 4.0),
+        x1 - x0,
+        4.0 - lo
+    );
+    let mut ground = String::new();
+    pt(&mut ground, x0, profile.height_at(x0));
+    for v in &profile.vertices {
+        pt(&mut ground, v.x, v.z);
+    }
+    pt(&mut ground, x1, profile.height_at(x1));
+    pt(&mut ground, x1, lo);
+    pt(&mut ground, x0, lo);
+    let _ = writeln!(
+        s,
+        "<polygon id=\"ground\" points=\"{}\" fill=\"#b9a88f\" stroke=\"#6b5b45\" stroke-width=\"0.004\"/>",
+        ground.trim_end()
+    );
+    let gz = profile.height_at(profile.goal_x);
+    let _ = writeln!(
+        s,
+        "<line id=\"goal\" x1=\"{g}\" y1=\"{:.4}\" x2=\"{g}\" y2=\"{:.4}\" stroke=\"#2a9d3f\" stroke-width=\"0.006\" stroke-dasharray=\"0.02 0.015\"/>",
+        -gz,
+        -(gz + 0.5),
+        g = profile.goal_x
+    );
+    // Far-side legs first, so that the near side is drawn over the trunk.
+    for i in [1, 3] {
+        leg_line(&mut s, i, &legs[i], &anim);
+    }
+    let _ = writeln!(
+        s,
+        "<polygon id=\"trunk\" points=\"{}\" fill=\"#d8dee6\" stroke=\"#333\" stroke-width=\"0.005\">{}</polygon>",
+        trunk.first().cloned().unwrap_or_default(),
+        anim("points", &trunk)
+    );
+    for i in [0, 2] {
+        leg_line(&mut s, i, &legs[i], &anim);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+fn leg_line(s: &mut String, i: usize, frames: &[String], anim: &dyn Fn(&str, &[String]) -> String) {
+    let (name, colour) = LEGS[i];
+    let _ = writeln!(
+        s,
+        "<polyline id=\"leg-{name}\" points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"0.012\" stroke-linecap=\"round\" stroke-linejoin=\"round\">{}</polyline>",
+        frames.first().cloned().unwrap_or_default(),
+        anim("points", frames)
+    );
+}
+
+fn xml(t: &str) -> String {
+    t.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
