@@ -52,7 +52,7 @@ pub fn animation_svg(
     let n = rows.len().max(1);
     let dur = n as f32 * FRAME_S;
     let mut trunk = Vec::with_capacity(n);
-    let mut legs: Vec<Vec<String>> = vec![Vec::with_capacity(n); NLEGS];
+    let mut legs: Vec<Vec<String>> = (0..NLEGS).map(|_| Vec::with_capacity(n)).collect();
     let mut views = Vec::with_capacity(n);
     for &r in &rows {
         let st = &samples[r].state;

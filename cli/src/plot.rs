@@ -352,7 +352,8 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
     const COLORS: [&str; 6] = [
         "#c0392b", "#2c3e50", "#27ae60", "#8e44ad", "#d35400", "#16a085",
     ];
-    let (w, h, left, top, right, bottom) = (800.0, 480.0, 80.0, 50.0, 20.0, 60.0);
+    // The legend sits in its own column right of the plot, where it cannot cover the data.
+    let (w, h, left, top, right, bottom) = (960.0, 480.0, 80.0, 50.0, 200.0, 60.0);
     let xs: Vec<f64> = series
         .iter()
         .flat_map(|(_, p)| p.iter().map(|q| q.0))
@@ -380,16 +381,34 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
         h - bottom - top
     );
     let (xlo, xhi) = range(&xs);
+    // Whole-number x values (generations, batches) get whole-number ticks.
+    let integral = !xs.is_empty() && xs.iter().all(|x| x.fract() == 0.0);
+    if integral {
+        let step = ((xhi - xlo) / 8.0).ceil().max(1.0);
+        let mut xv = xlo;
+        while xv <= xhi + 1e-9 {
+            text(
+                &mut svg,
+                axis.x(xv) - 4.0,
+                h - bottom + 16.0,
+                &format!("{xv:.0}"),
+                11,
+            );
+            xv += step;
+        }
+    }
     for k in 0..=4 {
         let xv = xlo + (xhi - xlo) * f64::from(k) / 4.0;
         let yv = ylo + (yhi - ylo) * f64::from(k) / 4.0;
-        text(
-            &mut svg,
-            axis.x(xv) - 12.0,
-            h - bottom + 16.0,
-            &format!("{xv:.3}"),
-            11,
-        );
+        if !integral {
+            text(
+                &mut svg,
+                axis.x(xv) - 12.0,
+                h - bottom + 16.0,
+                &format!("{xv:.3}"),
+                11,
+            );
+        }
         text(&mut svg, 8.0, axis.y(yv) + 4.0, &format!("{yv:.3}"), 11);
     }
     text(&mut svg, left + 0.4 * (w - left), h - 12.0, x_label, 12);
@@ -413,17 +432,17 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
         let _ = writeln!(
             svg,
             "<line x1=\"{}\" y1=\"{ly}\" x2=\"{}\" y2=\"{ly}\" stroke=\"{color}\" stroke-width=\"2\"/>",
-            w - right - 230.0,
-            w - right - 205.0
+            w - right + 12.0,
+            w - right + 37.0
         );
-        text(&mut svg, w - right - 200.0, ly + 4.0, name, 11);
+        text(&mut svg, w - right + 42.0, ly + 4.0, name, 11);
     }
     svg.push_str("</svg>\n");
     svg
 }
 
 /// A campaign's convergence from its `history.csv`: per method and batch (generation), the best
-/// and the median crossed rate of the candidates it sampled. Returns `(svg, csv)`.
+/// and the median success rate of the candidates it sampled. Returns `(svg, csv)`.
 pub fn campaign_plot(history_csv: &str) -> (String, String) {
     let mut lines = history_csv.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
@@ -438,7 +457,7 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
             line_chart(
                 "campaign objective (no history)",
                 "generation",
-                "crossed rate",
+                "success rate",
                 &[],
             ),
             String::new(),
@@ -494,11 +513,56 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
         .collect();
     (
         line_chart(
-            "Campaign: crossed rate of the sampled candidates per generation",
+            "Campaign: success rate of the sampled candidates per generation",
             "generation",
-            "crossed rate",
+            "success rate",
             &named,
         ),
         csv,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::campaign_plot;
+
+    fn numbers(svg: &str, key: &str) -> Vec<f64> {
+        svg.match_indices(key)
+            .map(|(i, _)| {
+                let s = &svg[i + key.len()..];
+                s[..s.find('"').unwrap()].parse().unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_convergence_plot_has_whole_generations_and_a_legend_clear_of_the_data() {
+        let mut h = String::from("method,batch,index,role,success_rate\n");
+        for g in 0..13 {
+            for i in 0..4 {
+                h.push_str(&format!(
+                    "cma,{g},{i},sample,{}\n",
+                    0.5 + 0.03 * f64::from(g + i)
+                ));
+            }
+        }
+        let (svg, csv) = campaign_plot(&h);
+        assert_eq!(csv.lines().count(), 1 + 13);
+        // Tick labels: whole numbers only, 0 to 12 in steps of 2.
+        let labels: Vec<&str> = svg
+            .lines()
+            .filter(|l| l.contains("font-size=\"11\"") && l.contains("y=\"436.0\""))
+            .map(|l| &l[l.find('>').unwrap() + 1..l.find("</text>").unwrap()])
+            .collect();
+        assert_eq!(labels, ["0", "2", "4", "6", "8", "10", "12"]);
+        // Every data point lies left of every legend entry.
+        let max_cx = numbers(&svg, "cx=\"").into_iter().fold(0.0, f64::max);
+        let legend_x = numbers(&svg, "<line x1=\"")
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            max_cx < legend_x,
+            "data up to x = {max_cx}, legend from {legend_x}"
+        );
+    }
 }

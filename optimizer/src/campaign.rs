@@ -360,7 +360,13 @@ impl Campaign {
             } else {
                 path
             };
-            FieldError::new(&path, e.inner().message().to_string())
+            let mut msg = e.inner().message().to_string();
+            if path.starts_with("search.bounds.model") && msg.contains("map") {
+                msg.push_str(
+                    "; a model value's name has dots, so quote it: \"model.hip_motor.damping\" = [0.2, 0.4]",
+                );
+            }
+            FieldError::new(&path, msg)
         })?;
         let mut c = c;
         c.resolve_budget()?;

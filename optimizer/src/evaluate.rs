@@ -44,6 +44,30 @@ impl<'a> Runner<'a> {
             .clamp(1.0, f64::from(u32::MAX)) as u32
     }
 
+    /// The outcomes of every candidate on every scenario, each candidate with its own model
+    /// when `models` is given (one batch per candidate then): `result[c][s]`.
+    pub fn outcomes_with_models(
+        &mut self,
+        candidates: &[Gains],
+        models: Option<&[Model]>,
+        scenarios: &[Scenario],
+        duration_s: f64,
+        reflexes: u32,
+    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
+        let Some(models) = models else {
+            return self.outcomes(candidates, scenarios, duration_s, reflexes);
+        };
+        let base = self.consts;
+        let mut out = Vec::with_capacity(candidates.len());
+        for (g, m) in candidates.iter().zip(models) {
+            self.consts = ModelConsts::from_model(m);
+            let r = self.outcomes(std::slice::from_ref(g), scenarios, duration_s, reflexes);
+            self.consts = base;
+            out.extend(r?);
+        }
+        Ok(out)
+    }
+
     /// The outcomes of every candidate on every scenario: `result[c][s]`.
     pub fn outcomes(
         &mut self,

@@ -138,6 +138,13 @@ pub fn best_toml(s: &RunState) -> String {
             r.ci95[1]
         );
     }
+    for (name, v) in tuned_model_values(s) {
+        let _ = writeln!(
+            t,
+            "# co-designed {name} = {} (the whole model: best.model.toml, load it with --model)",
+            fmt_f32(v)
+        );
+    }
     let _ = writeln!(t);
     let g = best_or_table1(s);
     let table1 = Gains::default();
@@ -156,6 +163,26 @@ pub fn best_toml(s: &RunState) -> String {
         let _ = writeln!(t, "{name} = {}{note}", fmt_f32(v));
     }
     t
+}
+
+/// The tuned candidate's searched model values (empty when only gains were searched).
+pub fn tuned_model_values(s: &RunState) -> Vec<(String, f64)> {
+    s.tuned
+        .map(|i| s.candidates[i].model_values.clone())
+        .unwrap_or_default()
+}
+
+/// best.model.toml: the whole model with the co-designed values (None when no model value was
+/// searched).
+pub fn best_model_toml(s: &RunState) -> Option<String> {
+    let m = s.best_model()?;
+    let mut t =
+        String::from("# quadcpg model co-designed with best.toml (load with --model FILE)\n");
+    for (name, v) in tuned_model_values(s) {
+        let _ = writeln!(t, "# searched: {name} = {}", fmt_f32(v));
+    }
+    t.push_str(&m.to_toml_string());
+    Some(t)
 }
 
 /// best.json: the bare gain table (loadable with `--gains`), in table order.
@@ -232,6 +259,23 @@ pub fn best_csv(s: &RunState) -> String {
             fmt_f32(f64::from(t1))
         );
     }
+    // Co-designed model values: `table1` holds the campaign's base model value.
+    let base = s.base_model();
+    for (name, v) in tuned_model_values(s) {
+        let path = name
+            .strip_prefix(crate::space::MODEL_PREFIX)
+            .unwrap_or(&name);
+        let b = crate::space::model_value(&base, path).unwrap_or(f32::NAN);
+        let (lo, hi) = bounds_of(s, &name).unwrap_or((f64::NAN, f64::NAN));
+        let _ = writeln!(
+            t,
+            "{name},{},{},true,{},{}",
+            fmt_f32(v),
+            fmt_f32(f64::from(b)),
+            fmt_f32(lo),
+            fmt_f32(hi)
+        );
+    }
     t
 }
 
@@ -301,13 +345,14 @@ pub fn report_md(s: &RunState) -> String {
         let _ = writeln!(
             t,
             "## Held-out test\n\n{} fresh episodes per gain table (test split, seeds never used by the \
-             search or the selection; set hash {}). Success = crossed the goal line without falling.\n",
+             search or the selection; set hash {}). Success = crossed the goal line and still \
+             standing 2 s (sim.success_hold) later.\n",
             c.report.test_episodes,
             s.test_set_hash()
         );
         let _ = writeln!(
             t,
-            "| gains | crossed | rate | Wilson 95% | fell | mean speed m/s | CVaR time s | CVaR CoT |"
+            "| gains | succeeded | rate | Wilson 95% | fell | mean speed m/s | CVaR time s | CVaR CoT |"
         );
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
         for r in &s.tested {
@@ -339,20 +384,52 @@ pub fn report_md(s: &RunState) -> String {
             };
             let _ = writeln!(t, "\nVerdict: {verdict}.");
         }
+        if let Some(first) = s.tested.first().filter(|r| !r.families.is_empty()) {
+            let _ = writeln!(t, "\nPer terrain family (success rate):\n");
+            let labels: Vec<&str> = s.tested.iter().map(|r| r.label.as_str()).collect();
+            let _ = writeln!(t, "| family | episodes | {} |", labels.join(" | "));
+            let _ = writeln!(t, "|---|---|{}", "---|".repeat(labels.len()));
+            for (k, (name, n, _)) in first.families.iter().enumerate() {
+                let cells: Vec<String> = s
+                    .tested
+                    .iter()
+                    .map(|r| r.families.get(k).map_or("-".into(), |f| pct(f.2)))
+                    .collect();
+                let _ = writeln!(t, "| {name} | {n} | {} |", cells.join(" | "));
+            }
+        }
         let _ = writeln!(t);
     }
     let _ = writeln!(t, "## Tuned gains\n");
-    let _ = writeln!(t, "| gain | tuned | Table 1 | searched range |");
+    let _ = writeln!(
+        t,
+        "| gain | tuned | Table 1 (model values: the base model) | searched range |"
+    );
     let _ = writeln!(t, "|---|---|---|---|");
     let g = best_or_table1(s);
     let table1 = Gains::default();
+    let base = s.base_model();
+    let model_values = tuned_model_values(s);
     for p in s.space().params {
+        let (tuned, paper) = match p.name.strip_prefix(crate::space::MODEL_PREFIX) {
+            Some(path) => (
+                model_values
+                    .iter()
+                    .find(|(n, _)| *n == p.name)
+                    .map_or(f32::NAN, |(_, v)| *v as f32),
+                crate::space::model_value(&base, path).unwrap_or(f32::NAN),
+            ),
+            None => (
+                g.get(&p.name).unwrap_or(f32::NAN),
+                table1.get(&p.name).unwrap_or(f32::NAN),
+            ),
+        };
         let _ = writeln!(
             t,
             "| {} | {} | {} | [{}, {}] |",
             p.name,
-            fmt_f32(f64::from(g.get(&p.name).unwrap_or(f32::NAN))),
-            fmt_f32(f64::from(table1.get(&p.name).unwrap_or(f32::NAN))),
+            fmt_f32(f64::from(tuned)),
+            fmt_f32(f64::from(paper)),
             fmt_f32(p.lo),
             fmt_f32(p.hi)
         );
@@ -371,7 +448,7 @@ pub fn report_md(s: &RunState) -> String {
         );
         let _ = writeln!(
             t,
-            "| candidate | chosen | crossed | rate | fell | mean speed m/s | CVaR time s | CVaR CoT |"
+            "| candidate | chosen | succeeded | rate | fell | mean speed m/s | CVaR time s | CVaR CoT |"
         );
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
         for (i, cand) in s.candidates.iter().enumerate() {
@@ -391,11 +468,41 @@ pub fn report_md(s: &RunState) -> String {
         }
         let _ = writeln!(t);
     }
+    if !s.generations.is_empty() {
+        let g = &s.generations;
+        let per: Vec<usize> = g.iter().map(|n| n.per_candidate).collect();
+        let rho: Vec<f64> = g.iter().map(|n| n.rank_correlation).collect();
+        let _ = writeln!(
+            t,
+            "## Noise treatment\n\n{} CMA-ES generations; episodes per candidate {} to {} (mean {:.1}); \
+             rank correlation between the two halves of each generation's set: mean {:.2}, {} of {} \
+             below noise.low = {} (the ranking was mostly noise there, and the next generation got \
+             more episodes).\n",
+            g.len(),
+            per.iter().min().unwrap_or(&0),
+            per.iter().max().unwrap_or(&0),
+            per.iter().sum::<usize>() as f64 / g.len() as f64,
+            rho.iter().sum::<f64>() / g.len() as f64,
+            rho.iter().filter(|&&r| r < c.noise.low).count(),
+            g.len(),
+            c.noise.low
+        );
+        let cells: Vec<String> = g
+            .iter()
+            .map(|n| format!("{}:{}/{:.2}", n.batch, n.per_candidate, n.rank_correlation))
+            .collect();
+        let _ = writeln!(
+            t,
+            "Per generation (batch:episodes per candidate/rank correlation): {}\n",
+            cells.join(", ")
+        );
+    }
     let _ = writeln!(t, "## Search\n");
     let _ = writeln!(
         t,
-        "Per batch: the best and mean crossed rate on that batch's scenario set ({} scenarios, common \
-         to the batch), and CMA-ES's σ or the trust radius.\n",
+        "Per batch: the best and mean success rate on that batch's scenario set (at least {} \
+         scenarios per candidate, common to the batch; the noise treatment's episodes per candidate \
+         are in the CMA-ES table below), and CMA-ES's σ or the trust radius.\n",
         c.scenarios.per_generation
     );
     let _ = writeln!(

@@ -9,7 +9,7 @@
 //! the same evaluation count → selection of the final candidates on a validation set →
 //! held-out test of the tuned gains, random search's best and Table 1 on fresh seeds → done.
 
-use engine::Gains;
+use engine::{Gains, Model};
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::{Campaign, StartPoint};
@@ -22,7 +22,7 @@ use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
 use crate::scenario::{Scenario, scenarios_hash};
-use crate::space::SearchSpace;
+use crate::space::{MODEL_PREFIX, SearchSpace, apply_model_values};
 
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
@@ -158,6 +158,9 @@ pub struct Candidate {
     pub method: Method,
     /// The full gain table.
     pub gains: GainTable,
+    /// The searched model values, `(model.path, value)` (empty when only gains are searched).
+    #[serde(default)]
+    pub model_values: Vec<(String, f64)>,
     /// Its validation score (after the selection stage).
     pub validation: Option<Score>,
 }
@@ -169,8 +172,12 @@ pub struct Tested {
     pub label: String,
     /// The score on the test set.
     pub score: Score,
-    /// Wilson 95% interval of the crossed rate.
+    /// Wilson 95% interval of the success rate.
     pub ci95: [f64; 2],
+    /// Success rate per terrain family of the distribution, in its order: `(family, episodes,
+    /// success rate)`.
+    #[serde(default)]
+    pub families: Vec<(String, u64, f64)>,
 }
 
 /// A budget-or-failure note of the campaign (a restart, a failed refinement subproblem, …).
@@ -317,8 +324,24 @@ impl RunState {
             .space()
             .map_err(|e| OptimizerError::Input(e.to_string()))?;
         let n = space.dim();
+        let base = match &model_toml {
+            Some(text) => Model::from_toml_str(text)
+                .map_err(|e| OptimizerError::Input(format!("model: {e}")))?,
+            None => Model::default(),
+        };
+        for p in space
+            .params
+            .iter()
+            .filter(|p| p.name.starts_with(MODEL_PREFIX))
+        {
+            for v in [p.lo, p.hi] {
+                apply_model_values(&base, &[(p.name.clone(), v)]).map_err(|e| {
+                    OptimizerError::Input(format!("search.bounds.{e} (with the given --model)"))
+                })?;
+            }
+        }
         let x0 = match campaign.search.start {
-            StartPoint::Table1 => space.unit_of(&Gains::default()),
+            StartPoint::Table1 => space.unit_of(&Gains::default(), &base),
             StartPoint::Center => vec![0.5; n],
         };
         let options = CmaOptions {
@@ -362,6 +385,54 @@ impl RunState {
             events: Vec::new(),
             episodes: 0,
         })
+    }
+
+    /// The model the campaign runs (the built-in one, or its `--model`).
+    pub fn base_model(&self) -> Model {
+        self.model_toml
+            .as_deref()
+            .and_then(|t| Model::from_toml_str(t).ok())
+            .unwrap_or_default()
+    }
+
+    /// Gain tables and, when model values are searched, models of unit-box points.
+    fn tables_of(
+        &self,
+        us: &[Vec<f64>],
+    ) -> Result<(Vec<Gains>, Option<Vec<Model>>), OptimizerError> {
+        let space = self.space();
+        let gains = us
+            .iter()
+            .map(|u| space.gains(&Gains::default(), u))
+            .collect();
+        if !space.has_model() {
+            return Ok((gains, None));
+        }
+        let base = self.base_model();
+        let models = us
+            .iter()
+            .map(|u| {
+                apply_model_values(&base, &space.model_values(u))
+                    .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok((gains, Some(models)))
+    }
+
+    /// Models of candidates (None when no model value is searched).
+    fn models_of(&self, cands: &[&Candidate]) -> Result<Option<Vec<Model>>, OptimizerError> {
+        if !self.space().has_model() {
+            return Ok(None);
+        }
+        let base = self.base_model();
+        cands
+            .iter()
+            .map(|c| {
+                apply_model_values(&base, &c.model_values)
+                    .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Some)
     }
 
     /// The search space (valid: checked when the state was made or loaded).
@@ -444,16 +515,23 @@ impl RunState {
             .sample(self.campaign.seed, Split::Search, batch, n)
     }
 
-    /// Outcomes of gain tables on a scenario set: `result[candidate][scenario]`.
+    /// Outcomes of gain tables (each with its model, when model values are searched) on a
+    /// scenario set: `result[candidate][scenario]`.
     fn outcomes(
         &mut self,
         runner: &mut Runner,
         gains: &[Gains],
+        models: Option<&[Model]>,
         scenarios: &[Scenario],
     ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
         let c = &self.campaign;
-        let outcomes =
-            runner.outcomes(gains, scenarios, c.scenarios.duration_s, c.reflex_bits())?;
+        let outcomes = runner.outcomes_with_models(
+            gains,
+            models,
+            scenarios,
+            c.scenarios.duration_s,
+            c.reflex_bits(),
+        )?;
         self.episodes += (gains.len() * scenarios.len()) as u64;
         Ok(outcomes)
     }
@@ -463,9 +541,10 @@ impl RunState {
         &mut self,
         runner: &mut Runner,
         gains: &[Gains],
+        models: Option<&[Model]>,
         scenarios: &[Scenario],
     ) -> Result<Vec<Score>, OptimizerError> {
-        let outcomes = self.outcomes(runner, gains, scenarios)?;
+        let outcomes = self.outcomes(runner, gains, models, scenarios)?;
         let objective = self.campaign.objective();
         Ok(outcomes.iter().map(|o| objective.score(o)).collect())
     }
@@ -553,13 +632,10 @@ impl RunState {
         let space = self.space();
         let batch = self.cma_batches;
         let pop = self.ipop.ask();
-        let gains: Vec<Gains> = pop
-            .iter()
-            .map(|u| space.gains(&Gains::default(), u))
-            .collect();
+        let (gains, models) = self.tables_of(&pop)?;
         let per = per as usize;
         let scenarios = self.search_set(batch, per);
-        let outcomes = self.outcomes(runner, &gains, &scenarios)?;
+        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
         self.cma_episodes += (gains.len() * per) as u64;
         let objective = self.campaign.objective();
         let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
@@ -715,13 +791,10 @@ impl RunState {
             points.push(p);
             roles.push("explore");
         }
-        let gains: Vec<Gains> = points
-            .iter()
-            .map(|u| space.gains(&Gains::default(), u))
-            .collect();
+        let (gains, models) = self.tables_of(&points)?;
         // Refinement continues the search-set numbering after CMA-ES.
         let scenarios = self.search_set(self.cma_batches + batch, per);
-        let scores = self.score(runner, &gains, &scenarios)?;
+        let scores = self.score(runner, &gains, models.as_deref(), &scenarios)?;
         self.refine_episodes += (gains.len() * per) as u64;
         for (i, ((u, s), role)) in points.iter().zip(&scores).zip(&roles).enumerate() {
             self.refine_evaluations += 1;
@@ -795,12 +868,9 @@ impl RunState {
                 (0..n).map(|_| rng.unit()).collect()
             })
             .collect();
-        let gains: Vec<Gains> = points
-            .iter()
-            .map(|u| space.gains(&Gains::default(), u))
-            .collect();
+        let (gains, models) = self.tables_of(&points)?;
         let scenarios = self.search_set(batch, per as usize);
-        let outcomes = self.outcomes(runner, &gains, &scenarios)?;
+        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
         let objective = self.campaign.objective();
         let mut left = left;
         for (i, (u, o)) in points.iter().zip(&outcomes).enumerate() {
@@ -831,6 +901,7 @@ impl RunState {
         let space = self.space();
         let k = self.campaign.selection.candidates;
         let table = |u: &[f64]| gain_table(&space.gains(&Gains::default(), u));
+        let model_values = |u: &[f64]| space.model_values(u);
         let mut out: Vec<Candidate> = Vec::new();
         let mut tuned: Vec<(String, Vec<f64>)> =
             vec![("cma mean".into(), self.ipop.cma.mean_phenotype())];
@@ -862,6 +933,7 @@ impl RunState {
                 label,
                 method: Method::Cma,
                 gains: table(&u),
+                model_values: model_values(&u),
                 validation: None,
             });
         }
@@ -872,6 +944,7 @@ impl RunState {
                     label: format!("random best #{}", i + 1),
                     method: Method::Random,
                     gains: table(&r.u),
+                    model_values: model_values(&r.u),
                     validation: None,
                 });
             }
@@ -889,7 +962,12 @@ impl RunState {
         );
         let mut gains: Vec<Gains> = candidates.iter().map(|c| gains_of(&c.gains)).collect();
         gains.push(Gains::default());
-        let scores = self.score(runner, &gains, &scenarios)?;
+        let refs: Vec<&Candidate> = candidates.iter().collect();
+        let models = self.models_of(&refs)?.map(|mut m| {
+            m.push(self.base_model());
+            m
+        });
+        let scores = self.score(runner, &gains, models.as_deref(), &scenarios)?;
         for (c, s) in candidates.iter_mut().zip(&scores) {
             c.validation = Some(s.clone());
         }
@@ -928,22 +1006,49 @@ impl RunState {
                 .distribution()
                 .sample(self.campaign.seed, Split::Test, 0, n);
         let mut labelled: Vec<(String, Gains)> = Vec::new();
+        let mut picked: Vec<&Candidate> = Vec::new();
         if let Some(i) = self.tuned {
             labelled.push(("tuned".into(), gains_of(&self.candidates[i].gains)));
+            picked.push(&self.candidates[i]);
         }
         if let Some(i) = self.random_best {
             labelled.push(("random search".into(), gains_of(&self.candidates[i].gains)));
+            picked.push(&self.candidates[i]);
         }
         labelled.push(("table1".into(), Gains::default()));
+        let models = self.models_of(&picked)?.map(|mut m| {
+            m.push(self.base_model());
+            m
+        });
         let gains: Vec<Gains> = labelled.iter().map(|(_, g)| *g).collect();
-        let scores = self.score(runner, &gains, &scenarios)?;
+        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
+        let objective = self.campaign.objective();
+        let families = &self.campaign.scenarios.families;
         self.tested = labelled
             .into_iter()
-            .zip(scores)
-            .map(|((label, _), score)| Tested {
-                label,
-                ci95: wilson95(score.successes, score.episodes),
-                score,
+            .zip(&outcomes)
+            .map(|((label, _), o)| {
+                let score = objective.score(o);
+                let per_family = families
+                    .iter()
+                    .enumerate()
+                    .map(|(k, f)| {
+                        let of: Vec<Outcome> = o
+                            .iter()
+                            .zip(&scenarios)
+                            .filter(|(_, s)| s.family == k)
+                            .map(|(o, _)| *o)
+                            .collect();
+                        let sc = objective.score(&of);
+                        (f.kind.name().to_string(), sc.episodes, sc.success_rate)
+                    })
+                    .collect();
+                Tested {
+                    label,
+                    ci95: wilson95(score.successes, score.episodes),
+                    score,
+                    families: per_family,
+                }
             })
             .collect();
         self.stage = Stage::Done;
@@ -953,6 +1058,15 @@ impl RunState {
     /// The tuned gain table (after selection).
     pub fn best_gains(&self) -> Option<Gains> {
         self.tuned.map(|i| gains_of(&self.candidates[i].gains))
+    }
+
+    /// The tuned model, when model values were searched (after selection).
+    pub fn best_model(&self) -> Option<Model> {
+        let c = &self.candidates[self.tuned?];
+        if c.model_values.is_empty() {
+            return None;
+        }
+        apply_model_values(&self.base_model(), &c.model_values).ok()
     }
 
     /// The hash of the held-out test set.

@@ -151,3 +151,72 @@ fn a_corrupt_checkpoint_is_refused_with_a_reason() {
     let e = from_text(&other).unwrap_err();
     assert!(e.contains("version 99"), "{e}");
 }
+
+#[test]
+fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
+    use engine::Gains;
+    use engine::controller::REFLEX_ALL;
+    use optimizer::report::{best_csv, best_model_toml};
+    use optimizer::space::apply_model_values;
+
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    // The same gains on two models: a hip motor with a 0.05 N·m limit cannot walk.
+    let weak = apply_model_values(
+        &model,
+        &[("model.hip_motor.torque_limit".to_string(), 0.05)],
+    )
+    .unwrap();
+    let c = Campaign::from_toml(
+        "[scenarios]\nper_generation = 4\n[[scenarios.families]]\nkind = \"flat\"\n",
+    )
+    .unwrap();
+    let scenarios = c
+        .scenarios
+        .distribution()
+        .sample(3, optimizer::rng::Split::Search, 0, 4);
+    let mut runner = Runner::new(&mut backend, &model);
+    let g = Gains::default();
+    let o = runner
+        .outcomes_with_models(
+            &[g, g],
+            Some(&[model.clone(), weak]),
+            &scenarios,
+            3.0,
+            REFLEX_ALL,
+        )
+        .unwrap();
+    let progress = |v: &[optimizer::objective::Outcome]| v.iter().map(|o| o.progress).sum::<f64>();
+    assert!(
+        progress(&o[0]) > progress(&o[1]) + 0.2,
+        "{} vs {}",
+        progress(&o[0]),
+        progress(&o[1])
+    );
+    // Without models: the runner's own model, as before.
+    let same = runner.outcomes(&[g], &scenarios, 3.0, REFLEX_ALL).unwrap();
+    assert_eq!(same[0], o[0]);
+
+    // A campaign searching a gain and a model value together.
+    let text = TINY.replace(
+        "k_er = [0.0, 10.0]",
+        "k_er = [0.0, 10.0]\n\"model.hip_motor.damping\" = [0.2, 0.4]",
+    );
+    let c = Campaign::from_toml(&text).unwrap();
+    let p = provenance(&c);
+    let mut s = RunState::new(c, None, p).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    let tuned = &s.candidates[s.tuned.unwrap()];
+    assert_eq!(tuned.model_values.len(), 1);
+    let (name, v) = &tuned.model_values[0];
+    assert_eq!(name, "model.hip_motor.damping");
+    assert!((0.2..=0.4).contains(v), "{v}");
+    let m = s.best_model().unwrap();
+    assert_eq!(m.hip_motor.damping, *v as f32);
+    let toml = best_model_toml(&s).unwrap();
+    let back = Model::from_toml_str(&toml).unwrap();
+    assert_eq!(back.hip_motor.damping, m.hip_motor.damping);
+    assert!(best_csv(&s).contains("model.hip_motor.damping,"));
+    assert!(report_md(&s).contains("| model.hip_motor.damping |"));
+}

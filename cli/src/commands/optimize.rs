@@ -65,6 +65,9 @@ fn write_outputs(dir: &Path, s: &RunState) -> CliResult<()> {
             .map_err(|e| anyhow::Error::new(e).context("provenance JSON"))?;
         write_file(&dir.join("best.provenance.json"), &format!("{prov}\n"))?;
         write_file(&dir.join("best.csv"), &best_csv(s))?;
+        if let Some(m) = optimizer::report::best_model_toml(s) {
+            write_file(&dir.join("best.model.toml"), &m)?;
+        }
     }
     Ok(())
 }
