@@ -198,6 +198,12 @@ pub struct ScenarioConfig {
     pub start_x_m: [f64; 2],
     /// Terrain families.
     pub families: Vec<Family>,
+    /// Domain randomisation: model value path → relative half-range (see
+    /// [`Distribution::randomize_model`]).
+    #[serde(skip_serializing_if = "BTreeMap::is_empty")]
+    pub randomize_model: BTreeMap<String, f64>,
+    /// Model variants per scenario set, with `randomize_model`.
+    pub model_variants: u32,
 }
 
 fn family(kind: FamilyKind, difficulty: [f64; 2]) -> Family {
@@ -227,6 +233,8 @@ impl Default for ScenarioConfig {
                 family(FamilyKind::Pair, [0.0, 0.7]),
                 family(FamilyKind::Course, [0.3, 0.7]),
             ],
+            randomize_model: BTreeMap::new(),
+            model_variants: 4,
         }
     }
 }
@@ -238,6 +246,8 @@ impl ScenarioConfig {
             families: self.families.clone(),
             phase: self.phase,
             start_x_m: self.start_x_m,
+            randomize_model: self.randomize_model.clone(),
+            model_variants: self.model_variants,
         }
     }
 }

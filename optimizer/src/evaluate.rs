@@ -24,6 +24,9 @@ pub struct Runner<'a> {
     pub dt: f64,
     /// Episodes run so far.
     pub episodes: u64,
+    /// The model (what candidates without a model of their own, and domain randomisation,
+    /// start from).
+    pub model: Model,
 }
 
 impl<'a> Runner<'a> {
@@ -34,6 +37,7 @@ impl<'a> Runner<'a> {
             consts: ModelConsts::from_model(model),
             dt: f64::from(model.sim.dt),
             episodes: 0,
+            model: model.clone(),
         }
     }
 
@@ -45,7 +49,8 @@ impl<'a> Runner<'a> {
     }
 
     /// The outcomes of every candidate on every scenario, each candidate with its own model
-    /// when `models` is given (one batch per candidate then): `result[c][s]`.
+    /// when `models` is given, and each scenario with its domain-randomised variant of that model
+    /// (one batch per distinct model): `result[c][s]`.
     pub fn outcomes_with_models(
         &mut self,
         candidates: &[Gains],
@@ -54,18 +59,58 @@ impl<'a> Runner<'a> {
         duration_s: f64,
         reflexes: u32,
     ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
-        let Some(models) = models else {
+        let randomised = scenarios.iter().any(|s| !s.model_scale.is_empty());
+        if models.is_none() && !randomised {
             return self.outcomes(candidates, scenarios, duration_s, reflexes);
-        };
-        let base = self.consts;
-        let mut out = Vec::with_capacity(candidates.len());
-        for (g, m) in candidates.iter().zip(models) {
-            self.consts = ModelConsts::from_model(m);
-            let r = self.outcomes(std::slice::from_ref(g), scenarios, duration_s, reflexes);
-            self.consts = base;
-            out.extend(r?);
         }
-        Ok(out)
+        // Scenarios grouped by their model variant (in first-seen order).
+        let mut groups: Vec<(&[(String, f64)], Vec<usize>)> = Vec::new();
+        for (j, s) in scenarios.iter().enumerate() {
+            match groups
+                .iter_mut()
+                .find(|(k, _)| *k == s.model_scale.as_slice())
+            {
+                Some((_, v)) => v.push(j),
+                None => groups.push((s.model_scale.as_slice(), vec![j])),
+            }
+        }
+        let base_consts = self.consts;
+        let base_model = self.model.clone();
+        let mut out = vec![vec![None; scenarios.len()]; candidates.len()];
+        // Candidates that share a model run together.
+        let per_candidate: Vec<usize> = match models {
+            Some(_) => (0..candidates.len()).collect(),
+            None => vec![0; candidates.len()],
+        };
+        let mut order: Vec<usize> = per_candidate.clone();
+        order.dedup();
+        for &key in &order {
+            let idx: Vec<usize> = (0..candidates.len())
+                .filter(|&c| per_candidate[c] == key)
+                .collect();
+            let model = models.map_or(&base_model, |m| &m[key]);
+            let gains: Vec<Gains> = idx.iter().map(|&c| candidates[c]).collect();
+            for (_, js) in &groups {
+                let subset: Vec<Scenario> = js.iter().map(|&j| scenarios[j].clone()).collect();
+                let variant = subset[0].model_of(model).map_err(OptimizerError::Input)?;
+                self.consts = ModelConsts::from_model(&variant);
+                let r = self.outcomes(&gains, &subset, duration_s, reflexes);
+                self.consts = base_consts;
+                for (ci, row) in idx.iter().zip(r?) {
+                    for (&j, o) in js.iter().zip(row) {
+                        out[*ci][j] = Some(o);
+                    }
+                }
+            }
+        }
+        Ok(out
+            .into_iter()
+            .map(|row| {
+                row.into_iter()
+                    .map(|o| o.expect("every pair ran"))
+                    .collect()
+            })
+            .collect())
     }
 
     /// The outcomes of every candidate on every scenario: `result[c][s]`.

@@ -45,6 +45,8 @@ pub enum Purpose {
     Refine = 8,
     /// IPOP restart points.
     Restart = 9,
+    /// Domain randomisation: the model variants of a scenario set.
+    ModelVariant = 10,
 }
 
 /// One round of SplitMix64's output function on `x + golden gamma`.

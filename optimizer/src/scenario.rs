@@ -12,6 +12,8 @@
 use engine::terrains::{
     GOAL_MARGIN, Piece, Profile, ProfileBuilder, bump_height_for, slope_deg_for, step_height_for,
 };
+use std::collections::BTreeMap;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
@@ -125,6 +127,19 @@ pub struct Distribution {
     /// Trunk start x range, m (within [-1, 0.9]: before the features).
     #[serde(default = "default_start_x")]
     pub start_x_m: [f64; 2],
+    /// Domain randomisation (legged_gym style): model value path → relative half-range `r`.
+    /// Each scenario set holds `model_variants` variants of the model, each value of a variant
+    /// scaled by a factor drawn uniformly in `[1 − r, 1 + r]`; scenario `i` runs variant
+    /// `i mod model_variants`. Empty: every scenario runs the campaign's model.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub randomize_model: BTreeMap<String, f64>,
+    /// Model variants per scenario set (with `randomize_model`).
+    #[serde(default = "default_variants")]
+    pub model_variants: u32,
+}
+
+fn default_variants() -> u32 {
+    4
 }
 
 fn check_range(field: &str, r: [f64; 2], lo: f64, hi: f64, what: &str) -> Result<(), FieldError> {
@@ -202,7 +217,60 @@ impl Distribution {
             0.9,
             "m",
         )?;
+        if !(1..=64).contains(&self.model_variants) {
+            return Err(FieldError::new(
+                &format!("{prefix}.model_variants"),
+                format!(
+                    "{}: expected 1 to 64 model variants per set",
+                    self.model_variants
+                ),
+            ));
+        }
+        for (path, &r) in &self.randomize_model {
+            let f = format!("{prefix}.randomize_model.{path}");
+            if path.starts_with("sim.") || path.starts_with(crate::space::MODEL_PREFIX) {
+                return Err(FieldError::new(
+                    &f,
+                    "expected a model path such as hip_motor.damping (no model. prefix, no sim.*)",
+                ));
+            }
+            if !(r.is_finite() && r > 0.0 && r < 1.0) {
+                return Err(FieldError::new(
+                    &f,
+                    format!("{r}: expected a relative half-range in (0, 1), e.g. 0.2 for ±20%"),
+                ));
+            }
+            let base = engine::Model::default();
+            let v = crate::space::model_value(&base, path)
+                .ok_or_else(|| FieldError::new(&f, format!("the model has no number {path:?}")))?;
+            for k in [1.0 - r, 1.0 + r] {
+                crate::space::set_model_value(&base, path, v * k as f32)
+                    .map_err(|e| FieldError::new(&f, e))?;
+            }
+        }
         Ok(())
+    }
+
+    /// The model scale factors of variant `k` of set `(master, split, generation)`, in path order
+    /// (empty without domain randomisation).
+    pub fn variant_scales(
+        &self,
+        master: u64,
+        split: Split,
+        generation: u64,
+        k: u32,
+    ) -> Vec<(String, f64)> {
+        let mut s = Stream::new(
+            master,
+            split,
+            Purpose::ModelVariant,
+            generation,
+            u64::from(k),
+        );
+        self.randomize_model
+            .iter()
+            .map(|(p, &r)| (p.clone(), s.uniform(1.0 - r, 1.0 + r)))
+            .collect()
     }
 
     /// How many scenarios of a set of `n` each family gets: proportional to the weights, by
@@ -259,7 +327,18 @@ impl Distribution {
                     .min(1.0 - 1e-7);
                 let start_x_m =
                     stream(Purpose::StartX).uniform(self.start_x_m[0], self.start_x_m[1]);
+                let model_scale = if self.randomize_model.is_empty() {
+                    Vec::new()
+                } else {
+                    self.variant_scales(
+                        master,
+                        split,
+                        generation,
+                        (index % u64::from(self.model_variants.max(1))) as u32,
+                    )
+                };
                 out.push(Scenario {
+                    model_scale,
                     family: k,
                     kind: fam.kind,
                     difficulty,
@@ -302,6 +381,23 @@ pub struct Scenario {
     /// The two features of a [`FamilyKind::Pair`] scenario, in order.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pair: Option<[FamilyKind; 2]>,
+    /// Domain randomisation: each randomised model value's scale factor in this scenario.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub model_scale: Vec<(String, f64)>,
+}
+
+impl Scenario {
+    /// `model` with this scenario's randomised values scaled.
+    pub fn model_of(&self, model: &engine::Model) -> Result<engine::Model, String> {
+        let mut m = model.clone();
+        for (path, k) in &self.model_scale {
+            let v = crate::space::model_value(&m, path)
+                .ok_or_else(|| format!("randomize_model.{path}: the model has no such number"))?;
+            m = crate::space::set_model_value(&m, path, v * *k as f32)
+                .map_err(|e| format!("randomize_model.{path}: {e}"))?;
+        }
+        Ok(m)
+    }
 }
 
 impl Scenario {
@@ -423,6 +519,8 @@ mod tests {
             ],
             phase: [0.0, 1.0],
             start_x_m: [-0.05, 0.05],
+            randomize_model: BTreeMap::new(),
+            model_variants: 4,
         }
     }
 

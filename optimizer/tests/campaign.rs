@@ -220,3 +220,61 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     assert!(best_csv(&s).contains("model.hip_motor.damping,"));
     assert!(report_md(&s).contains("| model.hip_motor.damping |"));
 }
+
+#[test]
+fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
+    use engine::Gains;
+    use engine::controller::REFLEX_ALL;
+    use optimizer::rng::Split;
+
+    let c = Campaign::from_toml(
+        "[scenarios]\nper_generation = 8\nmodel_variants = 3\n\
+         [scenarios.randomize_model]\n\"hip_motor.damping\" = 0.5\n\"contact.friction\" = 0.2\n\
+         [[scenarios.families]]\nkind = \"step\"\ndifficulty = [0.2, 0.4]\n",
+    )
+    .unwrap();
+    let d = c.scenarios.distribution();
+    let set = d.sample(7, Split::Search, 2, 8);
+    // Scenario i runs variant i mod 3; each variant's factors lie in [1 - r, 1 + r].
+    for (i, s) in set.iter().enumerate() {
+        assert_eq!(
+            s.model_scale,
+            d.variant_scales(7, Split::Search, 2, (i % 3) as u32)
+        );
+        let k = &s.model_scale;
+        assert_eq!(k[0].0, "contact.friction");
+        assert!(
+            (0.8..=1.2).contains(&k[0].1) && (0.5..=1.5).contains(&k[1].1),
+            "{k:?}"
+        );
+    }
+    assert_ne!(set[0].model_scale, set[1].model_scale);
+    assert_eq!(set[0].model_scale, set[3].model_scale);
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    let g = [Gains::default()];
+    let dr = runner
+        .outcomes_with_models(&g, None, &set, 4.0, REFLEX_ALL)
+        .unwrap();
+    for (j, s) in set.iter().enumerate().take(3) {
+        let scaled = s.model_of(&model).unwrap();
+        assert!(
+            (scaled.hip_motor.damping / model.hip_motor.damping - s.model_scale[1].1 as f32).abs()
+                < 1e-5
+        );
+        let mut alone = s.clone();
+        alone.model_scale.clear();
+        let mut b = CpuBackend::with_threads(1).unwrap();
+        let mut r = Runner::new(&mut b, &scaled);
+        let one = r.outcomes(&g, &[alone], 4.0, REFLEX_ALL).unwrap();
+        assert_eq!(one[0][0], dr[0][j], "scenario {j} ran its own variant");
+    }
+    // Bad randomisation names the field.
+    let e = Campaign::from_toml("[scenarios.randomize_model]\n\"hip_motor.dampng\" = 0.2\n")
+        .unwrap_err();
+    assert_eq!(e.field, "scenarios.randomize_model.hip_motor.dampng");
+    let e = Campaign::from_toml("[scenarios.randomize_model]\n\"contact.friction\" = 1.5\n")
+        .unwrap_err();
+    assert!(e.message.contains("half-range"), "{e}");
+}

@@ -95,8 +95,9 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         vec![gains, Gains::default()]
     };
     let outcomes = runner
-        .outcomes(
+        .outcomes_with_models(
             &tables,
+            None,
             &scenarios,
             campaign.scenarios.duration_s,
             campaign.reflex_bits(),
