@@ -1,4 +1,5 @@
-//! The CLI's error: bad input (exit 2) or an internal failure (exit 1), each printed as one line.
+//! The CLI's error: bad input (exit 2), a check the user asked for that did not hold (exit 3), a
+//! failure to write an output (exit 1) or an internal failure (exit 1), each printed as one line.
 
 use std::fmt;
 
@@ -8,6 +9,11 @@ pub enum CliError {
     /// The user's input was wrong: the message names the file, field or flag and what was
     /// expected. Exit status 2.
     BadInput(String),
+    /// A check the user asked for did not hold (`evaluate --min-success`). Exit status 3.
+    CheckFailed(String),
+    /// An output could not be written although its path was valid (a full disk, say): not the
+    /// user's input. Exit status 1.
+    Io(String),
     /// Something inside quadcpg failed. Exit status 1.
     Internal(anyhow::Error),
 }
@@ -31,7 +37,8 @@ impl CliError {
     pub fn exit_code(&self) -> u8 {
         match self {
             CliError::BadInput(_) => 2,
-            CliError::Internal(_) => 1,
+            CliError::CheckFailed(_) => 3,
+            CliError::Io(_) | CliError::Internal(_) => 1,
         }
     }
 }
@@ -39,7 +46,9 @@ impl CliError {
 impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            CliError::BadInput(m) => f.write_str(&one_line(m)),
+            CliError::BadInput(m) | CliError::CheckFailed(m) | CliError::Io(m) => {
+                f.write_str(&one_line(m))
+            }
             CliError::Internal(e) => write!(f, "internal error: {}", one_line(&format!("{e:#}"))),
         }
     }
@@ -69,5 +78,7 @@ mod tests {
         let e = CliError::from(anyhow::anyhow!("boom\nagain"));
         assert_eq!(e.to_string(), "internal error: boom again");
         assert_eq!(e.exit_code(), 1);
+        assert_eq!(CliError::CheckFailed("below".into()).exit_code(), 3);
+        assert_eq!(CliError::Io("disk full".into()).exit_code(), 1);
     }
 }

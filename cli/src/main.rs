@@ -82,7 +82,7 @@ fn main() -> ExitCode {
             ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => e.exit(),
             ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
                 eprintln!(
-                    "quadcpg: no command given; expected one of simulate, cpg, model, terrain, bench (see quadcpg --help)"
+                    "quadcpg: no command given; expected one of simulate, cpg, model, terrain, bench, experiment, optimize, evaluate, export (see quadcpg --help)"
                 );
                 return ExitCode::from(2);
             }

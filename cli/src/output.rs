@@ -67,10 +67,11 @@ pub fn check_output_path(flag: &str, path: &Path) -> CliResult<()> {
     Ok(())
 }
 
-/// Writes an output file (its path already checked with [`check_output_path`]).
+/// Writes an output file (its path already checked with [`check_output_path`]). A failure
+/// here (a full disk, say) is not bad input: exit status 1.
 pub fn write_output(flag: &str, path: &Path, contents: &[u8]) -> CliResult<()> {
     std::fs::write(path, contents).map_err(|e| {
-        bad(format!(
+        crate::error::CliError::Io(format!(
             "{flag} {}: cannot write the file: {e}",
             path.display()
         ))

@@ -672,7 +672,7 @@ impl Campaign {
     /// One line describing the objective.
     pub fn objective_line(&self) -> String {
         format!(
-            "maximise the crossed rate; ties broken by CVaR_{} of the {} loss",
+            "maximise the success rate (crossed, still standing 2 s later); ties broken by CVaR_{} of the {} loss",
             self.objective.cvar_alpha,
             self.objective.loss.name()
         )

@@ -5,7 +5,7 @@
 //! - [`scenario`]: the scenario distribution (terrain families with difficulty ranges, layout,
 //!   initial CPG phase, start x), drawn per generation with common random numbers from streams
 //!   split by purpose ([`rng`]).
-//! - [`objective`]: crossed rate first, ties broken by the CVaR of time to cross or cost of
+//! - [`objective`]: success rate first, ties broken by the CVaR of time to cross or cost of
 //!   transport; Wilson intervals.
 //! - [`cmaes`]: CMA-ES ask/tell with serialisable state, mirrored bounds, IPOP restarts.
 //! - [`refine`]: a convex quadratic surrogate minimised in box ∩ trust region by clarabel.

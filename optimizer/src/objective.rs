@@ -1,4 +1,5 @@
-//! The objective: robustness first — the crossed rate over a scenario set — tie-broken by the
+//! The objective: robustness first — the success rate over a scenario set (an episode succeeds
+//! when it crosses the goal line and is still standing `sim.success_hold` s later) — tie-broken by the
 //! CVaR (the mean of the worst `α` fraction) of a per-episode loss, time to cross or cost of
 //! transport. Both losses are always computed and reported; the campaign chooses which one
 //! breaks ties.
@@ -7,8 +8,8 @@
 //! distance it had left: time `T (2 − progress)` for a horizon `T`, cost of transport
 //! `cap (2 − progress)`, where progress is the fraction of the way to the goal line (in
 //! [0, 1]). The scalar that the optimisers minimise is
-//! `score = (1 − crossed rate) + CVaR_norm / (S + 1)` with the CVaR normalised into [0, 1] and
-//! S scenarios: since crossed rates differ by multiples of 1/S, a higher crossed rate always
+//! `score = (1 − success rate) + CVaR_norm / (S + 1)` with the CVaR normalised into [0, 1] and
+//! S scenarios: since success rates differ by multiples of 1/S, a higher success rate always
 //! wins, and the CVaR decides between equal rates.
 
 use serde::{Deserialize, Serialize};

@@ -205,12 +205,11 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         print_stdout(&text)?;
     }
     if let (Some(m), false) = (a.min_success, passed) {
-        eprintln!(
-            "quadcpg: evaluate: success rate {:.4} is below --min-success {m}",
-            tuned.success_rate
-        );
         // A check the user asked for did not hold: exit status 3 (INTERFACE.md).
-        std::process::exit(3);
+        return Err(CliError::CheckFailed(format!(
+            "evaluate: success rate {:.4} is below --min-success {m}",
+            tuned.success_rate
+        )));
     }
     Ok(())
 }

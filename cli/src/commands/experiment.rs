@@ -1,5 +1,5 @@
 //! `quadcpg experiment ablation`: the paper's claims about which reflexes cross which terrain
-//! (§4), as a table of crossed rates over varied starts.
+//! (§4), as a table of success rates (crossed, still standing 2 s later) over varied starts.
 
 use std::fmt::Write as _;
 

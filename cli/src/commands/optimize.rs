@@ -40,7 +40,10 @@ fn io_error(what: &str, path: &Path, e: std::io::Error) -> CliError {
 }
 
 fn write_file(path: &Path, text: &str) -> CliResult<()> {
-    write_atomic(path, text.as_bytes()).map_err(|e| io_error("write the file", path, e))
+    // The directory was checked before the campaign started: a failure now (a full disk) is not
+    // bad input.
+    write_atomic(path, text.as_bytes())
+        .map_err(|e| CliError::Io(format!("{}: cannot write the file: {e}", path.display())))
 }
 
 fn from_optimizer(e: OptimizerError) -> CliError {
@@ -428,7 +431,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         ));
         for r in &state.tested {
             text.push_str(&format!(
-                "  {:<14} {:>4}/{:<4} crossed = {:5.1}%  Wilson 95% [{:.3}, {:.3}]  fell {:5.1}%  {:.3} m/s\n",
+                "  {:<14} {:>4}/{:<4} success = {:5.1}%  Wilson 95% [{:.3}, {:.3}]  fell {:5.1}%  {:.3} m/s\n",
                 r.label,
                 r.score.successes,
                 r.score.episodes,
