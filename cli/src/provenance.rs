@@ -4,11 +4,23 @@
 
 use std::collections::BTreeMap;
 
-use optimizer::provenance::{git_info, now_utc, source_dir};
+use optimizer::provenance::now_utc;
+
+/// The git revision and dirtiness (tracked files) of the tree this binary was built from,
+/// recorded at build time by `build.rs`: "unknown" and `None` where git or the tree was missing.
+pub fn build_git_info() -> (String, Option<bool>) {
+    let rev = env!("QUADCPG_BUILD_GIT_REVISION").to_string();
+    let dirty = match env!("QUADCPG_BUILD_GIT_DIRTY") {
+        "true" => Some(true),
+        "false" => Some(false),
+        _ => None,
+    };
+    (rev, dirty)
+}
 
 /// The provenance every recording carries, plus `extra` entries.
 pub fn provenance(extra: &[(&str, String)]) -> BTreeMap<String, String> {
-    let (rev, dirty) = git_info(source_dir());
+    let (rev, dirty) = build_git_info();
     let mut m = BTreeMap::new();
     m.insert("git_revision".into(), rev);
     m.insert(

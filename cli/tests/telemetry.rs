@@ -143,6 +143,9 @@ fn recording_passes_the_independent_python_reader_with_crc_validation() {
     ] {
         assert!(prov.get(k).is_some(), "provenance lacks {k}: {prov}");
     }
+    // The revision is the one the binary was built from (recorded by build.rs), not read from
+    // whatever checkout the binary runs in.
+    assert_eq!(prov["git_revision"], env!("QUADCPG_BUILD_GIT_REVISION"));
 }
 
 /// The values of one `data-series` polyline, mapped back through its data-y0/data-ys.

@@ -1,8 +1,6 @@
 //! Provenance: where a tuned table came from (source revision, crate version, device, seeds,
 //! scenario-set hash, budget, objective, timestamps).
 
-use std::path::Path;
-use std::process::Command;
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
@@ -27,7 +25,8 @@ pub struct Resume {
 pub struct Provenance {
     /// quadcpg's crate version.
     pub version: String,
-    /// `git rev-parse HEAD` of the source tree, or "unknown".
+    /// `git rev-parse HEAD` of the tree the binary was built from (recorded at build time), or
+    /// "unknown".
     pub git_revision: String,
     /// Whether `git status --porcelain` listed changes (null if unknown).
     pub git_dirty: Option<bool>,
@@ -49,37 +48,6 @@ pub struct Provenance {
     pub finished_at: Option<String>,
     /// Resumes, in order.
     pub resumes: Vec<Resume>,
-}
-
-/// The source tree this binary was built from (the workspace root).
-pub fn source_dir() -> &'static Path {
-    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-/// `(revision, dirty)` of the git tree at `dir`: "unknown" and `None` where git or the tree is
-/// missing.
-pub fn git_info(dir: &Path) -> (String, Option<bool>) {
-    let rev = Command::new("git")
-        .arg("-C")
-        .arg(dir)
-        .args(["rev-parse", "HEAD"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
-        .filter(|s| !s.is_empty());
-    let Some(rev) = rev else {
-        return ("unknown".into(), None);
-    };
-    let dirty = Command::new("git")
-        .arg("-C")
-        .arg(dir)
-        .args(["status", "--porcelain"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| !o.stdout.iter().all(u8::is_ascii_whitespace));
-    (rev, dirty)
 }
 
 /// The current UTC time as RFC 3339 (`2026-05-01T12:34:56Z`).

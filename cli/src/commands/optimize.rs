@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 use indicatif::{ProgressBar, ProgressStyle};
 use optimizer::campaign::{Campaign, DEFAULT_CAMPAIGN};
 use optimizer::checkpoint::{from_text, to_text, write_atomic};
-use optimizer::provenance::{Provenance, Resume, git_info, now_utc, source_dir};
+use optimizer::provenance::{Provenance, Resume, now_utc};
+
+use crate::provenance::build_git_info;
 use optimizer::report::{
     best_csv, best_json, best_toml, budget_line, history_csv, provenance_json, report_md,
 };
@@ -274,7 +276,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
 
     let (mut backend, _threads) = start_backend(a.backend, a.threads)?;
-    let (rev, dirty) = git_info(source_dir());
+    let (rev, dirty) = build_git_info();
     let mut state = match resumed {
         Some(mut s) => {
             if s.stage != Stage::Done {
