@@ -36,8 +36,8 @@ fn main() {
         .filter(|s| !s.is_empty());
     let (rev, dirty) = match rev {
         Some(r) => {
-            let dirty = git(&["status", "--porcelain", "--untracked-files=no"])
-                .map_or("unknown", |s| {
+            let dirty =
+                git(&["status", "--porcelain", "--untracked-files=no"]).map_or("unknown", |s| {
                     if s.trim().is_empty() { "false" } else { "true" }
                 });
             (r, dirty)

@@ -315,7 +315,7 @@ pub fn start_backend(
 
 /// round(duration / dt) steps, at least one, fitting a u32.
 pub fn steps_for(duration: f32, dt: f32) -> CliResult<u32> {
-    let steps = (f64::from(duration) / f64::from(dt)).round();
+    let steps = engine::step::steps_in(f64::from(duration), f64::from(dt));
     if steps < 1.0 {
         return Err(bad(format!(
             "--duration {duration}: shorter than one time step (dt = {dt} s)"

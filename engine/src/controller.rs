@@ -422,7 +422,7 @@ pub struct FreeOscillation {
 /// Integrates one free oscillator (eq. 1 without feeds or network) from an asymmetric start for
 /// `duration` s at step `dt`, and measures its limit cycle over the second half.
 pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
-    let steps = (duration / dt).max(4.0) as usize;
+    let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
     let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
     let mut cycle = CycleMeter::new(steps, ue - uf);
     let (mut y_max, mut ntr_min, mut ntr_max) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
@@ -499,7 +499,7 @@ impl CycleMeter {
 /// inhibit each neuron further, so the coupled network runs at another period than one free
 /// oscillator ([`free_oscillator`]).
 pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
-    let steps = (duration / dt).max(4.0) as usize;
+    let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
     let mut n = trot_initial_neural(g, 0.0);
     let mut cycle = CycleMeter::new(steps, n.u_e[0] - n.u_f[0]);
     for step in 0..steps {

@@ -90,7 +90,7 @@ pub fn entrainment(
     let g0 = with_free_period(gains, t_sw).unwrap_or(*gains);
     let free = free_cpg_period(&g0).unwrap_or(f32::NAN);
     let dt = PENDULUM_DT;
-    let steps = (duration / dt) as usize;
+    let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)) as usize;
     k_values
         .iter()
         .map(|&k| {
@@ -189,7 +189,7 @@ fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration
     let setups: Vec<EpisodeSetup> = (0..starts)
         .map(|k| EpisodeSetup::standing(&c, &set, params, *gains, 0.0, k as f32 / starts as f32))
         .collect();
-    let steps = (duration / c.dt) as u32;
+    let steps = crate::step::steps_in(f64::from(duration), f64::from(c.dt)).max(1.0) as u32;
     let results = CpuBackend::new()
         .run(&c, &set, &setups, steps)
         .expect("terrain 0 exists");

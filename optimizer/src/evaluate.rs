@@ -43,9 +43,7 @@ impl<'a> Runner<'a> {
 
     /// Steps of a `duration_s` episode (at least one).
     pub fn steps(&self, duration_s: f64) -> u32 {
-        (duration_s / self.dt)
-            .round()
-            .clamp(1.0, f64::from(u32::MAX)) as u32
+        engine::step::steps_in(duration_s, self.dt).clamp(1.0, f64::from(u32::MAX)) as u32
     }
 
     /// The outcomes of every candidate on every scenario, each candidate with its own model
