@@ -73,7 +73,16 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
     let summary: String;
     let json = match a.name {
         ExperimentName::Entrainment => {
-            let rows = entrainment(&model, &gains, &ENTRAINMENT_K, a.duration.max(10.0));
+            // The pendulum needs 10 s to settle on its limit cycle: a shorter --duration is
+            // raised, and said so.
+            let duration = a.duration.max(10.0);
+            if duration > a.duration {
+                eprintln!(
+                    "quadcpg: experiment entrainment: --duration {} raised to {duration} s (the entrained pendulum needs 10 s to settle)",
+                    a.duration
+                );
+            }
+            let rows = entrainment(&model, &gains, &ENTRAINMENT_K, duration);
             let mut csv = String::from("k_tsr,half_period_s,natural_half_period_s,free_cpg_half_period_s,amplitude_rad\n");
             for r in &rows {
                 let _ = writeln!(csv, "{},{},{},{},{}", r.k_tsr, opt(r.half_period_s), r.natural_half_period_s, r.free_cpg_half_period_s, r.amplitude_rad);
@@ -96,7 +105,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
                 rows.iter().map(|r| format!("| {} | {} | {:.3} |\n", r.k_tsr, r.half_period_s.map_or("—".into(), |v| format!("{v:.3}")), r.amplitude_rad)).collect::<String>(),
                 if mono { "decreases monotonically" } else { "does NOT decrease monotonically" }
             );
-            serde_json::to_value(Out { experiment: name, rows, files: vec![], starts: 1, duration_s: a.duration, reflexes: "tsr".into() })
+            serde_json::to_value(Out { experiment: name, rows, files: vec![], starts: 1, duration_s: duration, reflexes: "tsr".into() })
         }
         ExperimentName::LegLength | ExperimentName::CpgPeriod => {
             let fig6_title = format!(
