@@ -151,6 +151,29 @@ impl Objective {
     }
 }
 
+/// The score of `outcomes` (one per scenario of `scenarios`) per terrain family of
+/// `families`, in the distribution's order: `(family name, score)`.
+pub fn family_scores(
+    objective: &Objective,
+    families: &[crate::scenario::Family],
+    scenarios: &[crate::scenario::Scenario],
+    outcomes: &[Outcome],
+) -> Vec<(&'static str, Score)> {
+    families
+        .iter()
+        .enumerate()
+        .map(|(k, f)| {
+            let of: Vec<Outcome> = outcomes
+                .iter()
+                .zip(scenarios)
+                .filter(|(_, s)| s.family == k)
+                .map(|(o, _)| *o)
+                .collect();
+            (f.kind.name(), objective.score(&of))
+        })
+        .collect()
+}
+
 /// The Wilson score interval (95%, z = 1.959964) of `successes` out of `n`.
 pub fn wilson95(successes: u64, n: u64) -> [f64; 2] {
     if n == 0 {

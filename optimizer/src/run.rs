@@ -17,7 +17,7 @@ use crate::cmaes::{Bounds, CmaOptions, Ipop};
 use crate::error::OptimizerError;
 use crate::evaluate::Runner;
 use crate::linalg::{distance, norm};
-use crate::objective::{Outcome, Score, wilson95};
+use crate::objective::{Outcome, Score, family_scores, wilson95};
 use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
@@ -1029,19 +1029,9 @@ impl RunState {
             .zip(&outcomes)
             .map(|((label, _), o)| {
                 let score = objective.score(o);
-                let per_family = families
-                    .iter()
-                    .enumerate()
-                    .map(|(k, f)| {
-                        let of: Vec<Outcome> = o
-                            .iter()
-                            .zip(&scenarios)
-                            .filter(|(_, s)| s.family == k)
-                            .map(|(o, _)| *o)
-                            .collect();
-                        let sc = objective.score(&of);
-                        (f.kind.name().to_string(), sc.episodes, sc.success_rate)
-                    })
+                let per_family = family_scores(&objective, families, &scenarios, o)
+                    .into_iter()
+                    .map(|(name, sc)| (name.to_string(), sc.episodes, sc.success_rate))
                     .collect();
                 Tested {
                     label,

@@ -3,7 +3,7 @@
 //! same scenarios. `--min-success RATE` exits 3 when the rate is below RATE.
 
 use engine::Gains;
-use optimizer::objective::{Score, wilson95};
+use optimizer::objective::{Score, family_scores, wilson95};
 use optimizer::rng::Split;
 use optimizer::scenario::scenarios_hash;
 use optimizer::{OptimizerError, Runner};
@@ -112,28 +112,18 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
     let t = Side::of(&tuned);
     let b = table1.as_ref().map(Side::of);
     let passed = a.min_success.is_none_or(|m| tuned.success_rate >= m);
-    let families = campaign
-        .scenarios
-        .families
-        .iter()
+    let fam = &campaign.scenarios.families;
+    let t1_families = outcomes
+        .get(1)
+        .map(|o| family_scores(&objective, fam, &scenarios, o));
+    let families = family_scores(&objective, fam, &scenarios, &outcomes[0])
+        .into_iter()
         .enumerate()
-        .map(|(k, f)| {
-            let rate = |o: &[optimizer::objective::Outcome]| {
-                let of: Vec<_> = o
-                    .iter()
-                    .zip(&scenarios)
-                    .filter(|(_, s)| s.family == k)
-                    .map(|(o, _)| *o)
-                    .collect();
-                (of.len() as u64, objective.score(&of).success_rate)
-            };
-            let (episodes, success_rate) = rate(&outcomes[0]);
-            FamilyRow {
-                family: f.kind.name(),
-                episodes,
-                success_rate,
-                table1_success_rate: outcomes.get(1).map(|o| rate(o).1),
-            }
+        .map(|(k, (family, s))| FamilyRow {
+            family,
+            episodes: s.episodes,
+            success_rate: s.success_rate,
+            table1_success_rate: t1_families.as_ref().map(|v| v[k].1.success_rate),
         })
         .collect();
     let out = EvaluateOut {
