@@ -8,7 +8,9 @@
 #
 # Environment: QUADCPG (the binary; default target/release/quadcpg, built if missing),
 # EPISODES (held-out episodes, default 2000), HELDOUT_SEED (default 1000), BACKEND (default cpu),
-# BUDGET (search episodes per method, default the default campaign's; a smaller one for a smoke run).
+# BUDGET (search episodes per method, default the default campaign's; a smaller one for a smoke run),
+# EXTRA_SED (a sed script applied to the default campaign, for a variant: e.g.
+# EXTRA_SED='s/^adaptive = true/adaptive = false/' measures CMA-ES without its noise treatment).
 # About 4 minutes per seed on a 2-core machine. Needs python3 (standard library only).
 set -euo pipefail
 OUT=$(realpath -m "${1:-study}")
@@ -27,6 +29,9 @@ mkdir -p "$OUT"
 "$Q" optimize --print-default > "$OUT/default.toml"
 if [ -n "$BUDGET" ]; then
     sed -i "s/^episodes = .*/episodes = $BUDGET/" "$OUT/default.toml"
+fi
+if [ -n "${EXTRA_SED:-}" ]; then
+    sed -i "$EXTRA_SED" "$OUT/default.toml"
 fi
 : > "$OUT/table1.toml"   # an empty gain table: every gain at its Table 1 value
 if [ ! -s "$OUT/table1.json" ]; then
