@@ -43,6 +43,17 @@ pub enum Body {
     Shank(usize),
 }
 
+impl Body {
+    /// The body's kind as the kernels code it (`BODY_*`, the leg index passed beside it).
+    pub const fn code(self) -> u32 {
+        match self {
+            Body::Trunk => 0,
+            Body::Thigh(_) => 1,
+            Body::Shank(_) => 2,
+        }
+    }
+}
+
 /// Positions and rates of one leg.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LegKinematics {

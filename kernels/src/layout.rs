@@ -22,6 +22,7 @@ use engine::controller::{
     KNEE_STANCE_ARMED, KNEE_STANCE_LANDED, KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, REFLEX_ER,
     REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
 };
+use engine::kinematics::Body;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::state::{
     FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
@@ -419,6 +420,11 @@ fn affine_index_fn(name: &str, f: fn(usize) -> usize, n: usize) -> String {
     format!("fn {name}(i: u32) -> u32 {{ return {base}u + {stride}u * i; }}\n")
 }
 
+/// Kernel-only `State::status` bit: an instance's dispatch was cut short by the device (see
+/// `loop_cut` in `bindings.wgsl`); its state is that of the dispatch's start, and the host
+/// reports it as an error. Generated into the shader from here.
+pub const STATUS_LOOP_CUT: u32 = 0x8000_0000;
+
 /// The constants and index functions the kernels share with the engine, generated from it.
 pub fn shared_constants() -> String {
     let mut s = String::from("// Generated from the engine's constants.\n");
@@ -434,6 +440,10 @@ pub fn shared_constants() -> String {
     u(&mut s, "STATUS_STOOD", STATUS_STOOD);
     u(&mut s, "STATUS_STOPPED", STATUS_STOPPED);
     u(&mut s, "STATUS_FROZEN", STATUS_FROZEN);
+    u(&mut s, "STATUS_LOOP_CUT", STATUS_LOOP_CUT);
+    u(&mut s, "BODY_TRUNK", Body::Trunk.code());
+    u(&mut s, "BODY_THIGH", Body::Thigh(0).code());
+    u(&mut s, "BODY_SHANK", Body::Shank(0).code());
     u(&mut s, "FLAG_FIX_BASE", FLAG_FIX_BASE);
     u(&mut s, "FLAG_STOP_WHEN_DECIDED", FLAG_STOP_WHEN_DECIDED);
     u(&mut s, "TRUNK_CONTACT_MASK", TRUNK_CONTACT_MASK);

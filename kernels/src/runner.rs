@@ -10,7 +10,7 @@ use engine::{
 use terrains::{TerrainHeader, TerrainSet, Vertex};
 use wgpu::util::DeviceExt;
 
-use crate::layout::{RunParams, uniform_bytes};
+use crate::layout::{RunParams, STATUS_LOOP_CUT, uniform_bytes};
 use crate::{ENTRY_POINT, WORKGROUP_SIZE, shader_source};
 
 /// Steps per dispatch unless set otherwise: short enough that no dispatch runs for long.
@@ -27,9 +27,6 @@ const SOFTWARE_LOOP_LIMIT: u64 = 65535;
 /// `integrate` 2×11, `neural_is_finite` 4, `accumulate_metrics` 4, the step loop 1.
 const FIXED_LOOP_ITERATIONS_PER_STEP: u64 =
     22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1;
-
-/// The kernel's `STATUS_LOOP_CUT` (see `bindings.wgsl`).
-const STATUS_LOOP_CUT: u32 = 0x8000_0000;
 
 /// The bindings in `bindings.wgsl`.
 const BINDINGS: [(u32, BindingKind); 9] = [

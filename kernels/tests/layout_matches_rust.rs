@@ -138,3 +138,31 @@ fn model_consts_is_a_valid_uniform() {
     // Its size is a multiple of 16 bytes on the Rust side too, as its doc says.
     assert_eq!(std::mem::size_of::<engine::ModelConsts>() % 16, 0);
 }
+
+#[test]
+fn the_kernel_only_status_bit_is_free_in_the_engine_and_body_codes_are_distinct() {
+    use engine::kinematics::Body;
+    use engine::state::{
+        STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_STOOD, STATUS_STOPPED,
+    };
+    let engine_bits =
+        STATUS_FELL | STATUS_DIVERGED | STATUS_CROSSED | STATUS_STOOD | STATUS_STOPPED;
+    assert_eq!(kernels::layout::STATUS_LOOP_CUT & engine_bits, 0);
+    let src = kernels::layout::shared_constants();
+    assert!(src.contains(&format!(
+        "const STATUS_LOOP_CUT: u32 = {}u;",
+        kernels::layout::STATUS_LOOP_CUT
+    )));
+    let codes = [
+        Body::Trunk.code(),
+        Body::Thigh(1).code(),
+        Body::Shank(2).code(),
+    ];
+    assert!(codes[0] != codes[1] && codes[1] != codes[2] && codes[0] != codes[2]);
+    for (name, c) in ["BODY_TRUNK", "BODY_THIGH", "BODY_SHANK"].iter().zip(codes) {
+        assert!(
+            src.contains(&format!("const {name}: u32 = {c}u;")),
+            "{name}"
+        );
+    }
+}

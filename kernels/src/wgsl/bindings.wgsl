@@ -28,6 +28,5 @@ var<private> terrain: TerrainHeader;
 /// the check that it did. The step in which it happened is not written back.
 var<private> loop_cut: bool;
 
-/// Kernel-only `State::status` bit: this instance's dispatch was cut short by the device (see
-/// `loop_cut`); its state is that of the dispatch's start. The host reports it as an error.
-const STATUS_LOOP_CUT: u32 = 0x80000000u;
+// Kernel-only `State::status` bit STATUS_LOOP_CUT (generated from `layout.rs`): this instance's
+// dispatch was cut short by the device (see `loop_cut`); the host reports it as an error.

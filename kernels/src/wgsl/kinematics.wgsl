@@ -16,10 +16,8 @@ fn down_dir(phi: f32) -> vec2<f32> {
     return vec2<f32>(sin(phi), -cos(phi));
 }
 
-/// The engine's `Body` enum: which rigid body a point belongs to (with a leg index).
-const BODY_TRUNK: u32 = 0u;
-const BODY_THIGH: u32 = 1u;
-const BODY_SHANK: u32 = 2u;
+// The engine's `Body` enum, which rigid body a point belongs to (with a leg index), is
+// BODY_TRUNK, BODY_THIGH, BODY_SHANK: generated from `Body::code`.
 
 struct LegKinematics {
     hip: vec2<f32>,
