@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use crate::args::{ExperimentArgs, ExperimentName};
 use crate::error::{CliResult, bad};
-use crate::inputs::{load_gains, load_model};
+use crate::inputs::{check_backend, load_gains, load_model, start_backend};
 use crate::output::{print_json, print_stdout, write_output};
 use crate::plot::line_chart;
 
@@ -63,6 +63,10 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         ))
     })?;
     let starts = a.starts as usize;
+    // Figs. 5 and 6 run on the backend the user chose (entrainment integrates its own one-leg
+    // pendulum, not the robot).
+    check_backend(a.backend)?;
+    let (mut backend, _) = start_backend(a.backend, a.threads)?;
     let mut files = Vec::new();
     let mut put = |file: &str, text: &str| -> CliResult<()> {
         let p = dir.join(file);
@@ -113,9 +117,9 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
                 model.leg.thigh_length + model.leg.shank_length
             );
             let (rows, xname, xlabel, title): (Vec<WalkRow>, &str, &str, &str) = if a.name == ExperimentName::LegLength {
-                (leg_length_sweep(&model, &gains, SECTION3_REFLEXES, &LEG_LENGTHS, starts, a.duration), "leg_length_m", "leg length (m)", "Fig. 5: half walking period against leg length (T_cpg matched to T_sw)")
+                (leg_length_sweep(backend.as_mut(), &model, &gains, SECTION3_REFLEXES, &LEG_LENGTHS, starts, a.duration).map_err(anyhow::Error::new)?, "leg_length_m", "leg length (m)", "Fig. 5: half walking period against leg length (T_cpg matched to T_sw)")
             } else {
-                (cpg_period_sweep(&model, &gains, SECTION3_REFLEXES, &cpg_half_periods(), starts, a.duration), "free_cpg_half_period_s", "half free CPG period (s)", &fig6_title)
+                (cpg_period_sweep(backend.as_mut(), &model, &gains, SECTION3_REFLEXES, &cpg_half_periods(), starts, a.duration).map_err(anyhow::Error::new)?, "free_cpg_half_period_s", "half free CPG period (s)", &fig6_title)
             };
             let x = |r: &WalkRow| if a.name == ExperimentName::LegLength { f64::from(r.leg_length_m) } else { f64::from(r.free_cpg_half_period_s) };
             let mut csv = String::from("leg_length_m,free_cpg_half_period_s,natural_half_period_s,walking_half_period_s,stance_free_duration_s,stable_rate,joule_per_m,speed_mps\n");

@@ -11,7 +11,7 @@
 //!   period changes.
 
 use crate::actuator::end_stop;
-use crate::backend::{Backend, CpuBackend};
+use crate::backend::{Backend, BackendError};
 use crate::batch::{Episode, EpisodeSetup};
 use crate::controller::{free_oscillator, matsuoka_step, oscillator_torque};
 use crate::gains::Gains;
@@ -177,7 +177,14 @@ pub fn inverted_pendulum_duration(theta0: f32, v: f32, l: f32, gravity: f32) -> 
 
 /// Walks `starts` starts of the robot (`model`, `gains`, `reflexes`) on flat ground for
 /// `duration` s and summarises them as one row.
-fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration: f32) -> WalkRow {
+fn walk_row(
+    backend: &mut dyn Backend,
+    model: &Model,
+    gains: &Gains,
+    reflexes: u32,
+    starts: usize,
+    duration: f32,
+) -> Result<WalkRow, BackendError> {
     let c = ModelConsts::from_model(model);
     let set = TerrainSet::pack(&[Profile::from_spec("flat").expect("flat is a valid spec")]);
     let params = InstanceParams {
@@ -190,9 +197,7 @@ fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration
         .map(|k| EpisodeSetup::standing(&c, &set, params, *gains, 0.0, k as f32 / starts as f32))
         .collect();
     let steps = crate::step::steps_in(f64::from(duration), f64::from(c.dt)).max(1.0) as u32;
-    let results = CpuBackend::new()
-        .run(&c, &set, &setups, steps)
-        .expect("terrain 0 exists");
+    let results = backend.run(&c, &set, &setups, steps)?;
     let stable: Vec<Episode> = results
         .iter()
         .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
@@ -215,7 +220,7 @@ fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration
         }
         _ => None,
     };
-    WalkRow {
+    Ok(WalkRow {
         leg_length_m: model.leg.thigh_length + model.leg.shank_length,
         free_cpg_half_period_s: 0.5 * free_cpg_period(gains).unwrap_or(f32::NAN),
         natural_half_period_s: 0.5 * leg_swing_period(model),
@@ -224,19 +229,21 @@ fn walk_row(model: &Model, gains: &Gains, reflexes: u32, starts: usize, duration
         stable_rate: stable.len() as f32 / starts as f32,
         joule_per_m: joule,
         speed_mps: speed,
-    }
+    })
 }
 
 /// Fig. 5: for each leg length (split evenly between thigh and shank, masses kept), τ matched so
-/// that the free CPG period equals the leg's natural period, the robot walks flat ground.
+/// that the free CPG period equals the leg's natural period, the robot walks flat ground on
+/// `backend`.
 pub fn leg_length_sweep(
+    backend: &mut dyn Backend,
     model: &Model,
     gains: &Gains,
     reflexes: u32,
     lengths: &[f32],
     starts: usize,
     duration: f32,
-) -> Vec<WalkRow> {
+) -> Result<Vec<WalkRow>, BackendError> {
     lengths
         .iter()
         .map(|&len| {
@@ -244,26 +251,27 @@ pub fn leg_length_sweep(
             m.leg.thigh_length = 0.5 * len;
             m.leg.shank_length = 0.5 * len;
             let g = with_free_period(gains, leg_swing_period(&m)).unwrap_or(*gains);
-            walk_row(&m, &g, reflexes, starts, duration)
+            walk_row(backend, &m, &g, reflexes, starts, duration)
         })
         .collect()
 }
 
 /// Fig. 6: the default leg, τ scaled so that half the free CPG period takes each of
-/// `half_periods` (s).
+/// `half_periods` (s), on `backend`.
 pub fn cpg_period_sweep(
+    backend: &mut dyn Backend,
     model: &Model,
     gains: &Gains,
     reflexes: u32,
     half_periods: &[f32],
     starts: usize,
     duration: f32,
-) -> Vec<WalkRow> {
+) -> Result<Vec<WalkRow>, BackendError> {
     half_periods
         .iter()
         .map(|&h| {
             let g = with_free_period(gains, 2.0 * h).unwrap_or(*gains);
-            walk_row(model, &g, reflexes, starts, duration)
+            walk_row(backend, model, &g, reflexes, starts, duration)
         })
         .collect()
 }

@@ -62,7 +62,8 @@ impl<'a> Runner<'a> {
             return self.outcomes(candidates, scenarios, duration_s, reflexes);
         }
         // Scenarios grouped by their model variant (in first-seen order).
-        let mut groups: Vec<(&[(String, f64)], Vec<usize>)> = Vec::new();
+        type Variant<'s> = &'s [(String, f64)];
+        let mut groups: Vec<(Variant, Vec<usize>)> = Vec::new();
         for (j, s) in scenarios.iter().enumerate() {
             match groups
                 .iter_mut()

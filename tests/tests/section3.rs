@@ -38,13 +38,15 @@ fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
     // T_sw/2 = 0.515 s, against 57–69 J/m over the rest of the band.)
     let model = Model::default();
     let rows = cpg_period_sweep(
+        &mut engine::CpuBackend::new(),
         &model,
         &Gains::default(),
         REFLEX_TSR,
         &cpg_half_periods(),
         SWEEP_STARTS,
         SWEEP_DURATION,
-    );
+    )
+    .unwrap();
     let band: Vec<&WalkRow> = rows.iter().filter(|r| r.stable_rate >= 0.5).collect();
     assert!(
         band.len() >= 3,
