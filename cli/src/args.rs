@@ -449,6 +449,10 @@ pub struct ExportArgs {
     /// Same as --format json.
     #[arg(long, conflicts_with = "format")]
     pub json: bool,
+    /// The co-designed model instead of the gain table (as best.model.toml; for campaigns that
+    /// searched `model.*` values).
+    #[arg(long, conflicts_with_all = ["format", "json"])]
+    pub model: bool,
 }
 
 /// A number in [0, 1].

@@ -324,6 +324,44 @@ fn a_stopped_campaign_resumes_to_the_uninterrupted_best_toml() {
     }
     let o = quadcpg(&["export", &s(&dir), "--format", "toml"]);
     assert_bad_input(&o, &["checkpoint.json"]);
+    // This campaign searched no model value: export --model is bad input, and wrote no model.
+    assert!(!whole.join("best.model.toml").exists());
+    let o = quadcpg(&["export", &s(&whole), "--model"]);
+    assert_bad_input(&o, &["--model", "no model value"]);
+}
+
+#[test]
+fn a_co_design_campaign_writes_and_exports_its_model() {
+    let dir = scratch("codesign");
+    let text = tiny(7, 1.0).replace(
+        "k_er = [0.0, 10.0]",
+        "k_er = [0.0, 10.0]\n\"model.hip_motor.damping\" = [0.2, 0.4]",
+    );
+    let campaign = write(&dir, "c.toml", &text);
+    let run = dir.join("run");
+    let o = quadcpg(&["optimize", &campaign, "--out", &s(&run), "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = read(&run.join("best.model.toml"));
+    let o = quadcpg(&["export", &s(&run), "--model"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), model);
+    // The exported model loads with --model, its searched value inside the bounds.
+    let path = write(&dir, "m.toml", &model);
+    let j =
+        serde_json::from_str::<Value>(&stdout(&quadcpg(&["model", "--model", &path, "--json"])))
+            .expect("model --json");
+    let d = j["parameters"]["hip_motor"]["damping"].as_f64().unwrap();
+    assert!((0.2..=0.4).contains(&d), "{d}");
+    assert!(read(&run.join("best.toml")).contains("co-designed model.hip_motor.damping"));
+    // An unquoted dotted model key is bad input that says how to write it.
+    let bad = write(
+        &dir,
+        "bad.toml",
+        "[search.bounds]\nmodel.hip_motor.damping = [0.2, 0.4]\n",
+    );
+    let o = quadcpg(&["optimize", &bad, "--out", &s(&dir.join("x"))]);
+    assert_bad_input(&o, &["search.bounds.model", "quote it"]);
+    assert!(!dir.join("x").exists(), "nothing written");
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! `quadcpg export RUN_DIR --format toml|json|csv|md`: a finished campaign's tuned table (or its
-//! report) on stdout, rendered from the run's checkpoint exactly as the run directory's files.
+//! report) on stdout, rendered from the run's checkpoint exactly as the run directory's files;
+//! `--model` the co-designed model (best.model.toml).
 
 use optimizer::checkpoint::from_text;
 use optimizer::report::{Format, export};
@@ -35,6 +36,15 @@ pub fn run(a: &ExportArgs) -> CliResult<()> {
             state.stage.name(),
             dir.display()
         )));
+    }
+    if a.model {
+        return match optimizer::report::best_model_toml(&state) {
+            Some(m) => print_stdout(&m),
+            None => Err(bad(format!(
+                "--model: the campaign in {} searched no model value (no \"model.*\" bounds); its model is the one it ran with",
+                dir.display()
+            ))),
+        };
     }
     let format = if a.json {
         Format::Json
