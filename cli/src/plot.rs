@@ -441,18 +441,17 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
     svg
 }
 
-/// A campaign's convergence from its `history.csv`: per method and batch (generation), the best
-/// and the median success rate of the candidates it sampled. Returns `(svg, csv)`.
-pub fn campaign_plot(history_csv: &str) -> (String, String) {
-    let mut lines = history_csv.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    let (Some(m), Some(b), Some(r), Some(c)) = (
-        col("method"),
-        col("batch"),
-        col("role"),
-        col("success_rate"),
-    ) else {
+/// A campaign's convergence from its search records: per method and batch (generation), the
+/// best and the median success rate of the candidates it sampled. Returns `(svg, csv)`.
+pub fn campaign_plot(records: &[optimizer::run::Record]) -> (String, String) {
+    let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = Default::default();
+    for r in records.iter().filter(|r| r.role == "sample") {
+        groups
+            .entry((r.method.name().to_string(), r.batch as usize))
+            .or_default()
+            .push(r.score.success_rate);
+    }
+    if groups.is_empty() {
         return (
             line_chart(
                 "campaign objective (no history)",
@@ -462,19 +461,6 @@ pub fn campaign_plot(history_csv: &str) -> (String, String) {
             ),
             String::new(),
         );
-    };
-    let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = Default::default();
-    for line in lines {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() <= m.max(b).max(r).max(c) || f[r] != "sample" {
-            continue;
-        }
-        if let (Ok(batch), Ok(rate)) = (f[b].parse::<usize>(), f[c].parse::<f64>()) {
-            groups
-                .entry((f[m].to_string(), batch))
-                .or_default()
-                .push(rate);
-        }
     }
     let mut csv = String::from("method,generation,best_success_rate,median_success_rate\n");
     let mut series: Vec<(String, Series)> = Vec::new();
@@ -537,17 +523,41 @@ mod tests {
 
     #[test]
     fn the_convergence_plot_has_whole_generations_and_a_legend_clear_of_the_data() {
-        let mut h = String::from("method,batch,index,role,success_rate\n");
-        for g in 0..13 {
-            for i in 0..4 {
-                h.push_str(&format!(
-                    "cma,{g},{i},sample,{}\n",
-                    0.5 + 0.03 * f64::from(g + i)
-                ));
+        use optimizer::objective::Score;
+        use optimizer::run::{Method, Record};
+        let mut records = Vec::new();
+        for g in 0..13u64 {
+            for i in 0..4u32 {
+                let rate = 0.5 + 0.03 * f64::from(g as u32 + i);
+                records.push(Record {
+                    method: Method::Cma,
+                    batch: g,
+                    index: i,
+                    evaluation: 4 * g + u64::from(i) + 1,
+                    u: vec![0.5],
+                    values: vec![1.0],
+                    score: Score {
+                        episodes: 20,
+                        successes: (20.0 * rate) as u64,
+                        success_rate: rate,
+                        fell_rate: 0.0,
+                        mean_speed_mps: 0.5,
+                        cvar_time_s: 5.0,
+                        cvar_cot: 1.0,
+                        score: 1.0 - rate,
+                    },
+                    step: 0.1,
+                    role: "sample".into(),
+                });
             }
         }
-        let (svg, csv) = campaign_plot(&h);
+        let (svg, csv) = campaign_plot(&records);
         assert_eq!(csv.lines().count(), 1 + 13);
+        // The best of generation 12 is its candidate 3: 0.5 + 0.03 * 15.
+        assert!(
+            csv.lines().last().unwrap().starts_with("cma,12,0.95"),
+            "{csv}"
+        );
         // Tick labels: whole numbers only, 0 to 12 in steps of 2.
         let labels: Vec<&str> = svg
             .lines()

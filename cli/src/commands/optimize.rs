@@ -59,7 +59,7 @@ fn from_optimizer(e: OptimizerError) -> CliError {
 fn write_outputs(dir: &Path, s: &RunState) -> CliResult<()> {
     let history = history_csv(s);
     write_file(&dir.join("history.csv"), &history)?;
-    let (svg, csv) = crate::plot::campaign_plot(&history);
+    let (svg, csv) = crate::plot::campaign_plot(&s.records);
     write_file(&dir.join("objective.svg"), &svg)?;
     write_file(&dir.join("objective.csv"), &csv)?;
     write_file(&dir.join("report.md"), &report_md(s))?;
