@@ -140,13 +140,23 @@ pub fn gain_table(g: &Gains) -> GainTable {
         .collect()
 }
 
-/// The gains of a table.
+/// The gains of a table. Every name is one of the gain table's: tables are written by
+/// [`gain_table`], and a state read from a checkpoint is checked by [`RunState::check`].
 pub fn gains_of(t: &GainTable) -> Gains {
     let mut g = Gains::default();
     for (n, v) in t {
-        g.set(n, *v as f32);
+        let known = g.set(n, *v as f32);
+        debug_assert!(known, "gain table names an unknown gain {n:?}");
     }
     g
+}
+
+/// The first name of `t` that is not a gain, if any.
+fn unknown_gain(t: &GainTable) -> Option<&str> {
+    let mut g = Gains::default();
+    t.iter()
+        .find(|(n, v)| !g.set(n, *v as f32))
+        .map(|(n, _)| n.as_str())
 }
 
 /// A candidate of the final selection.
@@ -460,6 +470,14 @@ impl RunState {
                 r.batch,
                 r.u.len()
             ));
+        }
+        for c in &self.candidates {
+            if let Some(name) = unknown_gain(&c.gains) {
+                return Err(format!(
+                    "candidate {:?} names an unknown gain {name:?}",
+                    c.label
+                ));
+            }
         }
         if self.trust.as_ref().is_some_and(|t| t.center.len() != n) {
             return Err("the trust region's dimension differs from the campaign's".into());
