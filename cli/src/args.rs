@@ -344,15 +344,20 @@ pub struct BenchArgs {
 const OPTIMIZE_LONG: &str = "Run a gain-optimisation campaign and write its run directory.
 
 Stages: CMA-ES (ask/tell, mirrored bounds, IPOP restarts) on per-generation scenario sets \
-(common random numbers), an optional clarabel trust-region refinement, random search at the same \
-number of evaluations, a selection among a few candidates on a validation set, and a held-out \
-test of the tuned gains, random search's best and Table 1 on fresh seeds.
+(common random numbers), with a noise treatment that adapts the episodes per candidate to how \
+well two halves of each set agree on the ranking; an optional clarabel trust-region refinement; \
+random search (if report.random_search) at exactly the same number of episodes; a selection \
+among a few candidates on a validation set; and a held-out test of the tuned gains (random \
+search's best) and Table 1 on fresh seeds. An episode succeeds when the robot crosses the goal \
+line and still stands 2 s later; it stops once decided. Search bounds may name model values as \
+\"model.<path>\" (co-design), and [scenarios.randomize_model] randomises model values per scenario.
 
 DIR receives campaign.toml (the resolved campaign), checkpoint.json (after every batch, written \
-atomically), history.csv, best.toml, best.json (the bare table, loadable with --gains), \
-best.provenance.json, best.csv and report.md. A DIR that is not empty is refused unless --resume \
-is given; --resume continues from checkpoint.json and ends as an uninterrupted run would (on the \
-CPU backend). `quadcpg optimize --print-default` prints the default campaign as a template.";
+atomically), history.csv, objective.svg/.csv, best.toml, best.json (the bare table, loadable with \
+--gains), best.provenance.json, best.csv, report.md, and best.model.toml when model values were \
+searched. A DIR that is not empty is refused unless --resume is given; --resume continues from \
+checkpoint.json and ends as an uninterrupted run would (on the CPU backend). \
+`quadcpg optimize --print-default` prints the default campaign as a template.";
 
 /// `optimize`.
 #[derive(Args, Debug)]
