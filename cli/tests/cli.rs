@@ -700,3 +700,30 @@ fn simulate_animate_keyframes_map_back_to_the_trace() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--animate"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_trace_on_the_gpu_backend_says_it_is_the_cpu_reference_run() {
+    let dir = scratch("gpu-trace");
+    let csv = dir.join("t.csv");
+    let o = quadcpg(&[
+        "simulate",
+        "--backend",
+        "gpu",
+        "--duration",
+        "0.05",
+        "--trace",
+        csv.to_str().unwrap(),
+    ]);
+    if o.status.code() == Some(2) && stderr(&o).contains("--backend") {
+        assert!(
+            !std::env::var("QUADCPG_REQUIRE_GPU").is_ok_and(|v| v == "1"),
+            "QUADCPG_REQUIRE_GPU=1 but no adapter: {}",
+            stderr(&o)
+        );
+        eprintln!("skipped: no GPU adapter");
+        return;
+    }
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("CPU reference"), "{}", stderr(&o));
+    assert!(csv.is_file());
+}

@@ -148,6 +148,14 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
                 "warning: the step-by-step run of instance 0 ended differently from the batch run",
             );
         }
+        if backend.name() != "cpu" {
+            note(&format!(
+                "note: --trace/--record/--plot/--animate show instance 0 run by the CPU reference \
+                 step, not the {} run of the batch (they agree within the parity tests' \
+                 tolerances, not bit for bit)",
+                backend.name()
+            ));
+        }
         if let Some(path) = &a.trace {
             write_output("--trace", path, trace_csv(&samples).as_bytes())?;
         }
