@@ -73,31 +73,24 @@ impl<'a> Runner<'a> {
                 None => groups.push((s.model_scale.as_slice(), vec![j])),
             }
         }
-        let base_consts = self.consts;
         let base_model = self.model.clone();
-        let mut out = vec![vec![None; scenarios.len()]; candidates.len()];
-        // Candidates that share a model run together.
-        let per_candidate: Vec<usize> = match models {
-            Some(_) => (0..candidates.len()).collect(),
-            None => vec![0; candidates.len()],
+        // Candidates that share a model run together: each alone with its own model, or all on
+        // the runner's.
+        let batches: Vec<(&Model, Vec<usize>)> = match models {
+            Some(m) => m.iter().enumerate().map(|(i, m)| (m, vec![i])).collect(),
+            None => vec![(&base_model, (0..candidates.len()).collect())],
         };
-        let mut order: Vec<usize> = per_candidate.clone();
-        order.dedup();
-        for &key in &order {
-            let idx: Vec<usize> = (0..candidates.len())
-                .filter(|&c| per_candidate[c] == key)
-                .collect();
-            let model = models.map_or(&base_model, |m| &m[key]);
+        let mut out = vec![vec![None; scenarios.len()]; candidates.len()];
+        for (model, idx) in batches {
             let gains: Vec<Gains> = idx.iter().map(|&c| candidates[c]).collect();
             for (_, js) in &groups {
                 let subset: Vec<Scenario> = js.iter().map(|&j| scenarios[j].clone()).collect();
                 let variant = subset[0].model_of(model).map_err(OptimizerError::Input)?;
-                self.consts = ModelConsts::from_model(&variant);
-                let r = self.outcomes(&gains, &subset, duration_s, reflexes);
-                self.consts = base_consts;
-                for (ci, row) in idx.iter().zip(r?) {
+                let consts = ModelConsts::from_model(&variant);
+                let rows = self.outcomes_on(&consts, &gains, &subset, duration_s, reflexes)?;
+                for (&ci, row) in idx.iter().zip(rows) {
                     for (&j, o) in js.iter().zip(row) {
-                        out[*ci][j] = Some(o);
+                        out[ci][j] = Some(o);
                     }
                 }
             }
@@ -120,6 +113,19 @@ impl<'a> Runner<'a> {
         duration_s: f64,
         reflexes: u32,
     ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
+        let consts = self.consts;
+        self.outcomes_on(&consts, candidates, scenarios, duration_s, reflexes)
+    }
+
+    /// [`Self::outcomes`] on the model of `consts`.
+    fn outcomes_on(
+        &mut self,
+        consts: &ModelConsts,
+        candidates: &[Gains],
+        scenarios: &[Scenario],
+        duration_s: f64,
+        reflexes: u32,
+    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
         let profiles: Vec<Profile> = scenarios.iter().map(Scenario::profile).collect();
         let set = TerrainSet::pack(&profiles);
         let steps = self.steps(duration_s);
@@ -135,7 +141,7 @@ impl<'a> Runner<'a> {
                     reflexes,
                 };
                 setups.push(EpisodeSetup::standing(
-                    &self.consts,
+                    consts,
                     &set,
                     params,
                     *g,
@@ -146,7 +152,7 @@ impl<'a> Runner<'a> {
         }
         let mut flat = Vec::with_capacity(setups.len());
         for chunk in setups.chunks(MAX_BATCH) {
-            let results = self.backend.run(&self.consts, &set, chunk, steps)?;
+            let results = self.backend.run(consts, &set, chunk, steps)?;
             if results.len() != chunk.len() {
                 return Err(OptimizerError::Internal(format!(
                     "the {} backend returned {} results for {} episodes",
@@ -157,7 +163,7 @@ impl<'a> Runner<'a> {
             }
             for (k, r) in results.iter().enumerate() {
                 let j = (flat.len() + k) % scenarios.len().max(1);
-                let e = Episode::from_metrics(&self.consts, &r.state, &r.metrics);
+                let e = Episode::from_metrics(consts, &r.state, &r.metrics);
                 let goal = f64::from(profiles[j].goal_x) - scenarios[j].start_x_m;
                 let progress = f64::from(e.distance_m) / goal.max(1e-6);
                 let progress = if progress.is_finite() {

@@ -415,30 +415,28 @@ impl RunState {
             .iter()
             .map(|u| space.gains(&Gains::default(), u))
             .collect();
-        if !space.has_model() {
-            return Ok((gains, None));
-        }
-        let base = self.base_model();
-        let models = us
-            .iter()
-            .map(|u| {
-                apply_model_values(&base, &space.model_values(u))
-                    .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok((gains, Some(models)))
+        let models = self.models_from(us.iter().map(|u| space.model_values(u)))?;
+        Ok((gains, models))
     }
 
     /// Models of candidates (None when no model value is searched).
     fn models_of(&self, cands: &[&Candidate]) -> Result<Option<Vec<Model>>, OptimizerError> {
+        self.models_from(cands.iter().map(|c| c.model_values.clone()))
+    }
+
+    /// The base model with each set of searched model values applied (None when no model value
+    /// is searched).
+    fn models_from(
+        &self,
+        values: impl Iterator<Item = Vec<(String, f64)>>,
+    ) -> Result<Option<Vec<Model>>, OptimizerError> {
         if !self.space().has_model() {
             return Ok(None);
         }
         let base = self.base_model();
-        cands
-            .iter()
-            .map(|c| {
-                apply_model_values(&base, &c.model_values)
+        values
+            .map(|v| {
+                apply_model_values(&base, &v)
                     .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
             })
             .collect::<Result<Vec<_>, _>>()
