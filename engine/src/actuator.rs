@@ -8,20 +8,25 @@
 //! dynamics stage (both in [`crate::dynamics`]).
 
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
+use crate::real::Real;
 
-/// Joint torques per leg: `[hip, knee]`.
-pub type JointTorques = [[f32; 2]; NLEGS];
+/// Joint torques per leg: `[hip, knee]`, of one instance or of a chunk's lanes.
+pub type JointTorquesOf<R> = [[R; 2]; NLEGS];
+
+/// Joint torques per leg of one instance.
+pub type JointTorques = JointTorquesOf<f32>;
 
 /// Clips commanded torques to the motors' limits; returns the delivered torques and the total
 /// Joule power (W) of the eight windings.
-#[inline]
-pub fn actuators(c: &ModelConsts, command: &JointTorques) -> (JointTorques, f32) {
-    let mut out = [[0.0f32; 2]; NLEGS];
-    let mut power = 0.0f32;
+#[inline(always)]
+pub fn actuators<R: Real>(c: &ModelConsts, command: &JointTorquesOf<R>) -> (JointTorquesOf<R>, R) {
+    let k = R::splat;
+    let mut out = [[k(0.0); 2]; NLEGS];
+    let mut power = k(0.0);
     for i in 0..NLEGS {
-        let th = command[i][0].clamp(-c.hip_torque_limit, c.hip_torque_limit);
-        let tk = command[i][1].clamp(-c.knee_torque_limit, c.knee_torque_limit);
-        power += th * th * c.hip_joule_per_torque2 + tk * tk * c.knee_joule_per_torque2;
+        let th = command[i][0].clamp(k(-c.hip_torque_limit), k(c.hip_torque_limit));
+        let tk = command[i][1].clamp(k(-c.knee_torque_limit), k(c.knee_torque_limit));
+        power += th * th * k(c.hip_joule_per_torque2) + tk * tk * k(c.knee_joule_per_torque2);
         out[i] = [th, tk];
     }
     (out, power)
@@ -30,25 +35,26 @@ pub fn actuators(c: &ModelConsts, command: &JointTorques) -> (JointTorques, f32)
 /// The passive joint forces: hip and knee end stops (a one-sided spring-damper outside
 /// `[knee_min, knee_max]`) and the explicit part of the motors' viscous damping, `−d·q̇ₙ` (the
 /// implicit part, `−d·dt·q̈`, is on the mass matrix's diagonal). Adds them to `tau`.
-#[inline]
-pub fn passive(c: &ModelConsts, q: &[f32; NDOF], qd: &[f32; NDOF], tau: &mut [f32; NDOF]) {
+#[inline(always)]
+pub fn passive<R: Real>(c: &ModelConsts, q: &[R; NDOF], qd: &[R; NDOF], tau: &mut [R; NDOF]) {
+    let k = R::splat;
     for i in 0..NLEGS {
-        let (h, k) = (hip_index(i), knee_index(i));
-        tau[h] -= c.hip_damping * qd[h];
-        tau[k] -= c.knee_damping * qd[k];
+        let (h, kn) = (hip_index(i), knee_index(i));
+        tau[h] -= k(c.hip_damping) * qd[h];
+        tau[kn] -= k(c.knee_damping) * qd[kn];
         tau[h] += end_stop(
             q[h],
             qd[h],
-            [c.hip_min, c.hip_max],
-            c.hip_limit_stiffness,
-            c.hip_limit_damping,
+            [k(c.hip_min), k(c.hip_max)],
+            k(c.hip_limit_stiffness),
+            k(c.hip_limit_damping),
         );
-        tau[k] += end_stop(
-            q[k],
-            qd[k],
-            [c.knee_min, c.knee_max],
-            c.knee_limit_stiffness,
-            c.knee_limit_damping,
+        tau[kn] += end_stop(
+            q[kn],
+            qd[kn],
+            [k(c.knee_min), k(c.knee_max)],
+            k(c.knee_limit_stiffness),
+            k(c.knee_limit_damping),
         );
     }
 }
@@ -56,12 +62,9 @@ pub fn passive(c: &ModelConsts, q: &[f32; NDOF], qd: &[f32; NDOF], tau: &mut [f3
 /// A joint's end stop: a one-sided spring-damper that pushes the angle back inside `[min, max]`
 /// and never pulls it out.
 #[inline(always)]
-pub fn end_stop(angle: f32, rate: f32, [min, max]: [f32; 2], stiffness: f32, damping: f32) -> f32 {
-    if angle < min {
-        (stiffness * (min - angle) - damping * rate).max(0.0)
-    } else if angle > max {
-        (stiffness * (max - angle) - damping * rate).min(0.0)
-    } else {
-        0.0
-    }
+pub fn end_stop<R: Real>(angle: R, rate: R, [min, max]: [R; 2], stiffness: R, damping: R) -> R {
+    let zero = R::splat(0.0);
+    let below = (stiffness * (min - angle) - damping * rate).max(zero);
+    let above = (stiffness * (max - angle) - damping * rate).min(zero);
+    R::select(angle.lt(min), below, R::select(angle.gt(max), above, zero))
 }

@@ -14,11 +14,15 @@
 //!   and when clipped (sliding) `s` is reset to where its spring alone gives the Coulomb force.
 //!   Leaving contact resets `s` to zero.
 
-use crate::kinematics::{Body, Kinematics, add_point_force, perp, point_velocity, trunk_corner};
+use crate::kinematics::{Body, KinematicsOf, add_point_force, perp, point_velocity, trunk_corner};
 use crate::model::{ModelConsts, NDOF, NLEGS};
+use crate::real::{LaneMask, LaneU32, LaneVec2, Real, dot, length, length_squared, normalize, select_v2};
 use crate::state::{NCONTACTS, foot_slot, knee_slot, shank_slot, trunk_slot};
 use glam::Vec2;
 use terrains::{Vertex, first_vertex_at_or_after};
+
+/// The widest chunk the lane step runs (AVX-512: 16 `f32` lanes).
+pub const MAX_LANES: usize = 16;
 
 /// The terrain one instance walks on: slices into a packed `TerrainSet`.
 #[derive(Clone, Copy, Debug)]
@@ -43,227 +47,322 @@ impl<'a> TerrainView<'a> {
 }
 
 /// A penetration: how deep, and the unit normal pointing out of the ground toward the body.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Penetration {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PenetrationOf<R: Real> {
     /// m, > 0.
-    pub depth: f32,
+    pub depth: R,
     /// Unit normal, out of the ground.
-    pub normal: Vec2,
+    pub normal: R::V2,
 }
 
-#[inline(always)]
-fn v2(v: Vertex) -> Vec2 {
-    Vec2::new(v.x, v.z)
+/// One instance's penetration.
+pub type Penetration = PenetrationOf<f32>;
+
+/// A contact query's answer per lane: whether it hit, the penetration, and the point on the body
+/// where the force acts (both meaningless, but finite, in lanes that did not hit).
+#[derive(Clone, Copy, Debug)]
+pub struct HitOf<R: Real> {
+    /// Lanes in contact.
+    pub hit: R::Mask,
+    /// Depth and normal.
+    pub pen: PenetrationOf<R>,
+    /// World point of the body where the force acts.
+    pub point: R::V2,
 }
 
-/// A circle (centre, radius; radius 0 for a point) against the profile polyline: the penetration
-/// along the signed distance to the nearest segment, if any.
-pub fn circle_vs_profile(vertices: &[Vertex], center: Vec2, radius: f32) -> Option<Penetration> {
-    let n = vertices.len();
-    if n < 2 {
-        return None;
+impl<R: Real> HitOf<R> {
+    /// Lane `i` as an `Option`.
+    fn lane(&self, i: usize) -> Option<(Penetration, Vec2)> {
+        self.hit.lane(i).then(|| {
+            (
+                Penetration {
+                    depth: self.pen.depth.lane(i),
+                    normal: crate::kinematics::lane_vec2::<R>(self.pen.normal, i),
+                },
+                crate::kinematics::lane_vec2::<R>(self.point, i),
+            )
+        })
     }
-    let hi = center.x + radius;
-    let mut j = first_vertex_at_or_after(vertices, center.x - radius).saturating_sub(1);
-    let mut best_d2 = f32::INFINITY;
-    let mut best_closest = Vec2::ZERO;
-    let mut best_seg = Vec2::X;
-    while j + 1 < n {
-        let a = v2(vertices[j]);
-        if a.x > hi {
+}
+
+/// Gathers `f(vertex)` of each live lane's vertex `j[lane]` (0 in the other lanes).
+#[inline(always)]
+fn gather<'a, R: Real>(
+    list: &impl Fn(usize) -> &'a [Vertex],
+    j: &[usize; MAX_LANES],
+    live: &[bool; MAX_LANES],
+    f: impl Fn(&Vertex) -> f32,
+) -> R {
+    R::from_fn(|l| if live[l] { f(&list(l)[j[l]]) } else { 0.0 })
+}
+
+/// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline
+/// (`vertices(lane)`): the penetration along the signed distance to the nearest segment, if any.
+/// Every lane walks its own segments; a lane whose walk has ended takes no part in the rest.
+#[inline(always)]
+pub fn circle_vs_profile_lanes<'a, R: Real>(
+    vertices: impl Fn(usize) -> &'a [Vertex],
+    center: R::V2,
+    radius: f32,
+) -> HitOf<R> {
+    let lo = center.x() - R::splat(radius);
+    let hi = center.x() + R::splat(radius);
+    let mut j = [0usize; MAX_LANES];
+    let mut live = [false; MAX_LANES];
+    for l in 0..R::LANES {
+        let v = vertices(l);
+        live[l] = v.len() >= 2;
+        j[l] = first_vertex_at_or_after(v, lo.lane(l)).saturating_sub(1);
+    }
+    let mut best_d2 = R::splat(f32::INFINITY);
+    let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
+    let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));
+    loop {
+        let mut any = false;
+        for l in 0..R::LANES {
+            let v = vertices(l);
+            live[l] = live[l] && j[l] + 1 < v.len() && v[j[l]].x <= hi.lane(l);
+            any |= live[l];
+        }
+        if !any {
             break;
         }
-        let ab = v2(vertices[j + 1]) - a;
-        let len2 = ab.dot(ab);
-        if len2 > 0.0 {
-            let t = ((center - a).dot(ab) / len2).clamp(0.0, 1.0);
-            let closest = a + ab * t;
-            let d2 = (center - closest).length_squared();
-            if d2 < best_d2 {
-                best_d2 = d2;
-                best_closest = closest;
-                best_seg = ab;
+        let next = {
+            let mut n = j;
+            for x in n.iter_mut() {
+                *x += 1;
             }
+            n
+        };
+        let a = R::v2(
+            gather(&vertices, &j, &live, |v| v.x),
+            gather(&vertices, &j, &live, |v| v.z),
+        );
+        let b = R::v2(
+            gather(&vertices, &next, &live, |v| v.x),
+            gather(&vertices, &next, &live, |v| v.z),
+        );
+        let ab = b - a;
+        let len2 = dot(ab, ab);
+        let t = (dot(center - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
+        let closest = a + ab * t;
+        let d2 = length_squared(center - closest);
+        let live_mask = R::Mask::from_fn(|l| live[l]);
+        let better = live_mask & len2.gt(R::splat(0.0)) & d2.lt(best_d2);
+        best_d2 = R::select(better, d2, best_d2);
+        best_closest = select_v2(better, closest, best_closest);
+        best_seg = select_v2(better, ab, best_seg);
+        for l in 0..R::LANES {
+            j[l] += usize::from(live[l]);
         }
-        j += 1;
     }
-    if !best_d2.is_finite() {
-        return None;
-    }
-    let seg_normal = perp(best_seg).normalize();
-    let d = best_d2.sqrt();
+    let found = best_d2.lt(R::splat(f32::INFINITY));
+    let seg_normal = normalize(perp(best_seg));
+    let d = R::select(found, best_d2.sqrt(), R::splat(1.0));
     let offset = center - best_closest;
-    let inside = offset.dot(seg_normal) < 0.0;
-    let depth = if inside { radius + d } else { radius - d };
-    if depth <= 0.0 {
-        return None;
+    let inside = dot(offset, seg_normal).lt(R::splat(0.0));
+    let r = R::splat(radius);
+    let depth = R::select(inside, r + d, r - d);
+    let normal = select_v2(
+        d.gt(R::splat(1e-7)),
+        select_v2(inside, -offset / d, offset / d),
+        seg_normal,
+    );
+    HitOf {
+        hit: found & depth.gt(R::splat(0.0)),
+        pen: PenetrationOf { depth, normal },
+        point: center - normal * r,
     }
-    let normal = if d > 1e-7 {
-        if inside { -offset / d } else { offset / d }
-    } else {
-        seg_normal
-    };
-    Some(Penetration { depth, normal })
 }
 
-/// A capsule axis `a`→`b` of `radius` against the profile's convex corners: the deepest
-/// penetration, and the point on the capsule's surface where it acts.
+/// A circle against one profile polyline ([`circle_vs_profile_lanes`] at width 1).
+pub fn circle_vs_profile(vertices: &[Vertex], center: Vec2, radius: f32) -> Option<Penetration> {
+    circle_vs_profile_lanes::<f32>(|_| vertices, center, radius)
+        .lane(0)
+        .map(|(p, _)| p)
+}
+
+/// A capsule axis `a`→`b` of `radius` against each lane's convex corners (`corners(lane)`): the
+/// deepest penetration, and the point on the capsule's surface where it acts.
+#[inline(always)]
+pub fn capsule_vs_corners_lanes<'a, R: Real>(
+    corners: impl Fn(usize) -> &'a [Vertex],
+    a: R::V2,
+    b: R::V2,
+    radius: f32,
+) -> HitOf<R> {
+    let r = R::splat(radius);
+    let lo = a.x().min(b.x()) - r;
+    let hi = a.x().max(b.x()) + r;
+    let ab = b - a;
+    let len2 = dot(ab, ab);
+    let axis_ok = len2.gt(R::splat(0.0));
+    let mut j = [0usize; MAX_LANES];
+    let mut live = [false; MAX_LANES];
+    for l in 0..R::LANES {
+        live[l] = axis_ok.lane(l);
+        j[l] = first_vertex_at_or_after(corners(l), lo.lane(l));
+    }
+    let mut hit = R::Mask::splat(false);
+    let mut best_depth = R::splat(0.0);
+    let mut best_normal = R::v2(R::splat(0.0), R::splat(1.0));
+    let mut best_point = a;
+    loop {
+        let mut any = false;
+        for l in 0..R::LANES {
+            let c = corners(l);
+            live[l] = live[l] && j[l] < c.len() && c[j[l]].x <= hi.lane(l);
+            any |= live[l];
+        }
+        if !any {
+            break;
+        }
+        let p = R::v2(
+            gather(&corners, &j, &live, |v| v.x),
+            gather(&corners, &j, &live, |v| v.z),
+        );
+        let t = (dot(p - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
+        let w = a + ab * t;
+        let off = w - p;
+        let d = length(off);
+        let depth = r - d;
+        let live_mask = R::Mask::from_fn(|l| live[l]);
+        let better = live_mask & depth.gt(R::splat(0.0)) & (!hit | depth.gt(best_depth));
+        let normal = select_v2(d.gt(R::splat(1e-7)), off / d, R::v2(R::splat(0.0), R::splat(1.0)));
+        best_depth = R::select(better, depth, best_depth);
+        best_normal = select_v2(better, normal, best_normal);
+        best_point = select_v2(better, w - normal * r, best_point);
+        hit = hit | better;
+        for l in 0..R::LANES {
+            j[l] += usize::from(live[l]);
+        }
+    }
+    HitOf {
+        hit,
+        pen: PenetrationOf {
+            depth: best_depth,
+            normal: best_normal,
+        },
+        point: best_point,
+    }
+}
+
+/// A capsule against one profile's corners ([`capsule_vs_corners_lanes`] at width 1).
 pub fn capsule_vs_corners(
     corners: &[Vertex],
     a: Vec2,
     b: Vec2,
     radius: f32,
 ) -> Option<(Penetration, Vec2)> {
-    let lo = a.x.min(b.x) - radius;
-    let hi = a.x.max(b.x) + radius;
-    let ab = b - a;
-    let len2 = ab.dot(ab);
-    if len2 <= 0.0 {
-        return None;
-    }
-    let mut j = first_vertex_at_or_after(corners, lo);
-    let mut best: Option<(Penetration, Vec2)> = None;
-    while j < corners.len() && corners[j].x <= hi {
-        let p = v2(corners[j]);
-        let t = ((p - a).dot(ab) / len2).clamp(0.0, 1.0);
-        let w = a + ab * t;
-        let off = w - p;
-        let d = off.length();
-        let depth = radius - d;
-        if depth > 0.0 && best.is_none_or(|(pen, _)| depth > pen.depth) {
-            let normal = if d > 1e-7 { off / d } else { Vec2::Y };
-            best = Some((Penetration { depth, normal }, w - normal * radius));
-        }
-        j += 1;
-    }
-    best
+    capsule_vs_corners_lanes::<f32>(|_| corners, a, b, radius).lane(0)
 }
 
 /// The penalty force of one contact (see the module doc), updating its slip state.
-#[inline]
-pub fn penalty_force(c: &ModelConsts, pen: Penetration, v: Vec2, slip: &mut f32) -> Vec2 {
+#[inline(always)]
+pub fn penalty_force<R: Real>(
+    c: &ModelConsts,
+    pen: PenetrationOf<R>,
+    v: R::V2,
+    slip: &mut R,
+) -> R::V2 {
     let n = pen.normal;
-    let t = Vec2::new(n.y, -n.x);
-    let vn = v.dot(n);
-    let fn_ = (c.contact_stiffness * pen.depth - c.contact_damping * vn).max(0.0);
-    let vt = v.dot(t);
-    let mut s = *slip + vt * c.dt;
-    let mut ft = -c.tangential_stiffness * s - c.tangential_damping * vt;
-    let limit = c.friction * fn_;
-    if ft.abs() > limit {
-        ft = limit.copysign(ft);
-        s = -ft / c.tangential_stiffness;
-    }
-    *slip = s;
+    let t = R::v2(n.y(), -n.x());
+    let vn = dot(v, n);
+    let fn_ = (R::splat(c.contact_stiffness) * pen.depth - R::splat(c.contact_damping) * vn)
+        .max(R::splat(0.0));
+    let vt = dot(v, t);
+    let s = *slip + vt * R::splat(c.dt);
+    let ft = -R::splat(c.tangential_stiffness) * s - R::splat(c.tangential_damping) * vt;
+    let limit = R::splat(c.friction) * fn_;
+    let sliding = ft.abs().gt(limit);
+    let ft = R::select(sliding, limit.copysign(ft), ft);
+    *slip = R::select(sliding, -ft / R::splat(c.tangential_stiffness), s);
     n * fn_ + t * ft
 }
 
 /// What the contact stage measured: per-slot world forces on the robot and contact bits.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ContactForces {
+pub struct ContactForcesOf<R: Real, U: LaneU32 = <R as Real>::U32> {
     /// N, world-frame force of the ground on the robot at each slot.
-    pub forces: [Vec2; NCONTACTS],
+    pub forces: [R::V2; NCONTACTS],
     /// Bit per slot in contact.
-    pub contacts: u32,
+    pub contacts: U,
 }
 
-impl ContactForces {
+/// One instance's contact forces.
+pub type ContactForces = ContactForcesOf<f32, u32>;
+
+impl<R: Real> ContactForcesOf<R> {
     /// The force sensor on leg `i`'s lower link: the ground's force on its shank and foot, world
     /// frame (N). Positive z supports the robot; a shank stopped by an obstacle's face while
     /// swinging forward reads negative x.
-    #[inline]
-    pub fn leg_force(&self, leg: usize) -> Vec2 {
+    #[inline(always)]
+    pub fn leg_force(&self, leg: usize) -> R::V2 {
         self.forces[foot_slot(leg)] + self.forces[shank_slot(leg)]
     }
 }
 
+/// Applies one slot's contact: in the lanes that hit, its force on `body` (into `tau` and
+/// `out`) and its slip state; in the others, a zero force and a reset slip.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn apply(
+fn apply<R: Real>(
     c: &ModelConsts,
-    kin: &Kinematics,
+    kin: &KinematicsOf<R>,
     slot: usize,
     body: Body,
-    hit: Option<(Penetration, Vec2)>,
-    slip: &mut [f32; NCONTACTS],
-    out: &mut ContactForces,
-    tau: &mut [f32; NDOF],
+    hit: HitOf<R>,
+    slip: &mut [R; NCONTACTS],
+    out: &mut ContactForcesOf<R>,
+    tau: &mut [R; NDOF],
 ) {
-    match hit {
-        Some((pen, p)) => {
-            let v = point_velocity(kin, body, p);
-            let f = penalty_force(c, pen, v, &mut slip[slot]);
-            add_point_force(kin, body, p, f, tau);
-            out.forces[slot] = f;
-            out.contacts |= 1 << slot;
-        }
-        None => slip[slot] = 0.0,
+    if !hit.hit.any() {
+        slip[slot] = R::splat(0.0);
+        return;
     }
+    let v = point_velocity(kin, body, hit.point);
+    let mut s = slip[slot];
+    let f = penalty_force(c, hit.pen, v, &mut s);
+    slip[slot] = R::select(hit.hit, s, R::splat(0.0));
+    let mut with = *tau;
+    add_point_force(kin, body, hit.point, f, &mut with);
+    for (t, w) in tau.iter_mut().zip(with) {
+        *t = R::select(hit.hit, w, *t);
+    }
+    let zero = R::v2(R::splat(0.0), R::splat(0.0));
+    out.forces[slot] = select_v2(hit.hit, f, zero);
+    out.contacts =
+        out.contacts | R::U32::select(hit.hit, R::U32::splat(1 << slot), R::U32::splat(0));
 }
 
 /// The contact stage: finds every contact, computes its force, adds the generalised forces to
-/// `tau` and returns the per-slot forces for the sensors.
-pub fn contact_forces(
+/// `tau` and returns the per-slot forces for the sensors. `terrains` holds each lane's terrain.
+#[inline(always)]
+pub fn contact_forces<R: Real>(
     c: &ModelConsts,
-    terrain: &TerrainView,
-    kin: &Kinematics,
-    slip: &mut [f32; NCONTACTS],
-    tau: &mut [f32; NDOF],
-) -> ContactForces {
-    let mut out = ContactForces::default();
-    let circle = |center: Vec2, r: f32| {
-        circle_vs_profile(terrain.vertices, center, r).map(|pen| (pen, center - pen.normal * r))
-    };
+    terrains: &[TerrainView],
+    kin: &KinematicsOf<R>,
+    slip: &mut [R; NCONTACTS],
+    tau: &mut [R; NDOF],
+) -> ContactForcesOf<R> {
+    debug_assert_eq!(terrains.len(), R::LANES);
+    let mut out = ContactForcesOf::<R>::default();
+    let vertices = |l: usize| terrains[l].vertices;
+    let corners = |l: usize| terrains[l].corners;
     for i in 0..NLEGS {
         let l = &kin.legs[i];
-        let foot = circle(l.foot, c.foot_radius);
-        apply(
-            c,
-            kin,
-            foot_slot(i),
-            Body::Shank(i),
-            foot,
-            slip,
-            &mut out,
-            tau,
-        );
-        let knee = circle(l.knee, c.knee_radius);
-        apply(
-            c,
-            kin,
-            knee_slot(i),
-            Body::Thigh(i),
-            knee,
-            slip,
-            &mut out,
-            tau,
-        );
+        let foot = circle_vs_profile_lanes(vertices, l.foot, c.foot_radius);
+        apply(c, kin, foot_slot(i), Body::Shank(i), foot, slip, &mut out, tau);
+        let knee = circle_vs_profile_lanes(vertices, l.knee, c.knee_radius);
+        apply(c, kin, knee_slot(i), Body::Thigh(i), knee, slip, &mut out, tau);
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
-        let shank_end = l.foot - l.shank_dir * c.foot_radius;
-        let shank = capsule_vs_corners(terrain.corners, l.knee, shank_end, c.shank_radius);
-        apply(
-            c,
-            kin,
-            shank_slot(i),
-            Body::Shank(i),
-            shank,
-            slip,
-            &mut out,
-            tau,
-        );
+        let shank_end = l.foot - l.shank_dir * R::splat(c.foot_radius);
+        let shank = capsule_vs_corners_lanes(corners, l.knee, shank_end, c.shank_radius);
+        apply(c, kin, shank_slot(i), Body::Shank(i), shank, slip, &mut out, tau);
     }
     for j in 0..4 {
-        let corner = circle(trunk_corner(c, kin, j), 0.0);
-        apply(
-            c,
-            kin,
-            trunk_slot(j),
-            Body::Trunk,
-            corner,
-            slip,
-            &mut out,
-            tau,
-        );
+        let corner = circle_vs_profile_lanes(vertices, trunk_corner(c, kin, j), 0.0);
+        apply(c, kin, trunk_slot(j), Body::Trunk, corner, slip, &mut out, tau);
     }
     out
 }

@@ -10,12 +10,13 @@
 //! phase, f_x > 0 when a swinging leg is stopped by an obstacle ahead): the negative of the
 //! ground reaction our contact stage reports.
 
-use crate::actuator::JointTorques;
-use crate::contact::ContactForces;
-use crate::gains::Gains;
-use crate::kinematics::Kinematics;
+use crate::actuator::JointTorquesOf;
+use crate::contact::ContactForcesOf;
+use crate::gains::{GainLanes, Gains};
+use crate::kinematics::KinematicsOf;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
-use crate::state::{ControllerKind, InstanceParams, NeuralState};
+use crate::real::{LaneMask, LaneU32, LaneVec2, Real};
+use crate::state::{ControllerKind, NeuralOf, NeuralState, ParamsOf};
 
 /// Reflex bit: tonic stretch reflex, eq. (3).
 pub const REFLEX_TSR: u32 = 1;
@@ -97,66 +98,61 @@ pub const KNEE_SWING_AIRBORNE: f32 = 3.0;
 /// supports on a straight knee (the paper's supporting phase, "f_z < 0" in Fig. 10) instead of
 /// landing on a bent one, and a loaded leg still lifts off at the flexor's onset.
 #[inline(always)]
-pub fn knee_phase_step(phase: f32, ntr: f32, supporting: bool) -> f32 {
-    if phase == KNEE_STANCE_LANDED {
-        if ntr <= 0.0 {
-            KNEE_STANCE_ARMED
-        } else {
-            KNEE_STANCE_LANDED
-        }
-    } else if phase == KNEE_STANCE_ARMED {
-        if ntr > 0.0 {
-            KNEE_SWING_LIFTING
-        } else {
-            KNEE_STANCE_ARMED
-        }
-    } else if ntr <= 0.0 {
-        KNEE_STANCE_ARMED
-    } else if phase == KNEE_SWING_LIFTING {
-        if supporting {
-            KNEE_SWING_LIFTING
-        } else {
-            KNEE_SWING_AIRBORNE
-        }
-    } else if supporting {
-        KNEE_STANCE_LANDED
-    } else {
-        KNEE_SWING_AIRBORNE
-    }
+pub fn knee_phase_step<R: Real>(phase: R, ntr: R, supporting: R::Mask) -> R {
+    let k = R::splat;
+    let extensor = ntr.le(k(0.0));
+    let flexor = ntr.gt(k(0.0));
+    let landed = R::select(extensor, k(KNEE_STANCE_ARMED), k(KNEE_STANCE_LANDED));
+    let armed = R::select(flexor, k(KNEE_SWING_LIFTING), k(KNEE_STANCE_ARMED));
+    let lifting = R::select(supporting, k(KNEE_SWING_LIFTING), k(KNEE_SWING_AIRBORNE));
+    let airborne = R::select(supporting, k(KNEE_STANCE_LANDED), k(KNEE_SWING_AIRBORNE));
+    let swinging = R::select(
+        extensor,
+        k(KNEE_STANCE_ARMED),
+        R::select(phase.eq(k(KNEE_SWING_LIFTING)), lifting, airborne),
+    );
+    R::select(
+        phase.eq(k(KNEE_STANCE_LANDED)),
+        landed,
+        R::select(phase.eq(k(KNEE_STANCE_ARMED)), armed, swinging),
+    )
 }
 
 /// Whether a knee phase code is one of the swinging phases.
 #[inline(always)]
-pub fn knee_swinging(phase: f32) -> bool {
-    phase >= KNEE_SWING_LIFTING
+pub fn knee_swinging<R: Real>(phase: R) -> R::Mask {
+    phase.ge(R::splat(KNEE_SWING_LIFTING))
 }
 
 /// What the neural controller fed into each oscillator this step (for traces and tests).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Feeds {
+pub struct FeedsOf<R: Real> {
     /// Feed_e per leg (eq. 10).
-    pub extensor: [f32; NLEGS],
+    pub extensor: [R; NLEGS],
     /// Feed_f per leg (eq. 10).
-    pub flexor: [f32; NLEGS],
+    pub flexor: [R; NLEGS],
     /// The tendon part Feed_e.tr (eq. 6).
-    pub tendon: [f32; NLEGS],
+    pub tendon: [R; NLEGS],
     /// The extensor-response part Feed_e.er (eq. 8).
-    pub extensor_response: [f32; NLEGS],
+    pub extensor_response: [R; NLEGS],
     /// The flexor-response part Feed_f.fr (eq. 9).
-    pub flexor_response: [f32; NLEGS],
+    pub flexor_response: [R; NLEGS],
     /// N_Tr per leg (eq. 2), N·m.
-    pub ntr: [f32; NLEGS],
+    pub ntr: [R; NLEGS],
 }
+
+/// One instance's feeds.
+pub type Feeds = FeedsOf<f32>;
 
 /// The neuron outputs y = max(0, u) (eq. 1).
 #[inline(always)]
-pub fn neuron_output(u: f32) -> f32 {
-    u.max(0.0)
+pub fn neuron_output<R: Real>(u: R) -> R {
+    u.max(R::splat(0.0))
 }
 
 /// Eq. (2): N_Tr = −p_e·y_e + p_f·y_f.
 #[inline(always)]
-pub fn oscillator_torque(g: &Gains, u_e: f32, u_f: f32) -> f32 {
+pub fn oscillator_torque<R: Real>(g: &GainLanes<R>, u_e: R, u_f: R) -> R {
     -g.p_e * neuron_output(u_e) + g.p_f * neuron_output(u_f)
 }
 
@@ -164,22 +160,23 @@ pub fn oscillator_torque(g: &Gains, u_e: f32, u_f: f32) -> f32 {
 /// inter-leg sums already formed. Returns the new `(u_e, u_f, v_e, v_f)`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn matsuoka_step(
-    g: &Gains,
+pub fn matsuoka_step<R: Real>(
+    g: &GainLanes<R>,
     dt: f32,
-    u_e: f32,
-    u_f: f32,
-    v_e: f32,
-    v_f: f32,
-    input_e: f32,
-    input_f: f32,
-) -> (f32, f32, f32, f32) {
+    u_e: R,
+    u_f: R,
+    v_e: R,
+    v_f: R,
+    input_e: R,
+    input_f: R,
+) -> (R, R, R, R) {
     let y_e = neuron_output(u_e);
     let y_f = neuron_output(u_f);
     let du_e = (-u_e + g.w_fe * y_f - g.beta * v_e + g.u0 + input_e) / g.tau;
     let du_f = (-u_f + g.w_fe * y_e - g.beta * v_f + g.u0 + input_f) / g.tau;
     let dv_e = (-v_e + y_e) / g.tau_prime;
     let dv_f = (-v_f + y_f) / g.tau_prime;
+    let dt = R::splat(dt);
     (
         u_e + dt * du_e,
         u_f + dt * du_f,
@@ -191,38 +188,31 @@ pub fn matsuoka_step(
 /// Eq. (3)/(5): the stretch-reflex angle. With the vestibulospinal response it is the leg's angle
 /// from the vertical, θ_vsr = θ − body angle = hip + pitch; without it, the joint angle θ.
 #[inline(always)]
-pub fn stretch_angle(hip: f32, pitch: f32, vsr: bool) -> f32 {
-    if vsr { hip + pitch } else { hip }
+pub fn stretch_angle<R: Real>(hip: R, pitch: R, vsr: R::Mask) -> R {
+    R::select(vsr, hip + pitch, hip)
 }
 
 /// Eq. (6): the tendon response of a supporting leg, from its hip rate θ̇ (rad/s).
 #[inline(always)]
-pub fn tendon_response(k_tr: f32, hip_rate: f32) -> f32 {
-    if hip_rate >= -1.0 {
-        k_tr * (hip_rate + 1.0)
-    } else {
-        0.0
-    }
+pub fn tendon_response<R: Real>(k_tr: R, hip_rate: R) -> R {
+    R::select(
+        hip_rate.ge(R::splat(-1.0)),
+        k_tr * (hip_rate + R::splat(1.0)),
+        R::splat(0.0),
+    )
 }
 
 /// Eq. (8): the extensor response after a stumble while the extensor is active.
 #[inline(always)]
-pub fn extensor_response(k_er: f32, theta_vsr: f32) -> f32 {
-    if theta_vsr >= 0.0 {
-        k_er * theta_vsr
-    } else {
-        0.0
-    }
+pub fn extensor_response<R: Real>(k_er: R, theta_vsr: R) -> R {
+    R::select(theta_vsr.ge(R::splat(0.0)), k_er * theta_vsr, R::splat(0.0))
 }
 
 /// Eq. (9), with the paper's 0.12 s as `duration`: the flexor response `t` s after the stumble.
 #[inline(always)]
-pub fn flexor_response(k_fr: f32, duration: f32, t: f32) -> f32 {
-    if (0.0..=duration).contains(&t) {
-        k_fr / duration * (duration - t)
-    } else {
-        0.0
-    }
+pub fn flexor_response<R: Real>(k_fr: R, duration: R, t: R) -> R {
+    let on = t.ge(R::splat(0.0)) & t.le(duration);
+    R::select(on, k_fr / duration * (duration - t), R::splat(0.0))
 }
 
 /// Whether the leg's lower link is stopped by something ahead (§4.4): the force sensor's f_x, in
@@ -233,130 +223,168 @@ pub fn flexor_response(k_fr: f32, duration: f32, t: f32) -> f32 {
 /// vertical load — enough to pass the paper's threshold alone and fire the flexor response on
 /// every step. On ground with friction below 1, friction alone never passes it.
 #[inline(always)]
-pub fn stumbled(g: &Gains, contact: &ContactForces, leg: usize) -> bool {
+pub fn stumbled<R: Real>(g: &GainLanes<R>, contact: &ContactForcesOf<R>, leg: usize) -> R::Mask {
     let f = contact.leg_force(leg);
-    let fx = -f.x;
-    fx > g.stumble_threshold && fx > f.y.abs()
+    let fx = -f.x();
+    fx.gt(g.stumble_threshold) & fx.gt(f.y().abs())
+}
+
+/// Lanes whose `bits` word has any of `flag`.
+#[inline(always)]
+fn has<R: Real>(bits: R::U32, flag: u32) -> R::Mask {
+    (bits & R::U32::splat(flag)).nonzero()
 }
 
 /// The controller stage: commanded joint torques `[hip, knee]` per leg; advances the neural
-/// state by `dt` for the `cpg` controller.
+/// state by `dt` for the `cpg` controller (in the lanes that run it).
 #[allow(clippy::too_many_arguments)]
-pub fn controller(
+#[inline(always)]
+pub fn controller<R: Real>(
     c: &ModelConsts,
-    params: &InstanceParams,
-    g: &Gains,
-    q: &[f32; NDOF],
-    qd: &[f32; NDOF],
-    kin: &Kinematics,
-    contact: &ContactForces,
-    neural: &mut NeuralState,
-) -> (JointTorques, Feeds) {
-    let mut tau = [[0.0f32; 2]; NLEGS];
-    match ControllerKind::from_code(params.controller) {
-        ControllerKind::None => (tau, Feeds::default()),
-        ControllerKind::Stand => {
-            for (i, t) in tau.iter_mut().enumerate() {
-                let (h, k) = (hip_index(i), knee_index(i));
-                t[0] = -g.stand_hip_kp * q[h] - g.stand_hip_kd * qd[h];
-                // The posture hold's own PD at the knee too: the CPG's knee PD (eq. 4) is soft
-                // by design and does not hold a standing robot up on its own.
-                t[1] = g.stand_hip_kp * (g.knee_stance - q[k]) - g.stand_hip_kd * qd[k];
-            }
-            (tau, Feeds::default())
+    params: &ParamsOf<R::U32>,
+    g: &GainLanes<R>,
+    q: &[R; NDOF],
+    qd: &[R; NDOF],
+    kin: &KinematicsOf<R>,
+    contact: &ContactForcesOf<R>,
+    neural: &mut NeuralOf<R>,
+) -> (JointTorquesOf<R>, FeedsOf<R>) {
+    let zero = R::splat(0.0);
+    let mut tau = [[zero; 2]; NLEGS];
+    let mut feeds = FeedsOf::<R>::default();
+    let cpg = params.controller.eq(R::U32::splat(ControllerKind::Cpg as u32));
+    let stand = params.controller.eq(R::U32::splat(ControllerKind::Stand as u32));
+    if cpg.any() {
+        let mut next = *neural;
+        let (t, f) = cpg_controller(c, params.reflexes, g, q, qd, kin, contact, &mut next);
+        tau = t;
+        feeds = f;
+        select_neural(cpg, &next, neural);
+        for t in tau.iter_mut().flatten() {
+            *t = R::select(cpg, *t, zero);
         }
-        ControllerKind::Cpg => cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural),
+    }
+    if stand.any() {
+        for (i, t) in tau.iter_mut().enumerate() {
+            let (h, k) = (hip_index(i), knee_index(i));
+            let hip = -g.stand_hip_kp * q[h] - g.stand_hip_kd * qd[h];
+            // The posture hold's own PD at the knee too: the CPG's knee PD (eq. 4) is soft
+            // by design and does not hold a standing robot up on its own.
+            let knee = g.stand_hip_kp * (g.knee_stance - q[k]) - g.stand_hip_kd * qd[k];
+            t[0] = R::select(stand, hip, t[0]);
+            t[1] = R::select(stand, knee, t[1]);
+        }
+    }
+    (tau, feeds)
+}
+
+/// `neural = next` in the lanes of `m`.
+#[inline(always)]
+pub fn select_neural<R: Real>(m: R::Mask, next: &NeuralOf<R>, neural: &mut NeuralOf<R>) {
+    for i in 0..NLEGS {
+        neural.u_e[i] = R::select(m, next.u_e[i], neural.u_e[i]);
+        neural.u_f[i] = R::select(m, next.u_f[i], neural.u_f[i]);
+        neural.v_e[i] = R::select(m, next.v_e[i], neural.v_e[i]);
+        neural.v_f[i] = R::select(m, next.v_f[i], neural.v_f[i]);
+        neural.flexor_timer[i] = R::select(m, next.flexor_timer[i], neural.flexor_timer[i]);
+        neural.extensor_active[i] =
+            R::select(m, next.extensor_active[i], neural.extensor_active[i]);
+        neural.knee_phase[i] = R::select(m, next.knee_phase[i], neural.knee_phase[i]);
     }
 }
 
 /// The paper's neural controller (Fig. 9): the oscillators' torques at the hips, the knee PD of
 /// eq. (4), and the reflexes of eq. (10) fed into the oscillators, which then advance by `dt`.
+/// `reflexes` holds each lane's `REFLEX_*` bits.
 #[allow(clippy::too_many_arguments)]
-pub fn cpg_controller(
+#[inline(always)]
+pub fn cpg_controller<R: Real>(
     c: &ModelConsts,
-    reflexes: u32,
-    g: &Gains,
-    q: &[f32; NDOF],
-    qd: &[f32; NDOF],
-    kin: &Kinematics,
-    contact: &ContactForces,
-    neural: &mut NeuralState,
-) -> (JointTorques, Feeds) {
-    let mut tau = [[0.0f32; 2]; NLEGS];
-    let mut feeds = Feeds::default();
-    let stretch = reflexes & (REFLEX_TSR | REFLEX_VSR) != 0;
-    let vsr = reflexes & REFLEX_VSR != 0;
-    let mut y_e = [0.0f32; NLEGS];
+    reflexes: R::U32,
+    g: &GainLanes<R>,
+    q: &[R; NDOF],
+    qd: &[R; NDOF],
+    kin: &KinematicsOf<R>,
+    contact: &ContactForcesOf<R>,
+    neural: &mut NeuralOf<R>,
+) -> (JointTorquesOf<R>, FeedsOf<R>) {
+    let k = R::splat;
+    let zero = k(0.0);
+    let mut tau = [[zero; 2]; NLEGS];
+    let mut feeds = FeedsOf::<R>::default();
+    let stretch = has::<R>(reflexes, REFLEX_TSR | REFLEX_VSR);
+    let vsr = has::<R>(reflexes, REFLEX_VSR);
+    let tr_on = has::<R>(reflexes, REFLEX_TR);
+    let er_on = has::<R>(reflexes, REFLEX_ER);
+    let fr_on = has::<R>(reflexes, REFLEX_FR);
+    let touchdown_rule = g.knee_touchdown.gt(k(0.5));
+    let mut y_e = [zero; NLEGS];
     for (i, y) in y_e.iter_mut().enumerate() {
         *y = neuron_output(neural.u_e[i]);
     }
     let n = *neural;
     for i in 0..NLEGS {
-        let (h, k) = (hip_index(i), knee_index(i));
+        let (h, kn) = (hip_index(i), knee_index(i));
         let ntr = oscillator_torque(g, n.u_e[i], n.u_f[i]);
         feeds.ntr[i] = ntr;
-        let supporting = contact.leg_force(i).y > SUPPORT_FORCE;
+        let supporting = contact.leg_force(i).y().gt(k(SUPPORT_FORCE));
+        let extensor = ntr.lt(zero);
+        let flexor = ntr.gt(zero);
         // Eq. (4): the knee PD. The knee is in its swinging phase while the oscillator's flexor
         // dominates (N_Tr > 0) and in its supporting phase otherwise. (Deciding by the force
         // sensor instead, a loaded leg never flexes its knee and so never lifts off: all four feet
         // stay planted and the robot collapses within a second.)
         let phase = knee_phase_step(n.knee_phase[i], ntr, supporting);
         neural.knee_phase[i] = phase;
-        let swinging = if g.knee_touchdown > 0.5 {
-            knee_swinging(phase)
-        } else {
-            ntr > 0.0
-        };
-        let knee_target = if swinging {
-            (g.knee_swing_gain * ntr + g.knee_swing_offset).clamp(c.knee_min, c.knee_max)
-        } else {
-            g.knee_stance
-        };
+        let swinging = (touchdown_rule & knee_swinging(phase)) | (!touchdown_rule & flexor);
+        let knee_target = R::select(
+            swinging,
+            (g.knee_swing_gain * ntr + g.knee_swing_offset).clamp(k(c.knee_min), k(c.knee_max)),
+            g.knee_stance,
+        );
         tau[i][0] = g.torque_gain * ntr;
-        tau[i][1] = g.knee_kp * (knee_target - q[k]) - g.knee_kd * qd[k];
+        tau[i][1] = g.knee_kp * (knee_target - q[kn]) - g.knee_kd * qd[kn];
         // Eqs. (3), (5): tonic stretch reflex, vestibulospinal response.
         let theta_vsr = stretch_angle(q[h], kin.pitch, vsr);
-        let mut feed_e = 0.0;
-        let mut feed_f = 0.0;
-        if stretch {
-            feed_e += g.k_tsr * theta_vsr;
-            feed_f -= g.k_tsr * theta_vsr;
-        }
+        let stretch_feed = R::select(stretch, g.k_tsr * theta_vsr, zero);
+        let mut feed_e = zero + stretch_feed;
+        let mut feed_f = zero - stretch_feed;
         // Eq. (6): tendon response on the supporting leg: one that is loaded (the tendon organ
         // senses load) while its extensor is active, as the paper's Fig. 10 shows it.
-        if reflexes & REFLEX_TR != 0 && supporting && ntr < 0.0 {
-            let tr = tendon_response(g.k_tr, qd[h]);
-            feeds.tendon[i] = tr;
-            feed_e += tr;
-        }
+        let tendon = tr_on & supporting & extensor;
+        let tr = R::select(tendon, tendon_response(g.k_tr, qd[h]), zero);
+        feeds.tendon[i] = tr;
+        feed_e = R::select(tendon, feed_e + tr, feed_e);
         // Eqs. (8), (9): the stumble responses, switched by which neuron is active.
         let stumble = stumbled(g, contact, i);
-        neural.extensor_active[i] = 0.0;
-        if stumble && ntr < 0.0 && reflexes & REFLEX_ER != 0 {
-            let er = extensor_response(g.k_er, q[h] + kin.pitch);
-            feeds.extensor_response[i] = er;
-            neural.extensor_active[i] = 1.0;
-            feed_e += er;
-        }
+        let er_fires = stumble & extensor & er_on;
+        let er = R::select(er_fires, extensor_response(g.k_er, q[h] + kin.pitch), zero);
+        feeds.extensor_response[i] = er;
+        neural.extensor_active[i] = R::select(er_fires, k(1.0), zero);
+        feed_e = R::select(er_fires, feed_e + er, feed_e);
         // The flexor response answers a stumble of a swinging leg: one whose flexor is active
         // (N_Tr > 0) and that has not touched down since its swing began. A leg that has landed
         // (while its flexor is still active) is supporting; a push on it is not a stumble, and
         // lifting it threw the robot on the bumps (ablation, all reflexes, seeds 5 / 0: bumps
         // 88% / 88% → 100% / 100%, the course 81% / 88% → 75% / 100%, the rest unchanged).
-        if reflexes & REFLEX_FR != 0 {
-            if stumble && ntr > 0.0 && phase != KNEE_STANCE_LANDED && neural.flexor_timer[i] < 0.0 {
-                neural.flexor_timer[i] = 0.0;
-            }
-            if neural.flexor_timer[i] >= 0.0 {
-                let fr = flexor_response(g.k_fr, g.flexor_duration, neural.flexor_timer[i]);
-                feeds.flexor_response[i] = fr;
-                feed_f += fr;
-                neural.flexor_timer[i] += c.dt;
-                if neural.flexor_timer[i] > g.flexor_duration {
-                    neural.flexor_timer[i] = -1.0;
-                }
-            }
-        }
+        let timer = neural.flexor_timer[i];
+        let starts = fr_on
+            & stumble
+            & flexor
+            & !phase.eq(k(KNEE_STANCE_LANDED))
+            & timer.lt(zero);
+        let timer = R::select(starts, zero, timer);
+        let running = fr_on & timer.ge(zero);
+        let fr = R::select(
+            running,
+            flexor_response(g.k_fr, g.flexor_duration, timer),
+            zero,
+        );
+        feeds.flexor_response[i] = fr;
+        feed_f = R::select(running, feed_f + fr, feed_f);
+        let advanced = timer + k(c.dt);
+        let advanced = R::select(advanced.gt(g.flexor_duration), k(-1.0), advanced);
+        neural.flexor_timer[i] = R::select(running, advanced, timer);
         feeds.extensor[i] = feed_e;
         feeds.flexor[i] = feed_f;
         // Eq. (1) with the trot network's extensor links.
@@ -423,14 +451,15 @@ pub struct FreeOscillation {
 /// `duration` s at step `dt`, and measures its limit cycle over the second half.
 pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
     let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
+    let gl = g.lanes();
     let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
     let mut cycle = CycleMeter::new(steps, ue - uf);
     let (mut y_max, mut ntr_min, mut ntr_max) = (0.0f32, f32::INFINITY, f32::NEG_INFINITY);
     for n in 0..steps {
-        (ue, uf, ve, vf) = matsuoka_step(g, dt, ue, uf, ve, vf, 0.0, 0.0);
+        (ue, uf, ve, vf) = matsuoka_step(&gl, dt, ue, uf, ve, vf, 0.0, 0.0);
         if cycle.push(n, ue - uf, dt) {
             y_max = y_max.max(neuron_output(ue)).max(neuron_output(uf));
-            let ntr = oscillator_torque(g, ue, uf);
+            let ntr = oscillator_torque(&gl, ue, uf);
             ntr_min = ntr_min.min(ntr);
             ntr_max = ntr_max.max(ntr);
         }
@@ -500,6 +529,7 @@ impl CycleMeter {
 /// oscillator ([`free_oscillator`]).
 pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
     let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
+    let gl = g.lanes();
     let mut n = trot_initial_neural(g, 0.0);
     let mut cycle = CycleMeter::new(steps, n.u_e[0] - n.u_f[0]);
     for step in 0..steps {
@@ -508,7 +538,7 @@ pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
         for (i, &[a, b]) in TROT_NEIGHBOURS.iter().enumerate() {
             let network = g.w_ij * (y_e[a] + y_e[b]);
             let (ue, uf, ve, vf) =
-                matsuoka_step(g, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0);
+                matsuoka_step(&gl, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0);
             next.u_e[i] = ue;
             next.u_f[i] = uf;
             next.v_e[i] = ve;

@@ -14,38 +14,49 @@
 //! point accelerates by `−Σ ω_k² r_k` over the chain of lever arms `r_k` (planar, so no gyroscopic
 //! terms); `b = Σ_bodies m·Jᵀ(a_bias + g·e_z)`.
 
-use crate::kinematics::{Body, Kinematics, add_point_force, kinematics, perp};
+use crate::kinematics::{Body, KinematicsOf, add_point_force, kinematics, perp};
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
+use crate::real::{LaneVec2, Real, dot};
 use glam::Vec2;
 
 /// The mass matrix in blocks: trunk (x, z, pitch), trunk–leg couplings, and leg (hip, knee).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct MassMatrix {
+pub struct MassMatrixOf<R: Real> {
     /// 3×3 trunk block (symmetric; both halves filled).
-    pub bb: [[f32; 3]; 3],
+    pub bb: [[R; 3]; 3],
     /// Per leg: 3×2 coupling, rows (x, z, pitch), columns (hip, knee).
-    pub bl: [[[f32; 2]; 3]; NLEGS],
+    pub bl: [[[R; 2]; 3]; NLEGS],
     /// Per leg: 2×2 block (symmetric), with the reflected rotor inertias.
-    pub ll: [[[f32; 2]; 2]; NLEGS],
+    pub ll: [[[R; 2]; 2]; NLEGS],
 }
 
+/// One instance's mass matrix.
+pub type MassMatrix = MassMatrixOf<f32>;
+
 /// Composite mass matrix and bias forces (Coriolis, centrifugal, gravity) at one state.
-pub fn mass_matrix_and_bias(c: &ModelConsts, kin: &Kinematics) -> (MassMatrix, [f32; NDOF]) {
-    let mut mm = MassMatrix::default();
-    let mut b = [0.0f32; NDOF];
+#[inline(always)]
+pub fn mass_matrix_and_bias<R: Real>(
+    c: &ModelConsts,
+    kin: &KinematicsOf<R>,
+) -> (MassMatrixOf<R>, [R; NDOF]) {
+    let k = R::splat;
+    let mut mm = MassMatrixOf::<R>::default();
+    let mut b = [k(0.0); NDOF];
     let g = c.gravity;
-    mm.bb[0][0] = c.trunk_mass;
-    mm.bb[1][1] = c.trunk_mass;
-    mm.bb[2][2] = c.trunk_inertia;
-    b[1] = c.trunk_mass * g;
+    mm.bb[0][0] = k(c.trunk_mass);
+    mm.bb[1][1] = k(c.trunk_mass);
+    mm.bb[2][2] = k(c.trunk_inertia);
+    b[1] = k(c.trunk_mass * g);
     let w2b = kin.pitch_rate * kin.pitch_rate;
+    let gravity = R::v2(k(0.0), k(g));
+    let zero = R::v2(k(0.0), k(0.0));
     for i in 0..NLEGS {
         let l = &kin.legs[i];
         let r_hip = l.hip - kin.base;
-        let a_hip = -w2b * r_hip;
+        let a_hip = r_hip * (-w2b);
         // Thigh.
-        let p_t = l.hip + l.thigh_dir * c.thigh_com;
-        let a_t = a_hip - l.thigh_rate * l.thigh_rate * (p_t - l.hip);
+        let p_t = l.hip + l.thigh_dir * k(c.thigh_com);
+        let a_t = a_hip - (p_t - l.hip) * (l.thigh_rate * l.thigh_rate);
         add_body(
             &mut mm,
             &mut b,
@@ -54,15 +65,15 @@ pub fn mass_matrix_and_bias(c: &ModelConsts, kin: &Kinematics) -> (MassMatrix, [
             c.thigh_inertia,
             perp(p_t - kin.base),
             perp(p_t - l.hip),
-            Vec2::ZERO,
+            zero,
             0.0,
-            a_t + Vec2::new(0.0, g),
+            a_t + gravity,
         );
         // Shank with foot.
-        let p_s = l.knee + l.shank_dir * c.shank_com;
+        let p_s = l.knee + l.shank_dir * k(c.shank_com);
         let a_s = a_hip
-            - l.thigh_rate * l.thigh_rate * (l.knee - l.hip)
-            - l.shank_rate * l.shank_rate * (p_s - l.knee);
+            - (l.knee - l.hip) * (l.thigh_rate * l.thigh_rate)
+            - (p_s - l.knee) * (l.shank_rate * l.shank_rate);
         add_body(
             &mut mm,
             &mut b,
@@ -73,10 +84,10 @@ pub fn mass_matrix_and_bias(c: &ModelConsts, kin: &Kinematics) -> (MassMatrix, [
             perp(p_s - l.hip),
             -perp(p_s - l.knee),
             -1.0,
-            a_s + Vec2::new(0.0, g),
+            a_s + gravity,
         );
-        mm.ll[i][0][0] += c.hip_armature;
-        mm.ll[i][1][1] += c.knee_armature;
+        mm.ll[i][0][0] += k(c.hip_armature);
+        mm.ll[i][1][1] += k(c.knee_armature);
     }
     mm.bb[1][0] = mm.bb[0][1];
     mm.bb[2][0] = mm.bb[0][2];
@@ -89,70 +100,70 @@ pub fn mass_matrix_and_bias(c: &ModelConsts, kin: &Kinematics) -> (MassMatrix, [
 /// `acc` = its bias acceleration plus gravity.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn add_body(
-    mm: &mut MassMatrix,
-    b: &mut [f32; NDOF],
+fn add_body<R: Real>(
+    mm: &mut MassMatrixOf<R>,
+    b: &mut [R; NDOF],
     leg: usize,
     m: f32,
     inertia: f32,
-    c_pitch: Vec2,
-    c_hip: Vec2,
-    c_knee: Vec2,
+    c_pitch: R::V2,
+    c_hip: R::V2,
+    c_knee: R::V2,
     w_knee: f32,
-    acc: Vec2,
+    acc: R::V2,
 ) {
+    let (m, inertia, w_knee) = (R::splat(m), R::splat(inertia), R::splat(w_knee));
     mm.bb[0][0] += m;
     mm.bb[1][1] += m;
-    mm.bb[0][2] += m * c_pitch.x;
-    mm.bb[1][2] += m * c_pitch.y;
-    mm.bb[2][2] += m * c_pitch.dot(c_pitch) + inertia;
+    mm.bb[0][2] += m * c_pitch.x();
+    mm.bb[1][2] += m * c_pitch.y();
+    mm.bb[2][2] += m * dot(c_pitch, c_pitch) + inertia;
     let bl = &mut mm.bl[leg];
-    bl[0][0] += m * c_hip.x;
-    bl[1][0] += m * c_hip.y;
-    bl[2][0] += m * c_pitch.dot(c_hip) + inertia;
-    bl[0][1] += m * c_knee.x;
-    bl[1][1] += m * c_knee.y;
-    bl[2][1] += m * c_pitch.dot(c_knee) + inertia * w_knee;
+    bl[0][0] += m * c_hip.x();
+    bl[1][0] += m * c_hip.y();
+    bl[2][0] += m * dot(c_pitch, c_hip) + inertia;
+    bl[0][1] += m * c_knee.x();
+    bl[1][1] += m * c_knee.y();
+    bl[2][1] += m * dot(c_pitch, c_knee) + inertia * w_knee;
     let ll = &mut mm.ll[leg];
-    ll[0][0] += m * c_hip.dot(c_hip) + inertia;
-    ll[0][1] += m * c_hip.dot(c_knee) + inertia * w_knee;
-    ll[1][1] += m * c_knee.dot(c_knee) + inertia * w_knee * w_knee;
+    ll[0][0] += m * dot(c_hip, c_hip) + inertia;
+    ll[0][1] += m * dot(c_hip, c_knee) + inertia * w_knee;
+    ll[1][1] += m * dot(c_knee, c_knee) + inertia * w_knee * w_knee;
     ll[1][0] = ll[0][1];
-    let fm = m * acc;
-    b[0] += fm.x;
-    b[1] += fm.y;
-    b[2] += c_pitch.dot(fm);
-    b[hip_index(leg)] += c_hip.dot(fm);
-    b[knee_index(leg)] += c_knee.dot(fm);
+    let fm = acc * m;
+    b[0] += fm.x();
+    b[1] += fm.y();
+    b[2] += dot(c_pitch, fm);
+    b[hip_index(leg)] += dot(c_hip, fm);
+    b[knee_index(leg)] += dot(c_knee, fm);
 }
 
 /// Solves `(M + dt·D)·q̈ = f` for q̈, D the diagonal joint damping (`joint_damping_dt` = dt·D for
-/// hip and knee, the implicit part of the motors' viscous damping). With `fix_base` the trunk's
-/// accelerations are zero and only the legs are solved.
-pub fn solve_accelerations(
-    mm: &MassMatrix,
-    f: &[f32; NDOF],
+/// hip and knee, the implicit part of the motors' viscous damping). In the lanes of `fix_base`
+/// the trunk's accelerations are zero and only the legs are solved.
+#[inline(always)]
+pub fn solve_accelerations<R: Real>(
+    mm: &MassMatrixOf<R>,
+    f: &[R; NDOF],
     joint_damping_dt: [f32; 2],
-    fix_base: bool,
-) -> [f32; NDOF] {
-    let mut qdd = [0.0f32; NDOF];
+    fix_base: R::Mask,
+) -> [R; NDOF] {
+    let zero = R::splat(0.0);
+    let mut qdd = [zero; NDOF];
     // Per leg: A⁻¹ (2×2), Y = B·A⁻¹ (3×2).
-    let mut ainv = [[[0.0f32; 2]; 2]; NLEGS];
+    let mut ainv = [[[zero; 2]; 2]; NLEGS];
     let mut s = mm.bb;
     let mut g = [f[0], f[1], f[2]];
     for i in 0..NLEGS {
-        let a00 = mm.ll[i][0][0] + joint_damping_dt[0];
-        let a11 = mm.ll[i][1][1] + joint_damping_dt[1];
+        let a00 = mm.ll[i][0][0] + R::splat(joint_damping_dt[0]);
+        let a11 = mm.ll[i][1][1] + R::splat(joint_damping_dt[1]);
         let a01 = mm.ll[i][0][1];
-        let inv_det = 1.0 / (a00 * a11 - a01 * a01);
+        let inv_det = R::splat(1.0) / (a00 * a11 - a01 * a01);
         let inv = [
             [a11 * inv_det, -a01 * inv_det],
             [-a01 * inv_det, a00 * inv_det],
         ];
         ainv[i] = inv;
-        if fix_base {
-            continue;
-        }
         let bl = &mm.bl[i];
         let fl = [f[hip_index(i)], f[knee_index(i)]];
         for r in 0..3 {
@@ -164,9 +175,9 @@ pub fn solve_accelerations(
             g[r] -= y0 * fl[0] + y1 * fl[1];
         }
     }
-    if !fix_base {
-        let x = solve3_spd(&s, &g);
-        qdd[..3].copy_from_slice(&x);
+    let x = solve3_spd(&s, &g);
+    for r in 0..3 {
+        qdd[r] = R::select(fix_base, zero, x[r]);
     }
     for i in 0..NLEGS {
         let bl = &mm.bl[i];
@@ -184,8 +195,8 @@ pub fn solve_accelerations(
 }
 
 /// Cholesky solve of a 3×3 symmetric positive-definite system.
-#[inline]
-fn solve3_spd(a: &[[f32; 3]; 3], b: &[f32; 3]) -> [f32; 3] {
+#[inline(always)]
+fn solve3_spd<R: Real>(a: &[[R; 3]; 3], b: &[R; 3]) -> [R; 3] {
     let l00 = a[0][0].sqrt();
     let l10 = a[1][0] / l00;
     let l20 = a[2][0] / l00;

@@ -95,13 +95,14 @@ pub fn entrainment(
         .iter()
         .map(|&k| {
             let g = Gains { k_tsr: k, ..g0 };
+            let gl = g.lanes();
             let (mut th, mut om) = (0.0f32, 0.0f32);
             let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
             let mut crossings = Vec::new();
             let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
             for n in 0..steps {
                 // The hip motor as in the robot: clipped at its torque limit, inside its end stops.
-                let torque = (g.torque_gain * oscillator_torque(&g, ue, uf))
+                let torque = (g.torque_gain * oscillator_torque(&gl, ue, uf))
                     .clamp(-c.hip_torque_limit, c.hip_torque_limit)
                     + end_stop(
                         th,
@@ -117,7 +118,7 @@ pub fn entrainment(
                 let prev = th;
                 th += dt * om;
                 (ue, uf, ve, vf) =
-                    matsuoka_step(&g, dt, ue, uf, ve, vf, g.k_tsr * th, -g.k_tsr * th);
+                    matsuoka_step(&gl, dt, ue, uf, ve, vf, g.k_tsr * th, -g.k_tsr * th);
                 if n >= steps / 2 {
                     lo = lo.min(th);
                     hi = hi.max(th);

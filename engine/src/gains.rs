@@ -27,6 +27,23 @@ macro_rules! gain_table {
             }
         }
 
+        /// The gain table of one instance (`R = f32`) or of each lane of a chunk: the same fields,
+        /// in the same `#[repr(C)]` order, as [`Gains`] (one field list, this macro's), so that a
+        /// chunk's table is a word-by-word transposition of its instances' tables.
+        #[repr(C)]
+        #[derive(Clone, Copy, Debug, Default, PartialEq)]
+        pub struct GainLanes<R: crate::real::Real> {
+            $( $(#[doc = $doc])* pub $name: R, )*
+            /// Padding (not a gain).
+            pub _pad: [R; 1],
+        }
+
+        impl From<&Gains> for GainLanes<f32> {
+            fn from(g: &Gains) -> Self {
+                Self { $( $name: g.$name, )* _pad: g._pad }
+            }
+        }
+
         /// Every gain's name with its bounds `[low, high]`, in table order.
         pub const GAIN_BOUNDS: &[(&str, f32, f32)] = &[ $( (stringify!($name), $lo, $hi), )* ];
 
@@ -106,7 +123,18 @@ gain_table! {
     stand_hip_kd: 0.2, [0.0, 10.0];
 }
 
+// SAFETY: `repr(C)`, every field an `f32` at width 1 and a `Lanes<N>` (`[f32; N]`) at width N.
+unsafe impl bytemuck::Zeroable for GainLanes<f32> {}
+unsafe impl bytemuck::Pod for GainLanes<f32> {}
+unsafe impl<const N: usize> bytemuck::Zeroable for GainLanes<crate::real::Lanes<N>> {}
+unsafe impl<const N: usize> bytemuck::Pod for GainLanes<crate::real::Lanes<N>> {}
+
 impl Gains {
+    /// The table as the step reads it at width 1.
+    pub fn lanes(&self) -> GainLanes<f32> {
+        GainLanes::from(self)
+    }
+
     /// Checks every gain is finite and inside its bounds, and the time constants positive.
     pub fn validate(&self) -> Result<(), ModelError> {
         for &(name, lo, hi) in GAIN_BOUNDS {

@@ -11,25 +11,26 @@
 //! `(sin φ, −cos φ)`.
 
 use crate::model::{ModelConsts, NLEGS, hip_index, knee_index};
+use crate::real::{LaneVec2, Real, sin_cos};
 use glam::Vec2;
 
 /// The counter-clockwise perpendicular: `perp(v) = (−v.z, v.x)`; `perp(r)·f = r × f`.
 #[inline(always)]
-pub fn perp(v: Vec2) -> Vec2 {
-    Vec2::new(-v.y, v.x)
+pub fn perp<V: LaneVec2>(v: V) -> V {
+    V::new(-v.y(), v.x())
 }
 
 /// 2-D cross product `a × b = a.x b.z − a.z b.x` (the moment of `b` applied at lever `a`).
 #[inline(always)]
-pub fn cross(a: Vec2, b: Vec2) -> f32 {
-    a.x * b.y - a.y * b.x
+pub fn cross<V: LaneVec2>(a: V, b: V) -> V::S {
+    a.x() * b.y() - a.y() * b.x()
 }
 
 /// Unit direction at absolute angle `phi` from the downward vertical.
 #[inline(always)]
-pub fn down_dir(phi: f32) -> Vec2 {
-    let (s, c) = phi.sin_cos();
-    Vec2::new(s, -c)
+pub fn down_dir<R: Real>(phi: R) -> R::V2 {
+    let (s, c) = sin_cos(phi);
+    R::v2(s, -c)
 }
 
 /// Which rigid body a point belongs to.
@@ -54,63 +55,70 @@ impl Body {
     }
 }
 
-/// Positions and rates of one leg.
+/// Positions and rates of one leg (of one instance, or of a chunk's lanes).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct LegKinematics {
+pub struct LegKinematicsOf<R: Real> {
     /// Hip joint, world frame.
-    pub hip: Vec2,
+    pub hip: R::V2,
     /// Knee joint.
-    pub knee: Vec2,
+    pub knee: R::V2,
     /// Centre of the round foot.
-    pub foot: Vec2,
+    pub foot: R::V2,
     /// Unit vector hip → knee.
-    pub thigh_dir: Vec2,
+    pub thigh_dir: R::V2,
     /// Unit vector knee → foot.
-    pub shank_dir: Vec2,
+    pub shank_dir: R::V2,
     /// rad/s, absolute angular velocity of the thigh.
-    pub thigh_rate: f32,
+    pub thigh_rate: R,
     /// rad/s, absolute angular velocity of the shank.
-    pub shank_rate: f32,
+    pub shank_rate: R,
 }
+
+/// One instance's leg kinematics.
+pub type LegKinematics = LegKinematicsOf<f32>;
 
 /// The whole robot's kinematics at one state.
 #[derive(Clone, Copy, Debug, Default)]
-pub struct Kinematics {
+pub struct KinematicsOf<R: Real> {
     /// Trunk centre of mass.
-    pub base: Vec2,
+    pub base: R::V2,
     /// Trunk linear velocity.
-    pub base_vel: Vec2,
+    pub base_vel: R::V2,
     /// Trunk pitch, rad.
-    pub pitch: f32,
+    pub pitch: R,
     /// Trunk pitch rate, rad/s (the gyro).
-    pub pitch_rate: f32,
+    pub pitch_rate: R,
     /// Trunk x axis in the world (cos pitch, sin pitch).
-    pub axis: Vec2,
+    pub axis: R::V2,
     /// Per leg.
-    pub legs: [LegKinematics; NLEGS],
+    pub legs: [LegKinematicsOf<R>; NLEGS],
 }
 
+/// One instance's kinematics.
+pub type Kinematics = KinematicsOf<f32>;
+
 /// Forward kinematics: positions of every joint and rates of every link.
-pub fn kinematics(c: &ModelConsts, q: &[f32], qd: &[f32]) -> Kinematics {
-    let base = Vec2::new(q[0], q[1]);
-    let base_vel = Vec2::new(qd[0], qd[1]);
+#[inline(always)]
+pub fn kinematics<R: Real>(c: &ModelConsts, q: &[R], qd: &[R]) -> KinematicsOf<R> {
+    let base = R::v2(q[0], q[1]);
+    let base_vel = R::v2(qd[0], qd[1]);
     let pitch = q[2];
-    let (s, co) = pitch.sin_cos();
-    let axis = Vec2::new(co, s);
-    let mut legs = [LegKinematics::default(); NLEGS];
+    let (s, co) = sin_cos(pitch);
+    let axis = R::v2(co, s);
+    let mut legs = [LegKinematicsOf::<R>::default(); NLEGS];
     for (i, leg) in legs.iter_mut().enumerate() {
         let h = q[hip_index(i)];
         let k = q[knee_index(i)];
         let phi1 = pitch + h;
         let phi2 = phi1 - k;
-        let hip = base + axis * c.hip_x[i];
+        let hip = base + axis * R::splat(c.hip_x[i]);
         let thigh_dir = down_dir(phi1);
-        let knee = hip + thigh_dir * c.thigh_length;
+        let knee = hip + thigh_dir * R::splat(c.thigh_length);
         let shank_dir = down_dir(phi2);
-        let foot = knee + shank_dir * c.shank_length;
+        let foot = knee + shank_dir * R::splat(c.shank_length);
         let thigh_rate = qd[2] + qd[hip_index(i)];
         let shank_rate = thigh_rate - qd[knee_index(i)];
-        *leg = LegKinematics {
+        *leg = LegKinematicsOf {
             hip,
             knee,
             foot,
@@ -120,7 +128,7 @@ pub fn kinematics(c: &ModelConsts, q: &[f32], qd: &[f32]) -> Kinematics {
             shank_rate,
         };
     }
-    Kinematics {
+    KinematicsOf {
         base,
         base_vel,
         pitch,
@@ -131,7 +139,8 @@ pub fn kinematics(c: &ModelConsts, q: &[f32], qd: &[f32]) -> Kinematics {
 }
 
 /// Trunk corner `j` in the world: 0 front-bottom, 1 rear-bottom, 2 front-top, 3 rear-top.
-pub fn trunk_corner(c: &ModelConsts, kin: &Kinematics, j: usize) -> Vec2 {
+#[inline(always)]
+pub fn trunk_corner<R: Real>(c: &ModelConsts, kin: &KinematicsOf<R>, j: usize) -> R::V2 {
     let sx = if j.is_multiple_of(2) {
         c.trunk_half_length
     } else {
@@ -142,12 +151,12 @@ pub fn trunk_corner(c: &ModelConsts, kin: &Kinematics, j: usize) -> Vec2 {
     } else {
         c.trunk_half_height
     };
-    kin.base + kin.axis * sx + perp(kin.axis) * sz
+    kin.base + kin.axis * R::splat(sx) + perp(kin.axis) * R::splat(sz)
 }
 
 /// Velocity of the material point of `body` that is at world position `p` now.
-#[inline]
-pub fn point_velocity(kin: &Kinematics, body: Body, p: Vec2) -> Vec2 {
+#[inline(always)]
+pub fn point_velocity<R: Real>(kin: &KinematicsOf<R>, body: Body, p: R::V2) -> R::V2 {
     match body {
         Body::Trunk => kin.base_vel + perp(p - kin.base) * kin.pitch_rate,
         Body::Thigh(i) => {
@@ -166,10 +175,16 @@ pub fn point_velocity(kin: &Kinematics, body: Body, p: Vec2) -> Vec2 {
 
 /// Adds the generalised force of a world force `f` applied at point `p` of `body` to `tau`
 /// (the transpose of the point's Jacobian times `f`).
-#[inline]
-pub fn add_point_force(kin: &Kinematics, body: Body, p: Vec2, f: Vec2, tau: &mut [f32]) {
-    tau[0] += f.x;
-    tau[1] += f.y;
+#[inline(always)]
+pub fn add_point_force<R: Real>(
+    kin: &KinematicsOf<R>,
+    body: Body,
+    p: R::V2,
+    f: R::V2,
+    tau: &mut [R],
+) {
+    tau[0] += f.x();
+    tau[1] += f.y();
     tau[2] += cross(p - kin.base, f);
     match body {
         Body::Trunk => {}
@@ -182,4 +197,10 @@ pub fn add_point_force(kin: &Kinematics, body: Body, p: Vec2, f: Vec2, tau: &mut
             tau[knee_index(i)] -= cross(p - l.knee, f);
         }
     }
+}
+
+/// The scalar `Vec2` of lane `i` of a 2-vector.
+#[inline(always)]
+pub fn lane_vec2<R: Real>(v: R::V2, i: usize) -> Vec2 {
+    Vec2::new(v.x().lane(i), v.y().lane(i))
 }

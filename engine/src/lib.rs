@@ -19,6 +19,7 @@ pub mod gains;
 pub mod kinematics;
 pub mod mjcf;
 pub mod model;
+pub mod real;
 pub mod state;
 pub mod step;
 pub mod unstated;

@@ -1,7 +1,32 @@
 //! Per-instance data: the plain `#[repr(C)]` structs that the CPU step mutates and that the GPU
 //! kernels upload, step and read back unchanged. No behaviour lives here.
+//!
+//! Each struct is generic over the step's number type ([`Real`]): `StateOf<f32>` ([`State`]) is
+//! one instance, as the kernels and every caller see it; `StateOf<Lanes<N>>` is a chunk of N
+//! instances, word for word the same layout with every word widened to N lanes, so that
+//! [`crate::lanes`] moves instances in and out of a chunk by a plain transposition of words.
 
 use crate::model::{NDOF, NLEGS};
+use crate::real::{LaneU32, Lanes, Real};
+
+/// The `Pod`/`Zeroable` impls of a per-instance struct at width 1 and at every lane width.
+macro_rules! pod_at_every_width {
+    ($($ty:ident),*) => {$(
+        // SAFETY: `repr(C)`, every field an `f32`/`u32` (or an array of them) at width 1, and a
+        // `Lanes<N>`/`U32Lanes<N>` (`[f32; N]`/`[u32; N]`) at width N: no padding, any bit
+        // pattern valid.
+        unsafe impl bytemuck::Zeroable for $ty<f32> {}
+        unsafe impl bytemuck::Pod for $ty<f32> {}
+        unsafe impl<const N: usize> bytemuck::Zeroable for $ty<Lanes<N>> {}
+        unsafe impl<const N: usize> bytemuck::Pod for $ty<Lanes<N>> {}
+    )*};
+}
+pod_at_every_width!(StateOf, NeuralOf, MetricsOf);
+// SAFETY: as above, every field a `u32` or a `U32Lanes<N>`.
+unsafe impl bytemuck::Zeroable for ParamsOf<u32> {}
+unsafe impl bytemuck::Pod for ParamsOf<u32> {}
+unsafe impl<const N: usize> bytemuck::Zeroable for ParamsOf<crate::real::U32Lanes<N>> {}
+unsafe impl<const N: usize> bytemuck::Pod for ParamsOf<crate::real::U32Lanes<N>> {}
 
 /// Contact slots: one tangential-slip state and one contact bit each.
 pub const NCONTACTS: usize = 16;
@@ -40,77 +65,102 @@ pub const STATUS_STOPPED: u32 = 16;
 /// An instance with any of these bits set is no longer stepped.
 pub const STATUS_FROZEN: u32 = STATUS_FELL | STATUS_DIVERGED | STATUS_STOPPED;
 
-/// The mechanical state of one instance.
+/// The mechanical state of one instance (or of a chunk's lanes).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct State {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StateOf<R: Real, U: LaneU32 = <R as Real>::U32> {
     /// Generalised coordinates, in [`crate::model::COORDINATE_NAMES`] order.
-    pub q: [f32; NDOF],
+    pub q: [R; NDOF],
     /// Generalised velocities, same order.
-    pub qd: [f32; NDOF],
+    pub qd: [R; NDOF],
     /// Tangential elastic displacement of each contact's stiction spring, m.
-    pub slip: [f32; NCONTACTS],
+    pub slip: [R; NCONTACTS],
     /// s since the episode started.
-    pub time: f32,
+    pub time: R,
     /// `STATUS_*` bits.
-    pub status: u32,
+    pub status: U,
     /// Contact bits of the last step (bit = slot).
-    pub contacts: u32,
+    pub contacts: U,
     /// Steps taken.
-    pub steps: u32,
+    pub steps: U,
 }
 
-/// The neural controller's state of one instance (Matsuoka oscillators and reflex timers).
+/// The mechanical state of one instance.
+pub type State = StateOf<f32, u32>;
+
+/// The neural state of one instance.
+pub type NeuralState = NeuralOf<f32>;
+
+/// The neural controller's state of one instance or chunk (Matsuoka oscillators and reflex
+/// timers).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct NeuralState {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct NeuralOf<R: Real> {
     /// Inner states u_e per leg (eq. 1).
-    pub u_e: [f32; NLEGS],
+    pub u_e: [R; NLEGS],
     /// Inner states u_f per leg.
-    pub u_f: [f32; NLEGS],
+    pub u_f: [R; NLEGS],
     /// Self-inhibition v_e per leg.
-    pub v_e: [f32; NLEGS],
+    pub v_e: [R; NLEGS],
     /// Self-inhibition v_f per leg.
-    pub v_f: [f32; NLEGS],
+    pub v_f: [R; NLEGS],
     /// s since the flexor response of each leg was triggered (eq. 9); negative when inactive.
-    pub flexor_timer: [f32; NLEGS],
+    pub flexor_timer: [R; NLEGS],
     /// 1.0 while the leg's last stumble triggered the extensor response (eq. 8), else 0.
-    pub extensor_active: [f32; NLEGS],
+    pub extensor_active: [R; NLEGS],
     /// Each leg's phase for the knee PD of eq. (4), a `KNEE_*` code of the controller: supporting
     /// (after a touchdown, or armed for the next swing) or swinging (lifting off, or airborne).
-    pub knee_phase: [f32; NLEGS],
+    pub knee_phase: [R; NLEGS],
 }
 
-/// Episode metrics of one instance, accumulated by the step.
+impl<R: Real> NeuralOf<R> {
+    /// Every word of the state, in field order.
+    #[inline(always)]
+    pub fn words(&self) -> &[R] {
+        // SAFETY: `repr(C)` with every field an `[R; NLEGS]`: the struct is `7·NLEGS` values of
+        // `R` in a row, no padding (test `lane_structs_are_their_instances_widened`).
+        unsafe {
+            core::slice::from_raw_parts(
+                (self as *const Self).cast::<R>(),
+                size_of::<Self>() / size_of::<R>(),
+            )
+        }
+    }
+}
+
+/// Episode metrics of one instance.
+pub type Metrics = MetricsOf<f32, u32>;
+
+/// Episode metrics of one instance or chunk, accumulated by the step.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct Metrics {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MetricsOf<R: Real, U: LaneU32 = <R as Real>::U32> {
     /// m, trunk x at the start.
-    pub x_start: f32,
+    pub x_start: R,
     /// m, trunk x now minus at the start.
-    pub distance: f32,
+    pub distance: R,
     /// s, time of the fall; negative if none.
-    pub t_fall: f32,
+    pub t_fall: R,
     /// s, time the goal line was crossed; negative if never.
-    pub t_cross: f32,
+    pub t_cross: R,
     /// J, Joule loss in the motor windings.
-    pub joule: f32,
+    pub joule: R,
     /// s stepped while not frozen.
-    pub alive_time: f32,
+    pub alive_time: R,
     /// m, the largest trunk x reached.
-    pub x_max: f32,
+    pub x_max: R,
     /// Padding.
-    pub _pad: f32,
+    pub _pad: R,
     /// Touchdowns per leg.
-    pub touchdowns: [u32; NLEGS],
+    pub touchdowns: [U; NLEGS],
     /// s, time of each leg's first touchdown.
-    pub first_touchdown: [f32; NLEGS],
+    pub first_touchdown: [R; NLEGS],
     /// s, time of each leg's last touchdown.
-    pub last_touchdown: [f32; NLEGS],
+    pub last_touchdown: [R; NLEGS],
     /// s of foot contact per leg since its first touchdown.
-    pub stance_time: [f32; NLEGS],
+    pub stance_time: [R; NLEGS],
     /// `stance_time` at the leg's last touchdown: the stance within the gait window.
-    pub stance_window: [f32; NLEGS],
+    pub stance_window: [R; NLEGS],
 }
 
 impl Metrics {
@@ -167,15 +217,19 @@ pub const FLAG_FIX_BASE: u32 = 1;
 pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
 
 /// What distinguishes one instance from another besides its state and gains.
+pub type InstanceParams = ParamsOf<u32>;
+
+/// What distinguishes one instance (or each lane of a chunk: `U` = [`crate::real::U32Lanes`])
+/// from another besides its state and gains.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct InstanceParams {
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ParamsOf<U: LaneU32> {
     /// Index into the batch's terrain set.
-    pub terrain: u32,
+    pub terrain: U,
     /// A [`ControllerKind`] code.
-    pub controller: u32,
+    pub controller: U,
     /// `FLAG_*` bits.
-    pub flags: u32,
+    pub flags: U,
     /// Reflex bits (`REFLEX_*` in the controller).
-    pub reflexes: u32,
+    pub reflexes: U,
 }

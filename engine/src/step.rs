@@ -14,33 +14,37 @@
 //!    the goal line;
 //! 9. [`accumulate_metrics`] — the episode's metrics.
 
-use crate::actuator::{JointTorques, actuators, passive};
-use crate::contact::{ContactForces, TerrainView, contact_forces};
-use crate::controller::{Feeds, controller};
+use crate::actuator::{JointTorquesOf, actuators, passive};
+use crate::contact::{ContactForcesOf, TerrainView, contact_forces};
+use crate::controller::{FeedsOf, controller};
 use crate::dynamics::{mass_matrix_and_bias, solve_accelerations};
-use crate::gains::Gains;
+use crate::gains::{GainLanes, Gains};
 use crate::kinematics::kinematics;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
+use crate::real::{LaneMask, LaneU32, Real};
 use crate::state::{
-    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics, NeuralState, STATUS_CROSSED,
-    STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, State,
-    TRUNK_CONTACT_MASK, foot_slot,
+    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics, MetricsOf, NeuralOf,
+    NeuralState, ParamsOf, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN,
+    STATUS_STOOD, STATUS_STOPPED, State, StateOf, TRUNK_CONTACT_MASK, foot_slot,
 };
 
 /// What a step measured, for traces and tests (the step itself keeps only the state).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct StepReport {
+pub struct StepReportOf<R: Real> {
     /// The contact stage's forces and bits.
-    pub contact: ContactForces,
+    pub contact: ContactForcesOf<R>,
     /// Delivered joint torques `[hip, knee]` per leg, N·m.
-    pub torque: JointTorques,
+    pub torque: JointTorquesOf<R>,
     /// The controller's feeds and N_Tr.
-    pub feeds: Feeds,
+    pub feeds: FeedsOf<R>,
     /// W, Joule power of the windings.
-    pub joule_power: f32,
+    pub joule_power: R,
     /// The accelerations q̈.
-    pub qdd: [f32; NDOF],
+    pub qdd: [R; NDOF],
 }
+
+/// What one instance's step measured.
+pub type StepReport = StepReportOf<f32>;
 
 /// The number of steps of `dt` in an episode of `duration` s: the one rounding rule that
 /// `simulate`, the experiments and the campaign share (to the nearest step, so that 8 s at 0.5 ms
@@ -53,6 +57,7 @@ pub fn steps_in(duration: f64, dt: f64) -> f64 {
 pub const TOUCHDOWN_DEBOUNCE: f32 = 0.15;
 
 /// Advances one instance by one step. A frozen instance (fell or diverged) is left untouched.
+/// This is [`step_lanes`] at width 1.
 #[inline]
 pub fn step(
     c: &ModelConsts,
@@ -63,18 +68,57 @@ pub fn step(
     neural: &mut NeuralState,
     metrics: &mut Metrics,
 ) -> StepReport {
-    let mut report = StepReport::default();
-    if state.status & STATUS_FROZEN != 0 {
+    step_lanes(
+        c,
+        std::slice::from_ref(terrain),
+        params,
+        &gains.lanes(),
+        state,
+        neural,
+        metrics,
+    )
+}
+
+/// Lanes whose `bits` word has any of `flag`.
+#[inline(always)]
+fn has<R: Real>(bits: R::U32, flag: u32) -> R::Mask {
+    (bits & R::U32::splat(flag)).nonzero()
+}
+
+/// `bits | flag` in the lanes of `m`.
+#[inline(always)]
+fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
+    R::U32::select(m, bits | R::U32::splat(flag), bits)
+}
+
+/// Advances every lane of a chunk (one instance per lane, `terrains[lane]` its terrain) by one
+/// step. Lanes that are frozen (fell, diverged or stopped) are left untouched; the report holds
+/// the stages' outputs of the lanes that stepped.
+#[inline(always)]
+pub fn step_lanes<R: Real>(
+    c: &ModelConsts,
+    terrains: &[TerrainView],
+    params: &ParamsOf<R::U32>,
+    gains: &GainLanes<R>,
+    state: &mut StateOf<R>,
+    neural: &mut NeuralOf<R>,
+    metrics: &mut MetricsOf<R>,
+) -> StepReportOf<R> {
+    let mut report = StepReportOf::<R>::default();
+    let live = !has::<R>(state.status, STATUS_FROZEN);
+    if !live.any() {
         return report;
     }
-    if !state_is_sane(c, &state.q, &state.qd) {
-        state.status |= STATUS_DIVERGED;
+    let sane = state_is_sane(c, &state.q, &state.qd);
+    state.status = set_bits::<R>(live & !sane, state.status, STATUS_DIVERGED);
+    let live = live & sane;
+    if !live.any() {
         return report;
     }
     let kin = kinematics(c, &state.q, &state.qd);
-    let mut tau = [0.0f32; NDOF];
+    let mut tau = [R::splat(0.0); NDOF];
     let mut slip = state.slip;
-    report.contact = contact_forces(c, terrain, &kin, &mut slip, &mut tau);
+    report.contact = contact_forces(c, terrains, &kin, &mut slip, &mut tau);
     let mut new_neural = *neural;
     let (command, feeds) = controller(
         c,
@@ -97,9 +141,9 @@ pub fn step(
     passive(c, &state.q, &state.qd, &mut tau);
     let (mm, bias) = mass_matrix_and_bias(c, &kin);
     for (t, b) in tau.iter_mut().zip(bias.iter()) {
-        *t -= b;
+        *t -= *b;
     }
-    let fix_base = params.flags & FLAG_FIX_BASE != 0;
+    let fix_base = has::<R>(params.flags, FLAG_FIX_BASE);
     let qdd = solve_accelerations(
         &mm,
         &tau,
@@ -108,44 +152,50 @@ pub fn step(
     );
     report.qdd = qdd;
     let (q, qd) = integrate(c, &state.q, &state.qd, &qdd, fix_base);
-    if !state_is_sane(c, &q, &qd) || !neural_is_finite(&new_neural) {
-        state.status |= STATUS_DIVERGED;
+    let ok = state_is_sane(c, &q, &qd) & neural_is_finite(&new_neural);
+    state.status = set_bits::<R>(live & !ok, state.status, STATUS_DIVERGED);
+    let commit = live & ok;
+    if !commit.any() {
         return report;
     }
-    state.q = q;
-    state.qd = qd;
-    state.slip = slip;
-    *neural = new_neural;
-    state.time += c.dt;
-    state.steps += 1;
+    for j in 0..NDOF {
+        state.q[j] = R::select(commit, q[j], state.q[j]);
+        state.qd[j] = R::select(commit, qd[j], state.qd[j]);
+    }
+    for (s, n) in state.slip.iter_mut().zip(slip) {
+        *s = R::select(commit, n, *s);
+    }
+    crate::controller::select_neural(commit, &new_neural, neural);
+    state.time = R::select(commit, state.time + R::splat(c.dt), state.time);
+    state.steps = R::U32::select(commit, state.steps + R::U32::splat(1), state.steps);
     let prev_contacts = state.contacts;
-    state.contacts = report.contact.contacts;
-    check_status(c, terrain, params, state, metrics);
-    accumulate_metrics(c, state, prev_contacts, metrics, power);
+    state.contacts = R::U32::select(commit, report.contact.contacts, state.contacts);
+    let goal_x = R::from_fn(|l| terrains[l].goal_x);
+    check_status(c, goal_x, params, state, metrics, commit);
+    accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
     report
 }
 
-/// Semi-implicit Euler (see the module doc). With `fix_base` the trunk does not move.
+/// Semi-implicit Euler (see the module doc). In the lanes of `fix_base` the trunk does not move.
 #[inline(always)]
-pub fn integrate(
+pub fn integrate<R: Real>(
     c: &ModelConsts,
-    q: &[f32; NDOF],
-    qd: &[f32; NDOF],
-    qdd: &[f32; NDOF],
-    fix_base: bool,
-) -> ([f32; NDOF], [f32; NDOF]) {
+    q: &[R; NDOF],
+    qd: &[R; NDOF],
+    qdd: &[R; NDOF],
+    fix_base: R::Mask,
+) -> ([R; NDOF], [R; NDOF]) {
+    let dt = R::splat(c.dt);
     let mut nq = *q;
     let mut nqd = *qd;
     for j in 0..NDOF {
-        nqd[j] = qd[j] + c.dt * qdd[j];
+        nqd[j] = qd[j] + dt * qdd[j];
     }
-    if fix_base {
-        nqd[0] = 0.0;
-        nqd[1] = 0.0;
-        nqd[2] = 0.0;
+    for v in nqd.iter_mut().take(3) {
+        *v = R::select(fix_base, R::splat(0.0), *v);
     }
     for j in 0..NDOF {
-        nq[j] = q[j] + c.dt * nqd[j];
+        nq[j] = q[j] + dt * nqd[j];
     }
     (nq, nqd)
 }
@@ -154,89 +204,98 @@ pub fn integrate(
 /// compilers may assume no NaN, can test the same way): an exponent field of all ones is NaN or
 /// infinity.
 #[inline(always)]
-pub fn state_is_sane(c: &ModelConsts, q: &[f32; NDOF], qd: &[f32; NDOF]) -> bool {
-    let mut ok = true;
+pub fn state_is_sane<R: Real>(c: &ModelConsts, q: &[R; NDOF], qd: &[R; NDOF]) -> R::Mask {
+    let blowup = R::splat(c.blowup);
+    let mut ok = R::Mask::splat(true);
     for j in 0..NDOF {
-        ok &= is_finite_bits(q[j]) && is_finite_bits(qd[j]);
-        ok &= q[j].abs() <= c.blowup && qd[j].abs() <= c.blowup;
+        ok = ok & q[j].is_finite_bits() & qd[j].is_finite_bits();
+        ok = ok & q[j].abs().le(blowup) & qd[j].abs().le(blowup);
     }
     ok
 }
 
 #[inline(always)]
-fn is_finite_bits(x: f32) -> bool {
-    x.to_bits() & 0x7f80_0000 != 0x7f80_0000
-}
-
-fn neural_is_finite(n: &NeuralState) -> bool {
-    bytemuck::cast_slice::<NeuralState, f32>(std::slice::from_ref(n))
-        .iter()
-        .all(|&x| is_finite_bits(x))
-}
-
-/// Falls (trunk contact, or pitch beyond the limit), the goal line, and success: still standing
-/// `success_hold` s after the goal line (then, under `FLAG_STOP_WHEN_DECIDED`, the episode stops).
-#[inline(always)]
-pub fn check_status(
-    c: &ModelConsts,
-    terrain: &TerrainView,
-    params: &InstanceParams,
-    state: &mut State,
-    m: &mut Metrics,
-) {
-    let fell = state.contacts & TRUNK_CONTACT_MASK != 0 || state.q[2].abs() > c.pitch_limit;
-    if fell {
-        state.status |= STATUS_FELL;
-        m.t_fall = state.time;
-    } else if state.status & STATUS_CROSSED == 0 && state.q[0] >= terrain.goal_x {
-        state.status |= STATUS_CROSSED;
-        m.t_cross = state.time;
-    } else if state.status & (STATUS_CROSSED | STATUS_STOOD | STATUS_FELL) == STATUS_CROSSED
-        && state.time - m.t_cross >= c.success_hold
-    {
-        state.status |= STATUS_STOOD;
-        if params.flags & FLAG_STOP_WHEN_DECIDED != 0 {
-            state.status |= STATUS_STOPPED;
-        }
+fn neural_is_finite<R: Real>(n: &NeuralOf<R>) -> R::Mask {
+    let mut ok = R::Mask::splat(true);
+    for x in n.words() {
+        ok = ok & x.is_finite_bits();
     }
+    ok
+}
+
+/// Falls (trunk contact, or pitch beyond the limit), the goal line (`goal_x` per lane), and
+/// success: still standing `success_hold` s after the goal line (then, under
+/// `FLAG_STOP_WHEN_DECIDED`, the episode stops). Only the lanes of `live` are judged.
+#[inline(always)]
+pub fn check_status<R: Real>(
+    c: &ModelConsts,
+    goal_x: R,
+    params: &ParamsOf<R::U32>,
+    state: &mut StateOf<R>,
+    m: &mut MetricsOf<R>,
+    live: R::Mask,
+) {
+    let fell = live
+        & (has::<R>(state.contacts, TRUNK_CONTACT_MASK)
+            | state.q[2].abs().gt(R::splat(c.pitch_limit)));
+    let crosses = live & !fell & !has::<R>(state.status, STATUS_CROSSED) & state.q[0].ge(goal_x);
+    let decided = state.status & R::U32::splat(STATUS_CROSSED | STATUS_STOOD | STATUS_FELL);
+    let stands = live
+        & !fell
+        & !crosses
+        & decided.eq(R::U32::splat(STATUS_CROSSED))
+        & (state.time - m.t_cross).ge(R::splat(c.success_hold));
+    let stops = stands & has::<R>(params.flags, FLAG_STOP_WHEN_DECIDED);
+    state.status = set_bits::<R>(fell, state.status, STATUS_FELL);
+    m.t_fall = R::select(fell, state.time, m.t_fall);
+    state.status = set_bits::<R>(crosses, state.status, STATUS_CROSSED);
+    m.t_cross = R::select(crosses, state.time, m.t_cross);
+    state.status = set_bits::<R>(stands, state.status, STATUS_STOOD);
+    state.status = set_bits::<R>(stops, state.status, STATUS_STOPPED);
 }
 
 /// Touchdowns before this time (s) are not counted: the robot is still settling from its start.
 pub const GAIT_SETTLE: f32 = 1.0;
 
 /// The episode's running metrics: distance, Joule loss, and per-leg touchdowns for the gait
-/// (period, duty factor). `prev_contacts` are the contact bits of the step before.
+/// (period, duty factor). `prev_contacts` are the contact bits of the step before. Only the lanes
+/// of `live` accumulate.
 #[inline(always)]
-pub fn accumulate_metrics(
+pub fn accumulate_metrics<R: Real>(
     c: &ModelConsts,
-    state: &State,
-    prev_contacts: u32,
-    m: &mut Metrics,
-    joule_power: f32,
+    state: &StateOf<R>,
+    prev_contacts: R::U32,
+    m: &mut MetricsOf<R>,
+    joule_power: R,
+    live: R::Mask,
 ) {
-    m.alive_time += c.dt;
-    m.joule += joule_power * c.dt;
-    m.distance = state.q[0] - m.x_start;
-    m.x_max = m.x_max.max(state.q[0]);
-    if state.time < GAIT_SETTLE {
+    let dt = R::splat(c.dt);
+    m.alive_time = R::select(live, m.alive_time + dt, m.alive_time);
+    m.joule = R::select(live, m.joule + joule_power * dt, m.joule);
+    m.distance = R::select(live, state.q[0] - m.x_start, m.distance);
+    m.x_max = R::select(live, m.x_max.max(state.q[0]), m.x_max);
+    let settled = live & state.time.ge(R::splat(GAIT_SETTLE));
+    if !settled.any() {
         return;
     }
+    let zero_u = R::U32::splat(0);
     for i in 0..NLEGS {
         let bit = 1 << foot_slot(i);
-        let down = state.contacts & bit != 0;
-        let landed = down && prev_contacts & bit == 0;
-        if landed
-            && (m.last_touchdown[i] < 0.0 || state.time - m.last_touchdown[i] > TOUCHDOWN_DEBOUNCE)
-        {
-            if m.touchdowns[i] == 0 {
-                m.first_touchdown[i] = state.time;
-            }
-            m.touchdowns[i] += 1;
-            m.last_touchdown[i] = state.time;
-            m.stance_window[i] = m.stance_time[i];
-        }
-        if m.touchdowns[i] > 0 && down {
-            m.stance_time[i] += c.dt;
-        }
+        let down = has::<R>(state.contacts, bit);
+        let landed = down & !has::<R>(prev_contacts, bit);
+        let last = m.last_touchdown[i];
+        let apart = last.lt(R::splat(0.0)) | (state.time - last).gt(R::splat(TOUCHDOWN_DEBOUNCE));
+        let touchdown = settled & landed & apart;
+        let first = touchdown & m.touchdowns[i].eq(zero_u);
+        m.first_touchdown[i] = R::select(first, state.time, m.first_touchdown[i]);
+        m.touchdowns[i] = R::U32::select(
+            touchdown,
+            m.touchdowns[i] + R::U32::splat(1),
+            m.touchdowns[i],
+        );
+        m.last_touchdown[i] = R::select(touchdown, state.time, last);
+        m.stance_window[i] = R::select(touchdown, m.stance_time[i], m.stance_window[i]);
+        let stance = settled & !m.touchdowns[i].eq(zero_u) & down;
+        m.stance_time[i] = R::select(stance, m.stance_time[i] + dt, m.stance_time[i]);
     }
 }

@@ -198,19 +198,19 @@ fn crossing_and_then_falling_within_the_hold_is_not_a_success() {
     // Past the goal line at t = 1 s: crossed.
     state.q[0] = set.goal_x(0) + 0.01;
     state.time = 1.0;
-    check_status(&c, &terrain, &params, &mut state, &mut m);
+    check_status(&c, terrain.goal_x, &params, &mut state, &mut m, true);
     assert_eq!(state.status, STATUS_CROSSED);
     assert_eq!(m.t_cross, 1.0);
     // Still up just before the hold ends: undecided.
     state.time = 1.0 + 0.99 * c.success_hold;
-    check_status(&c, &terrain, &params, &mut state, &mut m);
+    check_status(&c, terrain.goal_x, &params, &mut state, &mut m, true);
     assert_eq!(state.status & (STATUS_STOOD | STATUS_FROZEN), 0);
     // The trunk pitches past the limit before the hold ends: a fall, never a success.
     state.q[2] = 1.1 * c.pitch_limit;
-    check_status(&c, &terrain, &params, &mut state, &mut m);
+    check_status(&c, terrain.goal_x, &params, &mut state, &mut m, true);
     state.q[2] = 0.0;
     state.time = 1.0 + 2.0 * c.success_hold;
-    check_status(&c, &terrain, &params, &mut state, &mut m);
+    check_status(&c, terrain.goal_x, &params, &mut state, &mut m, true);
     assert_eq!(state.status & STATUS_STOOD, 0, "status {:#x}", state.status);
     assert_ne!(state.status & STATUS_FELL, 0);
     let e = Episode::from_metrics(&c, &state, &m);

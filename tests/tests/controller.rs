@@ -97,7 +97,7 @@ fn network_crossings(start: NeuralState, seconds: f32) -> [Vec<f32>; 4] {
     let mut out: [Vec<f32>; 4] = Default::default();
     let mut prev = [0.0f32; 4];
     for step in 0..(seconds / c.dt) as usize {
-        cpg_controller(&c, 0, &g, &q, &qd, &kin, &contact, &mut n);
+        cpg_controller(&c, 0, &g.lanes(), &q, &qd, &kin, &contact, &mut n);
         for i in 0..4 {
             let d = n.u_e[i] - n.u_f[i];
             if prev[i] < 0.0 && d >= 0.0 {
@@ -179,7 +179,7 @@ fn feeds_for(
         pitch,
         ..Default::default()
     };
-    cpg_controller(&c, reflexes, &g, &q, &qd, &kin, &contact, &mut n).1
+    cpg_controller(&c, reflexes, &g.lanes(), &q, &qd, &kin, &contact, &mut n).1
 }
 
 #[test]
@@ -265,7 +265,7 @@ fn shank_stopped_by_obstacle_face_is_a_stumble_and_fires_the_flexor_response() {
     let mut stumbles = 0;
     let mut fired = false;
     run_watching(&c, &set, &setup, 400, |_, r| {
-        stumbles += stumbled(&setup.gains, &r.contact, 0) as u32;
+        stumbles += stumbled(&setup.gains.lanes(), &r.contact, 0) as u32;
         fired |= r.feeds.flexor_response[0] > 0.0;
     });
     assert!(stumbles > 0, "the face's push is a stumble");
@@ -391,7 +391,7 @@ fn a_leg_that_has_landed_this_swing_does_not_answer_a_push_with_the_flexor_respo
     let mut stumbles = 0;
     let mut fired = false;
     run_watching(&c, &set, &setup, 400, |_, r| {
-        stumbles += stumbled(&setup.gains, &r.contact, 0) as u32;
+        stumbles += stumbled(&setup.gains.lanes(), &r.contact, 0) as u32;
         fired |= r.feeds.flexor_response[0] > 0.0;
     });
     assert!(stumbles > 0, "the face's push is a stumble");
