@@ -2,7 +2,8 @@
 //! device steps them. The CPU backend here is the reference; the GPU backend (crate `kernels`)
 //! implements the same trait.
 
-use crate::batch::{Batch, EpisodeSetup, step_batch};
+use crate::batch::{Batch, EpisodeSetup};
+use crate::lanes::{LaneWidth, step_batch_lanes};
 use crate::model::ModelConsts;
 use crate::state::{Metrics, NeuralState, State};
 use terrains::TerrainSet;
@@ -63,15 +64,38 @@ pub fn check_setups(terrains: &TerrainSet, setups: &[EpisodeSetup]) -> Result<()
     Ok(())
 }
 
-/// The rayon CPU backend.
+/// The rayon CPU backend. By default it steps instances side by side in SIMD lanes, as many as
+/// the CPU's vector registers hold ([`LaneWidth::detect`]); [`CpuBackend::with_lanes`] picks a
+/// width, [`LaneWidth::Scalar`] the one-instance-at-a-time reference path. Every width gives
+/// bitwise the same results.
 pub struct CpuBackend {
     pool: Option<rayon::ThreadPool>,
+    width: LaneWidth,
 }
 
 impl CpuBackend {
     /// On rayon's global pool (all cores, or `RAYON_NUM_THREADS`).
     pub fn new() -> Self {
-        Self { pool: None }
+        Self {
+            pool: None,
+            width: LaneWidth::detect(),
+        }
+    }
+
+    /// The same backend stepping `width` instances side by side (an unsupported width is
+    /// refused by [`LaneWidth::supported`] callers; here it falls back to the detected one).
+    pub fn with_lanes(mut self, width: LaneWidth) -> Self {
+        self.width = if width.supported() {
+            width
+        } else {
+            LaneWidth::detect()
+        };
+        self
+    }
+
+    /// The lane width it runs.
+    pub fn lanes(&self) -> LaneWidth {
+        self.width
     }
 
     /// On a pool of its own with `threads` threads.
@@ -82,7 +106,10 @@ impl CpuBackend {
             .map_err(|e| {
                 BackendError::Device(format!("cannot start {threads} CPU threads: {e}"))
             })?;
-        Ok(Self { pool: Some(pool) })
+        Ok(Self {
+            pool: Some(pool),
+            width: LaneWidth::detect(),
+        })
     }
 
     fn threads(&self) -> usize {
@@ -104,7 +131,11 @@ impl Backend for CpuBackend {
     }
 
     fn adapter(&self) -> String {
-        format!("CPU, {} threads (rayon)", self.threads())
+        format!(
+            "CPU, {} threads (rayon), {}",
+            self.threads(),
+            self.width.describe()
+        )
     }
 
     fn run(
@@ -116,9 +147,12 @@ impl Backend for CpuBackend {
     ) -> Result<Vec<EpisodeResult>, BackendError> {
         check_setups(terrains, setups)?;
         let mut batch = Batch::from_setups(setups);
+        let width = self.width;
         match &self.pool {
-            Some(pool) => pool.install(|| step_batch(model, terrains, &mut batch, steps)),
-            None => step_batch(model, terrains, &mut batch, steps),
+            Some(pool) => {
+                pool.install(|| step_batch_lanes(model, terrains, &mut batch, steps, width))
+            }
+            None => step_batch_lanes(model, terrains, &mut batch, steps, width),
         }
         Ok((0..batch.len())
             .map(|i| EpisodeResult {

@@ -14,15 +14,59 @@
 //!   and when clipped (sliding) `s` is reset to where its spring alone gives the Coulomb force.
 //!   Leaving contact resets `s` to zero.
 
-use crate::kinematics::{Body, KinematicsOf, add_point_force, perp, point_velocity, trunk_corner};
+use crate::kinematics::{Body, KinematicsOf, add_point_force_where, perp, point_velocity, trunk_corner};
 use crate::model::{ModelConsts, NDOF, NLEGS};
 use crate::real::{LaneMask, LaneU32, LaneVec2, Real, dot, length, length_squared, normalize, select_v2};
 use crate::state::{NCONTACTS, foot_slot, knee_slot, shank_slot, trunk_slot};
 use glam::Vec2;
-use terrains::{Vertex, first_vertex_at_or_after};
+use terrains::{Vertex, first_vertex_at_or_after_from};
 
 /// The widest chunk the lane step runs (AVX-512: 16 `f32` lanes).
 pub const MAX_LANES: usize = 16;
+
+/// Where each contact slot's terrain walk started last step, per lane: the hint from which
+/// [`first_vertex_at_or_after_from`] finds this step's start (the same index a binary search
+/// finds, in a comparison or two). A chunk keeps one across its steps; `usize::MAX` is no hint.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactHints {
+    /// Per contact slot, per lane.
+    pub start: [[usize; MAX_LANES]; NCONTACTS],
+}
+
+impl ContactHints {
+    /// No hints (every walk starts with a binary search).
+    pub const NONE: Self = Self {
+        start: [[usize::MAX; MAX_LANES]; NCONTACTS],
+    };
+
+    /// Forgets lane `lane`'s hints (a new instance moved into it).
+    pub fn forget(&mut self, lane: usize) {
+        for slot in self.start.iter_mut() {
+            slot[lane] = usize::MAX;
+        }
+    }
+}
+
+/// Slot `slot`'s hints, if there are hints.
+#[inline(always)]
+fn slot_hint<'h>(
+    hints: &'h mut Option<&mut ContactHints>,
+    slot: usize,
+) -> Option<&'h mut [usize; MAX_LANES]> {
+    hints.as_deref_mut().map(|h| &mut h.start[slot])
+}
+
+/// The start of a lane's terrain walk, through its hint (if any), which then holds the answer.
+#[inline(always)]
+fn walk_start(list: &[Vertex], x: f32, hint: Option<&mut usize>) -> usize {
+    match hint {
+        Some(h) => {
+            *h = first_vertex_at_or_after_from(list, x, *h);
+            *h
+        }
+        None => first_vertex_at_or_after_from(list, x, usize::MAX),
+    }
+}
 
 /// The terrain one instance walks on: slices into a packed `TerrainSet`.
 #[derive(Clone, Copy, Debug)]
@@ -104,6 +148,7 @@ pub fn circle_vs_profile_lanes<'a, R: Real>(
     vertices: impl Fn(usize) -> &'a [Vertex],
     center: R::V2,
     radius: f32,
+    mut hints: Option<&mut [usize; MAX_LANES]>,
 ) -> HitOf<R> {
     let lo = center.x() - R::splat(radius);
     let hi = center.x() + R::splat(radius);
@@ -112,7 +157,8 @@ pub fn circle_vs_profile_lanes<'a, R: Real>(
     for l in 0..R::LANES {
         let v = vertices(l);
         live[l] = v.len() >= 2;
-        j[l] = first_vertex_at_or_after(v, lo.lane(l)).saturating_sub(1);
+        let hint = hints.as_deref_mut().map(|h| &mut h[l]);
+        j[l] = walk_start(v, lo.lane(l), hint).saturating_sub(1);
     }
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
@@ -177,7 +223,7 @@ pub fn circle_vs_profile_lanes<'a, R: Real>(
 
 /// A circle against one profile polyline ([`circle_vs_profile_lanes`] at width 1).
 pub fn circle_vs_profile(vertices: &[Vertex], center: Vec2, radius: f32) -> Option<Penetration> {
-    circle_vs_profile_lanes::<f32>(|_| vertices, center, radius)
+    circle_vs_profile_lanes::<f32>(|_| vertices, center, radius, None)
         .lane(0)
         .map(|(p, _)| p)
 }
@@ -190,6 +236,7 @@ pub fn capsule_vs_corners_lanes<'a, R: Real>(
     a: R::V2,
     b: R::V2,
     radius: f32,
+    mut hints: Option<&mut [usize; MAX_LANES]>,
 ) -> HitOf<R> {
     let r = R::splat(radius);
     let lo = a.x().min(b.x()) - r;
@@ -201,7 +248,8 @@ pub fn capsule_vs_corners_lanes<'a, R: Real>(
     let mut live = [false; MAX_LANES];
     for l in 0..R::LANES {
         live[l] = axis_ok.lane(l);
-        j[l] = first_vertex_at_or_after(corners(l), lo.lane(l));
+        let hint = hints.as_deref_mut().map(|h| &mut h[l]);
+        j[l] = walk_start(corners(l), lo.lane(l), hint);
     }
     let mut hit = R::Mask::splat(false);
     let mut best_depth = R::splat(0.0);
@@ -254,7 +302,7 @@ pub fn capsule_vs_corners(
     b: Vec2,
     radius: f32,
 ) -> Option<(Penetration, Vec2)> {
-    capsule_vs_corners_lanes::<f32>(|_| corners, a, b, radius).lane(0)
+    capsule_vs_corners_lanes::<f32>(|_| corners, a, b, radius, None).lane(0)
 }
 
 /// The penalty force of one contact (see the module doc), updating its slip state.
@@ -324,11 +372,7 @@ fn apply<R: Real>(
     let mut s = slip[slot];
     let f = penalty_force(c, hit.pen, v, &mut s);
     slip[slot] = R::select(hit.hit, s, R::splat(0.0));
-    let mut with = *tau;
-    add_point_force(kin, body, hit.point, f, &mut with);
-    for (t, w) in tau.iter_mut().zip(with) {
-        *t = R::select(hit.hit, w, *t);
-    }
+    add_point_force_where(kin, body, hit.point, f, hit.hit, tau);
     let zero = R::v2(R::splat(0.0), R::splat(0.0));
     out.forces[slot] = select_v2(hit.hit, f, zero);
     out.contacts =
@@ -336,7 +380,8 @@ fn apply<R: Real>(
 }
 
 /// The contact stage: finds every contact, computes its force, adds the generalised forces to
-/// `tau` and returns the per-slot forces for the sensors. `terrains` holds each lane's terrain.
+/// `tau` and returns the per-slot forces for the sensors. `terrains` holds each lane's terrain;
+/// `hints`, if given, where each slot's terrain walk started last step (see [`ContactHints`]).
 #[inline(always)]
 pub fn contact_forces<R: Real>(
     c: &ModelConsts,
@@ -344,6 +389,7 @@ pub fn contact_forces<R: Real>(
     kin: &KinematicsOf<R>,
     slip: &mut [R; NCONTACTS],
     tau: &mut [R; NDOF],
+    mut hints: Option<&mut ContactHints>,
 ) -> ContactForcesOf<R> {
     debug_assert_eq!(terrains.len(), R::LANES);
     let mut out = ContactForcesOf::<R>::default();
@@ -351,17 +397,24 @@ pub fn contact_forces<R: Real>(
     let corners = |l: usize| terrains[l].corners;
     for i in 0..NLEGS {
         let l = &kin.legs[i];
-        let foot = circle_vs_profile_lanes(vertices, l.foot, c.foot_radius);
+        let foot = circle_vs_profile_lanes(vertices, l.foot, c.foot_radius, slot_hint(&mut hints, foot_slot(i)));
         apply(c, kin, foot_slot(i), Body::Shank(i), foot, slip, &mut out, tau);
-        let knee = circle_vs_profile_lanes(vertices, l.knee, c.knee_radius);
+        let knee = circle_vs_profile_lanes(vertices, l.knee, c.knee_radius, slot_hint(&mut hints, knee_slot(i)));
         apply(c, kin, knee_slot(i), Body::Thigh(i), knee, slip, &mut out, tau);
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
         let shank_end = l.foot - l.shank_dir * R::splat(c.foot_radius);
-        let shank = capsule_vs_corners_lanes(corners, l.knee, shank_end, c.shank_radius);
+        let shank = capsule_vs_corners_lanes(
+            corners,
+            l.knee,
+            shank_end,
+            c.shank_radius,
+            slot_hint(&mut hints, shank_slot(i)),
+        );
         apply(c, kin, shank_slot(i), Body::Shank(i), shank, slip, &mut out, tau);
     }
     for j in 0..4 {
-        let corner = circle_vs_profile_lanes(vertices, trunk_corner(c, kin, j), 0.0);
+        let hint = slot_hint(&mut hints, trunk_slot(j));
+        let corner = circle_vs_profile_lanes(vertices, trunk_corner(c, kin, j), 0.0, hint);
         apply(c, kin, trunk_slot(j), Body::Trunk, corner, slip, &mut out, tau);
     }
     out

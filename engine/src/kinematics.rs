@@ -199,6 +199,34 @@ pub fn add_point_force<R: Real>(
     }
 }
 
+/// [`add_point_force`] in the lanes of `m` only (the others' `tau` untouched).
+#[inline(always)]
+pub fn add_point_force_where<R: Real>(
+    kin: &KinematicsOf<R>,
+    body: Body,
+    p: R::V2,
+    f: R::V2,
+    m: R::Mask,
+    tau: &mut [R],
+) {
+    let add = |t: &mut R, d: R| *t = R::select(m, *t + d, *t);
+    add(&mut tau[0], f.x());
+    add(&mut tau[1], f.y());
+    add(&mut tau[2], cross(p - kin.base, f));
+    match body {
+        Body::Trunk => {}
+        Body::Thigh(i) => {
+            add(&mut tau[hip_index(i)], cross(p - kin.legs[i].hip, f));
+        }
+        Body::Shank(i) => {
+            let l = &kin.legs[i];
+            add(&mut tau[hip_index(i)], cross(p - l.hip, f));
+            let t = &mut tau[knee_index(i)];
+            *t = R::select(m, *t - cross(p - l.knee, f), *t);
+        }
+    }
+}
+
 /// The scalar `Vec2` of lane `i` of a 2-vector.
 #[inline(always)]
 pub fn lane_vec2<R: Real>(v: R::V2, i: usize) -> Vec2 {

@@ -15,7 +15,7 @@
 //! 9. [`accumulate_metrics`] — the episode's metrics.
 
 use crate::actuator::{JointTorquesOf, actuators, passive};
-use crate::contact::{ContactForcesOf, TerrainView, contact_forces};
+use crate::contact::{ContactForcesOf, ContactHints, TerrainView, contact_forces};
 use crate::controller::{FeedsOf, controller};
 use crate::dynamics::{mass_matrix_and_bias, solve_accelerations};
 use crate::gains::{GainLanes, Gains};
@@ -68,7 +68,8 @@ pub fn step(
     neural: &mut NeuralState,
     metrics: &mut Metrics,
 ) -> StepReport {
-    step_lanes(
+    let mut report = StepReport::default();
+    step_lanes::<f32, true>(
         c,
         std::slice::from_ref(terrain),
         params,
@@ -76,7 +77,10 @@ pub fn step(
         state,
         neural,
         metrics,
-    )
+        None,
+        &mut report,
+    );
+    report
 }
 
 /// Lanes whose `bits` word has any of `flag`.
@@ -92,10 +96,13 @@ fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
 }
 
 /// Advances every lane of a chunk (one instance per lane, `terrains[lane]` its terrain) by one
-/// step. Lanes that are frozen (fell, diverged or stopped) are left untouched; the report holds
-/// the stages' outputs of the lanes that stepped.
+/// step. Lanes that are frozen (fell, diverged or stopped) are left untouched. With `TRACE`,
+/// `report` receives the stages' outputs (of the lanes that stepped; it is left as it was when no
+/// lane steps); `hints` speeds up the contact stage's terrain walks (see
+/// [`crate::contact::ContactHints`]) without changing its result.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub fn step_lanes<R: Real>(
+pub fn step_lanes<R: Real, const TRACE: bool>(
     c: &ModelConsts,
     terrains: &[TerrainView],
     params: &ParamsOf<R::U32>,
@@ -103,22 +110,23 @@ pub fn step_lanes<R: Real>(
     state: &mut StateOf<R>,
     neural: &mut NeuralOf<R>,
     metrics: &mut MetricsOf<R>,
-) -> StepReportOf<R> {
-    let mut report = StepReportOf::<R>::default();
+    hints: Option<&mut ContactHints>,
+    report: &mut StepReportOf<R>,
+) {
     let live = !has::<R>(state.status, STATUS_FROZEN);
     if !live.any() {
-        return report;
+        return;
     }
     let sane = state_is_sane(c, &state.q, &state.qd);
     state.status = set_bits::<R>(live & !sane, state.status, STATUS_DIVERGED);
     let live = live & sane;
     if !live.any() {
-        return report;
+        return;
     }
     let kin = kinematics(c, &state.q, &state.qd);
     let mut tau = [R::splat(0.0); NDOF];
     let mut slip = state.slip;
-    report.contact = contact_forces(c, terrains, &kin, &mut slip, &mut tau);
+    let contact = contact_forces(c, terrains, &kin, &mut slip, &mut tau, hints);
     let mut new_neural = *neural;
     let (command, feeds) = controller(
         c,
@@ -127,13 +135,16 @@ pub fn step_lanes<R: Real>(
         &state.q,
         &state.qd,
         &kin,
-        &report.contact,
+        &contact,
         &mut new_neural,
     );
-    report.feeds = feeds;
     let (torque, power) = actuators(c, &command);
-    report.torque = torque;
-    report.joule_power = power;
+    if TRACE {
+        report.contact = contact;
+        report.feeds = feeds;
+        report.torque = torque;
+        report.joule_power = power;
+    }
     for i in 0..NLEGS {
         tau[hip_index(i)] += torque[i][0];
         tau[knee_index(i)] += torque[i][1];
@@ -150,13 +161,15 @@ pub fn step_lanes<R: Real>(
         [c.dt * c.hip_damping, c.dt * c.knee_damping],
         fix_base,
     );
-    report.qdd = qdd;
+    if TRACE {
+        report.qdd = qdd;
+    }
     let (q, qd) = integrate(c, &state.q, &state.qd, &qdd, fix_base);
     let ok = state_is_sane(c, &q, &qd) & neural_is_finite(&new_neural);
     state.status = set_bits::<R>(live & !ok, state.status, STATUS_DIVERGED);
     let commit = live & ok;
     if !commit.any() {
-        return report;
+        return;
     }
     for j in 0..NDOF {
         state.q[j] = R::select(commit, q[j], state.q[j]);
@@ -169,11 +182,10 @@ pub fn step_lanes<R: Real>(
     state.time = R::select(commit, state.time + R::splat(c.dt), state.time);
     state.steps = R::U32::select(commit, state.steps + R::U32::splat(1), state.steps);
     let prev_contacts = state.contacts;
-    state.contacts = R::U32::select(commit, report.contact.contacts, state.contacts);
+    state.contacts = R::U32::select(commit, contact.contacts, state.contacts);
     let goal_x = R::from_fn(|l| terrains[l].goal_x);
     check_status(c, goal_x, params, state, metrics, commit);
     accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
-    report
 }
 
 /// Semi-implicit Euler (see the module doc). In the lanes of `fix_base` the trunk does not move.

@@ -1,0 +1,375 @@
+//! The lane-batched CPU step: instances side by side in SIMD lanes (AoSoA chunks of N), each
+//! chunk stepped by [`step_lanes`] over [`Lanes<N>`], with rayon over chunks.
+//!
+//! - **One reference.** The chunk runs the same generic stages as the scalar path (which is that
+//!   code at `f32`), so every instance's result is bitwise the one [`crate::step_batch`] gives,
+//!   whatever the width, the other lanes, or the number of threads (tests
+//!   `lanes_match_scalar_bit_for_bit`, `lanes_are_thread_count_invariant`).
+//! - **No lane is wasted on a finished instance.** A chunk works through a queue of instances:
+//!   when one of its lanes falls, diverges, stops, or has taken its steps, the lane's instance is
+//!   written back and the next waiting instance is loaded into that lane, so a batch in which half
+//!   the robots fall early still runs at full lane occupancy until its queue runs dry.
+//! - **Runtime dispatch.** The width is picked from the CPU at run time ([`LaneWidth::detect`]):
+//!   16 lanes in a function compiled for AVX-512, 8 for AVX2, 4 on the SSE2 baseline that every
+//!   x86-64 has (and on other targets), so one binary runs everywhere at the width its CPU has.
+//!
+//! Moving an instance into a lane is a transposition of words: each per-instance struct
+//! (`StateOf<f32>`, …) and its chunk form (`StateOf<Lanes<N>>`, …) have the same fields in the
+//! same `#[repr(C)]` order, every word widened to N lanes in the chunk (see [`crate::state`]).
+
+use crate::batch::Batch;
+use crate::contact::{ContactHints, TerrainView};
+use crate::gains::GainLanes;
+use crate::real::{Lanes, U32Lanes};
+use crate::state::{MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf};
+use crate::step::{StepReportOf, step_lanes};
+use crate::{ModelConsts, State};
+use bytemuck::Pod;
+use rayon::prelude::*;
+use terrains::TerrainSet;
+
+/// How many instances the CPU backend steps side by side.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LaneWidth {
+    /// One instance at a time: the scalar reference path ([`crate::step_batch`]).
+    Scalar,
+    /// 4 lanes (SSE2, 128-bit registers).
+    W4,
+    /// 8 lanes (AVX2, 256-bit).
+    W8,
+    /// 16 lanes (AVX-512, 512-bit).
+    W16,
+}
+
+impl LaneWidth {
+    /// The widest this CPU runs: 16 with AVX-512F, 8 with AVX2, else 4.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Self::W16;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Self::W8;
+            }
+        }
+        Self::W4
+    }
+
+    /// Instances per chunk.
+    pub fn lanes(self) -> usize {
+        match self {
+            Self::Scalar => 1,
+            Self::W4 => 4,
+            Self::W8 => 8,
+            Self::W16 => 16,
+        }
+    }
+
+    /// The width of `n` lanes (1, 4, 8 or 16).
+    pub fn from_lanes(n: usize) -> Option<Self> {
+        match n {
+            1 => Some(Self::Scalar),
+            4 => Some(Self::W4),
+            8 => Some(Self::W8),
+            16 => Some(Self::W16),
+            _ => None,
+        }
+    }
+
+    /// What the width runs on, in words (`scalar`, `4 lanes (SSE2)`, …).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::W4 => "4 lanes (SSE2)",
+            Self::W8 => "8 lanes (AVX2)",
+            Self::W16 => "16 lanes (AVX-512)",
+        }
+    }
+
+    /// Whether this CPU can run the width (16 needs AVX-512F, 8 needs AVX2).
+    pub fn supported(self) -> bool {
+        match self {
+            Self::Scalar | Self::W4 => true,
+            #[cfg(target_arch = "x86_64")]
+            Self::W8 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            Self::W16 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+}
+
+/// Writes instance `src` into lane `lane` of the chunk struct `dst` (N lanes): word `w` of the
+/// instance goes to word `w·N + lane` of the chunk.
+#[inline]
+fn put_lane<T: Pod, C: Pod>(dst: &mut C, lanes: usize, lane: usize, src: &T) {
+    let words = size_of::<T>() / 4;
+    debug_assert_eq!(size_of::<C>(), words * lanes * 4);
+    let s: &[u32] = bytemuck::cast_slice(std::slice::from_ref(src));
+    let d: &mut [u32] = bytemuck::cast_slice_mut(std::slice::from_mut(dst));
+    for (w, &x) in s.iter().enumerate() {
+        d[w * lanes + lane] = x;
+    }
+}
+
+/// Reads lane `lane` of the chunk struct `src` back into instance `dst` (see [`put_lane`]).
+#[inline]
+fn take_lane<T: Pod, C: Pod>(src: &C, lanes: usize, lane: usize, dst: &mut T) {
+    let s: &[u32] = bytemuck::cast_slice(std::slice::from_ref(src));
+    let d: &mut [u32] = bytemuck::cast_slice_mut(std::slice::from_mut(dst));
+    for (w, x) in d.iter_mut().enumerate() {
+        *x = s[w * lanes + lane];
+    }
+}
+
+/// One chunk: N lanes, each holding one instance (or parked, holding none).
+struct Chunk<'t, const N: usize> {
+    state: StateOf<Lanes<N>>,
+    neural: NeuralOf<Lanes<N>>,
+    metrics: MetricsOf<Lanes<N>>,
+    params: ParamsOf<U32Lanes<N>>,
+    gains: GainLanes<Lanes<N>>,
+    terrains: [TerrainView<'t>; N],
+    /// The batch index of each lane's instance; `usize::MAX` for a parked lane.
+    slot: [usize; N],
+    /// Steps each lane's instance has left in this run.
+    left: [u32; N],
+    /// The contact stage's terrain-walk hints.
+    hints: ContactHints,
+    /// The step's report (not kept: the chunk steps without `TRACE`).
+    report: StepReportOf<Lanes<N>>,
+}
+
+/// Steps the instances of `batch` (a contiguous slice of a batch) through `steps` steps each on
+/// one chunk of N lanes, refilling a lane as soon as its instance is done.
+#[inline(always)]
+fn run_queue<'t, const N: usize>(
+    c: &ModelConsts,
+    terrains: &'t TerrainSet,
+    batch: BatchSlice<'_>,
+    steps: u32,
+) {
+    let n = batch.states.len();
+    if n == 0 || steps == 0 {
+        return;
+    }
+    let parked_view = TerrainView::of(terrains, 0);
+    let mut parked_state: State = batch.states[0];
+    parked_state.status = STATUS_STOPPED;
+    let mut ch = Chunk::<'t, N> {
+        state: bytemuck::Zeroable::zeroed(),
+        neural: bytemuck::Zeroable::zeroed(),
+        metrics: bytemuck::Zeroable::zeroed(),
+        params: bytemuck::Zeroable::zeroed(),
+        gains: bytemuck::Zeroable::zeroed(),
+        terrains: [parked_view; N],
+        slot: [usize::MAX; N],
+        left: [0; N],
+        hints: ContactHints::NONE,
+        report: Default::default(),
+    };
+    let mut next = 0usize;
+    let load = |ch: &mut Chunk<'t, N>, lane: usize, next: &mut usize, batch: &BatchSlice| {
+        if *next < n {
+            let i = *next;
+            *next += 1;
+            put_lane(&mut ch.state, N, lane, &batch.states[i]);
+            put_lane(&mut ch.neural, N, lane, &batch.neural[i]);
+            put_lane(&mut ch.metrics, N, lane, &batch.metrics[i]);
+            put_lane(&mut ch.params, N, lane, &batch.params[i]);
+            put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
+            ch.terrains[lane] = TerrainView::of(terrains, batch.params[i].terrain as usize);
+            ch.slot[lane] = i;
+            ch.left[lane] = steps;
+            ch.hints.forget(lane);
+        } else {
+            put_lane(&mut ch.state, N, lane, &parked_state);
+            ch.terrains[lane] = parked_view;
+            ch.slot[lane] = usize::MAX;
+        }
+    };
+    for lane in 0..N {
+        load(&mut ch, lane, &mut next, &batch);
+    }
+    loop {
+        step_lanes::<Lanes<N>, false>(
+            c,
+            &ch.terrains,
+            &ch.params,
+            &ch.gains,
+            &mut ch.state,
+            &mut ch.neural,
+            &mut ch.metrics,
+            Some(&mut ch.hints),
+            &mut ch.report,
+        );
+        let mut busy = false;
+        for lane in 0..N {
+            let i = ch.slot[lane];
+            if i == usize::MAX {
+                continue;
+            }
+            ch.left[lane] -= 1;
+            if ch.left[lane] == 0 || ch.state.status.0[lane] & STATUS_FROZEN != 0 {
+                take_lane(&ch.state, N, lane, &mut batch.states[i]);
+                take_lane(&ch.neural, N, lane, &mut batch.neural[i]);
+                take_lane(&ch.metrics, N, lane, &mut batch.metrics[i]);
+                load(&mut ch, lane, &mut next, &batch);
+            }
+            busy |= ch.slot[lane] != usize::MAX;
+        }
+        if !busy {
+            break;
+        }
+    }
+}
+
+/// A contiguous range of a batch's instances, as the chunks read and write them.
+struct BatchSlice<'a> {
+    params: &'a [crate::InstanceParams],
+    gains: &'a [crate::Gains],
+    states: &'a mut [State],
+    neural: &'a mut [crate::NeuralState],
+    metrics: &'a mut [crate::Metrics],
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
+fn run_queue_avx512(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+    // FMA is enabled for the compiler's instruction choice only: Rust never contracts a·b + c,
+    // so the arithmetic stays the scalar path's, operation for operation.
+    run_queue::<16>(c, terrains, batch, steps);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn run_queue_avx2(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+    run_queue::<8>(c, terrains, batch, steps);
+}
+
+fn run_queue_base(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+    run_queue::<4>(c, terrains, batch, steps);
+}
+
+/// Instances per rayon task: enough for a chunk's queue to keep its lanes full (several chunks'
+/// worth), few enough that every thread gets several tasks.
+fn task_size(n: usize, lanes: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    (n / (threads * 4)).clamp(lanes * 2, lanes * 64).max(1)
+}
+
+/// Steps every instance of `batch` by `steps` steps (frozen instances stay as they are) on the
+/// lane-batched path of `width`, in parallel on the current rayon pool. Bitwise the same result
+/// as [`crate::step_batch`]. `width` must be [`LaneWidth::supported`] (an unsupported one runs
+/// the widest supported instead).
+pub fn step_batch_lanes(
+    c: &ModelConsts,
+    terrains: &TerrainSet,
+    batch: &mut Batch,
+    steps: u32,
+    width: LaneWidth,
+) {
+    let width = if width.supported() {
+        width
+    } else {
+        LaneWidth::detect()
+    };
+    if width == LaneWidth::Scalar {
+        crate::step_batch(c, terrains, batch, steps);
+        return;
+    }
+    let size = task_size(batch.len(), width.lanes());
+    let Batch {
+        params,
+        gains,
+        states,
+        neural,
+        metrics,
+    } = batch;
+    states
+        .par_chunks_mut(size)
+        .zip(neural.par_chunks_mut(size))
+        .zip(metrics.par_chunks_mut(size))
+        .zip(params.par_chunks(size))
+        .zip(gains.par_chunks(size))
+        .for_each(|((((states, neural), metrics), params), gains)| {
+            let slice = BatchSlice {
+                params,
+                gains,
+                states,
+                neural,
+                metrics,
+            };
+            match width {
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: `supported()` checked the CPU has AVX-512F (and so AVX2 and FMA) …
+                LaneWidth::W16 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
+                #[cfg(target_arch = "x86_64")]
+                // SAFETY: … or AVX2.
+                LaneWidth::W8 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
+                _ => run_queue_base(c, terrains, slice, steps),
+            }
+        });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::REFLEX_ALL;
+    use crate::real::Real;
+
+    #[test]
+    fn lane_structs_are_their_instances_widened() {
+        assert_eq!(size_of::<StateOf<Lanes<8>>>(), 8 * size_of::<State>());
+        assert_eq!(size_of::<NeuralOf<Lanes<16>>>(), 16 * size_of::<crate::NeuralState>());
+        assert_eq!(size_of::<MetricsOf<Lanes<4>>>(), 4 * size_of::<crate::Metrics>());
+        assert_eq!(
+            size_of::<ParamsOf<U32Lanes<8>>>(),
+            8 * size_of::<crate::InstanceParams>()
+        );
+        assert_eq!(size_of::<GainLanes<Lanes<8>>>(), 8 * size_of::<crate::Gains>());
+        assert_eq!(size_of::<GainLanes<f32>>(), size_of::<crate::Gains>());
+        let n = crate::NeuralState {
+            u_e: [1.0, 2.0, 3.0, 4.0],
+            knee_phase: [5.0, 6.0, 7.0, 8.0],
+            ..Default::default()
+        };
+        assert_eq!(n.words().len(), 28);
+        assert_eq!(n.words()[3], 4.0);
+        assert_eq!(n.words()[27], 8.0);
+    }
+
+    #[test]
+    fn transposition_round_trips_and_places_fields() {
+        let g = crate::Gains {
+            k_tr: 3.25,
+            ..Default::default()
+        };
+        let mut chunk: GainLanes<Lanes<8>> = bytemuck::Zeroable::zeroed();
+        put_lane(&mut chunk, 8, 5, &g.lanes());
+        assert_eq!(chunk.k_tr.lane(5), 3.25);
+        assert_eq!(chunk.k_tr.lane(4), 0.0);
+        assert_eq!(chunk.u0.lane(5), g.u0);
+        let mut back: GainLanes<f32> = bytemuck::Zeroable::zeroed();
+        take_lane(&chunk, 8, 5, &mut back);
+        assert_eq!(back, g.lanes());
+        let p = crate::InstanceParams {
+            terrain: 7,
+            controller: 2,
+            flags: 1,
+            reflexes: REFLEX_ALL,
+        };
+        let mut pc: ParamsOf<U32Lanes<4>> = bytemuck::Zeroable::zeroed();
+        put_lane(&mut pc, 4, 3, &p);
+        assert_eq!(pc.reflexes.0, [0, 0, 0, REFLEX_ALL]);
+        assert_eq!(pc.terrain.0[3], 7);
+    }
+
+    #[test]
+    fn task_sizes_are_whole_chunks_or_more() {
+        assert!(task_size(1, 16) >= 32);
+        assert!(task_size(100_000, 16) <= 16 * 64);
+    }
+}

@@ -1,0 +1,169 @@
+//! The lane-batched CPU step against the scalar reference: bitwise the same final state, neural
+//! state and metrics for every instance, at every lane width this CPU runs, whatever the other
+//! lanes hold and however many threads run them.
+//!
+//! The batch mixes everything a lane can be doing, so that each masked branch of the step is
+//! taken in some lanes and not in others of the same chunk: random terrains of every difficulty
+//! (slopes, steps, bumps; falls, crossings, stops), the three controllers, a fixed base, reflex
+//! subsets, the stop-when-decided flag, and instances that start already frozen.
+
+use engine::controller::{REFLEX_ALL, REFLEX_TSR, REFLEX_VSR};
+use engine::state::{
+    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, STATUS_CROSSED, STATUS_FELL, STATUS_FROZEN,
+    STATUS_STOPPED,
+};
+use engine::{
+    Batch, ControllerKind, EpisodeSetup, Gains, InstanceParams, LaneWidth, Model, ModelConsts,
+    step_batch, step_batch_lanes,
+};
+use terrains::TerrainSet;
+
+fn mixed_batch(n: usize) -> (ModelConsts, TerrainSet, Vec<EpisodeSetup>) {
+    let c = ModelConsts::from_model(&Model::default());
+    let profiles: Vec<_> = (0..24)
+        .map(|i| terrains::random_profile(500 + i as u64, (i % 8) as f32 / 7.0))
+        .collect();
+    let set = TerrainSet::pack(&profiles);
+    let setups = (0..n)
+        .map(|i| {
+            let controller = match i % 11 {
+                3 => ControllerKind::Stand,
+                7 => ControllerKind::None,
+                _ => ControllerKind::Cpg,
+            };
+            let mut flags = 0;
+            if i % 13 == 5 {
+                flags |= FLAG_FIX_BASE;
+            }
+            if i % 2 == 0 {
+                flags |= FLAG_STOP_WHEN_DECIDED;
+            }
+            let reflexes = match i % 5 {
+                1 => REFLEX_TSR,
+                2 => REFLEX_TSR | REFLEX_VSR,
+                _ => REFLEX_ALL,
+            };
+            let params = InstanceParams {
+                terrain: (i % profiles.len()) as u32,
+                controller: controller as u32,
+                flags,
+                reflexes,
+            };
+            let gains = Gains {
+                k_tr: 4.0 + 0.1 * (i % 7) as f32,
+                knee_touchdown: (i % 3 == 0) as u32 as f32,
+                ..Gains::default()
+            };
+            // Half start 0.8 m before the goal line, so that crossings and stops happen too.
+            let x = if i % 4 < 2 {
+                set.goal_x(params.terrain as usize) - 0.8
+            } else {
+                0.0
+            };
+            let mut s = EpisodeSetup::standing(&c, &set, params, gains, x, (i % 8) as f32 / 8.0);
+            if i % 17 == 9 {
+                s.state.status = STATUS_FELL;
+            }
+            s
+        })
+        .collect();
+    (c, set, setups)
+}
+
+fn assert_bitwise_equal(a: &Batch, b: &Batch, what: &str) {
+    for i in 0..a.len() {
+        let (sa, sb) = (&a.states[i], &b.states[i]);
+        assert_eq!(
+            bytemuck::bytes_of(sa),
+            bytemuck::bytes_of(sb),
+            "{what}: instance {i} state differs: {sa:?} vs {sb:?}"
+        );
+        assert_eq!(
+            bytemuck::bytes_of(&a.neural[i]),
+            bytemuck::bytes_of(&b.neural[i]),
+            "{what}: instance {i} neural state differs"
+        );
+        assert_eq!(
+            bytemuck::bytes_of(&a.metrics[i]),
+            bytemuck::bytes_of(&b.metrics[i]),
+            "{what}: instance {i} metrics differ"
+        );
+    }
+}
+
+#[test]
+fn lanes_match_scalar_bit_for_bit() {
+    let (c, set, setups) = mixed_batch(150);
+    let steps = 10_000;
+    let mut scalar = Batch::from_setups(&setups);
+    step_batch(&c, &set, &mut scalar, steps);
+    // The batch must exercise what the lanes mask: falls, crossings, early stops, the lot.
+    let count = |bit: u32| scalar.states.iter().filter(|s| s.status & bit != 0).count();
+    assert!(count(STATUS_FELL) >= 10, "falls: {}", count(STATUS_FELL));
+    assert!(count(STATUS_CROSSED) >= 10, "crossings: {}", count(STATUS_CROSSED));
+    assert!(count(STATUS_STOPPED) >= 1, "stops: {}", count(STATUS_STOPPED));
+    let running = scalar
+        .states
+        .iter()
+        .filter(|s| s.status & STATUS_FROZEN == 0)
+        .count();
+    assert!(running >= 10, "still running at the end: {running}");
+    let mut tested = 0;
+    for width in [LaneWidth::W4, LaneWidth::W8, LaneWidth::W16] {
+        if !width.supported() {
+            eprintln!("skipping {}: not on this CPU", width.describe());
+            continue;
+        }
+        let mut lanes = Batch::from_setups(&setups);
+        step_batch_lanes(&c, &set, &mut lanes, steps, width);
+        assert_bitwise_equal(&scalar, &lanes, width.describe());
+        tested += 1;
+    }
+    assert!(tested >= 1);
+}
+
+#[test]
+fn lanes_continue_a_run_in_pieces_as_the_scalar_path_does() {
+    // Two calls of 1500 steps each (the batch's state carried between them) equal 3000 at once,
+    // and equal the scalar path: a lane refilled mid-run picks up where its instance stopped.
+    let (c, set, setups) = mixed_batch(40);
+    let width = LaneWidth::detect();
+    let mut whole = Batch::from_setups(&setups);
+    step_batch(&c, &set, &mut whole, 3000);
+    let mut pieces = Batch::from_setups(&setups);
+    step_batch_lanes(&c, &set, &mut pieces, 1500, width);
+    step_batch_lanes(&c, &set, &mut pieces, 1500, width);
+    assert_bitwise_equal(&whole, &pieces, "in pieces");
+    let mut none = Batch::from_setups(&setups);
+    step_batch_lanes(&c, &set, &mut none, 0, width);
+    assert_bitwise_equal(&Batch::from_setups(&setups), &none, "zero steps");
+}
+
+#[test]
+fn lanes_are_thread_count_invariant() {
+    let (c, set, setups) = mixed_batch(70);
+    let width = LaneWidth::detect();
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut b = Batch::from_setups(&setups);
+        pool.install(|| step_batch_lanes(&c, &set, &mut b, 2500, width));
+        b
+    };
+    let one = run(1);
+    assert_bitwise_equal(&one, &run(2), "2 threads");
+    assert_bitwise_equal(&one, &run(3), "3 threads");
+}
+
+#[test]
+fn a_batch_smaller_than_a_chunk_runs_every_instance() {
+    let (c, set, setups) = mixed_batch(3);
+    let mut scalar = Batch::from_setups(&setups);
+    step_batch(&c, &set, &mut scalar, 800);
+    let mut lanes = Batch::from_setups(&setups);
+    step_batch_lanes(&c, &set, &mut lanes, 800, LaneWidth::detect());
+    assert_bitwise_equal(&scalar, &lanes, "3 instances");
+    assert!(lanes.states.iter().any(|s| s.steps == 800));
+}
