@@ -336,6 +336,15 @@ pub struct BenchArgs {
     /// CPU threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
+    /// Instances the CPU backend steps side by side: auto (the widest this CPU has: 16 with
+    /// AVX-512, 8 with AVX2, else 4), 1 (the scalar reference path), 4, 8 or 16. Needs
+    /// --backend cpu.
+    #[arg(long, value_name = "N", default_value = "auto")]
+    pub lanes: String,
+    /// Also time the scalar path on the same batch in the same sitting, check that both give
+    /// bitwise the same results, and report the ratio. Needs --backend cpu.
+    #[arg(long)]
+    pub compare: bool,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,

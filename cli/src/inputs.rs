@@ -305,12 +305,43 @@ pub fn start_backend(
             }
         }
     }
+    let (backend, threads) = start_cpu(threads, engine::LaneWidth::detect())?;
+    Ok((Box::new(backend), threads))
+}
+
+/// The CPU backend on `threads` threads (default: all cores) stepping `lanes` instances side by
+/// side; returns it with its thread count.
+pub fn start_cpu(
+    threads: Option<u64>,
+    lanes: engine::LaneWidth,
+) -> CliResult<(CpuBackend, usize)> {
     let backend = match threads {
         Some(n) => CpuBackend::with_threads(n as usize).map_err(anyhow::Error::new)?,
         None => CpuBackend::new(),
     };
     let threads = threads.map_or_else(rayon::current_num_threads, |n| n as usize);
-    Ok((Box::new(backend), threads))
+    Ok((backend.with_lanes(lanes), threads))
+}
+
+/// Parses `--lanes`: `auto`, or 1, 4, 8 or 16 that this CPU runs.
+pub fn parse_lanes(text: &str) -> CliResult<engine::LaneWidth> {
+    let t = text.trim();
+    if t == "auto" {
+        return Ok(engine::LaneWidth::detect());
+    }
+    let width = t
+        .parse::<usize>()
+        .ok()
+        .and_then(engine::LaneWidth::from_lanes)
+        .ok_or_else(|| bad(format!("--lanes {t}: expected auto, 1, 4, 8 or 16")))?;
+    if !width.supported() {
+        return Err(bad(format!(
+            "--lanes {t}: this CPU cannot run {} (the widest it runs is {})",
+            width.describe(),
+            engine::LaneWidth::detect().lanes()
+        )));
+    }
+    Ok(width)
 }
 
 /// round(duration / dt) steps, at least one, fitting a u32.

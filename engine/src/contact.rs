@@ -16,57 +16,15 @@
 
 use crate::kinematics::{Body, KinematicsOf, add_point_force_where, perp, point_velocity, trunk_corner};
 use crate::model::{ModelConsts, NDOF, NLEGS};
-use crate::real::{LaneMask, LaneU32, LaneVec2, Real, dot, length, length_squared, normalize, select_v2};
+use crate::real::{
+    LaneMask, LaneU32, LaneVec2, Real, dot, length, length_squared, normalize, select_v2,
+};
 use crate::state::{NCONTACTS, foot_slot, knee_slot, shank_slot, trunk_slot};
 use glam::Vec2;
-use terrains::{Vertex, first_vertex_at_or_after_from};
+use terrains::Vertex;
 
 /// The widest chunk the lane step runs (AVX-512: 16 `f32` lanes).
 pub const MAX_LANES: usize = 16;
-
-/// Where each contact slot's terrain walk started last step, per lane: the hint from which
-/// [`first_vertex_at_or_after_from`] finds this step's start (the same index a binary search
-/// finds, in a comparison or two). A chunk keeps one across its steps; `usize::MAX` is no hint.
-#[derive(Clone, Copy, Debug)]
-pub struct ContactHints {
-    /// Per contact slot, per lane.
-    pub start: [[usize; MAX_LANES]; NCONTACTS],
-}
-
-impl ContactHints {
-    /// No hints (every walk starts with a binary search).
-    pub const NONE: Self = Self {
-        start: [[usize::MAX; MAX_LANES]; NCONTACTS],
-    };
-
-    /// Forgets lane `lane`'s hints (a new instance moved into it).
-    pub fn forget(&mut self, lane: usize) {
-        for slot in self.start.iter_mut() {
-            slot[lane] = usize::MAX;
-        }
-    }
-}
-
-/// Slot `slot`'s hints, if there are hints.
-#[inline(always)]
-fn slot_hint<'h>(
-    hints: &'h mut Option<&mut ContactHints>,
-    slot: usize,
-) -> Option<&'h mut [usize; MAX_LANES]> {
-    hints.as_deref_mut().map(|h| &mut h.start[slot])
-}
-
-/// The start of a lane's terrain walk, through its hint (if any), which then holds the answer.
-#[inline(always)]
-fn walk_start(list: &[Vertex], x: f32, hint: Option<&mut usize>) -> usize {
-    match hint {
-        Some(h) => {
-            *h = first_vertex_at_or_after_from(list, x, *h);
-            *h
-        }
-        None => first_vertex_at_or_after_from(list, x, usize::MAX),
-    }
-}
 
 /// The terrain one instance walks on: slices into a packed `TerrainSet`.
 #[derive(Clone, Copy, Debug)]
@@ -129,78 +87,177 @@ impl<R: Real> HitOf<R> {
     }
 }
 
-/// Gathers `f(vertex)` of each live lane's vertex `j[lane]` (0 in the other lanes).
-#[inline(always)]
-fn gather<'a, R: Real>(
-    list: &impl Fn(usize) -> &'a [Vertex],
-    j: &[usize; MAX_LANES],
-    live: &[bool; MAX_LANES],
-    f: impl Fn(&Vertex) -> f32,
-) -> R {
-    R::from_fn(|l| if live[l] { f(&list(l)[j[l]]) } else { 0.0 })
+/// Each lane's terrain, as the contact stage reads it: the flat `(x, z)` words of a vertex list
+/// and of a convex-corner list (shared by all lanes: a whole packed set's, or one profile's),
+/// and per lane the range of its own terrain in them and its goal line.
+#[derive(Clone, Copy, Debug)]
+pub struct TerrainLanes<'a, R: Real> {
+    /// `x, z` of every vertex, in order.
+    pub vertices: &'a [f32],
+    /// `x, z` of every convex corner, in order.
+    pub corners: &'a [f32],
+    /// Per lane: the index of its terrain's first vertex …
+    pub vertex_first: R::U32,
+    /// … and one past its last.
+    pub vertex_end: R::U32,
+    /// Per lane: the index of its terrain's first corner …
+    pub corner_first: R::U32,
+    /// … and one past its last.
+    pub corner_end: R::U32,
+    /// Per lane: x of the goal line, m.
+    pub goal_x: R,
 }
 
-/// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline
-/// (`vertices(lane)`): the penetration along the signed distance to the nearest segment, if any.
-/// Every lane walks its own segments; a lane whose walk has ended takes no part in the rest.
+impl<'a> TerrainLanes<'a, f32> {
+    /// One instance's terrain.
+    pub fn one(view: &TerrainView<'a>) -> Self {
+        Self {
+            vertices: bytemuck::cast_slice(view.vertices),
+            corners: bytemuck::cast_slice(view.corners),
+            vertex_first: 0,
+            vertex_end: view.vertices.len() as u32,
+            corner_first: 0,
+            corner_end: view.corners.len() as u32,
+            goal_x: view.goal_x,
+        }
+    }
+}
+
+/// Where each contact slot's terrain walk started last step, per lane: the hint from which the
+/// walk finds this step's start by stepping (the same index a binary search finds, in a
+/// comparison or two). A chunk keeps one across its steps; `u32::MAX` is no hint.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactHints<U> {
+    /// Per contact slot.
+    pub start: [U; NCONTACTS],
+}
+
+impl<U: LaneU32> ContactHints<U> {
+    /// No hints (every walk starts with a binary search).
+    pub fn none() -> Self {
+        Self {
+            start: [U::splat(u32::MAX); NCONTACTS],
+        }
+    }
+}
+
+/// Slot `slot`'s hint, if there are hints.
 #[inline(always)]
-pub fn circle_vs_profile_lanes<'a, R: Real>(
-    vertices: impl Fn(usize) -> &'a [Vertex],
+fn slot_hint<'h, U: LaneU32>(
+    hints: &'h mut Option<&mut ContactHints<U>>,
+    slot: usize,
+) -> Option<&'h mut U> {
+    hints.as_deref_mut().map(|h| &mut h.start[slot])
+}
+
+/// `(x, z)` of vertex `j` (per lane) of a flat `(x, z)` list.
+#[inline(always)]
+fn vertex_at<R: Real>(list: &[f32], j: R::U32) -> (R, R) {
+    let i = j + j;
+    (R::gather(list, i), R::gather(list, i + R::U32::splat(1)))
+}
+
+/// Smallest index `i` in `[first, end)` of a flat sorted `(x, z)` list with `x_i >= x`, or `end`
+/// (binary search; a NaN `x` gives `first`), for one lane.
+#[inline]
+fn lower_bound(list: &[f32], first: u32, end: u32, x: f32) -> u32 {
+    let (mut lo, mut hi) = (first, end);
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if list[2 * mid as usize] < x {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Per lane, the smallest index `i` in `[first, end)` with `x_i >= x`, or `end`: the start of a
+/// terrain walk. From a hint (the slot's last answer, which then holds the new one) the lanes
+/// step there together; a lane without a usable hint searches.
+#[inline(always)]
+fn walk_start<R: Real>(
+    list: &[f32],
+    first: R::U32,
+    end: R::U32,
+    x: R,
+    hint: Option<&mut R::U32>,
+) -> R::U32 {
+    let search = |l: usize| lower_bound(list, first.lane(l), end.lane(l), x.lane(l));
+    let Some(hint) = hint else {
+        return R::U32::from_fn(search);
+    };
+    let one = R::U32::splat(1);
+    let mut j = *hint;
+    let unusable = j.lt(first) | end.lt(j) | !x.eq(x);
+    if unusable.any() {
+        j = R::U32::from_fn(|l| {
+            if unusable.lane(l) {
+                search(l)
+            } else {
+                j.lane(l)
+            }
+        });
+    }
+    loop {
+        let (xb, _) = vertex_at::<R>(list, j.wrapping_sub(one));
+        let back = first.lt(j) & xb.ge(x);
+        if !back.any() {
+            break;
+        }
+        j = R::U32::select(back, j.wrapping_sub(one), j);
+    }
+    loop {
+        let (xf, _) = vertex_at::<R>(list, j);
+        let fwd = j.lt(end) & xf.lt(x);
+        if !fwd.any() {
+            break;
+        }
+        j = R::U32::select(fwd, j + one, j);
+    }
+    *hint = j;
+    j
+}
+
+/// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline: the
+/// penetration along the signed distance to the nearest segment, if any. Every lane walks its own
+/// segments; a lane whose walk has ended takes no part in the rest.
+#[inline(always)]
+pub fn circle_vs_profile_lanes<R: Real>(
+    t: &TerrainLanes<R>,
     center: R::V2,
     radius: f32,
-    mut hints: Option<&mut [usize; MAX_LANES]>,
+    hint: Option<&mut R::U32>,
 ) -> HitOf<R> {
+    let one = R::U32::splat(1);
     let lo = center.x() - R::splat(radius);
     let hi = center.x() + R::splat(radius);
-    let mut j = [0usize; MAX_LANES];
-    let mut live = [false; MAX_LANES];
-    for l in 0..R::LANES {
-        let v = vertices(l);
-        live[l] = v.len() >= 2;
-        let hint = hints.as_deref_mut().map(|h| &mut h[l]);
-        j[l] = walk_start(v, lo.lane(l), hint).saturating_sub(1);
-    }
+    let (first, end) = (t.vertex_first, t.vertex_end);
+    let mut live = !end.wrapping_sub(first).lt(R::U32::splat(2));
+    let start = walk_start(t.vertices, first, end, lo, hint);
+    let mut j = R::U32::select(first.lt(start), start.wrapping_sub(one), start);
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
     let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));
     loop {
-        let mut any = false;
-        for l in 0..R::LANES {
-            let v = vertices(l);
-            live[l] = live[l] && j[l] + 1 < v.len() && v[j[l]].x <= hi.lane(l);
-            any |= live[l];
-        }
-        if !any {
+        let (ax, az) = vertex_at::<R>(t.vertices, j);
+        live = live & (j + one).lt(end) & ax.le(hi);
+        if !live.any() {
             break;
         }
-        let next = {
-            let mut n = j;
-            for x in n.iter_mut() {
-                *x += 1;
-            }
-            n
-        };
-        let a = R::v2(
-            gather(&vertices, &j, &live, |v| v.x),
-            gather(&vertices, &j, &live, |v| v.z),
-        );
-        let b = R::v2(
-            gather(&vertices, &next, &live, |v| v.x),
-            gather(&vertices, &next, &live, |v| v.z),
-        );
-        let ab = b - a;
+        let (bx, bz) = vertex_at::<R>(t.vertices, j + one);
+        let a = R::v2(ax, az);
+        let ab = R::v2(bx, bz) - a;
         let len2 = dot(ab, ab);
-        let t = (dot(center - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
-        let closest = a + ab * t;
+        let tt = (dot(center - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
+        let closest = a + ab * tt;
         let d2 = length_squared(center - closest);
-        let live_mask = R::Mask::from_fn(|l| live[l]);
-        let better = live_mask & len2.gt(R::splat(0.0)) & d2.lt(best_d2);
+        let better = live & len2.gt(R::splat(0.0)) & d2.lt(best_d2);
         best_d2 = R::select(better, d2, best_d2);
         best_closest = select_v2(better, closest, best_closest);
         best_seg = select_v2(better, ab, best_seg);
-        for l in 0..R::LANES {
-            j[l] += usize::from(live[l]);
-        }
+        j = R::U32::select(live, j + one, j);
     }
     let found = best_d2.lt(R::splat(f32::INFINITY));
     let seg_normal = normalize(perp(best_seg));
@@ -223,67 +280,58 @@ pub fn circle_vs_profile_lanes<'a, R: Real>(
 
 /// A circle against one profile polyline ([`circle_vs_profile_lanes`] at width 1).
 pub fn circle_vs_profile(vertices: &[Vertex], center: Vec2, radius: f32) -> Option<Penetration> {
-    circle_vs_profile_lanes::<f32>(|_| vertices, center, radius, None)
+    let view = TerrainView {
+        vertices,
+        corners: &[],
+        goal_x: 0.0,
+    };
+    circle_vs_profile_lanes::<f32>(&TerrainLanes::one(&view), center, radius, None)
         .lane(0)
         .map(|(p, _)| p)
 }
 
-/// A capsule axis `a`→`b` of `radius` against each lane's convex corners (`corners(lane)`): the
-/// deepest penetration, and the point on the capsule's surface where it acts.
+/// A capsule axis `a`→`b` of `radius` against each lane's convex corners: the deepest
+/// penetration, and the point on the capsule's surface where it acts.
 #[inline(always)]
-pub fn capsule_vs_corners_lanes<'a, R: Real>(
-    corners: impl Fn(usize) -> &'a [Vertex],
+pub fn capsule_vs_corners_lanes<R: Real>(
+    t: &TerrainLanes<R>,
     a: R::V2,
     b: R::V2,
     radius: f32,
-    mut hints: Option<&mut [usize; MAX_LANES]>,
+    hint: Option<&mut R::U32>,
 ) -> HitOf<R> {
+    let one = R::U32::splat(1);
     let r = R::splat(radius);
     let lo = a.x().min(b.x()) - r;
     let hi = a.x().max(b.x()) + r;
     let ab = b - a;
     let len2 = dot(ab, ab);
-    let axis_ok = len2.gt(R::splat(0.0));
-    let mut j = [0usize; MAX_LANES];
-    let mut live = [false; MAX_LANES];
-    for l in 0..R::LANES {
-        live[l] = axis_ok.lane(l);
-        let hint = hints.as_deref_mut().map(|h| &mut h[l]);
-        j[l] = walk_start(corners(l), lo.lane(l), hint);
-    }
+    let mut live = len2.gt(R::splat(0.0));
+    let end = t.corner_end;
+    let mut j = walk_start(t.corners, t.corner_first, end, lo, hint);
     let mut hit = R::Mask::splat(false);
     let mut best_depth = R::splat(0.0);
     let mut best_normal = R::v2(R::splat(0.0), R::splat(1.0));
     let mut best_point = a;
     loop {
-        let mut any = false;
-        for l in 0..R::LANES {
-            let c = corners(l);
-            live[l] = live[l] && j[l] < c.len() && c[j[l]].x <= hi.lane(l);
-            any |= live[l];
-        }
-        if !any {
+        let (px, pz) = vertex_at::<R>(t.corners, j);
+        live = live & j.lt(end) & px.le(hi);
+        if !live.any() {
             break;
         }
-        let p = R::v2(
-            gather(&corners, &j, &live, |v| v.x),
-            gather(&corners, &j, &live, |v| v.z),
-        );
-        let t = (dot(p - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
-        let w = a + ab * t;
+        let p = R::v2(px, pz);
+        let tt = (dot(p - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
+        let w = a + ab * tt;
         let off = w - p;
         let d = length(off);
         let depth = r - d;
-        let live_mask = R::Mask::from_fn(|l| live[l]);
-        let better = live_mask & depth.gt(R::splat(0.0)) & (!hit | depth.gt(best_depth));
+        let better = live & depth.gt(R::splat(0.0)) & (!hit | depth.gt(best_depth));
         let normal = select_v2(d.gt(R::splat(1e-7)), off / d, R::v2(R::splat(0.0), R::splat(1.0)));
         best_depth = R::select(better, depth, best_depth);
         best_normal = select_v2(better, normal, best_normal);
         best_point = select_v2(better, w - normal * r, best_point);
         hit = hit | better;
-        for l in 0..R::LANES {
-            j[l] += usize::from(live[l]);
-        }
+        j = R::U32::select(live, j + one, j);
     }
     HitOf {
         hit,
@@ -302,7 +350,12 @@ pub fn capsule_vs_corners(
     b: Vec2,
     radius: f32,
 ) -> Option<(Penetration, Vec2)> {
-    capsule_vs_corners_lanes::<f32>(|_| corners, a, b, radius, None).lane(0)
+    let view = TerrainView {
+        vertices: &[],
+        corners,
+        goal_x: 0.0,
+    };
+    capsule_vs_corners_lanes::<f32>(&TerrainLanes::one(&view), a, b, radius, None).lane(0)
 }
 
 /// The penalty force of one contact (see the module doc), updating its slip state.
@@ -380,41 +433,35 @@ fn apply<R: Real>(
 }
 
 /// The contact stage: finds every contact, computes its force, adds the generalised forces to
-/// `tau` and returns the per-slot forces for the sensors. `terrains` holds each lane's terrain;
+/// `tau` and returns the per-slot forces for the sensors. `terrain` holds each lane's terrain;
 /// `hints`, if given, where each slot's terrain walk started last step (see [`ContactHints`]).
 #[inline(always)]
 pub fn contact_forces<R: Real>(
     c: &ModelConsts,
-    terrains: &[TerrainView],
+    terrain: &TerrainLanes<R>,
     kin: &KinematicsOf<R>,
     slip: &mut [R; NCONTACTS],
     tau: &mut [R; NDOF],
-    mut hints: Option<&mut ContactHints>,
+    mut hints: Option<&mut ContactHints<R::U32>>,
 ) -> ContactForcesOf<R> {
-    debug_assert_eq!(terrains.len(), R::LANES);
     let mut out = ContactForcesOf::<R>::default();
-    let vertices = |l: usize| terrains[l].vertices;
-    let corners = |l: usize| terrains[l].corners;
     for i in 0..NLEGS {
         let l = &kin.legs[i];
-        let foot = circle_vs_profile_lanes(vertices, l.foot, c.foot_radius, slot_hint(&mut hints, foot_slot(i)));
+        let h = slot_hint(&mut hints, foot_slot(i));
+        let foot = circle_vs_profile_lanes(terrain, l.foot, c.foot_radius, h);
         apply(c, kin, foot_slot(i), Body::Shank(i), foot, slip, &mut out, tau);
-        let knee = circle_vs_profile_lanes(vertices, l.knee, c.knee_radius, slot_hint(&mut hints, knee_slot(i)));
+        let h = slot_hint(&mut hints, knee_slot(i));
+        let knee = circle_vs_profile_lanes(terrain, l.knee, c.knee_radius, h);
         apply(c, kin, knee_slot(i), Body::Thigh(i), knee, slip, &mut out, tau);
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
         let shank_end = l.foot - l.shank_dir * R::splat(c.foot_radius);
-        let shank = capsule_vs_corners_lanes(
-            corners,
-            l.knee,
-            shank_end,
-            c.shank_radius,
-            slot_hint(&mut hints, shank_slot(i)),
-        );
+        let h = slot_hint(&mut hints, shank_slot(i));
+        let shank = capsule_vs_corners_lanes(terrain, l.knee, shank_end, c.shank_radius, h);
         apply(c, kin, shank_slot(i), Body::Shank(i), shank, slip, &mut out, tau);
     }
     for j in 0..4 {
-        let hint = slot_hint(&mut hints, trunk_slot(j));
-        let corner = circle_vs_profile_lanes(vertices, trunk_corner(c, kin, j), 0.0, hint);
+        let h = slot_hint(&mut hints, trunk_slot(j));
+        let corner = circle_vs_profile_lanes(terrain, trunk_corner(c, kin, j), 0.0, h);
         apply(c, kin, trunk_slot(j), Body::Trunk, corner, slip, &mut out, tau);
     }
     out

@@ -18,7 +18,7 @@
 //! same `#[repr(C)]` order, every word widened to N lanes in the chunk (see [`crate::state`]).
 
 use crate::batch::Batch;
-use crate::contact::{ContactHints, TerrainView};
+use crate::contact::{ContactHints, TerrainLanes};
 use crate::gains::GainLanes;
 use crate::real::{Lanes, U32Lanes};
 use crate::state::{MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf};
@@ -131,13 +131,13 @@ struct Chunk<'t, const N: usize> {
     metrics: MetricsOf<Lanes<N>>,
     params: ParamsOf<U32Lanes<N>>,
     gains: GainLanes<Lanes<N>>,
-    terrains: [TerrainView<'t>; N],
+    terrain: TerrainLanes<'t, Lanes<N>>,
     /// The batch index of each lane's instance; `usize::MAX` for a parked lane.
     slot: [usize; N],
     /// Steps each lane's instance has left in this run.
     left: [u32; N],
     /// The contact stage's terrain-walk hints.
-    hints: ContactHints,
+    hints: ContactHints<U32Lanes<N>>,
     /// The step's report (not kept: the chunk steps without `TRACE`).
     report: StepReportOf<Lanes<N>>,
 }
@@ -155,7 +155,6 @@ fn run_queue<'t, const N: usize>(
     if n == 0 || steps == 0 {
         return;
     }
-    let parked_view = TerrainView::of(terrains, 0);
     let mut parked_state: State = batch.states[0];
     parked_state.status = STATUS_STOPPED;
     let mut ch = Chunk::<'t, N> {
@@ -164,10 +163,18 @@ fn run_queue<'t, const N: usize>(
         metrics: bytemuck::Zeroable::zeroed(),
         params: bytemuck::Zeroable::zeroed(),
         gains: bytemuck::Zeroable::zeroed(),
-        terrains: [parked_view; N],
+        terrain: TerrainLanes {
+            vertices: bytemuck::cast_slice(&terrains.vertices),
+            corners: bytemuck::cast_slice(&terrains.corners),
+            vertex_first: U32Lanes([0; N]),
+            vertex_end: U32Lanes([0; N]),
+            corner_first: U32Lanes([0; N]),
+            corner_end: U32Lanes([0; N]),
+            goal_x: Lanes([0.0; N]),
+        },
         slot: [usize::MAX; N],
         left: [0; N],
-        hints: ContactHints::NONE,
+        hints: ContactHints::none(),
         report: Default::default(),
     };
     let mut next = 0usize;
@@ -180,13 +187,22 @@ fn run_queue<'t, const N: usize>(
             put_lane(&mut ch.metrics, N, lane, &batch.metrics[i]);
             put_lane(&mut ch.params, N, lane, &batch.params[i]);
             put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
-            ch.terrains[lane] = TerrainView::of(terrains, batch.params[i].terrain as usize);
+            let h = &terrains.headers[batch.params[i].terrain as usize];
+            ch.terrain.vertex_first.0[lane] = h.vertex_offset;
+            ch.terrain.vertex_end.0[lane] = h.vertex_offset + h.vertex_count;
+            ch.terrain.corner_first.0[lane] = h.corner_offset;
+            ch.terrain.corner_end.0[lane] = h.corner_offset + h.corner_count;
+            ch.terrain.goal_x.0[lane] = h.goal_x;
             ch.slot[lane] = i;
             ch.left[lane] = steps;
-            ch.hints.forget(lane);
+            for slot in ch.hints.start.iter_mut() {
+                slot.0[lane] = u32::MAX;
+            }
         } else {
+            // A parked lane: a stopped copy of an instance, on an empty terrain.
             put_lane(&mut ch.state, N, lane, &parked_state);
-            ch.terrains[lane] = parked_view;
+            ch.terrain.vertex_end.0[lane] = ch.terrain.vertex_first.0[lane];
+            ch.terrain.corner_end.0[lane] = ch.terrain.corner_first.0[lane];
             ch.slot[lane] = usize::MAX;
         }
     };
@@ -196,7 +212,7 @@ fn run_queue<'t, const N: usize>(
     loop {
         step_lanes::<Lanes<N>, false>(
             c,
-            &ch.terrains,
+            &ch.terrain,
             &ch.params,
             &ch.gains,
             &mut ch.state,

@@ -61,6 +61,10 @@ pub trait LaneU32:
     fn nonzero(self) -> Self::Mask;
     /// Per lane `==`.
     fn eq(self, o: Self) -> Self::Mask;
+    /// Per lane `<`.
+    fn lt(self, o: Self) -> Self::Mask;
+    /// Per lane `a − b` (wrapping).
+    fn wrapping_sub(self, o: Self) -> Self;
 }
 
 /// 2-vectors of a [`Real`]: `glam::Vec2` for one instance (so the scalar API keeps its types),
@@ -127,6 +131,8 @@ pub trait Real:
     fn eq(self, o: Self) -> Self::Mask;
     /// Per-lane square root (IEEE, correctly rounded).
     fn sqrt(self) -> Self;
+    /// Per lane `data[idx]`, the index clamped to the slice (0.0 for an empty slice).
+    fn gather(data: &[f32], idx: Self::U32) -> Self;
     /// The IEEE bit pattern per lane.
     fn to_bits(self) -> Self::U32;
 
@@ -234,6 +240,14 @@ impl LaneU32 for u32 {
     fn eq(self, o: Self) -> bool {
         self == o
     }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn wrapping_sub(self, o: Self) -> Self {
+        u32::wrapping_sub(self, o)
+    }
 }
 
 impl LaneVec2 for Vec2 {
@@ -292,6 +306,13 @@ impl Real for f32 {
     #[inline(always)]
     fn to_bits(self) -> u32 {
         f32::to_bits(self)
+    }
+    #[inline(always)]
+    fn gather(data: &[f32], idx: u32) -> f32 {
+        match data.len() {
+            0 => 0.0,
+            n => data[(idx as usize).min(n - 1)],
+        }
     }
 }
 
@@ -510,6 +531,22 @@ impl<const N: usize> LaneU32 for U32Lanes<N> {
         }
         MaskLanes(r)
     }
+    #[inline(always)]
+    fn lt(self, o: Self) -> MaskLanes<N> {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = mask_word(self.0[i] < o.0[i]);
+        }
+        MaskLanes(r)
+    }
+    #[inline(always)]
+    fn wrapping_sub(self, o: Self) -> Self {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = self.0[i].wrapping_sub(o.0[i]);
+        }
+        Self(r)
+    }
 }
 
 macro_rules! compare {
@@ -572,6 +609,18 @@ impl<const N: usize> Real for Lanes<N> {
             r[i] = self.0[i].to_bits();
         }
         U32Lanes(r)
+    }
+    #[inline(always)]
+    fn gather(data: &[f32], idx: U32Lanes<N>) -> Self {
+        let mut r = [0.0f32; N];
+        if let Some(last) = data.len().checked_sub(1) {
+            let last = u32::try_from(last).unwrap_or(u32::MAX);
+            for i in 0..N {
+                // SAFETY: the index is clamped to `last`, a valid index of `data`.
+                r[i] = unsafe { *data.get_unchecked(idx.0[i].min(last) as usize) };
+            }
+        }
+        Self(r)
     }
     #[inline(always)]
     fn is_finite_bits(self) -> MaskLanes<N> {

@@ -15,7 +15,7 @@
 //! 9. [`accumulate_metrics`] — the episode's metrics.
 
 use crate::actuator::{JointTorquesOf, actuators, passive};
-use crate::contact::{ContactForcesOf, ContactHints, TerrainView, contact_forces};
+use crate::contact::{ContactForcesOf, ContactHints, TerrainLanes, TerrainView, contact_forces};
 use crate::controller::{FeedsOf, controller};
 use crate::dynamics::{mass_matrix_and_bias, solve_accelerations};
 use crate::gains::{GainLanes, Gains};
@@ -71,7 +71,7 @@ pub fn step(
     let mut report = StepReport::default();
     step_lanes::<f32, true>(
         c,
-        std::slice::from_ref(terrain),
+        &TerrainLanes::one(terrain),
         params,
         &gains.lanes(),
         state,
@@ -95,7 +95,7 @@ fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
     R::U32::select(m, bits | R::U32::splat(flag), bits)
 }
 
-/// Advances every lane of a chunk (one instance per lane, `terrains[lane]` its terrain) by one
+/// Advances every lane of a chunk (one instance per lane, on its lane of `terrain`) by one
 /// step. Lanes that are frozen (fell, diverged or stopped) are left untouched. With `TRACE`,
 /// `report` receives the stages' outputs (of the lanes that stepped; it is left as it was when no
 /// lane steps); `hints` speeds up the contact stage's terrain walks (see
@@ -104,13 +104,13 @@ fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
 #[inline(always)]
 pub fn step_lanes<R: Real, const TRACE: bool>(
     c: &ModelConsts,
-    terrains: &[TerrainView],
+    terrain: &TerrainLanes<R>,
     params: &ParamsOf<R::U32>,
     gains: &GainLanes<R>,
     state: &mut StateOf<R>,
     neural: &mut NeuralOf<R>,
     metrics: &mut MetricsOf<R>,
-    hints: Option<&mut ContactHints>,
+    hints: Option<&mut ContactHints<R::U32>>,
     report: &mut StepReportOf<R>,
 ) {
     let live = !has::<R>(state.status, STATUS_FROZEN);
@@ -126,7 +126,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let kin = kinematics(c, &state.q, &state.qd);
     let mut tau = [R::splat(0.0); NDOF];
     let mut slip = state.slip;
-    let contact = contact_forces(c, terrains, &kin, &mut slip, &mut tau, hints);
+    let contact = contact_forces(c, terrain, &kin, &mut slip, &mut tau, hints);
     let mut new_neural = *neural;
     let (command, feeds) = controller(
         c,
@@ -183,8 +183,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     state.steps = R::U32::select(commit, state.steps + R::U32::splat(1), state.steps);
     let prev_contacts = state.contacts;
     state.contacts = R::U32::select(commit, contact.contacts, state.contacts);
-    let goal_x = R::from_fn(|l| terrains[l].goal_x);
-    check_status(c, goal_x, params, state, metrics, commit);
+    check_status(c, terrain.goal_x, params, state, metrics, commit);
     accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
 }
 

@@ -4,12 +4,16 @@
 use std::time::Instant;
 
 use engine::controller::REFLEX_ALL;
-use engine::{ControllerKind, Gains, InstanceParams, Model, ModelConsts};
+use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::Serialize;
 
 use crate::args::BenchArgs;
 use crate::error::CliResult;
-use crate::inputs::{build_setups, build_terrains, check_backend, start_backend};
+use crate::args::BackendChoice;
+use crate::error::bad;
+use crate::inputs::{
+    build_setups, build_terrains, check_backend, parse_lanes, start_backend, start_cpu,
+};
 use crate::output::{print_json, print_stdout};
 use crate::rng::instance_starts;
 
@@ -31,8 +35,54 @@ struct BenchOut<'a> {
     /// Instances that fell or diverged before the last step.
     frozen: usize,
     threads: usize,
+    /// Instances stepped side by side (CPU backend; 1 = the scalar path).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    lanes: Option<usize>,
     terrain: &'a str,
     seed: u64,
+    /// With `--compare`: the scalar path timed on the same batch in the same sitting.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    compare: Option<Compare>,
+}
+
+/// The scalar path beside the lanes (`bench --compare`).
+#[derive(Serialize)]
+struct Compare {
+    scalar_wall_s: f64,
+    scalar_instance_steps_per_s: f64,
+    /// Lanes over scalar, instance-steps/s.
+    lanes_vs_scalar: f64,
+    /// Every instance's final state, neural state and metrics bitwise equal on both paths.
+    identical: bool,
+}
+
+/// Times one run of `setups` (after an untimed warm-up); returns the results and the wall time.
+fn timed(
+    backend: &mut dyn Backend,
+    c: &ModelConsts,
+    set: &terrains::TerrainSet,
+    setups: &[engine::EpisodeSetup],
+    steps: u32,
+) -> CliResult<(Vec<engine::EpisodeResult>, f64)> {
+    let warm = &setups[..setups.len().min(WARMUP_BATCH)];
+    backend
+        .run(c, set, warm, steps.min(WARMUP_STEPS))
+        .map_err(anyhow::Error::new)?;
+    let t0 = Instant::now();
+    let results = backend
+        .run(c, set, setups, steps)
+        .map_err(anyhow::Error::new)?;
+    let wall_s = t0.elapsed().as_secs_f64();
+    std::hint::black_box(&results);
+    Ok((results, wall_s))
+}
+
+/// The words of one episode's result, for the bitwise comparison.
+fn result_words(r: &engine::EpisodeResult) -> Vec<u8> {
+    let mut v = bytemuck::bytes_of(&r.state).to_vec();
+    v.extend_from_slice(bytemuck::bytes_of(&r.neural));
+    v.extend_from_slice(bytemuck::bytes_of(&r.metrics));
+    v
 }
 
 /// Runs `bench`.
@@ -53,40 +103,70 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     let starts = instance_starts(a.seed, n);
     let setups = build_setups(&c, &terrains, &set, base, Gains::default(), &starts, None);
 
-    let (mut backend, threads) = start_backend(a.backend, a.threads)?;
-    let warm = &setups[..n.min(WARMUP_BATCH)];
-    backend
-        .run(&c, &set, warm, steps.min(WARMUP_STEPS))
-        .map_err(anyhow::Error::new)?;
-    let t0 = Instant::now();
-    let results = backend
-        .run(&c, &set, &setups, steps)
-        .map_err(anyhow::Error::new)?;
-    let wall_s = t0.elapsed().as_secs_f64();
-    std::hint::black_box(&results);
+    let cpu_only = a.lanes.trim() != "auto" || a.compare;
+    if cpu_only && a.backend != BackendChoice::Cpu {
+        return Err(bad(format!(
+            "{}: applies to the CPU backend; add --backend cpu",
+            if a.compare { "--compare" } else { "--lanes" }
+        )));
+    }
+    let lanes = parse_lanes(&a.lanes)?;
+    let (mut backend, threads, lanes_used): (Box<dyn Backend>, usize, Option<usize>) =
+        if a.backend == BackendChoice::Cpu {
+            let (cpu, threads) = start_cpu(a.threads, lanes)?;
+            (Box::new(cpu), threads, Some(lanes.lanes()))
+        } else {
+            let (b, threads) = start_backend(a.backend, a.threads)?;
+            (b, threads, None)
+        };
+    // With --compare the scalar path runs first, then the lanes, in the same sitting.
+    let compare_scalar = if a.compare {
+        let (mut scalar, _) = start_cpu(a.threads, engine::LaneWidth::Scalar)?;
+        Some(timed(&mut scalar, &c, &set, &setups, steps)?)
+    } else {
+        None
+    };
+    let (results, wall_s) = timed(backend.as_mut(), &c, &set, &setups, steps)?;
 
     let taken: u64 = results.iter().map(|r| u64::from(r.state.steps)).sum();
     let frozen = results
         .iter()
         .filter(|r| r.state.status & engine::state::STATUS_FROZEN != 0)
         .count();
+    let rate = taken as f64 / wall_s.max(1e-9);
+    let compare = compare_scalar.map(|(sr, sw)| {
+        let s_taken: u64 = sr.iter().map(|r| u64::from(r.state.steps)).sum();
+        let s_rate = s_taken as f64 / sw.max(1e-9);
+        Compare {
+            scalar_wall_s: sw,
+            scalar_instance_steps_per_s: s_rate,
+            lanes_vs_scalar: rate / s_rate.max(1e-9),
+            identical: sr.len() == results.len()
+                && sr
+                    .iter()
+                    .zip(&results)
+                    .all(|(x, y)| result_words(x) == result_words(y)),
+        }
+    });
     let out = BenchOut {
         backend: backend.name(),
         adapter: backend.adapter(),
         batch: n,
         steps,
         wall_s,
-        instance_steps_per_s: taken as f64 / wall_s.max(1e-9),
+        instance_steps_per_s: rate,
         instance_steps: taken,
         frozen,
         threads,
+        lanes: lanes_used,
         terrain: terrains.name(),
         seed: a.seed,
+        compare,
     };
     if a.json {
         return print_json(&out);
     }
-    print_stdout(&format!(
+    let mut text = format!(
         "{} ({}): {} instances x {} steps on {} in {:.3} s = {:.3e} instance-steps/s\n",
         out.backend,
         out.adapter,
@@ -95,5 +175,19 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         out.terrain,
         out.wall_s,
         out.instance_steps_per_s
-    ))
+    );
+    if let Some(cmp) = &out.compare {
+        text.push_str(&format!(
+            "scalar path, same batch, same sitting: {:.3} s = {:.3e} instance-steps/s; lanes/scalar = {:.2}; results {}\n",
+            cmp.scalar_wall_s,
+            cmp.scalar_instance_steps_per_s,
+            cmp.lanes_vs_scalar,
+            if cmp.identical {
+                "bitwise identical"
+            } else {
+                "DIFFER"
+            }
+        ));
+    }
+    print_stdout(&text)
 }
