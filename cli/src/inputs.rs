@@ -311,10 +311,7 @@ pub fn start_backend(
 
 /// The CPU backend on `threads` threads (default: all cores) stepping `lanes` instances side by
 /// side; returns it with its thread count.
-pub fn start_cpu(
-    threads: Option<u64>,
-    lanes: engine::LaneWidth,
-) -> CliResult<(CpuBackend, usize)> {
+pub fn start_cpu(threads: Option<u64>, lanes: engine::LaneWidth) -> CliResult<(CpuBackend, usize)> {
     let backend = match threads {
         Some(n) => CpuBackend::with_threads(n as usize).map_err(anyhow::Error::new)?,
         None => CpuBackend::new(),

@@ -465,6 +465,65 @@ fn bench_reports_its_throughput() {
 }
 
 #[test]
+fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results() {
+    let v = json_of(&[
+        "bench",
+        "--batch",
+        "20",
+        "--steps",
+        "300",
+        "--backend",
+        "cpu",
+        "--lanes",
+        "4",
+        "--compare",
+        "--terrain",
+        "random:3:0.8",
+        "--json",
+    ]);
+    assert_eq!(v["lanes"], 4);
+    assert!(v["adapter"].as_str().unwrap().contains("4 lanes"));
+    let c = &v["compare"];
+    assert_eq!(c["identical"], true, "{v}");
+    assert!(c["scalar_instance_steps_per_s"].as_f64().unwrap() > 0.0);
+    let ratio = c["lanes_vs_scalar"].as_f64().unwrap();
+    let want = v["instance_steps_per_s"].as_f64().unwrap()
+        / c["scalar_instance_steps_per_s"].as_f64().unwrap();
+    assert!((ratio - want).abs() <= 1e-9 * want, "{ratio} vs {want}");
+    // --lanes 1 is the scalar path itself.
+    let v = json_of(&[
+        "bench",
+        "--batch",
+        "4",
+        "--steps",
+        "20",
+        "--backend",
+        "cpu",
+        "--lanes",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(v["lanes"], 1);
+    assert!(v["adapter"].as_str().unwrap().contains("scalar"));
+}
+
+#[test]
+fn bench_lanes_bad_input_exits_2_naming_the_flag() {
+    assert_bad_input(
+        &quadcpg(&["bench", "--backend", "cpu", "--lanes", "3"]),
+        &["--lanes", "auto, 1, 4, 8 or 16"],
+    );
+    assert_bad_input(
+        &quadcpg(&["bench", "--backend", "gpu", "--compare"]),
+        &["--compare", "--backend cpu"],
+    );
+    assert_bad_input(
+        &quadcpg(&["bench", "--lanes", "8"]),
+        &["--lanes", "--backend cpu"],
+    );
+}
+
+#[test]
 fn usage_errors_exit_2_on_one_line() {
     let o = quadcpg(&["simulate", "--fix-bse"]);
     assert_bad_input(&o, &["--fix-bse"]);

@@ -14,7 +14,9 @@
 //!   and when clipped (sliding) `s` is reset to where its spring alone gives the Coulomb force.
 //!   Leaving contact resets `s` to zero.
 
-use crate::kinematics::{Body, KinematicsOf, add_point_force_where, perp, point_velocity, trunk_corner};
+use crate::kinematics::{
+    Body, KinematicsOf, add_point_force_where, perp, point_velocity, trunk_corner,
+};
 use crate::model::{ModelConsts, NDOF, NLEGS};
 use crate::real::{
     LaneMask, LaneU32, LaneVec2, Real, dot, length, length_squared, normalize, select_v2,
@@ -240,14 +242,16 @@ pub fn circle_vs_profile_lanes<R: Real>(
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
     let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));
+    // Each segment's end is the next one's start: one gather of each vertex per walk.
+    let (mut ax, mut az) = vertex_at::<R>(t.vertices, j);
     loop {
-        let (ax, az) = vertex_at::<R>(t.vertices, j);
         live = live & (j + one).lt(end) & ax.le(hi);
         if !live.any() {
             break;
         }
         let (bx, bz) = vertex_at::<R>(t.vertices, j + one);
         let a = R::v2(ax, az);
+        (ax, az) = (bx, bz);
         let ab = R::v2(bx, bz) - a;
         let len2 = dot(ab, ab);
         let tt = (dot(center - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
@@ -326,7 +330,11 @@ pub fn capsule_vs_corners_lanes<R: Real>(
         let d = length(off);
         let depth = r - d;
         let better = live & depth.gt(R::splat(0.0)) & (!hit | depth.gt(best_depth));
-        let normal = select_v2(d.gt(R::splat(1e-7)), off / d, R::v2(R::splat(0.0), R::splat(1.0)));
+        let normal = select_v2(
+            d.gt(R::splat(1e-7)),
+            off / d,
+            R::v2(R::splat(0.0), R::splat(1.0)),
+        );
         best_depth = R::select(better, depth, best_depth);
         best_normal = select_v2(better, normal, best_normal);
         best_point = select_v2(better, w - normal * r, best_point);
@@ -449,20 +457,56 @@ pub fn contact_forces<R: Real>(
         let l = &kin.legs[i];
         let h = slot_hint(&mut hints, foot_slot(i));
         let foot = circle_vs_profile_lanes(terrain, l.foot, c.foot_radius, h);
-        apply(c, kin, foot_slot(i), Body::Shank(i), foot, slip, &mut out, tau);
+        apply(
+            c,
+            kin,
+            foot_slot(i),
+            Body::Shank(i),
+            foot,
+            slip,
+            &mut out,
+            tau,
+        );
         let h = slot_hint(&mut hints, knee_slot(i));
         let knee = circle_vs_profile_lanes(terrain, l.knee, c.knee_radius, h);
-        apply(c, kin, knee_slot(i), Body::Thigh(i), knee, slip, &mut out, tau);
+        apply(
+            c,
+            kin,
+            knee_slot(i),
+            Body::Thigh(i),
+            knee,
+            slip,
+            &mut out,
+            tau,
+        );
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
         let shank_end = l.foot - l.shank_dir * R::splat(c.foot_radius);
         let h = slot_hint(&mut hints, shank_slot(i));
         let shank = capsule_vs_corners_lanes(terrain, l.knee, shank_end, c.shank_radius, h);
-        apply(c, kin, shank_slot(i), Body::Shank(i), shank, slip, &mut out, tau);
+        apply(
+            c,
+            kin,
+            shank_slot(i),
+            Body::Shank(i),
+            shank,
+            slip,
+            &mut out,
+            tau,
+        );
     }
     for j in 0..4 {
         let h = slot_hint(&mut hints, trunk_slot(j));
         let corner = circle_vs_profile_lanes(terrain, trunk_corner(c, kin, j), 0.0, h);
-        apply(c, kin, trunk_slot(j), Body::Trunk, corner, slip, &mut out, tau);
+        apply(
+            c,
+            kin,
+            trunk_slot(j),
+            Body::Trunk,
+            corner,
+            slip,
+            &mut out,
+            tau,
+        );
     }
     out
 }

@@ -252,8 +252,12 @@ pub fn controller<R: Real>(
     let zero = R::splat(0.0);
     let mut tau = [[zero; 2]; NLEGS];
     let mut feeds = FeedsOf::<R>::default();
-    let cpg = params.controller.eq(R::U32::splat(ControllerKind::Cpg as u32));
-    let stand = params.controller.eq(R::U32::splat(ControllerKind::Stand as u32));
+    let cpg = params
+        .controller
+        .eq(R::U32::splat(ControllerKind::Cpg as u32));
+    let stand = params
+        .controller
+        .eq(R::U32::splat(ControllerKind::Stand as u32));
     if cpg.any() {
         let mut next = *neural;
         let (t, f) = cpg_controller(c, params.reflexes, g, q, qd, kin, contact, &mut next);
@@ -368,11 +372,7 @@ pub fn cpg_controller<R: Real>(
         // lifting it threw the robot on the bumps (ablation, all reflexes, seeds 5 / 0: bumps
         // 88% / 88% → 100% / 100%, the course 81% / 88% → 75% / 100%, the rest unchanged).
         let timer = neural.flexor_timer[i];
-        let starts = fr_on
-            & stumble
-            & flexor
-            & !phase.eq(k(KNEE_STANCE_LANDED))
-            & timer.lt(zero);
+        let starts = fr_on & stumble & flexor & !phase.eq(k(KNEE_STANCE_LANDED)) & timer.lt(zero);
         let timer = R::select(starts, zero, timer);
         let running = fr_on & timer.ge(zero);
         let fr = R::select(
@@ -537,8 +537,9 @@ pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
         let mut next = n;
         for (i, &[a, b]) in TROT_NEIGHBOURS.iter().enumerate() {
             let network = g.w_ij * (y_e[a] + y_e[b]);
-            let (ue, uf, ve, vf) =
-                matsuoka_step(&gl, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0);
+            let (ue, uf, ve, vf) = matsuoka_step(
+                &gl, dt, n.u_e[i], n.u_f[i], n.v_e[i], n.v_f[i], network, 0.0,
+            );
             next.u_e[i] = ue;
             next.u_f[i] = uf;
             next.v_e[i] = ve;

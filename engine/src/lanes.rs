@@ -339,13 +339,22 @@ mod tests {
     #[test]
     fn lane_structs_are_their_instances_widened() {
         assert_eq!(size_of::<StateOf<Lanes<8>>>(), 8 * size_of::<State>());
-        assert_eq!(size_of::<NeuralOf<Lanes<16>>>(), 16 * size_of::<crate::NeuralState>());
-        assert_eq!(size_of::<MetricsOf<Lanes<4>>>(), 4 * size_of::<crate::Metrics>());
+        assert_eq!(
+            size_of::<NeuralOf<Lanes<16>>>(),
+            16 * size_of::<crate::NeuralState>()
+        );
+        assert_eq!(
+            size_of::<MetricsOf<Lanes<4>>>(),
+            4 * size_of::<crate::Metrics>()
+        );
         assert_eq!(
             size_of::<ParamsOf<U32Lanes<8>>>(),
             8 * size_of::<crate::InstanceParams>()
         );
-        assert_eq!(size_of::<GainLanes<Lanes<8>>>(), 8 * size_of::<crate::Gains>());
+        assert_eq!(
+            size_of::<GainLanes<Lanes<8>>>(),
+            8 * size_of::<crate::Gains>()
+        );
         assert_eq!(size_of::<GainLanes<f32>>(), size_of::<crate::Gains>());
         let n = crate::NeuralState {
             u_e: [1.0, 2.0, 3.0, 4.0],

@@ -734,10 +734,7 @@ pub fn normalize<V: LaneVec2>(a: V) -> V {
 /// Per lane: `a` where `m`, else `b`.
 #[inline(always)]
 pub fn select_v2<V: LaneVec2>(m: <V::S as Real>::Mask, a: V, b: V) -> V {
-    V::new(
-        V::S::select(m, a.x(), b.x()),
-        V::S::select(m, a.y(), b.y()),
-    )
+    V::new(V::S::select(m, a.x(), b.x()), V::S::select(m, a.y(), b.y()))
 }
 
 /// `round(x)` to the nearest integer (ties to even) for |x| < 2²², by the float magic number, so
@@ -756,13 +753,13 @@ fn round_small<R: Real>(x: R) -> R {
 pub fn sin_cos<R: Real>(x: R) -> (R, R) {
     let k = round_small(x * R::splat(core::f32::consts::FRAC_2_PI));
     // π/2 = DP1 + DP2 + DP3, DP1 and DP2 with few mantissa bits so that k·DP1, k·DP2 are exact.
-    let r = ((x - k * R::splat(1.570_312_5)) - k * R::splat(4.837_513e-4))
-        - k * R::splat(7.549_79e-8);
+    let r =
+        ((x - k * R::splat(1.570_312_5)) - k * R::splat(4.837_513e-4)) - k * R::splat(7.549_79e-8);
     let z = r * r;
-    let s = r
-        + r * z
-            * (R::splat(-1.666_665_5e-1)
-                + z * (R::splat(8.332_161e-3) + z * R::splat(-1.951_529_6e-4)));
+    let s = r + r
+        * z
+        * (R::splat(-1.666_665_5e-1)
+            + z * (R::splat(8.332_161e-3) + z * R::splat(-1.951_529_6e-4)));
     let c = R::splat(1.0) - R::splat(0.5) * z
         + z * z
             * (R::splat(4.166_664_6e-2)
@@ -818,7 +815,10 @@ mod tests {
             assert_eq!(s.to_bits(), s8.0[i].to_bits());
             assert_eq!(c.to_bits(), c8.0[i].to_bits());
             let m = xs[i].clamp(0.5, 2.0);
-            assert_eq!(m.to_bits(), l.clamp(Lanes::splat(0.5), Lanes::splat(2.0)).0[i].to_bits());
+            assert_eq!(
+                m.to_bits(),
+                l.clamp(Lanes::splat(0.5), Lanes::splat(2.0)).0[i].to_bits()
+            );
             assert_eq!(
                 Real::sqrt(xs[i].abs()).to_bits(),
                 Real::sqrt(Real::abs(l)).0[i].to_bits()

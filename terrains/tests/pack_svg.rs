@@ -159,7 +159,11 @@ fn the_hinted_walk_finds_the_binary_search_answer() {
         let x = k as f32 * 0.1;
         let want = first_vertex_at_or_after(&v, x);
         for hint in 0..=v.len() {
-            assert_eq!(first_vertex_at_or_after_from(&v, x, hint), want, "x {x} hint {hint}");
+            assert_eq!(
+                first_vertex_at_or_after_from(&v, x, hint),
+                want,
+                "x {x} hint {hint}"
+            );
             checked += 1;
         }
         assert_eq!(first_vertex_at_or_after_from(&v, x, usize::MAX), want);

@@ -100,8 +100,16 @@ fn lanes_match_scalar_bit_for_bit() {
     // The batch must exercise what the lanes mask: falls, crossings, early stops, the lot.
     let count = |bit: u32| scalar.states.iter().filter(|s| s.status & bit != 0).count();
     assert!(count(STATUS_FELL) >= 10, "falls: {}", count(STATUS_FELL));
-    assert!(count(STATUS_CROSSED) >= 10, "crossings: {}", count(STATUS_CROSSED));
-    assert!(count(STATUS_STOPPED) >= 1, "stops: {}", count(STATUS_STOPPED));
+    assert!(
+        count(STATUS_CROSSED) >= 10,
+        "crossings: {}",
+        count(STATUS_CROSSED)
+    );
+    assert!(
+        count(STATUS_STOPPED) >= 1,
+        "stops: {}",
+        count(STATUS_STOPPED)
+    );
     let running = scalar
         .states
         .iter()

@@ -7,9 +7,9 @@ use engine::controller::REFLEX_ALL;
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::Serialize;
 
+use crate::args::BackendChoice;
 use crate::args::BenchArgs;
 use crate::error::CliResult;
-use crate::args::BackendChoice;
 use crate::error::bad;
 use crate::inputs::{
     build_setups, build_terrains, check_backend, parse_lanes, start_backend, start_cpu,
