@@ -511,7 +511,7 @@ impl<const N: usize> LaneU32 for U32Lanes<N> {
     fn select(m: MaskLanes<N>, a: Self, b: Self) -> Self {
         let mut r = [0u32; N];
         for i in 0..N {
-            r[i] = (a.0[i] & m.0[i]) | (b.0[i] & !m.0[i]);
+            r[i] = if (m.0[i] as i32) < 0 { a.0[i] } else { b.0[i] };
         }
         Self(r)
     }
@@ -587,7 +587,8 @@ impl<const N: usize> Real for Lanes<N> {
     fn select(m: MaskLanes<N>, a: Self, b: Self) -> Self {
         let mut r = [0.0f32; N];
         for i in 0..N {
-            r[i] = f32::from_bits((a.0[i].to_bits() & m.0[i]) | (b.0[i].to_bits() & !m.0[i]));
+            // A sign-bit test: what `blendvps` reads, so a compare's mask feeds it directly.
+            r[i] = if (m.0[i] as i32) < 0 { a.0[i] } else { b.0[i] };
         }
         Self(r)
     }
