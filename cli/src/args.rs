@@ -336,11 +336,11 @@ pub struct BenchArgs {
     /// CPU threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
-    /// Instances the CPU backend steps side by side: auto (the widest this CPU has: 16 with
-    /// AVX-512, 8 with AVX2, else 4), 1 (the scalar reference path), 4, 8 or 16. Needs
-    /// --backend cpu.
-    #[arg(long, value_name = "N", default_value = "auto")]
-    pub lanes: String,
+    /// How the CPU backend steps: auto (16 instances side by side with the best vector unit of
+    /// this CPU), none (one at a time: the scalar reference path), or sse2, avx2, avx512 (16
+    /// lanes compiled for that instruction set). Needs --backend cpu.
+    #[arg(long, value_name = "ISA", default_value = "auto")]
+    pub simd: String,
     /// Also time the scalar path on the same batch in the same sitting, check that both give
     /// bitwise the same results, and report the ratio. Needs --backend cpu.
     #[arg(long)]

@@ -320,22 +320,22 @@ pub fn start_cpu(threads: Option<u64>, lanes: engine::LaneWidth) -> CliResult<(C
     Ok((backend.with_lanes(lanes), threads))
 }
 
-/// Parses `--lanes`: `auto`, or 1, 4, 8 or 16 that this CPU runs.
-pub fn parse_lanes(text: &str) -> CliResult<engine::LaneWidth> {
+/// Parses `--simd`: `auto`, `none` (the scalar path), or `sse2`, `avx2`, `avx512` that this CPU
+/// runs.
+pub fn parse_simd(text: &str) -> CliResult<engine::LaneWidth> {
     let t = text.trim();
     if t == "auto" {
         return Ok(engine::LaneWidth::detect());
     }
-    let width = t
-        .parse::<usize>()
-        .ok()
-        .and_then(engine::LaneWidth::from_lanes)
-        .ok_or_else(|| bad(format!("--lanes {t}: expected auto, 1, 4, 8 or 16")))?;
+    let width = engine::LaneWidth::from_name(t).ok_or_else(|| {
+        bad(format!(
+            "--simd {t}: expected auto, none, sse2, avx2 or avx512"
+        ))
+    })?;
     if !width.supported() {
         return Err(bad(format!(
-            "--lanes {t}: this CPU cannot run {} (the widest it runs is {})",
-            width.describe(),
-            engine::LaneWidth::detect().lanes()
+            "--simd {t}: this CPU does not have it (the best it has is {})",
+            engine::LaneWidth::detect().name()
         )));
     }
     Ok(width)

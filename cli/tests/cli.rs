@@ -474,15 +474,16 @@ fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results()
         "300",
         "--backend",
         "cpu",
-        "--lanes",
-        "4",
+        "--simd",
+        "sse2",
         "--compare",
         "--terrain",
         "random:3:0.8",
         "--json",
     ]);
-    assert_eq!(v["lanes"], 4);
-    assert!(v["adapter"].as_str().unwrap().contains("4 lanes"));
+    assert_eq!(v["lanes"], 16);
+    assert_eq!(v["simd"], "sse2");
+    assert!(v["adapter"].as_str().unwrap().contains("16 lanes (SSE2)"));
     let c = &v["compare"];
     assert_eq!(c["identical"], true, "{v}");
     assert!(c["scalar_instance_steps_per_s"].as_f64().unwrap() > 0.0);
@@ -490,7 +491,7 @@ fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results()
     let want = v["instance_steps_per_s"].as_f64().unwrap()
         / c["scalar_instance_steps_per_s"].as_f64().unwrap();
     assert!((ratio - want).abs() <= 1e-9 * want, "{ratio} vs {want}");
-    // --lanes 1 is the scalar path itself.
+    // --simd none is the scalar path itself.
     let v = json_of(&[
         "bench",
         "--batch",
@@ -499,27 +500,28 @@ fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results()
         "20",
         "--backend",
         "cpu",
-        "--lanes",
-        "1",
+        "--simd",
+        "none",
         "--json",
     ]);
     assert_eq!(v["lanes"], 1);
+    assert_eq!(v["simd"], "none");
     assert!(v["adapter"].as_str().unwrap().contains("scalar"));
 }
 
 #[test]
-fn bench_lanes_bad_input_exits_2_naming_the_flag() {
+fn bench_simd_and_compare_bad_input_exits_2_naming_the_flag() {
     assert_bad_input(
-        &quadcpg(&["bench", "--backend", "cpu", "--lanes", "3"]),
-        &["--lanes", "auto, 1, 4, 8 or 16"],
+        &quadcpg(&["bench", "--backend", "cpu", "--simd", "neon"]),
+        &["--simd neon", "auto, none, sse2, avx2 or avx512"],
     );
     assert_bad_input(
         &quadcpg(&["bench", "--backend", "gpu", "--compare"]),
         &["--compare", "--backend cpu"],
     );
     assert_bad_input(
-        &quadcpg(&["bench", "--lanes", "8"]),
-        &["--lanes", "--backend cpu"],
+        &quadcpg(&["bench", "--simd", "avx2"]),
+        &["--simd", "--backend cpu"],
     );
 }
 

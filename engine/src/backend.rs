@@ -64,10 +64,10 @@ pub fn check_setups(terrains: &TerrainSet, setups: &[EpisodeSetup]) -> Result<()
     Ok(())
 }
 
-/// The rayon CPU backend. By default it steps instances side by side in SIMD lanes, as many as
-/// the CPU's vector registers hold ([`LaneWidth::detect`]); [`CpuBackend::with_lanes`] picks a
-/// width, [`LaneWidth::Scalar`] the one-instance-at-a-time reference path. Every width gives
-/// bitwise the same results.
+/// The rayon CPU backend. By default it steps instances side by side in SIMD lanes, 16 per chunk,
+/// with the best instruction set of the CPU ([`LaneWidth::detect`]); [`CpuBackend::with_lanes`]
+/// picks another, [`LaneWidth::Scalar`] the one-instance-at-a-time reference path. Every path
+/// gives bitwise the same results.
 pub struct CpuBackend {
     pool: Option<rayon::ThreadPool>,
     width: LaneWidth,
@@ -82,8 +82,8 @@ impl CpuBackend {
         }
     }
 
-    /// The same backend stepping `width` instances side by side (an unsupported width is
-    /// refused by [`LaneWidth::supported`] callers; here it falls back to the detected one).
+    /// The same backend on path `width` (one this CPU cannot run, see [`LaneWidth::supported`],
+    /// falls back to the detected one).
     pub fn with_lanes(mut self, width: LaneWidth) -> Self {
         self.width = if width.supported() {
             width

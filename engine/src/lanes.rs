@@ -9,9 +9,10 @@
 //!   when one of its lanes falls, diverges, stops, or has taken its steps, the lane's instance is
 //!   written back and the next waiting instance is loaded into that lane, so a batch in which half
 //!   the robots fall early still runs at full lane occupancy until its queue runs dry.
-//! - **Runtime dispatch.** The width is picked from the CPU at run time ([`LaneWidth::detect`]):
-//!   16 lanes in a function compiled for AVX-512, 8 for AVX2, 4 on the SSE2 baseline that every
-//!   x86-64 has (and on other targets), so one binary runs everywhere at the width its CPU has.
+//! - **Runtime dispatch.** A chunk is [`CHUNK_LANES`] = 16 instances; the instruction set is
+//!   picked from the CPU at run time ([`LaneWidth::detect`]): the chunk's code is compiled three
+//!   times, for AVX-512, AVX2 and the SSE2 baseline that every x86-64 has, so one binary runs
+//!   everywhere with the vector units its CPU has.
 //!
 //! Moving an instance into a lane is a transposition of words: each per-instance struct
 //! (`StateOf<f32>`, …) and its chunk form (`StateOf<Lanes<N>>`, …) have the same fields in the
@@ -28,73 +29,89 @@ use bytemuck::Pod;
 use rayon::prelude::*;
 use terrains::TerrainSet;
 
-/// How many instances the CPU backend steps side by side.
+/// Instances per chunk of the lane-batched path. 16 on every instruction set: measured on
+/// this machine (1 thread, flat, `bench --compare`), 16 lanes beat the register width on AVX2
+/// (5.5–6.0 against 3.7–4.6 M instance-steps/s with 8) and on SSE2 (3.6 against 3.2–3.3 with 4),
+/// as the per-chunk work of the terrain walks and the lane bookkeeping is shared by more instances.
+pub const CHUNK_LANES: usize = 16;
+
+/// Which path the CPU backend steps with: the scalar reference, or chunks of [`CHUNK_LANES`]
+/// instances compiled for one instruction set.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LaneWidth {
     /// One instance at a time: the scalar reference path ([`crate::step_batch`]).
     Scalar,
-    /// 4 lanes (SSE2, 128-bit registers).
-    W4,
-    /// 8 lanes (AVX2, 256-bit).
-    W8,
-    /// 16 lanes (AVX-512, 512-bit).
-    W16,
+    /// 16 lanes on SSE2 (four 128-bit registers per lane vector; every x86-64 has it).
+    Sse2,
+    /// 16 lanes on AVX2 (two 256-bit registers).
+    Avx2,
+    /// 16 lanes on AVX-512 (one 512-bit register, mask registers for the selects).
+    Avx512,
 }
 
 impl LaneWidth {
-    /// The widest this CPU runs: 16 with AVX-512F, 8 with AVX2, else 4.
+    /// The best this CPU runs: AVX-512F, else AVX2, else SSE2 (and SSE2's portable code on
+    /// other targets).
     pub fn detect() -> Self {
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx512f") {
-                return Self::W16;
+                return Self::Avx512;
             }
             if std::arch::is_x86_feature_detected!("avx2") {
-                return Self::W8;
+                return Self::Avx2;
             }
         }
-        Self::W4
+        Self::Sse2
     }
 
-    /// Instances per chunk.
+    /// Instances per chunk: 1 or [`CHUNK_LANES`].
     pub fn lanes(self) -> usize {
         match self {
             Self::Scalar => 1,
-            Self::W4 => 4,
-            Self::W8 => 8,
-            Self::W16 => 16,
+            _ => CHUNK_LANES,
         }
     }
 
-    /// The width of `n` lanes (1, 4, 8 or 16).
-    pub fn from_lanes(n: usize) -> Option<Self> {
-        match n {
-            1 => Some(Self::Scalar),
-            4 => Some(Self::W4),
-            8 => Some(Self::W8),
-            16 => Some(Self::W16),
+    /// By name: `none` (the scalar path), `sse2`, `avx2`, `avx512`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "none" => Some(Self::Scalar),
+            "sse2" => Some(Self::Sse2),
+            "avx2" => Some(Self::Avx2),
+            "avx512" => Some(Self::Avx512),
             _ => None,
         }
     }
 
-    /// What the width runs on, in words (`scalar`, `4 lanes (SSE2)`, …).
-    pub fn describe(self) -> &'static str {
+    /// The name [`LaneWidth::from_name`] takes.
+    pub fn name(self) -> &'static str {
         match self {
-            Self::Scalar => "scalar",
-            Self::W4 => "4 lanes (SSE2)",
-            Self::W8 => "8 lanes (AVX2)",
-            Self::W16 => "16 lanes (AVX-512)",
+            Self::Scalar => "none",
+            Self::Sse2 => "sse2",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
         }
     }
 
-    /// Whether this CPU can run the width (16 needs AVX-512F, 8 needs AVX2).
+    /// What the path runs on, in words (`scalar`, `16 lanes (AVX2)`, …).
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::Sse2 => "16 lanes (SSE2)",
+            Self::Avx2 => "16 lanes (AVX2)",
+            Self::Avx512 => "16 lanes (AVX-512)",
+        }
+    }
+
+    /// Whether this CPU can run the path.
     pub fn supported(self) -> bool {
         match self {
-            Self::Scalar | Self::W4 => true,
+            Self::Scalar | Self::Sse2 => true,
             #[cfg(target_arch = "x86_64")]
-            Self::W8 => std::arch::is_x86_feature_detected!("avx2"),
+            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            Self::W16 => std::arch::is_x86_feature_detected!("avx512f"),
+            Self::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -256,17 +273,17 @@ struct BatchSlice<'a> {
 fn run_queue_avx512(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
     // FMA is enabled for the compiler's instruction choice only: Rust never contracts a·b + c,
     // so the arithmetic stays the scalar path's, operation for operation.
-    run_queue::<16>(c, terrains, batch, steps);
+    run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn run_queue_avx2(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
-    run_queue::<8>(c, terrains, batch, steps);
+    run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
 fn run_queue_base(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
-    run_queue::<4>(c, terrains, batch, steps);
+    run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
 /// Instances per rayon task: enough for a chunk's queue to keep its lanes full (several chunks'
@@ -321,10 +338,10 @@ pub fn step_batch_lanes(
             match width {
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: `supported()` checked the CPU has AVX-512F (and so AVX2 and FMA) …
-                LaneWidth::W16 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
+                LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
                 #[cfg(target_arch = "x86_64")]
                 // SAFETY: … or AVX2.
-                LaneWidth::W8 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
+                LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
                 _ => run_queue_base(c, terrains, slice, steps),
             }
         });

@@ -1,5 +1,5 @@
 //! The lane-batched CPU step against the scalar reference: bitwise the same final state, neural
-//! state and metrics for every instance, at every lane width this CPU runs, whatever the other
+//! state and metrics for every instance, on every instruction set this CPU runs, whatever the other
 //! lanes hold and however many threads run them.
 //!
 //! The batch mixes everything a lane can be doing, so that each masked branch of the step is
@@ -117,7 +117,7 @@ fn lanes_match_scalar_bit_for_bit() {
         .count();
     assert!(running >= 10, "still running at the end: {running}");
     let mut tested = 0;
-    for width in [LaneWidth::W4, LaneWidth::W8, LaneWidth::W16] {
+    for width in [LaneWidth::Sse2, LaneWidth::Avx2, LaneWidth::Avx512] {
         if !width.supported() {
             eprintln!("skipping {}: not on this CPU", width.describe());
             continue;

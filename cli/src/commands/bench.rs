@@ -12,7 +12,7 @@ use crate::args::BenchArgs;
 use crate::error::CliResult;
 use crate::error::bad;
 use crate::inputs::{
-    build_setups, build_terrains, check_backend, parse_lanes, start_backend, start_cpu,
+    build_setups, build_terrains, check_backend, parse_simd, start_backend, start_cpu,
 };
 use crate::output::{print_json, print_stdout};
 use crate::rng::instance_starts;
@@ -38,6 +38,9 @@ struct BenchOut<'a> {
     /// Instances stepped side by side (CPU backend; 1 = the scalar path).
     #[serde(skip_serializing_if = "Option::is_none")]
     lanes: Option<usize>,
+    /// The CPU backend's instruction set (`none` for the scalar path).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    simd: Option<&'static str>,
     terrain: &'a str,
     seed: u64,
     /// With `--compare`: the scalar path timed on the same batch in the same sitting.
@@ -103,18 +106,18 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     let starts = instance_starts(a.seed, n);
     let setups = build_setups(&c, &terrains, &set, base, Gains::default(), &starts, None);
 
-    let cpu_only = a.lanes.trim() != "auto" || a.compare;
+    let cpu_only = a.simd.trim() != "auto" || a.compare;
     if cpu_only && a.backend != BackendChoice::Cpu {
         return Err(bad(format!(
             "{}: applies to the CPU backend; add --backend cpu",
-            if a.compare { "--compare" } else { "--lanes" }
+            if a.compare { "--compare" } else { "--simd" }
         )));
     }
-    let lanes = parse_lanes(&a.lanes)?;
-    let (mut backend, threads, lanes_used): (Box<dyn Backend>, usize, Option<usize>) =
+    let lanes = parse_simd(&a.simd)?;
+    let (mut backend, threads, cpu_path): (Box<dyn Backend>, usize, Option<engine::LaneWidth>) =
         if a.backend == BackendChoice::Cpu {
             let (cpu, threads) = start_cpu(a.threads, lanes)?;
-            (Box::new(cpu), threads, Some(lanes.lanes()))
+            (Box::new(cpu), threads, Some(lanes))
         } else {
             let (b, threads) = start_backend(a.backend, a.threads)?;
             (b, threads, None)
@@ -158,7 +161,8 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         instance_steps: taken,
         frozen,
         threads,
-        lanes: lanes_used,
+        lanes: cpu_path.map(|p| p.lanes()),
+        simd: cpu_path.map(|p| p.name()),
         terrain: terrains.name(),
         seed: a.seed,
         compare,
