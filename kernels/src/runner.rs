@@ -129,10 +129,17 @@ impl GpuBackend {
             .map_err(|e| unavailable(format!("{}: cannot open a device: {e}", describe(&info))))?;
 
         let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        let desc = wgpu::ShaderModuleDescriptor {
             label: Some("quadcpg step"),
             source: wgpu::ShaderSource::Wgsl(shader_source().into()),
-        });
+        };
+        let module = match runtime_checks()? {
+            None => device.create_shader_module(desc),
+            // SAFETY: without loop bounding, every loop of the shader still ends (see
+            // `runtime_checks`); `unchecked` (no bounds checks either) only on request, for
+            // measuring.
+            Some(checks) => unsafe { device.create_shader_module_trusted(desc, checks) },
+        };
         let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
             .iter()
             .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
@@ -688,5 +695,30 @@ impl Backend for GpuBackend {
             out.extend(self.read_back(&chunk)?);
         }
         Ok(out)
+    }
+}
+
+/// The shader's runtime checks, from `QUADCPG_GPU_CHECKS` (a measuring knob, README "The GPU
+/// backend", not a user setting):
+/// - unset or `no-loop-bounding` (the default): naga's bounds checks, without the loop counters
+///   naga adds to every loop. Every loop of the step ends by construction (the terrain walks
+///   advance an index to the terrain's count; the step loop counts to the dispatch's steps), so
+///   the counters only cost time: 10–14% on lavapipe, bitwise the same results;
+/// - `checked`: naga's defaults, bounds checks and loop bounding;
+/// - `unchecked`: neither. 40% faster on lavapipe but its results differ (one more crossing in
+///   256 random-terrain episodes), so some access relies on the bounds checks: not used.
+fn runtime_checks() -> Result<Option<wgpu::ShaderRuntimeChecks>, BackendError> {
+    let v = std::env::var("QUADCPG_GPU_CHECKS").unwrap_or_default();
+    match v.as_str() {
+        "checked" => Ok(None),
+        "" | "no-loop-bounding" => {
+            let mut c = wgpu::ShaderRuntimeChecks::checked();
+            c.force_loop_bounding = false;
+            Ok(Some(c))
+        }
+        "unchecked" => Ok(Some(wgpu::ShaderRuntimeChecks::unchecked())),
+        other => Err(BackendError::BadInput(format!(
+            "QUADCPG_GPU_CHECKS={other}: expected checked, no-loop-bounding or unchecked"
+        ))),
     }
 }
