@@ -286,11 +286,14 @@ fn run_queue_base(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>,
     run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
-/// Instances per rayon task: enough for a chunk's queue to keep its lanes full (several chunks'
-/// worth), few enough that every thread gets several tasks.
+/// Instances per rayon task: enough for a chunk's queue to keep its lanes full (at least two
+/// chunks' worth), few enough that every thread gets two tasks to balance with. Measured on the
+/// default campaign (2 threads, batches of 240–2000 episodes that end unevenly): a task per
+/// thread 28.8 s, two 29.1–30.3 s, four 33.5–33.8 s, eight 34.0–35.6 s; on `bench` (4096, flat
+/// and random terrain) two per thread was as fast as any.
 fn task_size(n: usize, lanes: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
-    (n / (threads * 4)).clamp(lanes * 2, lanes * 64).max(1)
+    (n / (threads * 2)).clamp(lanes * 2, lanes * 64).max(1)
 }
 
 /// Steps every instance of `batch` by `steps` steps (frozen instances stay as they are) on the
