@@ -41,7 +41,8 @@ pub const CHUNK_LANES: usize = 16;
 pub enum LaneWidth {
     /// One instance at a time: the scalar reference path ([`crate::step_batch`]).
     Scalar,
-    /// 16 lanes on SSE2 (four 128-bit registers per lane vector; every x86-64 has it).
+    /// 16 lanes on SSE2 (four 128-bit registers per lane vector; every x86-64 has it). On other
+    /// targets: the same portable code on the target's baseline vector unit.
     Sse2,
     /// 16 lanes on AVX2 (two 256-bit registers).
     Avx2,
@@ -98,7 +99,12 @@ impl LaneWidth {
     pub fn describe(self) -> &'static str {
         match self {
             Self::Scalar => "scalar",
+            #[cfg(target_arch = "x86_64")]
             Self::Sse2 => "16 lanes (SSE2)",
+            // Elsewhere the baseline path is the portable lane loops, vectorised for the target's
+            // own baseline (NEON on aarch64).
+            #[cfg(not(target_arch = "x86_64"))]
+            Self::Sse2 => "16 lanes (baseline vector unit)",
             Self::Avx2 => "16 lanes (AVX2)",
             Self::Avx512 => "16 lanes (AVX-512)",
         }
@@ -410,6 +416,24 @@ mod tests {
         put_lane(&mut pc, 4, 3, &p);
         assert_eq!(pc.reflexes.0, [0, 0, 0, REFLEX_ALL]);
         assert_eq!(pc.terrain.0[3], 7);
+    }
+
+    #[test]
+    fn the_cpu_backend_steps_lanes_by_default() {
+        let b = crate::CpuBackend::new();
+        assert_eq!(b.lanes(), LaneWidth::detect());
+        assert_ne!(b.lanes(), LaneWidth::Scalar);
+        assert_eq!(b.lanes().lanes(), CHUNK_LANES);
+        let s = crate::CpuBackend::new().with_lanes(LaneWidth::Scalar);
+        assert_eq!(s.lanes().lanes(), 1);
+        for w in [
+            LaneWidth::Scalar,
+            LaneWidth::Sse2,
+            LaneWidth::Avx2,
+            LaneWidth::Avx512,
+        ] {
+            assert_eq!(LaneWidth::from_name(w.name()), Some(w));
+        }
     }
 
     #[test]

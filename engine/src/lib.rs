@@ -5,6 +5,10 @@
 //! instance's plain `#[repr(C)]` data ([`State`], [`NeuralState`], [`Metrics`],
 //! [`InstanceParams`], [`Gains`]); see [`step`](mod@step) for the sequence. The GPU kernels mirror
 //! each stage under the same name.
+//!
+//! Every stage is generic over the step's number type ([`real::Real`]): `f32` steps one instance
+//! (the scalar reference path), [`real::Lanes`] steps a chunk of instances side by side in SIMD
+//! lanes ([`lanes`], the CPU backend's default), bitwise the same results by construction.
 #![warn(missing_docs)]
 
 pub mod actuator;

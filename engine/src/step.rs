@@ -1,13 +1,14 @@
-//! One time step of one instance: a fixed sequence of stage functions over the read-only model
-//! and the instance's own state. The GPU kernels mirror each stage under the same name.
+//! One time step of one instance (or of a chunk of instances in SIMD lanes, the same code): a
+//! fixed sequence of stage functions over the read-only model and the instances' own state. The GPU
+//! kernels mirror each stage under the same name.
 //!
-//! 1. [`kinematics`](crate::kinematics::kinematics) — joint positions and link rates;
-//! 2. [`contact_forces`](crate::contact::contact_forces) — penalty contact forces and sensors;
-//! 3. [`controller`](crate::controller::controller) — commanded joint torques, neural update;
-//! 4. [`actuators`](crate::actuator::actuators) — torque limits, Joule power;
-//! 5. [`passive`](crate::actuator::passive) — motor damping, knee end stops;
-//! 6. [`mass_matrix_and_bias`](crate::dynamics::mass_matrix_and_bias) and
-//!    [`solve_accelerations`](crate::dynamics::solve_accelerations) — forward dynamics;
+//! 1. [`kinematics`] — joint positions and link rates;
+//! 2. [`contact_forces`] — penalty contact forces and sensors;
+//! 3. [`controller`] — commanded joint torques, neural update;
+//! 4. [`actuators`] — torque limits, Joule power;
+//! 5. [`passive`] — motor damping, knee end stops;
+//! 6. [`mass_matrix_and_bias`] and
+//!    [`solve_accelerations`] — forward dynamics;
 //! 7. [`integrate`] — semi-implicit (symplectic) Euler: `q̇ₙ₊₁ = q̇ₙ + dt·q̈ₙ`,
 //!    `qₙ₊₁ = qₙ + dt·q̇ₙ₊₁`, with the motor damping implicit in q̇ₙ₊₁;
 //! 8. [`check_status`] — divergence (the new state is discarded and the instance frozen), falls,
