@@ -11,7 +11,7 @@ use engine::experiments::{
 };
 use serde::Serialize;
 
-use crate::args::{ExperimentArgs, ExperimentName};
+use crate::args::{BackendChoice, ExperimentArgs, ExperimentName};
 use crate::error::{CliResult, bad};
 use crate::inputs::{check_backend, load_gains, load_model, start_backend};
 use crate::output::{print_json, print_stdout, write_output};
@@ -46,6 +46,25 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             unreachable!("ablation and sensitivity have their own runners")
         }
     };
+    // Flags these experiments cannot honour are refused (before anything is written), not ignored.
+    if a.seed != 0 {
+        return Err(bad(format!(
+            "--seed {}: experiment {name} starts its robots from evenly spread CPG phases and takes no seed",
+            a.seed
+        )));
+    }
+    if a.name == ExperimentName::Entrainment {
+        if a.backend == BackendChoice::Gpu {
+            return Err(bad(
+                "--backend gpu: experiment entrainment integrates a one-leg pendulum on the CPU, not the robot",
+            ));
+        }
+        if a.threads.is_some() {
+            return Err(bad(
+                "--threads: experiment entrainment integrates one pendulum on one thread",
+            ));
+        }
+    }
     let dir = a
         .out
         .clone()

@@ -526,6 +526,28 @@ fn bench_simd_and_compare_bad_input_exits_2_naming_the_flag() {
 }
 
 #[test]
+fn section3_experiments_refuse_flags_they_cannot_honour_and_write_nothing() {
+    let dir = std::env::temp_dir().join(format!("quadcpg-s3-refuse-{}", std::process::id()));
+    let out = dir.to_str().unwrap();
+    for name in ["entrainment", "leg-length", "cpg-period"] {
+        let o = quadcpg(&["experiment", name, "--seed", "3", "--out", out]);
+        assert_bad_input(&o, &["--seed 3", name, "takes no seed"]);
+    }
+    let o = quadcpg(&[
+        "experiment",
+        "entrainment",
+        "--backend",
+        "gpu",
+        "--out",
+        out,
+    ]);
+    assert_bad_input(&o, &["--backend gpu", "pendulum"]);
+    let o = quadcpg(&["experiment", "entrainment", "--threads", "2", "--out", out]);
+    assert_bad_input(&o, &["--threads", "pendulum"]);
+    assert!(!dir.exists(), "a refused experiment created {out}");
+}
+
+#[test]
 fn usage_errors_exit_2_on_one_line() {
     let o = quadcpg(&["simulate", "--fix-bse"]);
     assert_bad_input(&o, &["--fix-bse"]);
