@@ -45,7 +45,11 @@ impl Vertex {
 }
 
 /// A terrain: the ground is everything below the polyline `vertices` (x non-decreasing; equal
-/// consecutive x is a vertical face). Beyond either end the surface continues flat.
+/// consecutive x is a vertical face). Beyond either end there is no ground for the contact stage:
+/// a body more than its radius past the first or last vertex touches nothing (test
+/// `no_ground_beyond_the_polylines_ends`). [`Profile::height_at`] extends the end heights, for
+/// placing a robot. Every profile built from a SPEC runs from x = −2 m to 1000 m, so only a
+/// hand-made profile ([`Profile::from_json`]) can end where a robot walks.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Profile {
     /// The canonical spec string (or a user's name for a JSON profile).

@@ -216,3 +216,18 @@ fn shank_against_obstacle_edge_feels_the_corner() {
     );
     assert_eq!(NCONTACTS, 16);
 }
+
+#[test]
+fn no_ground_beyond_the_polylines_ends() {
+    use engine::contact::circle_vs_profile;
+    use engine::terrains::Vertex;
+    use glam::Vec2;
+    let v = [Vertex::new(0.0, 0.0), Vertex::new(1.0, 0.0)];
+    // 1 cm into the ground inside the polyline: a contact of that depth, pushing up.
+    let inside = circle_vs_profile(&v, Vec2::new(0.5, 0.02), 0.03).expect("contact inside");
+    assert!((inside.depth - 0.01).abs() < 1e-6, "{inside:?}");
+    assert!((inside.normal - Vec2::Y).length() < 1e-6);
+    // The same 1 cm, more than a radius past either end: nothing (the ground does not continue).
+    assert!(circle_vs_profile(&v, Vec2::new(1.05, 0.02), 0.03).is_none());
+    assert!(circle_vs_profile(&v, Vec2::new(-0.05, 0.02), 0.03).is_none());
+}
