@@ -23,7 +23,7 @@ use crate::real::{
 };
 use crate::state::{NCONTACTS, foot_slot, knee_slot, shank_slot, trunk_slot};
 use glam::Vec2;
-use terrains::Vertex;
+use terrains::{Vertex, first_vertex_at_or_after};
 
 /// The widest chunk the lane step runs (AVX-512: 16 `f32` lanes).
 pub const MAX_LANES: usize = 16;
@@ -89,15 +89,15 @@ impl<R: Real> HitOf<R> {
     }
 }
 
-/// Each lane's terrain, as the contact stage reads it: the flat `(x, z)` words of a vertex list
-/// and of a convex-corner list (shared by all lanes: a whole packed set's, or one profile's),
-/// and per lane the range of its own terrain in them and its goal line.
+/// Each lane's terrain, as the contact stage reads it: a vertex list and a convex-corner list
+/// (shared by all lanes: a whole packed set's, or one profile's), and per lane the range of its
+/// own terrain in them and its goal line.
 #[derive(Clone, Copy, Debug)]
 pub struct TerrainLanes<'a, R: Real> {
-    /// `x, z` of every vertex, in order.
-    pub vertices: &'a [f32],
-    /// `x, z` of every convex corner, in order.
-    pub corners: &'a [f32],
+    /// Every vertex, in order.
+    pub vertices: &'a [Vertex],
+    /// Every convex corner, in order.
+    pub corners: &'a [Vertex],
     /// Per lane: the index of its terrain's first vertex …
     pub vertex_first: R::U32,
     /// … and one past its last.
@@ -114,8 +114,8 @@ impl<'a> TerrainLanes<'a, f32> {
     /// One instance's terrain.
     pub fn one(view: &TerrainView<'a>) -> Self {
         Self {
-            vertices: bytemuck::cast_slice(view.vertices),
-            corners: bytemuck::cast_slice(view.corners),
+            vertices: view.vertices,
+            corners: view.corners,
             vertex_first: 0,
             vertex_end: view.vertices.len() as u32,
             corner_first: 0,
@@ -152,27 +152,19 @@ fn slot_hint<'h, U: LaneU32>(
     hints.as_deref_mut().map(|h| &mut h.start[slot])
 }
 
-/// `(x, z)` of vertex `j` (per lane) of a flat `(x, z)` list.
+/// `(x, z)` of vertex `j` (per lane) of a list, gathered from its flat `(x, z)` words.
 #[inline(always)]
-fn vertex_at<R: Real>(list: &[f32], j: R::U32) -> (R, R) {
+fn vertex_at<R: Real>(list: &[Vertex], j: R::U32) -> (R, R) {
+    let words: &[f32] = bytemuck::cast_slice(list);
     let i = j + j;
-    (R::gather(list, i), R::gather(list, i + R::U32::splat(1)))
+    (R::gather(words, i), R::gather(words, i + R::U32::splat(1)))
 }
 
-/// Smallest index `i` in `[first, end)` of a flat sorted `(x, z)` list with `x_i >= x`, or `end`
-/// (binary search; a NaN `x` gives `first`), for one lane.
+/// Smallest index `i` in `[first, end)` of a sorted list with `x_i >= x`, or `end`, for one lane
+/// ([`first_vertex_at_or_after`] on the lane's own range; a NaN `x` gives `first`).
 #[inline]
-fn lower_bound(list: &[f32], first: u32, end: u32, x: f32) -> u32 {
-    let (mut lo, mut hi) = (first, end);
-    while lo < hi {
-        let mid = lo + (hi - lo) / 2;
-        if list[2 * mid as usize] < x {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
+fn lower_bound(list: &[Vertex], first: u32, end: u32, x: f32) -> u32 {
+    first + first_vertex_at_or_after(&list[first as usize..end as usize], x) as u32
 }
 
 /// Per lane, the smallest index `i` in `[first, end)` with `x_i >= x`, or `end`: the start of a
@@ -180,7 +172,7 @@ fn lower_bound(list: &[f32], first: u32, end: u32, x: f32) -> u32 {
 /// step there together; a lane without a usable hint searches.
 #[inline(always)]
 fn walk_start<R: Real>(
-    list: &[f32],
+    list: &[Vertex],
     first: R::U32,
     end: R::U32,
     x: R,

@@ -187,8 +187,8 @@ fn run_queue<'t, const N: usize>(
         params: bytemuck::Zeroable::zeroed(),
         gains: bytemuck::Zeroable::zeroed(),
         terrain: TerrainLanes {
-            vertices: bytemuck::cast_slice(&terrains.vertices),
-            corners: bytemuck::cast_slice(&terrains.corners),
+            vertices: &terrains.vertices,
+            corners: &terrains.corners,
             vertex_first: U32Lanes([0; N]),
             vertex_end: U32Lanes([0; N]),
             corner_first: U32Lanes([0; N]),

@@ -21,9 +21,7 @@ mod spec;
 mod svg;
 
 pub use error::TerrainError;
-pub use pack::{
-    TerrainHeader, TerrainSet, first_vertex_at_or_after, first_vertex_at_or_after_from, height_on,
-};
+pub use pack::{TerrainHeader, TerrainSet, first_vertex_at_or_after, height_on};
 pub use profile::{
     FEATURE_START_X, GOAL_MARGIN, PIECE_GAP, Piece, Profile, ProfileBuilder, RUN_IN_START_X,
     RUN_OUT_END_X, Vertex,

@@ -106,24 +106,6 @@ pub fn first_vertex_at_or_after(vertices: &[Vertex], x: f32) -> usize {
     lo
 }
 
-/// [`first_vertex_at_or_after`], found by walking from `hint` (the answer of a nearby query, say
-/// the same contact's last step): the same index, in one or two comparisons when the query moved
-/// little. A `hint` past the end (`usize::MAX`: no hint) falls back to the binary search.
-#[inline]
-pub fn first_vertex_at_or_after_from(vertices: &[Vertex], x: f32, hint: usize) -> usize {
-    if hint > vertices.len() || x.is_nan() {
-        return first_vertex_at_or_after(vertices, x);
-    }
-    let mut i = hint;
-    while i > 0 && vertices[i - 1].x >= x {
-        i -= 1;
-    }
-    while i < vertices.len() && vertices[i].x < x {
-        i += 1;
-    }
-    i
-}
-
 /// Surface height of the polyline at `x` (m): linear between vertices; at a vertical face
 /// (several vertices at this x) the highest of them; before the first / after the last vertex
 /// the first / last height; 0 for an empty slice. Same as [`Profile::height_at`].

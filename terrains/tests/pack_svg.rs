@@ -1,8 +1,7 @@
 //! Claims about packing terrains for the engine/GPU and about the SVG picture.
 
 use terrains::{
-    Profile, TerrainHeader, TerrainSet, Vertex, first_vertex_at_or_after,
-    first_vertex_at_or_after_from, height_on, profile_svg,
+    Profile, TerrainHeader, TerrainSet, Vertex, first_vertex_at_or_after, height_on, profile_svg,
 };
 
 fn specs() -> Vec<Profile> {
@@ -147,28 +146,4 @@ fn svg_is_well_formed() {
     balanced(&svg);
     assert!(svg.contains("a&lt;b&gt;&amp;&quot;c&quot;"));
     assert!(!svg.contains("<polyline"));
-}
-
-#[test]
-fn the_hinted_walk_finds_the_binary_search_answer() {
-    // Vertical faces (repeated x) included: the answer is the first of them.
-    let xs = [0.0f32, 0.5, 0.5, 0.5, 1.0, 2.0, 2.0, 3.5];
-    let v: Vec<Vertex> = xs.iter().map(|&x| Vertex { x, z: 0.0 }).collect();
-    let mut checked = 0;
-    for k in -10..50 {
-        let x = k as f32 * 0.1;
-        let want = first_vertex_at_or_after(&v, x);
-        for hint in 0..=v.len() {
-            assert_eq!(
-                first_vertex_at_or_after_from(&v, x, hint),
-                want,
-                "x {x} hint {hint}"
-            );
-            checked += 1;
-        }
-        assert_eq!(first_vertex_at_or_after_from(&v, x, usize::MAX), want);
-    }
-    assert_eq!(first_vertex_at_or_after_from(&v, f32::NAN, 5), 0);
-    assert_eq!(first_vertex_at_or_after_from(&v, 0.5, 8), 1);
-    assert!(checked > 500);
 }
