@@ -4,7 +4,7 @@
 //! and instances never read each other's data, so a batch's result is bitwise the same whatever
 //! the number of threads.
 
-use crate::contact::TerrainView;
+use crate::contact::{TerrainLanes, TerrainView};
 use crate::controller::trot_initial_neural;
 use crate::gains::Gains;
 use crate::model::{ModelConsts, NDOF, NLEGS, knee_index};
@@ -12,7 +12,7 @@ use crate::state::{
     InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
     STATUS_FROZEN, STATUS_STOOD, State,
 };
-use crate::step::step;
+use crate::step::{StepReport, step_lanes};
 use rayon::prelude::*;
 use serde::Serialize;
 use terrains::TerrainSet;
@@ -137,12 +137,26 @@ pub fn step_batch(c: &ModelConsts, terrains: &TerrainSet, batch: &mut Batch, ste
         .zip(gains.par_iter())
         .with_min_len(4)
         .for_each(|((((state, neural), metrics), params), gains)| {
-            let terrain = TerrainView::of(terrains, params.terrain as usize);
+            // The gain table and terrain in the step's form once per instance, not per step.
+            let view = TerrainView::of(terrains, params.terrain as usize);
+            let terrain = TerrainLanes::one(&view);
+            let gains = gains.lanes();
+            let mut report = StepReport::default();
             for _ in 0..steps {
                 if state.status & STATUS_FROZEN != 0 {
                     break;
                 }
-                step(c, &terrain, params, gains, state, neural, metrics);
+                step_lanes::<f32, false>(
+                    c,
+                    &terrain,
+                    params,
+                    &gains,
+                    state,
+                    neural,
+                    metrics,
+                    None,
+                    &mut report,
+                );
             }
         });
 }

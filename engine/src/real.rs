@@ -178,8 +178,7 @@ pub trait Real:
     #[inline(always)]
     fn is_finite_bits(self) -> Self::Mask {
         let exp = self.to_bits() & Self::U32::splat(0x7f80_0000);
-        // exp == 0x7f80_0000 ⟺ (exp ^ 0x7f80_0000) == 0; without xor: compare per lane.
-        !Self::U32::from_fn(|i| u32::from(exp.lane(i) == 0x7f80_0000)).nonzero()
+        !exp.eq(Self::U32::splat(0x7f80_0000))
     }
     /// The two-vector `(x, y)`.
     #[inline(always)]
@@ -622,14 +621,6 @@ impl<const N: usize> Real for Lanes<N> {
             }
         }
         Self(r)
-    }
-    #[inline(always)]
-    fn is_finite_bits(self) -> MaskLanes<N> {
-        let mut r = [0u32; N];
-        for i in 0..N {
-            r[i] = mask_word(self.0[i].to_bits() & 0x7f80_0000 != 0x7f80_0000);
-        }
-        MaskLanes(r)
     }
 }
 
