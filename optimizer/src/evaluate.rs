@@ -57,52 +57,13 @@ impl<'a> Runner<'a> {
         duration_s: f64,
         reflexes: u32,
     ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
-        let randomised = scenarios.iter().any(|s| !s.model_scale.is_empty());
-        if models.is_none() && !randomised {
-            return self.outcomes(candidates, scenarios, duration_s, reflexes);
-        }
-        // Scenarios grouped by their model variant (in first-seen order).
-        type Variant<'s> = &'s [(String, f64)];
-        let mut groups: Vec<(Variant, Vec<usize>)> = Vec::new();
-        for (j, s) in scenarios.iter().enumerate() {
-            match groups
-                .iter_mut()
-                .find(|(k, _)| *k == s.model_scale.as_slice())
-            {
-                Some((_, v)) => v.push(j),
-                None => groups.push((s.model_scale.as_slice(), vec![j])),
-            }
-        }
-        let base_model = self.model.clone();
-        // Candidates that share a model run together: each alone with its own model, or all on
-        // the runner's.
-        let batches: Vec<(&Model, Vec<usize>)> = match models {
-            Some(m) => m.iter().enumerate().map(|(i, m)| (m, vec![i])).collect(),
-            None => vec![(&base_model, (0..candidates.len()).collect())],
-        };
-        let mut out = vec![vec![None; scenarios.len()]; candidates.len()];
-        for (model, idx) in batches {
-            let gains: Vec<Gains> = idx.iter().map(|&c| candidates[c]).collect();
-            for (_, js) in &groups {
-                let subset: Vec<Scenario> = js.iter().map(|&j| scenarios[j].clone()).collect();
-                let variant = subset[0].model_of(model).map_err(OptimizerError::Input)?;
-                let consts = ModelConsts::from_model(&variant);
-                let rows = self.outcomes_on(&consts, &gains, &subset, duration_s, reflexes)?;
-                for (&ci, row) in idx.iter().zip(rows) {
-                    for (&j, o) in js.iter().zip(row) {
-                        out[ci][j] = Some(o);
-                    }
-                }
-            }
-        }
-        Ok(out
-            .into_iter()
-            .map(|row| {
-                row.into_iter()
-                    .map(|o| o.expect("every pair ran"))
-                    .collect()
-            })
-            .collect())
+        let pairs: Vec<(usize, usize)> = (0..candidates.len())
+            .flat_map(|c| (0..scenarios.len()).map(move |s| (c, s)))
+            .collect();
+        let flat =
+            self.outcomes_of_pairs(candidates, models, scenarios, &pairs, duration_s, reflexes)?;
+        let per = scenarios.len().max(1);
+        Ok(flat.chunks(per).map(<[Outcome]>::to_vec).collect())
     }
 
     /// The outcomes of every candidate on every scenario: `result[c][s]`.
@@ -113,42 +74,116 @@ impl<'a> Runner<'a> {
         duration_s: f64,
         reflexes: u32,
     ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
-        let consts = self.consts;
-        self.outcomes_on(&consts, candidates, scenarios, duration_s, reflexes)
+        self.outcomes_with_models(candidates, None, scenarios, duration_s, reflexes)
     }
 
-    /// [`Self::outcomes`] on the model of `consts`.
+    /// The outcomes of `(candidate, scenario)` pairs, in order: candidate `c` with `models[c]`
+    /// (the runner's model when `models` is None), on scenario `s` with its domain-randomised
+    /// variant of that model. Pairs that share a model run as one batch. An outcome depends on
+    /// its pair only, not on which other pairs run beside it.
+    pub fn outcomes_of_pairs(
+        &mut self,
+        candidates: &[Gains],
+        models: Option<&[Model]>,
+        scenarios: &[Scenario],
+        pairs: &[(usize, usize)],
+        duration_s: f64,
+        reflexes: u32,
+    ) -> Result<Vec<Outcome>, OptimizerError> {
+        if let Some(&(c, s)) = pairs
+            .iter()
+            .find(|&&(c, s)| c >= candidates.len() || s >= scenarios.len())
+        {
+            return Err(OptimizerError::Input(format!(
+                "pair ({c}, {s}) but {} candidates and {} scenarios",
+                candidates.len(),
+                scenarios.len()
+            )));
+        }
+        if let Some(m) = models
+            && m.len() != candidates.len()
+        {
+            return Err(OptimizerError::Input(format!(
+                "{} models for {} candidates",
+                m.len(),
+                candidates.len()
+            )));
+        }
+        // Groups of pairs that share a model: the candidate's (or the runner's) and the
+        // scenario's randomisation, in first-seen order.
+        type Key<'s> = (Option<usize>, &'s [(String, f64)]);
+        let mut groups: Vec<(Key, Vec<usize>)> = Vec::new();
+        for (k, &(c, s)) in pairs.iter().enumerate() {
+            let key = (models.map(|_| c), scenarios[s].model_scale.as_slice());
+            match groups.iter_mut().find(|(g, _)| *g == key) {
+                Some((_, v)) => v.push(k),
+                None => groups.push((key, vec![k])),
+            }
+        }
+        let mut out: Vec<Option<Outcome>> = vec![None; pairs.len()];
+        for ((cand, scale), ks) in groups {
+            let consts = if cand.is_none() && scale.is_empty() {
+                self.consts
+            } else {
+                let model = match (cand, models) {
+                    (Some(c), Some(m)) => &m[c],
+                    _ => &self.model,
+                };
+                let variant = scenarios[pairs[ks[0]].1]
+                    .model_of(model)
+                    .map_err(OptimizerError::Input)?;
+                ModelConsts::from_model(&variant)
+            };
+            let group: Vec<(usize, usize)> = ks.iter().map(|&k| pairs[k]).collect();
+            let rows =
+                self.outcomes_on(&consts, candidates, scenarios, &group, duration_s, reflexes)?;
+            for (&k, o) in ks.iter().zip(rows) {
+                out[k] = Some(o);
+            }
+        }
+        Ok(out
+            .into_iter()
+            .map(|o| o.expect("every pair ran"))
+            .collect())
+    }
+
+    /// The outcomes of `pairs` on the model of `consts`.
     fn outcomes_on(
         &mut self,
         consts: &ModelConsts,
         candidates: &[Gains],
         scenarios: &[Scenario],
+        pairs: &[(usize, usize)],
         duration_s: f64,
         reflexes: u32,
-    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
-        let profiles: Vec<Profile> = scenarios.iter().map(Scenario::profile).collect();
+    ) -> Result<Vec<Outcome>, OptimizerError> {
+        // Only the scenarios the pairs use are packed: an episode sees its own profile only.
+        let mut used: Vec<usize> = pairs.iter().map(|&(_, s)| s).collect();
+        used.sort_unstable();
+        used.dedup();
+        let profiles: Vec<Profile> = used.iter().map(|&s| scenarios[s].profile()).collect();
         let set = TerrainSet::pack(&profiles);
         let steps = self.steps(duration_s);
-        let mut setups = Vec::with_capacity(candidates.len() * scenarios.len());
-        for g in candidates {
-            for (j, s) in scenarios.iter().enumerate() {
-                let params = InstanceParams {
-                    terrain: j as u32,
-                    controller: ControllerKind::Cpg as u32,
-                    // An episode stops once decided: it fell, or it stood `sim.success_hold` s
-                    // past the goal line.
-                    flags: FLAG_STOP_WHEN_DECIDED,
-                    reflexes,
-                };
-                setups.push(EpisodeSetup::standing(
-                    consts,
-                    &set,
-                    params,
-                    *g,
-                    s.start_x_m as f32,
-                    s.phase as f32,
-                ));
-            }
+        let mut setups = Vec::with_capacity(pairs.len());
+        for &(c, s) in pairs {
+            let t = used.binary_search(&s).expect("a used scenario");
+            let params = InstanceParams {
+                terrain: t as u32,
+                controller: ControllerKind::Cpg as u32,
+                // An episode stops once decided: it fell, or it stood `sim.success_hold` s
+                // past the goal line.
+                flags: FLAG_STOP_WHEN_DECIDED,
+                reflexes,
+            };
+            let sc = &scenarios[s];
+            setups.push(EpisodeSetup::standing(
+                consts,
+                &set,
+                params,
+                candidates[c],
+                sc.start_x_m as f32,
+                sc.phase as f32,
+            ));
         }
         let mut flat = Vec::with_capacity(setups.len());
         for chunk in setups.chunks(MAX_BATCH) {
@@ -161,10 +196,12 @@ impl<'a> Runner<'a> {
                     chunk.len()
                 )));
             }
+            let first = flat.len();
             for (k, r) in results.iter().enumerate() {
-                let j = (flat.len() + k) % scenarios.len().max(1);
+                let s = pairs[first + k].1;
+                let t = used.binary_search(&s).expect("a used scenario");
                 let e = Episode::from_metrics(consts, &r.state, &r.metrics);
-                let goal = f64::from(profiles[j].goal_x) - scenarios[j].start_x_m;
+                let goal = f64::from(profiles[t].goal_x) - scenarios[s].start_x_m;
                 let progress = f64::from(e.distance_m) / goal.max(1e-6);
                 let progress = if progress.is_finite() {
                     progress.clamp(0.0, 1.0)
@@ -183,7 +220,6 @@ impl<'a> Runner<'a> {
             }
         }
         self.episodes += flat.len() as u64;
-        let per = scenarios.len().max(1);
-        Ok(flat.chunks(per).map(<[Outcome]>::to_vec).collect())
+        Ok(flat)
     }
 }

@@ -35,7 +35,7 @@ impl LossKind {
 }
 
 /// One episode's outcome, as the objective needs it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     /// Succeeded: reached the goal line without falling and was still standing `sim.success_hold`
     /// s later (the engine's `STATUS_STOOD`).

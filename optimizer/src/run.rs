@@ -129,6 +129,9 @@ pub struct TrustRegion {
     pub failures: u64,
 }
 
+/// Searched model values, `(model.path, value)`.
+pub type ModelValues = Vec<(String, f64)>;
+
 /// A full gain table as `(name, value)` in table order (values as f64, exactly the f32 gains).
 pub type GainTable = Vec<(String, f64)>;
 
@@ -307,6 +310,9 @@ pub struct RunState {
     pub events: Vec<Event>,
     /// Episodes simulated.
     pub episodes: u64,
+    /// The batch [`RunState::ask`] gave and [`RunState::tell`] has not yet consumed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pending: Option<WorkBatch>,
 }
 
 /// What one `advance` did (for progress display).
@@ -318,6 +324,139 @@ pub struct Progress {
     pub batch: u64,
     /// Episodes run in it.
     pub episodes: u64,
+}
+
+/// What a batch's [`RunState::tell`] needs besides the outcomes: the points asked, and the
+/// stage's own context.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Plan {
+    /// A CMA-ES generation: the population (unit box) and σ.
+    Cma {
+        /// The population.
+        points: Vec<Vec<f64>>,
+        /// σ when asked.
+        sigma: f64,
+    },
+    /// A refinement iteration.
+    Refine {
+        /// Incumbent, model step (if any), exploration points.
+        points: Vec<Vec<f64>>,
+        /// Each point's role.
+        roles: Vec<String>,
+        /// The model step's predicted decrease (None: the subproblem failed).
+        predicted: Option<f64>,
+        /// The trust region when asked.
+        trust: TrustRegion,
+    },
+    /// A random-search batch.
+    Random {
+        /// The points.
+        points: Vec<Vec<f64>>,
+        /// Episodes random search had left to spend.
+        left: u64,
+    },
+    /// The selection: the candidates, then Table 1.
+    Select {
+        /// The final candidates.
+        candidates: Vec<Candidate>,
+    },
+    /// The held-out test: tuned, random search's best (if run), Table 1.
+    Test {
+        /// Their labels.
+        labels: Vec<String>,
+    },
+}
+
+/// One batch of a campaign's work, as [`RunState::ask`] gives it: every candidate on every
+/// scenario. Item `k` is candidate `k / scenarios.len()` on scenario `k % scenarios.len()`, and
+/// its outcome is a function of the item alone (its gains, its model, its scenario), so the items
+/// may run anywhere, in any pieces ([`WorkBatch::run`]). Serialisable, to ship to workers.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkBatch {
+    /// The stage that asked.
+    pub stage: Stage,
+    /// Its batch number.
+    pub batch: u64,
+    /// The candidates' gain tables.
+    pub gains: Vec<Gains>,
+    /// Each candidate's searched model values (None when the campaign searches no model value).
+    pub model_values: Option<Vec<ModelValues>>,
+    /// The campaign's base model as TOML (None: the built-in model).
+    pub model_toml: Option<String>,
+    /// The scenarios.
+    pub scenarios: Vec<Scenario>,
+    /// s, episode horizon.
+    pub duration_s: f64,
+    /// Reflex bits.
+    pub reflexes: u32,
+    /// What [`RunState::tell`] needs.
+    pub plan: Plan,
+}
+
+impl WorkBatch {
+    /// Number of items: candidates × scenarios.
+    pub fn len(&self) -> usize {
+        self.gains.len() * self.scenarios.len()
+    }
+
+    /// Whether the batch has no item.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// `(candidate, scenario)` of item `k`.
+    pub fn item(&self, k: usize) -> (usize, usize) {
+        let s = self.scenarios.len().max(1);
+        (k / s, k % s)
+    }
+
+    /// The base model of the batch.
+    pub fn base_model(&self) -> Result<Model, OptimizerError> {
+        match &self.model_toml {
+            Some(t) => Model::from_toml_str(t)
+                .map_err(|e| OptimizerError::Input(format!("model: {}: {}", e.field, e.message))),
+            None => Ok(Model::default()),
+        }
+    }
+
+    /// The outcomes of items `range` (in order) on `backend`.
+    pub fn run(
+        &self,
+        backend: &mut dyn engine::Backend,
+        range: std::ops::Range<usize>,
+    ) -> Result<Vec<Outcome>, OptimizerError> {
+        if range.start > range.end || range.end > self.len() {
+            return Err(OptimizerError::Input(format!(
+                "items {}..{} of a batch of {}",
+                range.start,
+                range.end,
+                self.len()
+            )));
+        }
+        let base = self.base_model()?;
+        let models = match &self.model_values {
+            Some(v) => Some(
+                v.iter()
+                    .map(|v| {
+                        apply_model_values(&base, v)
+                            .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
+                    })
+                    .collect::<Result<Vec<_>, _>>()?,
+            ),
+            None => None,
+        };
+        let pairs: Vec<(usize, usize)> = range.map(|k| self.item(k)).collect();
+        let mut runner = Runner::new(backend, &base);
+        runner.outcomes_of_pairs(
+            &self.gains,
+            models.as_deref(),
+            &self.scenarios,
+            &pairs,
+            self.duration_s,
+            self.reflexes,
+        )
+    }
 }
 
 impl RunState {
@@ -394,6 +533,7 @@ impl RunState {
             tested: Vec::new(),
             events: Vec::new(),
             episodes: 0,
+            pending: None,
         })
     }
 
@@ -417,11 +557,6 @@ impl RunState {
             .collect();
         let models = self.models_from(us.iter().map(|u| space.model_values(u)))?;
         Ok((gains, models))
-    }
-
-    /// Models of candidates (None when no model value is searched).
-    fn models_of(&self, cands: &[&Candidate]) -> Result<Option<Vec<Model>>, OptimizerError> {
-        self.models_from(cands.iter().map(|c| c.model_values.clone()))
     }
 
     /// The base model with each set of searched model values applied (None when no model value
@@ -531,40 +666,6 @@ impl RunState {
             .sample(self.campaign.seed, Split::Search, batch, n)
     }
 
-    /// Outcomes of gain tables (each with its model, when model values are searched) on a
-    /// scenario set: `result[candidate][scenario]`.
-    fn outcomes(
-        &mut self,
-        runner: &mut Runner,
-        gains: &[Gains],
-        models: Option<&[Model]>,
-        scenarios: &[Scenario],
-    ) -> Result<Vec<Vec<Outcome>>, OptimizerError> {
-        let c = &self.campaign;
-        let outcomes = runner.outcomes_with_models(
-            gains,
-            models,
-            scenarios,
-            c.scenarios.duration_s,
-            c.reflex_bits(),
-        )?;
-        self.episodes += (gains.len() * scenarios.len()) as u64;
-        Ok(outcomes)
-    }
-
-    /// Scores of gain tables on a scenario set.
-    fn score(
-        &mut self,
-        runner: &mut Runner,
-        gains: &[Gains],
-        models: Option<&[Model]>,
-        scenarios: &[Scenario],
-    ) -> Result<Vec<Score>, OptimizerError> {
-        let outcomes = self.outcomes(runner, gains, models, scenarios)?;
-        let objective = self.campaign.objective();
-        Ok(outcomes.iter().map(|o| objective.score(o)).collect())
-    }
-
     /// The noise treatment: the next generation's episodes per candidate, from this one's and the
     /// rank correlation between its halves.
     fn adapt_per_candidate(&self, per: usize, rho: f64) -> usize {
@@ -601,23 +702,83 @@ impl RunState {
     }
 
     /// Runs the next batch of the campaign (or moves to the next stage when the current one is
-    /// spent). Does nothing once done.
+    /// spent): [`Self::ask`], every item of the batch on `runner`, [`Self::tell`]. Does nothing
+    /// once done.
     pub fn advance(&mut self, runner: &mut Runner) -> Result<Option<Progress>, OptimizerError> {
-        let before = self.episodes;
-        let (stage, batch) = (self.stage, self.batch_of(self.stage));
-        let ran = match self.stage {
-            Stage::Cma => self.cma_step(runner)?,
-            Stage::Refine => self.refine_step(runner)?,
-            Stage::Random => self.random_step(runner)?,
-            Stage::Select => self.select_step(runner)?,
-            Stage::Test => self.test_step(runner)?,
-            Stage::Done => false,
+        let Some(work) = self.ask()? else {
+            return Ok(None);
         };
-        Ok(ran.then(|| Progress {
-            stage,
-            batch,
-            episodes: self.episodes - before,
-        }))
+        let outcomes = work.run(&mut *runner.backend, 0..work.len())?;
+        runner.episodes += outcomes.len() as u64;
+        self.tell(outcomes).map(Some)
+    }
+
+    /// The next batch of work: every candidate of the stage's next batch on every scenario of its
+    /// set, each pair an item ([`WorkBatch`]). Moves through stages that have nothing left to
+    /// run; `None` once the campaign is done. Asking again before [`Self::tell`] returns the same
+    /// batch (it is kept in the state, and a checkpoint written in between keeps it too). What a
+    /// batch holds is a pure function of the campaign, its master seed and the state: a
+    /// campaign resumed from a checkpoint asks for the same work.
+    pub fn ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
+        if let Some(w) = &self.pending {
+            return Ok(Some(w.clone()));
+        }
+        loop {
+            let plan = match self.stage {
+                Stage::Cma => self.cma_ask()?,
+                Stage::Refine => self.refine_ask()?,
+                Stage::Random => self.random_ask()?,
+                Stage::Select => Some(self.select_ask()?),
+                Stage::Test => self.test_ask(),
+                Stage::Done => return Ok(None),
+            };
+            if let Some(w) = plan {
+                self.pending = Some(w.clone());
+                return Ok(Some(w));
+            }
+        }
+    }
+
+    /// Advances the campaign with the outcomes of every item of the batch [`Self::ask`] gave, in
+    /// item order (candidate-major: item `c · scenarios + s`). They may have been computed
+    /// anywhere, in any order and in any pieces: an outcome depends on its item only.
+    pub fn tell(&mut self, outcomes: Vec<Outcome>) -> Result<Progress, OptimizerError> {
+        let Some(work) = self.pending.clone() else {
+            return Err(OptimizerError::Input(
+                "tell without a batch: ask for one first".into(),
+            ));
+        };
+        if outcomes.len() != work.len() {
+            return Err(OptimizerError::Input(format!(
+                "tell: {} outcomes for a batch of {} items ({} candidates × {} scenarios)",
+                outcomes.len(),
+                work.len(),
+                work.gains.len(),
+                work.scenarios.len()
+            )));
+        }
+        let per = work.scenarios.len().max(1);
+        let rows: Vec<Vec<Outcome>> = outcomes.chunks(per).map(<[Outcome]>::to_vec).collect();
+        self.episodes += outcomes.len() as u64;
+        let progress = Progress {
+            stage: work.stage,
+            batch: work.batch,
+            episodes: outcomes.len() as u64,
+        };
+        match work.plan.clone() {
+            Plan::Cma { points, sigma } => self.cma_tell(&work, &points, sigma, &rows)?,
+            Plan::Refine {
+                points,
+                roles,
+                predicted,
+                trust,
+            } => self.refine_tell(&work, &points, &roles, predicted, trust, &rows),
+            Plan::Random { points, left } => self.random_tell(&work, &points, left, &rows),
+            Plan::Select { candidates } => self.select_tell(candidates, &rows),
+            Plan::Test { labels } => self.test_tell(&work, labels, &rows),
+        }
+        self.pending = None;
+        Ok(progress)
     }
 
     fn batch_of(&self, stage: Stage) -> u64 {
@@ -629,7 +790,40 @@ impl RunState {
         }
     }
 
-    fn cma_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+    /// A batch of the current stage: `gains[c]` (with `model_values[c]` when model values are
+    /// searched) on every scenario.
+    fn work(
+        &self,
+        gains: Vec<Gains>,
+        model_values: Option<Vec<ModelValues>>,
+        scenarios: Vec<Scenario>,
+        plan: Plan,
+    ) -> WorkBatch {
+        WorkBatch {
+            stage: self.stage,
+            batch: self.batch_of(self.stage),
+            gains,
+            model_values,
+            model_toml: self.model_toml.clone(),
+            scenarios,
+            duration_s: self.campaign.scenarios.duration_s,
+            reflexes: self.campaign.reflex_bits(),
+            plan,
+        }
+    }
+
+    /// Gain tables and, when model values are searched, each point's model values.
+    fn tables_and_values(
+        &self,
+        us: &[Vec<f64>],
+    ) -> Result<(Vec<Gains>, Option<Vec<ModelValues>>), OptimizerError> {
+        let (gains, models) = self.tables_of(us)?;
+        let space = self.space();
+        let values = models.map(|_| us.iter().map(|u| space.model_values(u)).collect());
+        Ok((gains, values))
+    }
+
+    fn cma_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
         let lambda = self.ipop.cma.lambda as u64;
         let left = self.campaign.cma_budget().saturating_sub(self.cma_episodes);
         let min = self.campaign.scenarios.per_generation as u64;
@@ -643,16 +837,29 @@ impl RunState {
             } else {
                 self.after_search()
             };
-            return Ok(false);
+            return Ok(None);
         }
-        let space = self.space();
-        let batch = self.cma_batches;
         let pop = self.ipop.ask();
-        let (gains, models) = self.tables_of(&pop)?;
-        let per = per as usize;
-        let scenarios = self.search_set(batch, per);
-        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
-        self.cma_episodes += (gains.len() * per) as u64;
+        let (gains, values) = self.tables_and_values(&pop)?;
+        let scenarios = self.search_set(self.cma_batches, per as usize);
+        let plan = Plan::Cma {
+            points: pop,
+            sigma: self.ipop.cma.sigma,
+        };
+        Ok(Some(self.work(gains, values, scenarios, plan)))
+    }
+
+    fn cma_tell(
+        &mut self,
+        work: &WorkBatch,
+        pop: &[Vec<f64>],
+        sigma: f64,
+        outcomes: &[Vec<Outcome>],
+    ) -> Result<(), OptimizerError> {
+        let space = self.space();
+        let batch = work.batch;
+        let per = work.scenarios.len();
+        self.cma_episodes += (pop.len() * per) as u64;
         let objective = self.campaign.objective();
         let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
         // The halves interleave, so that each holds every family (sets are family-ordered).
@@ -669,7 +876,6 @@ impl RunState {
             rank_correlation: rho,
         });
         self.cma_per_candidate = self.adapt_per_candidate(per, rho);
-        let sigma = self.ipop.cma.sigma;
         for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
             self.cma_evaluations += 1;
             self.records.push(Record {
@@ -710,7 +916,7 @@ impl RunState {
                 };
             }
         }
-        Ok(true)
+        Ok(())
     }
 
     /// The trust region starts at the best-scored point of CMA-ES (under noise a lucky one, but
@@ -768,28 +974,27 @@ impl RunState {
         Ok((step.x, step.predicted_decrease))
     }
 
-    fn refine_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+    fn refine_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
         let k = self.campaign.refine.batch;
         let per = self.campaign.scenarios.per_generation;
         let budget = self.campaign.search_episodes();
         if self.tuned_episodes() + (k * per) as u64 > budget {
             self.stage = self.after_search();
-            return Ok(false);
+            return Ok(None);
         }
         let Some(tr) = self.trust.clone() else {
             self.start_refine();
-            return Ok(false);
+            return Ok(None);
         };
-        let space = self.space();
-        let n = space.dim();
+        let n = self.space().dim();
         let batch = self.refine_batches;
         let step = self.model_step(&tr.center, tr.radius);
         let mut points = vec![tr.center.clone()];
-        let mut roles = vec!["incumbent"];
+        let mut roles = vec!["incumbent".to_string()];
         let predicted = match &step {
             Ok((x, pred)) => {
                 points.push(x.clone());
-                roles.push("model_step");
+                roles.push("model_step".into());
                 Some(*pred)
             }
             Err(e) => {
@@ -805,14 +1010,36 @@ impl RunState {
                 .map(|i| (tr.center[i] + tr.radius * z[i] / zn).clamp(0.0, 1.0))
                 .collect();
             points.push(p);
-            roles.push("explore");
+            roles.push("explore".into());
         }
-        let (gains, models) = self.tables_of(&points)?;
+        let (gains, values) = self.tables_and_values(&points)?;
         // Refinement continues the search-set numbering after CMA-ES.
         let scenarios = self.search_set(self.cma_batches + batch, per);
-        let scores = self.score(runner, &gains, models.as_deref(), &scenarios)?;
-        self.refine_episodes += (gains.len() * per) as u64;
-        for (i, ((u, s), role)) in points.iter().zip(&scores).zip(&roles).enumerate() {
+        let plan = Plan::Refine {
+            points,
+            roles,
+            predicted,
+            trust: tr,
+        };
+        Ok(Some(self.work(gains, values, scenarios, plan)))
+    }
+
+    fn refine_tell(
+        &mut self,
+        work: &WorkBatch,
+        points: &[Vec<f64>],
+        roles: &[String],
+        predicted: Option<f64>,
+        tr: TrustRegion,
+        outcomes: &[Vec<Outcome>],
+    ) {
+        let space = self.space();
+        let batch = work.batch;
+        let per = work.scenarios.len();
+        let objective = self.campaign.objective();
+        let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
+        self.refine_episodes += (points.len() * per) as u64;
+        for (i, ((u, s), role)) in points.iter().zip(&scores).zip(roles).enumerate() {
             self.refine_evaluations += 1;
             self.records.push(Record {
                 method: Method::Refine,
@@ -823,7 +1050,7 @@ impl RunState {
                 values: space.values(u),
                 score: s.clone(),
                 step: tr.radius,
-                role: role.to_string(),
+                role: role.clone(),
             });
         }
         let r = &self.campaign.refine;
@@ -854,20 +1081,18 @@ impl RunState {
         }
         self.trust = Some(tr);
         self.refine_batches += 1;
-        Ok(true)
     }
 
     /// Random search: uniform points of the box, each on `scenarios.per_generation` episodes of
     /// the batch's set, until it has spent exactly as many episodes as the tuned method (the last
-    /// point on the rest: a prefix of the set).
-    fn random_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+    /// point on the rest: a prefix of the set, though the whole set is run).
+    fn random_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
         let total = self.tuned_episodes();
         if self.random_episodes >= total {
             self.stage = Stage::Select;
-            return Ok(false);
+            return Ok(None);
         }
-        let space = self.space();
-        let n = space.dim();
+        let n = self.space().dim();
         let batch = self.random_batches;
         let per = self.campaign.scenarios.per_generation as u64;
         let left = total - self.random_episodes;
@@ -884,12 +1109,28 @@ impl RunState {
                 (0..n).map(|_| rng.unit()).collect()
             })
             .collect();
-        let (gains, models) = self.tables_of(&points)?;
+        let (gains, values) = self.tables_and_values(&points)?;
         let scenarios = self.search_set(batch, per as usize);
-        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
+        Ok(Some(self.work(
+            gains,
+            values,
+            scenarios,
+            Plan::Random { points, left },
+        )))
+    }
+
+    fn random_tell(
+        &mut self,
+        work: &WorkBatch,
+        points: &[Vec<f64>],
+        left: u64,
+        outcomes: &[Vec<Outcome>],
+    ) {
+        let space = self.space();
+        let per = work.scenarios.len() as u64;
         let objective = self.campaign.objective();
         let mut left = left;
-        for (i, (u, o)) in points.iter().zip(&outcomes).enumerate() {
+        for (i, (u, o)) in points.iter().zip(outcomes).enumerate() {
             let take = per.min(left);
             left -= take;
             let s = objective.score(&o[..take as usize]);
@@ -897,7 +1138,7 @@ impl RunState {
             self.random_episodes += take;
             self.records.push(Record {
                 method: Method::Random,
-                batch,
+                batch: work.batch,
                 index: i as u32,
                 evaluation: self.random_evaluations,
                 u: u.clone(),
@@ -908,7 +1149,6 @@ impl RunState {
             });
         }
         self.random_batches += 1;
-        Ok(true)
     }
 
     /// The final candidates: for the tuned method the CMA-ES mean, the refined incumbent and its
@@ -968,8 +1208,8 @@ impl RunState {
         out
     }
 
-    fn select_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
-        let mut candidates = self.make_candidates();
+    fn select_ask(&mut self) -> Result<WorkBatch, OptimizerError> {
+        let candidates = self.make_candidates();
         let scenarios = self.campaign.scenarios.distribution().sample(
             self.campaign.seed,
             Split::Validation,
@@ -978,12 +1218,18 @@ impl RunState {
         );
         let mut gains: Vec<Gains> = candidates.iter().map(|c| gains_of(&c.gains)).collect();
         gains.push(Gains::default());
-        let refs: Vec<&Candidate> = candidates.iter().collect();
-        let models = self.models_of(&refs)?.map(|mut m| {
-            m.push(self.base_model());
-            m
+        let values = self.space().has_model().then(|| {
+            let mut v: Vec<_> = candidates.iter().map(|c| c.model_values.clone()).collect();
+            // Table 1 on the base model.
+            v.push(Vec::new());
+            v
         });
-        let scores = self.score(runner, &gains, models.as_deref(), &scenarios)?;
+        Ok(self.work(gains, values, scenarios, Plan::Select { candidates }))
+    }
+
+    fn select_tell(&mut self, mut candidates: Vec<Candidate>, outcomes: &[Vec<Outcome>]) {
+        let objective = self.campaign.objective();
+        let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
         for (c, s) in candidates.iter_mut().zip(&scores) {
             c.validation = Some(s.clone());
         }
@@ -1007,45 +1253,45 @@ impl RunState {
         self.random_best = pick(Method::Random);
         self.candidates = candidates;
         self.stage = Stage::Test;
-        Ok(true)
     }
 
-    fn test_step(&mut self, runner: &mut Runner) -> Result<bool, OptimizerError> {
+    fn test_ask(&mut self) -> Option<WorkBatch> {
         let n = self.campaign.report.test_episodes;
         if n == 0 {
             self.stage = Stage::Done;
-            return Ok(false);
+            return None;
         }
         let scenarios =
             self.campaign
                 .scenarios
                 .distribution()
                 .sample(self.campaign.seed, Split::Test, 0, n);
-        let mut labelled: Vec<(String, Gains)> = Vec::new();
-        let mut picked: Vec<&Candidate> = Vec::new();
-        if let Some(i) = self.tuned {
-            labelled.push(("tuned".into(), gains_of(&self.candidates[i].gains)));
-            picked.push(&self.candidates[i]);
+        let mut labels: Vec<String> = Vec::new();
+        let mut gains: Vec<Gains> = Vec::new();
+        let mut values: Vec<Vec<(String, f64)>> = Vec::new();
+        for (label, idx) in [("tuned", self.tuned), ("random search", self.random_best)] {
+            if let Some(i) = idx {
+                labels.push(label.into());
+                gains.push(gains_of(&self.candidates[i].gains));
+                values.push(self.candidates[i].model_values.clone());
+            }
         }
-        if let Some(i) = self.random_best {
-            labelled.push(("random search".into(), gains_of(&self.candidates[i].gains)));
-            picked.push(&self.candidates[i]);
-        }
-        labelled.push(("table1".into(), Gains::default()));
-        let models = self.models_of(&picked)?.map(|mut m| {
-            m.push(self.base_model());
-            m
-        });
-        let gains: Vec<Gains> = labelled.iter().map(|(_, g)| *g).collect();
-        let outcomes = self.outcomes(runner, &gains, models.as_deref(), &scenarios)?;
+        labels.push("table1".into());
+        gains.push(Gains::default());
+        values.push(Vec::new());
+        let values = self.space().has_model().then_some(values);
+        Some(self.work(gains, values, scenarios, Plan::Test { labels }))
+    }
+
+    fn test_tell(&mut self, work: &WorkBatch, labels: Vec<String>, outcomes: &[Vec<Outcome>]) {
         let objective = self.campaign.objective();
         let families = &self.campaign.scenarios.families;
-        self.tested = labelled
+        self.tested = labels
             .into_iter()
-            .zip(&outcomes)
-            .map(|((label, _), o)| {
+            .zip(outcomes)
+            .map(|(label, o)| {
                 let score = objective.score(o);
-                let per_family = family_scores(&objective, families, &scenarios, o)
+                let per_family = family_scores(&objective, families, &work.scenarios, o)
                     .into_iter()
                     .map(|(name, sc)| (name.to_string(), sc.episodes, sc.success_rate))
                     .collect();
@@ -1058,7 +1304,6 @@ impl RunState {
             })
             .collect();
         self.stage = Stage::Done;
-        Ok(true)
     }
 
     /// The tuned gain table (after selection).

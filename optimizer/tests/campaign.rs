@@ -278,3 +278,92 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
         .unwrap_err();
     assert!(e.message.contains("half-range"), "{e}");
 }
+
+#[test]
+fn ask_and_tell_with_items_run_in_shuffled_pieces_on_other_backends_ends_as_advance() {
+    use optimizer::objective::Outcome;
+
+    let model = Model::default();
+    let mut two = CpuBackend::with_threads(2).unwrap();
+    let mut whole = fresh();
+    let mut runner = Runner::new(&mut two, &model);
+    whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+
+    // The same campaign driven by ask/tell: each batch cut into pieces of 1, 2, 5 items, run
+    // last piece first, on a one-thread backend and on the scalar path by turns; every batch
+    // also goes through JSON (as it would to a worker) and is asked for twice.
+    let mut one = CpuBackend::with_threads(1).unwrap();
+    let mut scalar = CpuBackend::with_threads(2)
+        .unwrap()
+        .with_lanes(engine::LaneWidth::Scalar);
+    let mut s = fresh();
+    let mut batches = 0;
+    while let Some(work) = s.ask().unwrap() {
+        assert_eq!(s.ask().unwrap().as_ref(), Some(&work), "asking again");
+        let shipped: optimizer::run::WorkBatch =
+            serde_json::from_str(&serde_json::to_string(&work).unwrap()).unwrap();
+        assert_eq!(shipped, work);
+        let size = [1, 2, 5][batches % 3];
+        let mut pieces: Vec<(usize, Vec<Outcome>)> = Vec::new();
+        let starts: Vec<usize> = (0..work.len()).step_by(size).collect();
+        for (i, &a) in starts.iter().enumerate().rev() {
+            let b = (a + size).min(work.len());
+            let backend: &mut dyn engine::Backend = if i % 2 == 0 { &mut one } else { &mut scalar };
+            let o = shipped.run(backend, a..b).unwrap();
+            let text = serde_json::to_string(&o).unwrap();
+            pieces.push((a, serde_json::from_str(&text).unwrap()));
+        }
+        pieces.sort_by_key(|p| p.0);
+        let outcomes: Vec<Outcome> = pieces.into_iter().flat_map(|p| p.1).collect();
+        // A wrong count is refused and changes nothing.
+        let before = s.clone();
+        assert!(s.tell(outcomes[1..].to_vec()).is_err());
+        assert_eq!(s, before);
+        s.tell(outcomes).unwrap();
+        batches += 1;
+    }
+    assert_eq!(batches, 8);
+    assert!(s.tell(Vec::new()).is_err(), "tell without a batch");
+    assert_eq!(s, whole);
+    assert_eq!(history_csv(&s), history_csv(&whole));
+}
+
+#[test]
+fn each_outcome_measures_progress_against_its_own_scenario() {
+    use engine::Gains;
+    use engine::controller::REFLEX_ALL;
+
+    // Scenarios of different lengths, and a table that falls: every failed episode's progress
+    // must be its own distance over its own goal, whatever runs beside it.
+    let c = Campaign::from_toml(
+        "[[scenarios.families]]\nkind = \"slope_up\"\ndifficulty = [0.9, 1.0]\n\
+         [[scenarios.families]]\nkind = \"bumps\"\ndifficulty = [0.0, 0.3]\n",
+    )
+    .unwrap();
+    let set = c
+        .scenarios
+        .distribution()
+        .sample(5, optimizer::rng::Split::Search, 0, 6);
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    let mut weak = Gains::default();
+    weak.k_tsr *= 0.2;
+    let g = [Gains::default(), weak];
+    let together = runner.outcomes(&g, &set, 3.0, REFLEX_ALL).unwrap();
+    let mut progresses = Vec::new();
+    for (c, row) in together.iter().enumerate() {
+        for (j, o) in row.iter().enumerate() {
+            let alone = runner
+                .outcomes(&g[c..=c], &set[j..=j], 3.0, REFLEX_ALL)
+                .unwrap();
+            assert_eq!(alone[0][0], *o, "candidate {c}, scenario {j}");
+            progresses.push(o.progress);
+        }
+    }
+    // The check has teeth: the episodes are 3 s (none crosses), and their progress differs.
+    assert!(together.iter().flatten().all(|o| !o.success));
+    progresses.sort_by(f64::total_cmp);
+    progresses.dedup();
+    assert!(progresses.len() >= 6, "{progresses:?}");
+}
