@@ -6,17 +6,7 @@ use std::collections::BTreeMap;
 
 use optimizer::provenance::now_utc;
 
-/// The git revision and dirtiness (tracked files) of the tree this binary was built from,
-/// recorded at build time by `build.rs`: "unknown" and `None` where git or the tree was missing.
-pub fn build_git_info() -> (String, Option<bool>) {
-    let rev = env!("QUADCPG_BUILD_GIT_REVISION").to_string();
-    let dirty = match env!("QUADCPG_BUILD_GIT_DIRTY") {
-        "true" => Some(true),
-        "false" => Some(false),
-        _ => None,
-    };
-    (rev, dirty)
-}
+pub use optimizer::provenance::build_git_info;
 
 /// The provenance every recording carries, plus `extra` entries.
 pub fn provenance(extra: &[(&str, String)]) -> BTreeMap<String, String> {

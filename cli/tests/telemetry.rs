@@ -145,7 +145,10 @@ fn recording_passes_the_independent_python_reader_with_crc_validation() {
     }
     // The revision is the one the binary was built from (recorded by build.rs), not read from
     // whatever checkout the binary runs in.
-    assert_eq!(prov["git_revision"], env!("QUADCPG_BUILD_GIT_REVISION"));
+    assert_eq!(
+        prov["git_revision"],
+        optimizer::provenance::build_git_info().0
+    );
 }
 
 /// The values of one `data-series` polyline, mapped back through its data-y0/data-ys.

@@ -15,6 +15,7 @@
 #![warn(missing_docs)]
 
 pub mod campaign;
+pub mod chart;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod error;
@@ -26,6 +27,7 @@ pub mod refine;
 pub mod report;
 pub mod rng;
 pub mod run;
+pub mod rundir;
 pub mod scenario;
 pub mod space;
 

@@ -50,6 +50,21 @@ pub struct Provenance {
     pub resumes: Vec<Resume>,
 }
 
+/// quadcpg's version (the workspace's).
+pub const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// The git revision and dirtiness (tracked files) of the tree this build came from, recorded at
+/// build time by `build.rs`: "unknown" and `None` where git or the tree was missing.
+pub fn build_git_info() -> (String, Option<bool>) {
+    let rev = env!("QUADCPG_BUILD_GIT_REVISION").to_string();
+    let dirty = match env!("QUADCPG_BUILD_GIT_DIRTY") {
+        "true" => Some(true),
+        "false" => Some(false),
+        _ => None,
+    };
+    (rev, dirty)
+}
+
 /// The current UTC time as RFC 3339 (`2026-05-01T12:34:56Z`).
 pub fn now_utc() -> String {
     let secs = SystemTime::now()

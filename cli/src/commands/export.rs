@@ -7,9 +7,9 @@ use optimizer::report::{Format, export};
 use optimizer::run::Stage;
 
 use crate::args::{ExportArgs, ExportFormat};
-use crate::commands::optimize::CHECKPOINT;
 use crate::error::{CliResult, bad};
 use crate::output::print_stdout;
+use optimizer::rundir::CHECKPOINT;
 
 /// Runs `export`.
 pub fn run(a: &ExportArgs) -> CliResult<()> {

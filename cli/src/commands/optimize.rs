@@ -7,14 +7,10 @@ use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use optimizer::campaign::{Campaign, DEFAULT_CAMPAIGN};
-use optimizer::checkpoint::{from_text, to_text, write_atomic};
-use optimizer::provenance::{Provenance, Resume, now_utc};
-
-use crate::provenance::build_git_info;
-use optimizer::report::{
-    best_csv, best_json, best_toml, budget_line, history_csv, provenance_json, report_md,
-};
+use optimizer::provenance::Provenance;
+use optimizer::report::budget_line;
 use optimizer::run::{Progress, RunState, Stage, gain_table};
+use optimizer::rundir::{CHECKPOINT, RunDir, check_fresh, load_resume, provenance, record_resume};
 use optimizer::{OptimizerError, Runner};
 use serde::Serialize;
 
@@ -22,9 +18,6 @@ use crate::args::OptimizeArgs;
 use crate::error::{CliError, CliResult, bad};
 use crate::inputs::{check_backend, load_model, start_backend};
 use crate::output::{note, print_json, print_stdout, read_input};
-
-/// The checkpoint's file name in the run directory.
-pub const CHECKPOINT: &str = "checkpoint.json";
 
 /// Reads and validates a campaign file; errors name the file and the field.
 pub fn load_campaign(path: &Path) -> CliResult<Campaign> {
@@ -37,48 +30,12 @@ pub fn default_campaign() -> Campaign {
     Campaign::from_toml(DEFAULT_CAMPAIGN).expect("the embedded default campaign is valid")
 }
 
-fn io_error(what: &str, path: &Path, e: std::io::Error) -> CliError {
-    bad(format!("{}: cannot {what}: {e}", path.display()))
-}
-
-fn write_file(path: &Path, text: &str) -> CliResult<()> {
-    // The directory was checked before the campaign started: a failure now (a full disk) is not
-    // bad input.
-    write_atomic(path, text.as_bytes())
-        .map_err(|e| CliError::Io(format!("{}: cannot write the file: {e}", path.display())))
-}
-
 fn from_optimizer(e: OptimizerError) -> CliError {
     match e {
         OptimizerError::Input(m) => bad(m),
+        OptimizerError::Io(m) => CliError::Io(m),
         other => CliError::Internal(anyhow::Error::new(other)),
     }
-}
-
-/// Writes every output of the run directory.
-fn write_outputs(dir: &Path, s: &RunState) -> CliResult<()> {
-    let history = history_csv(s);
-    write_file(&dir.join("history.csv"), &history)?;
-    let (svg, csv) = crate::plot::campaign_plot(&s.records);
-    write_file(&dir.join("objective.svg"), &svg)?;
-    write_file(&dir.join("objective.csv"), &csv)?;
-    write_file(&dir.join("report.md"), &report_md(s))?;
-    if s.stage == Stage::Done {
-        write_file(&dir.join("best.toml"), &best_toml(s))?;
-        write_file(&dir.join("best.json"), &best_json(s))?;
-        let prov = serde_json::to_string_pretty(&provenance_json(s))
-            .map_err(|e| anyhow::Error::new(e).context("provenance JSON"))?;
-        write_file(&dir.join("best.provenance.json"), &format!("{prov}\n"))?;
-        write_file(&dir.join("best.csv"), &best_csv(s))?;
-        if let Some(m) = optimizer::report::best_model_toml(s) {
-            write_file(&dir.join("best.model.toml"), &m)?;
-        }
-    }
-    Ok(())
-}
-
-fn write_checkpoint(dir: &Path, s: &RunState) -> CliResult<()> {
-    write_file(&dir.join(CHECKPOINT), &to_text(s))
 }
 
 /// What `--json` prints.
@@ -101,78 +58,6 @@ struct OptimizeOut<'a> {
     best_gains: Option<serde_json::Value>,
     held_out: &'a [optimizer::run::Tested],
     provenance: &'a Provenance,
-}
-
-/// Loads the state to resume from DIR, checking it against the given campaign and model.
-fn load_resume(
-    dir: &Path,
-    campaign: Option<(&Path, &Campaign)>,
-    model_toml: Option<&String>,
-) -> CliResult<RunState> {
-    let path = dir.join(CHECKPOINT);
-    if !path.is_file() {
-        return Err(bad(format!(
-            "--resume: {} does not exist; nothing to resume (run without --resume to start a campaign)",
-            path.display()
-        )));
-    }
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| io_error("read the checkpoint", &path, e))?;
-    let state = from_text(&text).map_err(|e| {
-        bad(format!(
-            "{}: corrupt checkpoint: {e}; refusing to resume and leaving the file as it is (remove the directory to start again)",
-            path.display()
-        ))
-    })?;
-    if let Some((file, _)) = campaign.filter(|(_, c)| **c != state.campaign) {
-        return Err(bad(format!(
-            "{}: differs from the campaign in {} (see its campaign.toml); resume without a CAMPAIGN file or with the same one",
-            file.display(),
-            path.display()
-        )));
-    }
-    if model_toml.is_some_and(|m| state.model_toml.as_ref() != Some(m)) {
-        return Err(bad(format!(
-            "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
-            path.display()
-        )));
-    }
-    Ok(state)
-}
-
-/// Checks `--out DIR` for a fresh campaign: missing, or an empty directory.
-fn check_fresh_dir(dir: &Path) -> CliResult<()> {
-    if dir.as_os_str().is_empty() {
-        return Err(bad("--out: expected a directory path, got an empty one"));
-    }
-    if !dir.exists() {
-        let parent = match dir.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        };
-        if !parent.is_dir() {
-            return Err(bad(format!(
-                "--out {}: its parent directory {} does not exist",
-                dir.display(),
-                parent.display()
-            )));
-        }
-        return Ok(());
-    }
-    if !dir.is_dir() {
-        return Err(bad(format!(
-            "--out {}: exists and is not a directory",
-            dir.display()
-        )));
-    }
-    let mut entries = std::fs::read_dir(dir).map_err(|e| io_error("read the directory", dir, e))?;
-    if entries.next().is_some() {
-        return Err(bad(format!(
-            "--out {}: the directory is not empty; pass --resume to continue the campaign in it, or choose another directory",
-            dir.display()
-        )));
-    }
-    Ok(())
 }
 
 fn fmt_eta(secs: f64) -> String {
@@ -253,10 +138,17 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
     check_backend(a.backend)?;
     let resumed = if a.resume {
-        let c = given.as_ref().map(|(p, c)| (p.as_path(), c));
-        Some(load_resume(&dir, c, model_toml.as_ref())?)
+        let c = given.as_ref().map(|(p, c)| (p.display().to_string(), c));
+        Some(
+            load_resume(
+                &dir,
+                c.as_ref().map(|(p, c)| (p.as_str(), *c)),
+                model_toml.as_ref(),
+            )
+            .map_err(from_optimizer)?,
+        )
     } else {
-        check_fresh_dir(&dir)?;
+        check_fresh(&dir).map_err(from_optimizer)?;
         None
     };
     let campaign = match (&resumed, given) {
@@ -276,45 +168,17 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
 
     let (mut backend, _threads) = start_backend(a.backend, a.threads)?;
-    let (rev, dirty) = build_git_info();
+    let run_dir = RunDir::new(&dir);
     let mut state = match resumed {
         Some(mut s) => {
-            if s.stage != Stage::Done {
-                s.provenance.resumes.push(Resume {
-                    at: now_utc(),
-                    stage: s.stage.name().into(),
-                    backend: backend.name().into(),
-                    adapter: backend.adapter(),
-                    git_revision: rev.clone(),
-                });
-            }
+            record_resume(&mut s, backend.name(), &backend.adapter());
             s
         }
         None => {
-            let provenance = Provenance {
-                version: env!("CARGO_PKG_VERSION").into(),
-                git_revision: rev,
-                git_dirty: dirty,
-                backend: backend.name().into(),
-                adapter: backend.adapter(),
-                master_seed: campaign.seed,
-                scenario_hash: campaign.scenario_hash(),
-                budget: format!(
-                    "{} search episodes of {} s (at least {} per candidate); random search the same",
-                    campaign.search_episodes(),
-                    campaign.scenarios.duration_s,
-                    campaign.scenarios.per_generation,
-                ),
-                objective: campaign.objective_line(),
-                started_at: now_utc(),
-                finished_at: None,
-                resumes: Vec::new(),
-            };
+            let provenance = provenance(&campaign, backend.name(), &backend.adapter());
             let s = RunState::new(campaign.clone(), model_toml.clone(), provenance)
                 .map_err(from_optimizer)?;
-            std::fs::create_dir_all(&dir).map_err(|e| io_error("create the directory", &dir, e))?;
-            write_checkpoint(&dir, &s)?;
-            write_file(&dir.join("campaign.toml"), &s.campaign.to_toml())?;
+            run_dir.create(&s).map_err(from_optimizer)?;
             s
         }
     };
@@ -346,47 +210,37 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             budget_line(&state)
         ));
     }
-    let mut batches = 0u64;
-    let mut stopped_early = false;
-    {
+    let batches = {
         let mut runner = Runner::new(backend.as_mut(), &model);
-        while state.stage != Stage::Done {
-            let p = state.advance(&mut runner).map_err(from_optimizer)?;
-            write_checkpoint(&dir, &state)?;
-            let Some(p) = p else { continue };
-            write_file(&dir.join("history.csv"), &history_csv(&state))?;
-            batches += 1;
-            let line = progress_line(&state, &p);
-            match &bar {
-                Some(bar) => {
-                    bar.set_position(state.episodes.min(total));
-                    bar.set_message(line);
+        let mut batches = 0u64;
+        run_dir
+            .drive(&mut state, &mut runner, |state, p| {
+                batches += 1;
+                let line = progress_line(state, p);
+                match &bar {
+                    Some(bar) => {
+                        bar.set_position(state.episodes.min(total));
+                        bar.set_message(line);
+                    }
+                    None => {
+                        let done = (state.episodes - start_episodes) as f64;
+                        let left = total.saturating_sub(state.episodes) as f64;
+                        let eta = started.elapsed().as_secs_f64() / done.max(1.0) * left;
+                        note(&format!(
+                            "optimize: {line}; {}/{total} episodes, ETA {}",
+                            state.episodes,
+                            fmt_eta(eta)
+                        ));
+                    }
                 }
-                None => {
-                    let done = (state.episodes - start_episodes) as f64;
-                    let left = total.saturating_sub(state.episodes) as f64;
-                    let eta = started.elapsed().as_secs_f64() / done.max(1.0) * left;
-                    note(&format!(
-                        "optimize: {line}; {}/{total} episodes, ETA {}",
-                        state.episodes,
-                        fmt_eta(eta)
-                    ));
-                }
-            }
-            if a.stop_after.is_some_and(|n| batches >= n) && state.stage != Stage::Done {
-                stopped_early = true;
-                break;
-            }
-        }
-    }
+                a.stop_after.is_none_or(|n| batches < n)
+            })
+            .map_err(from_optimizer)?
+    };
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    if state.stage == Stage::Done && state.provenance.finished_at.is_none() {
-        state.provenance.finished_at = Some(now_utc());
-        write_checkpoint(&dir, &state)?;
-    }
-    write_outputs(&dir, &state)?;
+    let stopped_early = state.stage != Stage::Done;
     let wall_s = started.elapsed().as_secs_f64();
     if stopped_early {
         note(&format!(

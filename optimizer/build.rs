@@ -1,5 +1,6 @@
-//! Records the git revision and dirtiness of the tree the binary is built from, so that
-//! provenance names the build, not whatever checkout the binary later runs in.
+//! Records the git revision and dirtiness of the tree the optimiser is built from (for the
+//! `quadcpg` binary and the Python package alike), so that provenance names the build, not
+//! whatever checkout the binary later runs in.
 
 use std::process::Command;
 
@@ -27,6 +28,7 @@ fn main() {
         "../optimizer/src",
         "../terrains/src",
         "../cli/src",
+        "../python/src",
         "../Cargo.toml",
     ] {
         println!("cargo:rerun-if-changed={p}");

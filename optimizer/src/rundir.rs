@@ -1,0 +1,239 @@
+//! A campaign's run directory, the one place that writes it: `campaign.toml` and the first
+//! `checkpoint.json` when it starts, the checkpoint and `history.csv` after every batch, and the
+//! outputs (`report.md`, `objective.svg`/`.csv`, `best.*`) at the end. `quadcpg optimize`, the
+//! Python package's `Campaign` and its Ray driver all write through it, so their run directories
+//! are the same files.
+//!
+//! Every file is written atomically ([`write_atomic`]): a campaign killed at any moment leaves the
+//! previous checkpoint or the new one, and resumes from it ([`load_resume`]).
+
+use std::path::{Path, PathBuf};
+
+use crate::campaign::Campaign;
+use crate::chart::campaign_plot;
+use crate::checkpoint::{from_text, to_text, write_atomic};
+use crate::error::OptimizerError;
+use crate::evaluate::Runner;
+use crate::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
+use crate::report::{
+    best_csv, best_json, best_model_toml, best_toml, history_csv, provenance_json, report_md,
+};
+use crate::run::{Progress, RunState, Stage};
+
+/// The checkpoint's file name in the run directory.
+pub const CHECKPOINT: &str = "checkpoint.json";
+
+fn bad(m: String) -> OptimizerError {
+    OptimizerError::Input(m)
+}
+
+fn io_error(what: &str, path: &Path, e: std::io::Error) -> OptimizerError {
+    bad(format!("{}: cannot {what}: {e}", path.display()))
+}
+
+/// A fresh campaign's provenance: this build, the backend it runs on, the campaign's seed,
+/// scenario hash, budget and objective, and the start time.
+pub fn provenance(campaign: &Campaign, backend: &str, adapter: &str) -> Provenance {
+    let (git_revision, git_dirty) = build_git_info();
+    Provenance {
+        version: VERSION.into(),
+        git_revision,
+        git_dirty,
+        backend: backend.into(),
+        adapter: adapter.into(),
+        master_seed: campaign.seed,
+        scenario_hash: campaign.scenario_hash(),
+        budget: format!(
+            "{} search episodes of {} s (at least {} per candidate); random search the same",
+            campaign.search_episodes(),
+            campaign.scenarios.duration_s,
+            campaign.scenarios.per_generation,
+        ),
+        objective: campaign.objective_line(),
+        started_at: now_utc(),
+        finished_at: None,
+        resumes: Vec::new(),
+    }
+}
+
+/// Checks `--out DIR` for a fresh campaign: missing (with an existing parent), or an empty
+/// directory.
+pub fn check_fresh(dir: &Path) -> Result<(), OptimizerError> {
+    if dir.as_os_str().is_empty() {
+        return Err(bad(
+            "--out: expected a directory path, got an empty one".into()
+        ));
+    }
+    if !dir.exists() {
+        let parent = match dir.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !parent.is_dir() {
+            return Err(bad(format!(
+                "--out {}: its parent directory {} does not exist",
+                dir.display(),
+                parent.display()
+            )));
+        }
+        return Ok(());
+    }
+    if !dir.is_dir() {
+        return Err(bad(format!(
+            "--out {}: exists and is not a directory",
+            dir.display()
+        )));
+    }
+    let mut entries = std::fs::read_dir(dir).map_err(|e| io_error("read the directory", dir, e))?;
+    if entries.next().is_some() {
+        return Err(bad(format!(
+            "--out {}: the directory is not empty; pass --resume to continue the campaign in it, or choose another directory",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Loads the state to resume from `dir`, checking it against the campaign given again (its file
+/// name, for the message) and the model given again, if any. Then [`record_resume`] it.
+pub fn load_resume(
+    dir: &Path,
+    campaign: Option<(&str, &Campaign)>,
+    model_toml: Option<&String>,
+) -> Result<RunState, OptimizerError> {
+    let path = dir.join(CHECKPOINT);
+    if !path.is_file() {
+        return Err(bad(format!(
+            "--resume: {} does not exist; nothing to resume (run without --resume to start a campaign)",
+            path.display()
+        )));
+    }
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| io_error("read the checkpoint", &path, e))?;
+    let state = from_text(&text).map_err(|e| {
+        bad(format!(
+            "{}: corrupt checkpoint: {e}; refusing to resume and leaving the file as it is (remove the directory to start again)",
+            path.display()
+        ))
+    })?;
+    if let Some((file, _)) = campaign.filter(|(_, c)| **c != state.campaign) {
+        return Err(bad(format!(
+            "{file}: differs from the campaign in {} (see its campaign.toml); resume without a CAMPAIGN file or with the same one",
+            path.display()
+        )));
+    }
+    if model_toml.is_some_and(|m| state.model_toml.as_ref() != Some(m)) {
+        return Err(bad(format!(
+            "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
+            path.display()
+        )));
+    }
+    Ok(state)
+}
+
+/// Notes in a resumed campaign's provenance (unless it is done) when, where and on which build
+/// it continues.
+pub fn record_resume(state: &mut RunState, backend: &str, adapter: &str) {
+    if state.stage != Stage::Done {
+        state.provenance.resumes.push(Resume {
+            at: now_utc(),
+            stage: state.stage.name().into(),
+            backend: backend.into(),
+            adapter: adapter.into(),
+            git_revision: build_git_info().0,
+        });
+    }
+}
+
+/// A run directory being written.
+#[derive(Clone, Debug)]
+pub struct RunDir {
+    /// Its path.
+    pub path: PathBuf,
+}
+
+impl RunDir {
+    /// A run directory at `path` (nothing is written yet).
+    pub fn new(path: impl Into<PathBuf>) -> Self {
+        Self { path: path.into() }
+    }
+
+    fn write(&self, name: &str, text: &str) -> Result<(), OptimizerError> {
+        let path = self.path.join(name);
+        // The directory was checked before the campaign started: a failure now (a full disk) is
+        // not bad input.
+        write_atomic(&path, text.as_bytes()).map_err(|e| {
+            OptimizerError::Io(format!("{}: cannot write the file: {e}", path.display()))
+        })
+    }
+
+    /// Starts a fresh campaign: creates the directory and writes `checkpoint.json` and
+    /// `campaign.toml` (the resolved campaign). Check it with [`check_fresh`] first.
+    pub fn create(&self, state: &RunState) -> Result<(), OptimizerError> {
+        std::fs::create_dir_all(&self.path)
+            .map_err(|e| io_error("create the directory", &self.path, e))?;
+        self.checkpoint(state)?;
+        self.write("campaign.toml", &state.campaign.to_toml())
+    }
+
+    /// Writes `checkpoint.json`.
+    pub fn checkpoint(&self, state: &RunState) -> Result<(), OptimizerError> {
+        self.write(CHECKPOINT, &to_text(state))
+    }
+
+    /// What follows every batch: the checkpoint and `history.csv`.
+    pub fn after_batch(&self, state: &RunState) -> Result<(), OptimizerError> {
+        self.checkpoint(state)?;
+        self.write("history.csv", &history_csv(state))
+    }
+
+    /// What ends a run (done, or stopped early): the finish time once done, the checkpoint, and
+    /// every output (`best.*` once done).
+    pub fn finish(&self, state: &mut RunState) -> Result<(), OptimizerError> {
+        if state.stage == Stage::Done && state.provenance.finished_at.is_none() {
+            state.provenance.finished_at = Some(now_utc());
+        }
+        self.checkpoint(state)?;
+        self.write("history.csv", &history_csv(state))?;
+        let (svg, csv) = campaign_plot(&state.records);
+        self.write("objective.svg", &svg)?;
+        self.write("objective.csv", &csv)?;
+        self.write("report.md", &report_md(state))?;
+        if state.stage == Stage::Done {
+            self.write("best.toml", &best_toml(state))?;
+            self.write("best.json", &best_json(state))?;
+            let prov = serde_json::to_string_pretty(&provenance_json(state))
+                .map_err(|e| OptimizerError::Internal(format!("provenance JSON: {e}")))?;
+            self.write("best.provenance.json", &format!("{prov}\n"))?;
+            self.write("best.csv", &best_csv(state))?;
+            if let Some(m) = best_model_toml(state) {
+                self.write("best.model.toml", &m)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The campaign's one driver loop: batch after batch on `runner` ([`RunState::advance`]),
+    /// each followed by [`Self::after_batch`] and `observe`, which stops the run early by
+    /// returning false; then [`Self::finish`]. Returns the batches run.
+    pub fn drive(
+        &self,
+        state: &mut RunState,
+        runner: &mut Runner,
+        mut observe: impl FnMut(&RunState, &Progress) -> bool,
+    ) -> Result<u64, OptimizerError> {
+        let mut batches = 0;
+        while state.stage != Stage::Done {
+            let Some(p) = state.advance(runner)? else {
+                continue;
+            };
+            self.after_batch(state)?;
+            batches += 1;
+            if !observe(state, &p) {
+                break;
+            }
+        }
+        self.finish(state)?;
+        Ok(batches)
+    }
+}
