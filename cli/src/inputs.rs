@@ -7,7 +7,7 @@ use std::path::Path;
 use engine::controller::parse_reflexes;
 use engine::model::COORDINATE_NAMES;
 use engine::state::NCONTACTS;
-use engine::terrains::{Profile, TerrainSet};
+use engine::terrains::{BatchTerrains, TerrainSet};
 use engine::{
     Backend, CpuBackend, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts, ModelError, NDOF,
     State,
@@ -16,7 +16,7 @@ use engine::{
 use crate::args::BackendChoice;
 use crate::error::{CliResult, bad, one_line};
 use crate::output::{note, read_input};
-use crate::rng::Start;
+use engine::starts::Start;
 
 /// `field: message`, or just the message when the error names no field.
 fn field_message(e: &ModelError) -> String {
@@ -189,67 +189,12 @@ pub fn load_init_state(path: &Path, model: &Model) -> CliResult<State> {
     })
 }
 
-/// The terrains of a batch: one shared profile, or for a single `random:SEED:D` spec one
-/// profile per instance, instance i on `random:(SEED+i):D`.
-pub struct Terrains {
-    /// The profiles, packed in this order.
-    pub profiles: Vec<Profile>,
-    /// Whether instance i walks profile i (else all walk profile 0).
-    pub per_instance: bool,
-}
-
-impl Terrains {
-    /// Index of instance `i`'s profile.
-    pub fn index_of(&self, i: usize) -> usize {
-        if self.per_instance { i } else { 0 }
-    }
-
-    /// The canonical spec of instance 0's terrain (the one given).
-    pub fn name(&self) -> &str {
-        &self.profiles[0].name
-    }
-
-    /// The packed set for the engine.
-    pub fn pack(&self) -> TerrainSet {
-        TerrainSet::pack(&self.profiles)
-    }
-}
-
-/// `(SEED, DIFFICULTY text)` of a canonical `random:SEED:D` name of one piece.
-fn single_random(name: &str) -> Option<(u64, &str)> {
-    if name.contains('+') {
-        return None;
-    }
-    let (seed, d) = name.strip_prefix("random:")?.split_once(':')?;
-    Some((seed.parse().ok()?, d))
-}
+/// The terrains of a batch (see [`BatchTerrains`]).
+pub type Terrains = BatchTerrains;
 
 /// Builds the terrains for `n` instances from `--terrain SPEC` (given with `flag`).
 pub fn build_terrains(flag: &str, spec: &str, n: usize) -> CliResult<Terrains> {
-    let first = Profile::from_spec(spec).map_err(|e| bad(format!("{flag}: {e}")))?;
-    let Some((seed, d)) = single_random(&first.name).filter(|_| n > 1) else {
-        return Ok(Terrains {
-            profiles: vec![first],
-            per_instance: false,
-        });
-    };
-    let d = d.to_string();
-    let mut profiles = Vec::with_capacity(n);
-    profiles.push(first);
-    for i in 1..n {
-        let s = seed.checked_add(i as u64).ok_or_else(|| {
-            bad(format!(
-                "{flag} {spec}: SEED {seed} + instance index {i} overflows a u64; use a smaller SEED"
-            ))
-        })?;
-        let p = Profile::from_spec(&format!("random:{s}:{d}"))
-            .map_err(|e| bad(format!("{flag} {spec}: instance {i}: {e}")))?;
-        profiles.push(p);
-    }
-    Ok(Terrains {
-        profiles,
-        per_instance: true,
-    })
+    BatchTerrains::from_spec(spec, n).map_err(|e| bad(format!("{flag}: {e}")))
 }
 
 /// Checks `--backend`: `gpu` needs a GPU adapter (bad input when there is none); `cpu` and
@@ -398,7 +343,7 @@ mod tests {
         assert_eq!(names, ["random:5:0.3", "random:6:0.3", "random:7:0.3"]);
         assert_eq!(
             t.profiles[2],
-            Profile::from_spec("random:7:0.3").unwrap(),
+            engine::terrains::Profile::from_spec("random:7:0.3").unwrap(),
             "instance 2's terrain is exactly what the spec random:7:0.3 builds"
         );
     }

@@ -11,7 +11,6 @@ mod inputs;
 mod output;
 mod plot;
 mod provenance;
-mod rng;
 mod section3;
 mod telemetry;
 

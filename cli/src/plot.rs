@@ -15,8 +15,8 @@ use engine::model::LEG_NAMES;
 use engine::state::foot_slot;
 use engine::terrains::Profile;
 
-use optimizer::chart::{Axis, polyline, range, text};
 pub use optimizer::chart::line_chart;
+use optimizer::chart::{Axis, polyline, range, text};
 
 use crate::telemetry::{Sample, supporting};
 

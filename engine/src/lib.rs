@@ -25,6 +25,7 @@ pub mod lanes;
 pub mod mjcf;
 pub mod model;
 pub mod real;
+pub mod starts;
 pub mod state;
 pub mod step;
 pub mod unstated;

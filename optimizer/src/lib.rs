@@ -20,6 +20,7 @@ pub mod checkpoint;
 pub mod cmaes;
 pub mod error;
 pub mod evaluate;
+pub mod heldout;
 pub mod linalg;
 pub mod objective;
 pub mod provenance;

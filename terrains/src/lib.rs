@@ -13,6 +13,7 @@
 
 #![warn(missing_docs)]
 
+mod batch;
 mod error;
 mod pack;
 mod profile;
@@ -20,6 +21,7 @@ mod random;
 mod spec;
 mod svg;
 
+pub use batch::BatchTerrains;
 pub use error::TerrainError;
 pub use pack::{TerrainHeader, TerrainSet, first_vertex_at_or_after, height_on};
 pub use profile::{

@@ -15,7 +15,7 @@ use crate::inputs::{
     build_setups, build_terrains, check_backend, parse_simd, start_backend, start_cpu,
 };
 use crate::output::{print_json, print_stdout};
-use crate::rng::instance_starts;
+use engine::starts::instance_starts;
 
 /// Instances and steps of the untimed warm-up run.
 const WARMUP_BATCH: usize = 64;

@@ -12,7 +12,7 @@ use crate::args::{ExperimentArgs, ExperimentName};
 use crate::error::CliResult;
 use crate::inputs::{check_backend, load_gains, load_model, start_backend, steps_for};
 use crate::output::{print_json, print_stdout};
-use crate::rng::instance_starts;
+use engine::starts::instance_starts;
 
 /// The rows: reflex sets, from the CPG with the tonic stretch reflex alone to all reflexes.
 pub const ABLATION_REFLEXES: [&str; 4] = ["tsr", "tsr,vsr", "tsr,vsr,tr", "all"];

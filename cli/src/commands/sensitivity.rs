@@ -22,7 +22,7 @@ use crate::args::ExperimentArgs;
 use crate::error::{CliResult, bad};
 use crate::inputs::{check_backend, load_gains, load_model, start_backend, steps_for};
 use crate::output::{print_json, print_stdout, write_output};
-use crate::rng::{SplitMix64, Start, instance_starts};
+use engine::starts::{SplitMix64, Start, instance_starts};
 
 /// The share of flat starts that must cross for flat walking to hold.
 pub const FLAT_HOLDS: f32 = 0.9;

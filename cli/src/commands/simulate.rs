@@ -18,8 +18,8 @@ use crate::inputs::{
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
 use crate::plot::plots;
 use crate::provenance::provenance;
-use crate::rng::instance_starts;
 use crate::telemetry::{Sample, run_instance, write_mcap};
+use engine::starts::instance_starts;
 
 /// `--plot DIR`: DIR is created if missing, but its parent must exist and DIR must not be a file.
 fn check_plot_dir(dir: &std::path::Path) -> CliResult<()> {

@@ -1,0 +1,69 @@
+//! The terrains of a batch from one SPEC: one shared profile, or for a single
+//! `random:SEED:D` piece one profile per instance, instance i on `random:(SEED+i):D`. The command
+//! line's `--terrain` and the Python package's `terrain=` both read specs through it.
+
+use crate::pack::TerrainSet;
+use crate::profile::Profile;
+
+/// The terrains of a batch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchTerrains {
+    /// The profiles, packed in this order.
+    pub profiles: Vec<Profile>,
+    /// Whether instance i walks profile i (else all walk profile 0).
+    pub per_instance: bool,
+}
+
+/// `(SEED, DIFFICULTY text)` of a canonical `random:SEED:D` name of one piece.
+fn single_random(name: &str) -> Option<(u64, &str)> {
+    if name.contains('+') {
+        return None;
+    }
+    let (seed, d) = name.strip_prefix("random:")?.split_once(':')?;
+    Some((seed.parse().ok()?, d))
+}
+
+impl BatchTerrains {
+    /// The terrains of `n` instances from `spec`; the error is one line (without the flag).
+    pub fn from_spec(spec: &str, n: usize) -> Result<Self, String> {
+        let first = Profile::from_spec(spec).map_err(|e| e.to_string())?;
+        let Some((seed, d)) = single_random(&first.name).filter(|_| n > 1) else {
+            return Ok(Self {
+                profiles: vec![first],
+                per_instance: false,
+            });
+        };
+        let d = d.to_string();
+        let mut profiles = Vec::with_capacity(n);
+        profiles.push(first);
+        for i in 1..n {
+            let s = seed.checked_add(i as u64).ok_or_else(|| {
+                format!(
+                    "{spec}: SEED {seed} + instance index {i} overflows a u64; use a smaller SEED"
+                )
+            })?;
+            let p = Profile::from_spec(&format!("random:{s}:{d}"))
+                .map_err(|e| format!("{spec}: instance {i}: {e}"))?;
+            profiles.push(p);
+        }
+        Ok(Self {
+            profiles,
+            per_instance: true,
+        })
+    }
+
+    /// Index of instance `i`'s profile.
+    pub fn index_of(&self, i: usize) -> usize {
+        if self.per_instance { i } else { 0 }
+    }
+
+    /// The canonical spec of instance 0's terrain (the one given).
+    pub fn name(&self) -> &str {
+        &self.profiles[0].name
+    }
+
+    /// The packed set for the engine.
+    pub fn pack(&self) -> TerrainSet {
+        TerrainSet::pack(&self.profiles)
+    }
+}
