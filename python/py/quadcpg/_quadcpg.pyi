@@ -1,0 +1,167 @@
+"""Type stubs of quadcpg's native module."""
+
+import os
+from typing import Any, Optional, Sequence, Union
+
+import numpy as np
+import numpy.typing as npt
+
+PathLike = Union[str, "os.PathLike[str]"]
+GainsArg = Union[None, PathLike, dict[str, float]]
+ModelArg = Union[None, PathLike, dict[str, Any]]
+
+COORDINATES: list[str]
+REFLEX_ALL: int
+DEFAULT_CAMPAIGN: str
+VERSION: str
+GIT_REVISION: str
+
+class Batch:
+    """A batch of instances on one model, stepped in place (GIL released).
+
+    Instance i starts as in ``quadcpg simulate --seed SEED`` on the terrain SPEC."""
+
+    def __init__(
+        self,
+        terrain: str = "flat",
+        batch: int = 1,
+        seed: int = 0,
+        gains: GainsArg = None,
+        model: ModelArg = None,
+        reflexes: str = "all",
+        controller: str = "cpg",
+        fix_base: bool = False,
+        threads: Optional[int] = None,
+        simd: str = "auto",
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    def step(
+        self, steps: int = 1, record: Optional[Sequence[int]] = None
+    ) -> Optional[npt.NDArray[np.float32]]:
+        """Steps every instance ``steps`` times; with ``record``, returns their trajectory
+        ``(steps + 1, len(record), 23)``: time, q (11), qd (11)."""
+    @property
+    def q(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def qd(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def time(self) -> npt.NDArray[np.float32]: ...
+    @property
+    def status(self) -> npt.NDArray[np.uint32]: ...
+    @property
+    def frozen(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def terrain(self) -> list[str]: ...
+    def episodes(self) -> dict[str, npt.NDArray[Any]]:
+        """Per-instance outcome and metrics (``quadcpg simulate --json`` keys; NaN for null)."""
+
+def simulate(
+    terrain: str = "flat",
+    batch: int = 1,
+    duration: float = 20.0,
+    seed: int = 0,
+    gains: GainsArg = None,
+    model: ModelArg = None,
+    reflexes: str = "all",
+    controller: str = "cpg",
+    fix_base: bool = False,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+    trace: Optional[Sequence[int]] = None,
+) -> dict[str, Any]:
+    """A batch run for ``duration`` s: ``Batch.episodes()`` plus q, qd, status, terrain, steps,
+    dt_s, and ``trace`` when asked."""
+
+def evaluate(
+    gains: GainsArg = None,
+    model: ModelArg = None,
+    campaign: Optional[PathLike] = None,
+    campaign_toml: Optional[str] = None,
+    episodes: int = 2000,
+    seed: int = 0,
+    table1: bool = True,
+    min_success: Optional[float] = None,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """``quadcpg evaluate --json`` as a dict."""
+
+class WorkBatch:
+    """One batch of a campaign's work; item k is candidate k // scenarios on scenario
+    k % scenarios. Picklable."""
+
+    def __len__(self) -> int: ...
+    @property
+    def stage(self) -> str: ...
+    @property
+    def batch(self) -> int: ...
+    @property
+    def candidates(self) -> int: ...
+    @property
+    def scenarios(self) -> int: ...
+    def gains(self) -> list[list[tuple[str, float]]]: ...
+    def item(self, k: int) -> tuple[int, int]: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> "WorkBatch": ...
+
+class Outcomes:
+    """Outcomes of items ``start .. start + len``. Picklable."""
+
+    def __len__(self) -> int: ...
+    @property
+    def start(self) -> int: ...
+    def arrays(self) -> dict[str, npt.NDArray[Any]]: ...
+    def to_json(self) -> str: ...
+    @staticmethod
+    def from_json(text: str) -> "Outcomes": ...
+
+class Worker:
+    """The engine on this process (CPU backend, SIMD lanes)."""
+
+    def __init__(self, threads: Optional[int] = None, simd: str = "auto") -> None: ...
+    @property
+    def adapter(self) -> str: ...
+    def run(self, batch: WorkBatch, start: int = 0, stop: Optional[int] = None) -> Outcomes: ...
+
+class Campaign:
+    """A campaign in ask/tell form writing the run directory of ``quadcpg optimize``."""
+
+    def __init__(
+        self,
+        out: PathLike,
+        campaign: Optional[PathLike] = None,
+        campaign_toml: Optional[str] = None,
+        model: ModelArg = None,
+        resume: bool = False,
+        adapter: Optional[str] = None,
+    ) -> None: ...
+    @staticmethod
+    def check(
+        out: PathLike,
+        campaign: Optional[PathLike] = None,
+        campaign_toml: Optional[str] = None,
+        model: ModelArg = None,
+        resume: bool = False,
+    ) -> None:
+        """Raises as ``Campaign(...)`` would, writing nothing."""
+    def ask(self) -> Optional[WorkBatch]: ...
+    def tell(self, results: Union[Outcomes, list[Outcomes]]) -> tuple[str, int, int]: ...
+    def run(self, worker: Optional[Worker] = None) -> None: ...
+    def finish(self) -> None: ...
+    @property
+    def done(self) -> bool: ...
+    @property
+    def stage(self) -> str: ...
+    @property
+    def episodes(self) -> int: ...
+    @property
+    def planned_episodes(self) -> int: ...
+    @property
+    def out(self) -> str: ...
+    def best_gains(self) -> Optional[list[tuple[str, float]]]: ...
+    def best_toml(self) -> Optional[str]: ...
+    def tested(self) -> list[dict[str, Any]]: ...
+    def checkpoint_text(self) -> str: ...

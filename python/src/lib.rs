@@ -1,0 +1,993 @@
+//! `quadcpg._quadcpg`: the native module of the Python package.
+//!
+//! - [`Batch`]: a batch of instances stepped in place (the GIL released), its state and metrics as
+//!   numpy arrays, and optionally the trajectory of chosen instances; [`simulate`] is a batch run
+//!   for a duration, with the same starts, set-ups and results as `quadcpg simulate`.
+//! - [`evaluate`]: a gain table on held-out scenarios, the same result as `quadcpg evaluate`.
+//! - [`Campaign`]: a campaign in ask/tell form over the optimiser's `RunState`, writing the same
+//!   run directory as `quadcpg optimize`; [`Worker`] runs the items of a [`WorkBatch`] (in any
+//!   pieces, anywhere) and returns [`Outcomes`] to tell.
+//!
+//! Bad input raises `ValueError` with the command line's one-line message; a failed write
+//! raises `OSError`; nothing panics across the boundary.
+
+use std::path::PathBuf;
+
+use engine::controller::{REFLEX_ALL, parse_reflexes};
+use engine::model::COORDINATE_NAMES;
+use engine::starts::instance_starts;
+use engine::state::{FLAG_FIX_BASE, STATUS_FROZEN};
+use engine::terrains::{BatchTerrains, TerrainSet};
+use engine::{
+    Backend, ControllerKind, CpuBackend, Episode, EpisodeSetup, Gains, InstanceParams, LaneWidth,
+    Model, ModelConsts, NDOF,
+};
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
+use optimizer::campaign::{Campaign as CampaignFile, DEFAULT_CAMPAIGN};
+use optimizer::checkpoint::to_text;
+use optimizer::heldout::{HeldoutRequest, heldout};
+use optimizer::objective::Outcome;
+use optimizer::report::best_toml;
+use optimizer::run::{RunState, Stage, WorkBatch as Work, gain_table};
+use optimizer::rundir::{RunDir, check_fresh, load_resume, provenance, record_resume};
+use optimizer::{OptimizerError, Runner};
+use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+
+fn bad(m: impl Into<String>) -> PyErr {
+    PyValueError::new_err(m.into())
+}
+
+fn from_optimizer(e: OptimizerError) -> PyErr {
+    match e {
+        OptimizerError::Input(m) => PyValueError::new_err(m),
+        OptimizerError::Io(m) => PyOSError::new_err(m),
+        other => PyRuntimeError::new_err(other.to_string()),
+    }
+}
+
+fn one_line(s: &str) -> String {
+    optimizer::error::one_line(s)
+}
+
+/// `field: message`, or the message alone when the error names no field.
+fn field_message(e: &engine::ModelError) -> String {
+    let field = e.field.trim();
+    if field.is_empty() || field == "." {
+        one_line(&e.message)
+    } else {
+        format!("{field}: {}", one_line(&e.message))
+    }
+}
+
+fn read(what: &str, path: &std::path::Path) -> PyResult<String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        bad(format!(
+            "{what} {}: cannot read the file: {e}",
+            path.display()
+        ))
+    })
+}
+
+/// A dict as JSON text (through Python's own json module).
+fn dict_json(obj: &Bound<'_, PyAny>) -> PyResult<String> {
+    let json = obj.py().import("json")?;
+    json.call_method1("dumps", (obj,))?.extract()
+}
+
+/// What a `gains=` or `model=` argument is: absent, a file, or a dict.
+enum Source {
+    None,
+    File(PathBuf),
+    Dict(String),
+}
+
+fn source(what: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
+    let Some(obj) = obj.filter(|o| !o.is_none()) else {
+        return Ok(Source::None);
+    };
+    if obj.is_instance_of::<PyDict>() {
+        return Ok(Source::Dict(dict_json(obj)?));
+    }
+    match obj.extract::<PathBuf>() {
+        Ok(p) => Ok(Source::File(p)),
+        Err(_) => Err(bad(format!(
+            "{what}: expected None, a dict or a path to a file, got {}",
+            obj.get_type().name()?
+        ))),
+    }
+}
+
+/// The gain table of `gains=`: Table 1, a TOML/JSON file (as `--gains`), or a dict.
+fn load_gains(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Gains, String)> {
+    match source("gains", obj)? {
+        Source::None => Ok((Gains::default(), "Table 1".into())),
+        Source::Dict(json) => Gains::parse(&json, true)
+            .map(|g| (g, "gains".into()))
+            .map_err(|e| bad(format!("gains: {}", field_message(&e)))),
+        Source::File(p) => {
+            let text = read("gains", &p)?;
+            let json = p
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+            Gains::parse(&text, json)
+                .map(|g| (g, p.display().to_string()))
+                .map_err(|e| bad(format!("{}: {}", p.display(), field_message(&e))))
+        }
+    }
+}
+
+/// The model of `model=`: the built-in one, a TOML file (as `--model`), or a dict of the TOML's
+/// tables.
+fn load_model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Model>> {
+    match source("model", obj)? {
+        Source::None => Ok(None),
+        Source::Dict(json) => {
+            let value: toml::Value = serde_json::from_str(&json)
+                .map_err(|e| bad(format!("model: {}", one_line(&e.to_string()))))?;
+            let text = toml::to_string(&value)
+                .map_err(|e| bad(format!("model: {}", one_line(&e.to_string()))))?;
+            Model::from_toml_str(&text)
+                .map(Some)
+                .map_err(|e| bad(format!("model: {}", field_message(&e))))
+        }
+        Source::File(p) => {
+            let text = read("model", &p)?;
+            Model::from_toml_str(&text)
+                .map(Some)
+                .map_err(|e| bad(format!("{}: {}", p.display(), field_message(&e))))
+        }
+    }
+}
+
+/// The campaign of `campaign=` (a TOML file) or `campaign_toml=` (its text); the default one
+/// when neither is given.
+fn load_campaign(path: Option<PathBuf>, text: Option<String>) -> PyResult<CampaignFile> {
+    match (path, text) {
+        (Some(_), Some(_)) => Err(bad(
+            "campaign: give a file (campaign=) or its text (campaign_toml=), not both",
+        )),
+        (Some(p), None) => {
+            let t = read("campaign", &p)?;
+            CampaignFile::from_toml(&t).map_err(|e| bad(format!("{}: {e}", p.display())))
+        }
+        (None, Some(t)) => {
+            CampaignFile::from_toml(&t).map_err(|e| bad(format!("campaign_toml: {e}")))
+        }
+        (None, None) => CampaignFile::from_toml(DEFAULT_CAMPAIGN)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string())),
+    }
+}
+
+fn lane_width(simd: &str) -> PyResult<LaneWidth> {
+    let t = simd.trim();
+    if t == "auto" {
+        return Ok(LaneWidth::detect());
+    }
+    let w = LaneWidth::from_name(t).ok_or_else(|| {
+        bad(format!(
+            "simd {t}: expected auto, none, sse2, avx2 or avx512"
+        ))
+    })?;
+    if !w.supported() {
+        return Err(bad(format!(
+            "simd {t}: this CPU does not have it (the best it has is {})",
+            LaneWidth::detect().name()
+        )));
+    }
+    Ok(w)
+}
+
+fn cpu_backend(threads: Option<usize>, simd: &str) -> PyResult<CpuBackend> {
+    let width = lane_width(simd)?;
+    let b = match threads {
+        Some(0) => return Err(bad("threads: expected at least 1")),
+        Some(n) => {
+            CpuBackend::with_threads(n).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+        }
+        None => CpuBackend::new(),
+    };
+    Ok(b.with_lanes(width))
+}
+
+fn controller_kind(name: &str) -> PyResult<ControllerKind> {
+    match name {
+        "cpg" => Ok(ControllerKind::Cpg),
+        "stand" => Ok(ControllerKind::Stand),
+        "none" => Ok(ControllerKind::None),
+        other => Err(bad(format!(
+            "controller {other:?}: expected cpg, stand or none"
+        ))),
+    }
+}
+
+/// A batch of instances on one model, stepped in place.
+///
+/// Instance i starts as in `quadcpg simulate --seed SEED`: instance 0 standing at x = 0 with CPG
+/// phase 0, the others with a phase and a ±5 cm start offset drawn from the seed, on the terrain
+/// SPEC (a single `random:SEED:D` gives instance i `random:(SEED+i):D`).
+#[pyclass(module = "quadcpg._quadcpg")]
+struct Batch {
+    consts: ModelConsts,
+    dt: f32,
+    set: TerrainSet,
+    terrain_names: Vec<String>,
+    batch: engine::Batch,
+    phases: Vec<f32>,
+    x_starts: Vec<f32>,
+    pool: rayon::ThreadPool,
+    width: LaneWidth,
+}
+
+#[pymethods]
+impl Batch {
+    #[new]
+    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        terrain: &str,
+        batch: usize,
+        seed: u64,
+        gains: Option<&Bound<'_, PyAny>>,
+        model: Option<&Bound<'_, PyAny>>,
+        reflexes: &str,
+        controller: &str,
+        fix_base: bool,
+        threads: Option<usize>,
+        simd: &str,
+    ) -> PyResult<Self> {
+        if batch == 0 {
+            return Err(bad("batch: expected at least 1 instance"));
+        }
+        let model = load_model(model)?.unwrap_or_default();
+        let (gains, _) = load_gains(gains)?;
+        let reflexes =
+            parse_reflexes(reflexes).map_err(|m| bad(format!("reflexes {reflexes:?}: {m}")))?;
+        let kind = controller_kind(controller)?;
+        let terrains =
+            BatchTerrains::from_spec(terrain, batch).map_err(|e| bad(format!("terrain: {e}")))?;
+        let width = lane_width(simd)?;
+        let mut pool = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = threads {
+            if n == 0 {
+                return Err(bad("threads: expected at least 1"));
+            }
+            pool = pool.num_threads(n);
+        }
+        let pool = pool
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        let consts = ModelConsts::from_model(&model);
+        let set = terrains.pack();
+        let starts = instance_starts(seed, batch);
+        let setups: Vec<EpisodeSetup> = starts
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let params = InstanceParams {
+                    terrain: terrains.index_of(i) as u32,
+                    controller: kind as u32,
+                    flags: if fix_base { FLAG_FIX_BASE } else { 0 },
+                    reflexes,
+                };
+                EpisodeSetup::standing(&consts, &set, params, gains, s.x, s.phase)
+            })
+            .collect();
+        Ok(Self {
+            consts,
+            dt: model.sim.dt,
+            terrain_names: (0..batch)
+                .map(|i| terrains.profiles[terrains.index_of(i)].name.clone())
+                .collect(),
+            set,
+            batch: engine::Batch::from_setups(&setups),
+            phases: starts.iter().map(|s| s.phase).collect(),
+            x_starts: starts.iter().map(|s| s.x).collect(),
+            pool,
+            width,
+        })
+    }
+
+    fn __len__(&self) -> usize {
+        self.batch.len()
+    }
+
+    /// s, the model's time step.
+    #[getter]
+    fn dt(&self) -> f32 {
+        self.dt
+    }
+
+    /// Steps every instance `steps` times (fallen, diverged and stopped instances stay as they
+    /// are), with the GIL released. With `record=[i, ...]`, returns the trajectory of those
+    /// instances: an array `(steps + 1, len(record), 1 + 2·11)` of time, q and q̇ before the
+    /// first step and after each; else None.
+    #[pyo3(signature = (steps=1, record=None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        steps: u32,
+        record: Option<Vec<usize>>,
+    ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
+        let n = self.batch.len();
+        if let Some(bad_index) = record.as_ref().and_then(|r| r.iter().find(|&&i| i >= n)) {
+            return Err(bad(format!(
+                "record: instance {bad_index} but the batch has {n} instances (0..{})",
+                n - 1
+            )));
+        }
+        let Self {
+            consts,
+            set,
+            batch,
+            pool,
+            width,
+            ..
+        } = self;
+        let (consts, width) = (*consts, *width);
+        let Some(record) = record else {
+            py.detach(|| {
+                pool.install(|| engine::step_batch_lanes(&consts, set, batch, steps, width))
+            });
+            return Ok(None);
+        };
+        let cols = 1 + 2 * NDOF;
+        let rows = steps as usize + 1;
+        let mut out = vec![0f32; rows * record.len() * cols];
+        py.detach(|| {
+            let put = |out: &mut [f32], row: usize, batch: &engine::Batch| {
+                for (k, &i) in record.iter().enumerate() {
+                    let s = &batch.states[i];
+                    let at = (row * record.len() + k) * cols;
+                    out[at] = s.time;
+                    out[at + 1..at + 1 + NDOF].copy_from_slice(&s.q);
+                    out[at + 1 + NDOF..at + cols].copy_from_slice(&s.qd);
+                }
+            };
+            put(&mut out, 0, batch);
+            pool.install(|| {
+                for row in 1..rows {
+                    engine::step_batch_lanes(&consts, set, batch, 1, width);
+                    put(&mut out, row, batch);
+                }
+            });
+        });
+        let a = numpy::ndarray::Array3::from_shape_vec((rows, record.len(), cols), out)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(Some(a.into_pyarray(py)))
+    }
+
+    /// Generalised coordinates, `(batch, 11)`, in `COORDINATES` order.
+    #[getter]
+    fn q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        rows(py, self.batch.states.iter().map(|s| s.q.to_vec()))
+    }
+
+    /// Generalised velocities, `(batch, 11)`.
+    #[getter]
+    fn qd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f32>> {
+        rows(py, self.batch.states.iter().map(|s| s.qd.to_vec()))
+    }
+
+    /// s simulated per instance.
+    #[getter]
+    fn time<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_vec(py, self.batch.states.iter().map(|s| s.time).collect())
+    }
+
+    /// The engine's `STATUS_*` bits per instance.
+    #[getter]
+    fn status<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        PyArray1::from_vec(py, self.batch.states.iter().map(|s| s.status).collect())
+    }
+
+    /// Whether each instance is no longer stepped (fell, diverged or stopped).
+    #[getter]
+    fn frozen<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(
+            py,
+            self.batch
+                .states
+                .iter()
+                .map(|s| s.status & STATUS_FROZEN != 0)
+                .collect(),
+        )
+    }
+
+    /// Each instance's terrain spec.
+    #[getter]
+    fn terrain(&self) -> Vec<String> {
+        self.terrain_names.clone()
+    }
+
+    /// Per-instance outcome and metrics as `quadcpg simulate --json` reports them, one numpy
+    /// array per key (NaN where the CLI writes null), plus `phase` and `x_start_m`.
+    fn episodes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let eps: Vec<Episode> = self
+            .batch
+            .states
+            .iter()
+            .zip(&self.batch.metrics)
+            .map(|(s, m)| Episode::from_metrics(&self.consts, s, m))
+            .collect();
+        let d = PyDict::new(py);
+        let flag = |f: fn(&Episode) -> bool| PyArray1::from_vec(py, eps.iter().map(f).collect());
+        let num = |f: fn(&Episode) -> Option<f32>| {
+            PyArray1::from_vec(py, eps.iter().map(|e| f(e).unwrap_or(f32::NAN)).collect())
+        };
+        d.set_item("fell", flag(|e| e.fell))?;
+        d.set_item("diverged", flag(|e| e.diverged))?;
+        d.set_item("crossed", flag(|e| e.crossed))?;
+        d.set_item("success", flag(|e| e.success))?;
+        d.set_item("t_fall_s", num(|e| e.t_fall_s))?;
+        d.set_item("t_cross_s", num(|e| e.t_cross_s))?;
+        d.set_item("distance_m", num(|e| Some(e.distance_m)))?;
+        d.set_item("speed_mps", num(|e| Some(e.speed_mps)))?;
+        d.set_item("period_s", num(|e| e.period_s))?;
+        d.set_item("stride_m", num(|e| e.stride_m))?;
+        d.set_item("duty_factor", num(|e| e.duty_factor))?;
+        d.set_item("joule_loss_j", num(|e| Some(e.joule_loss_j)))?;
+        d.set_item("cost_of_transport", num(|e| e.cost_of_transport))?;
+        d.set_item("time_s", num(|e| Some(e.time_s)))?;
+        d.set_item("phase", PyArray1::from_vec(py, self.phases.clone()))?;
+        d.set_item("x_start_m", PyArray1::from_vec(py, self.x_starts.clone()))?;
+        Ok(d)
+    }
+}
+
+fn rows<'py>(py: Python<'py>, it: impl Iterator<Item = Vec<f32>>) -> Bound<'py, PyArray2<f32>> {
+    let v: Vec<Vec<f32>> = it.collect();
+    let n = v.len();
+    let flat: Vec<f32> = v.into_iter().flatten().collect();
+    Array2::from_shape_vec((n, NDOF), flat)
+        .expect("rows of NDOF values")
+        .into_pyarray(py)
+}
+
+/// Runs a batch for `duration` s (rounded to whole steps, at least one) and returns
+/// [`Batch::episodes`] with the final `q`, `qd`, `status` and `terrain`; with
+/// `trace=[i, ...]` also `trace`, their trajectories (see [`Batch::step`]).
+#[pyfunction]
+#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    terrain: &str,
+    batch: usize,
+    duration: f64,
+    seed: u64,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    reflexes: &str,
+    controller: &str,
+    fix_base: bool,
+    threads: Option<usize>,
+    simd: &str,
+    trace: Option<Vec<usize>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut b = Batch::new(
+        terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd,
+    )?;
+    let steps = engine::step::steps_in(duration, f64::from(b.dt));
+    if steps.is_nan() || steps < 1.0 {
+        return Err(bad(format!(
+            "duration {duration}: shorter than one time step (dt = {} s)",
+            b.dt
+        )));
+    }
+    if steps > f64::from(u32::MAX) {
+        return Err(bad(format!(
+            "duration {duration}: {steps} steps of dt = {} s is more than {} steps",
+            b.dt,
+            u32::MAX
+        )));
+    }
+    let traced = b.step(py, steps as u32, trace)?;
+    let d = b.episodes(py)?;
+    d.set_item("q", b.q(py))?;
+    d.set_item("qd", b.qd(py))?;
+    d.set_item("status", b.status(py))?;
+    d.set_item("terrain", b.terrain())?;
+    d.set_item("steps", steps as u32)?;
+    d.set_item("dt_s", b.dt)?;
+    if let Some(t) = traced {
+        d.set_item("trace", t)?;
+    }
+    Ok(d)
+}
+
+/// A gain table's held-out success rate beside Table 1's: the result of `quadcpg evaluate
+/// --json`, as a dict.
+#[pyfunction]
+#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=2000, seed=0, table1=true, min_success=None, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    campaign: Option<PathBuf>,
+    campaign_toml: Option<String>,
+    episodes: usize,
+    seed: u64,
+    table1: bool,
+    min_success: Option<f64>,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let (gains, label) = load_gains(gains)?;
+    let model = load_model(model)?.unwrap_or_default();
+    let campaign = load_campaign(campaign, campaign_toml)?;
+    if episodes == 0 {
+        return Err(bad("episodes: expected at least 1"));
+    }
+    let mut backend = cpu_backend(threads, simd)?;
+    let request = HeldoutRequest {
+        gains,
+        label,
+        model: &model,
+        campaign: &campaign,
+        episodes,
+        seed,
+        table1,
+        min_success,
+    };
+    let out = py
+        .detach(|| heldout(&mut backend, &request))
+        .map_err(from_optimizer)?;
+    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// One batch of a campaign's work: every candidate on every scenario. Item `k` is candidate
+/// `k // scenarios` on scenario `k % scenarios`; its outcome depends on the item alone. Picklable
+/// (to ship to workers).
+#[pyclass(module = "quadcpg._quadcpg", frozen)]
+struct WorkBatch {
+    work: Work,
+}
+
+#[pymethods]
+impl WorkBatch {
+    fn __len__(&self) -> usize {
+        self.work.len()
+    }
+
+    /// The stage that asked: cma, refine, random, select or test.
+    #[getter]
+    fn stage(&self) -> &'static str {
+        self.work.stage.name()
+    }
+
+    /// The stage's batch number.
+    #[getter]
+    fn batch(&self) -> u64 {
+        self.work.batch
+    }
+
+    /// Number of candidates.
+    #[getter]
+    fn candidates(&self) -> usize {
+        self.work.gains.len()
+    }
+
+    /// Number of scenarios.
+    #[getter]
+    fn scenarios(&self) -> usize {
+        self.work.scenarios.len()
+    }
+
+    /// The candidates' gain tables, as dicts.
+    fn gains(&self) -> Vec<Vec<(String, f64)>> {
+        self.work.gains.iter().map(gain_table).collect()
+    }
+
+    /// `(candidate, scenario)` of item `k`.
+    fn item(&self, k: usize) -> PyResult<(usize, usize)> {
+        if k >= self.work.len() {
+            return Err(bad(format!(
+                "item {k}: the batch has {} items",
+                self.work.len()
+            )));
+        }
+        Ok(self.work.item(k))
+    }
+
+    /// The batch as JSON.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.work).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// A batch from [`Self::to_json`]'s text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        serde_json::from_str(text)
+            .map(|work| Self { work })
+            .map_err(|e| {
+                bad(format!(
+                    "work batch: not valid JSON: {}",
+                    one_line(&e.to_string())
+                ))
+            })
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py
+            .import("quadcpg._quadcpg")?
+            .getattr("WorkBatch")?
+            .getattr("from_json")?;
+        Ok((f, (self.to_json()?,)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "WorkBatch(stage={:?}, batch={}, candidates={}, scenarios={}, items={})",
+            self.work.stage.name(),
+            self.work.batch,
+            self.work.gains.len(),
+            self.work.scenarios.len(),
+            self.work.len()
+        )
+    }
+}
+
+/// The outcomes of items `start .. start + len(self)` of a batch. Picklable.
+#[pyclass(module = "quadcpg._quadcpg", frozen)]
+#[derive(Clone)]
+struct Outcomes {
+    start: usize,
+    outcomes: Vec<Outcome>,
+}
+
+#[pymethods]
+impl Outcomes {
+    fn __len__(&self) -> usize {
+        self.outcomes.len()
+    }
+
+    /// The first item's index.
+    #[getter]
+    fn start(&self) -> usize {
+        self.start
+    }
+
+    /// The outcomes as numpy arrays: `success`, `crossed`, `fell`, `t_cross_s` (NaN if none),
+    /// `progress`, `speed_mps`, `cost_of_transport` (NaN if none).
+    fn arrays<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let o = &self.outcomes;
+        let d = PyDict::new(py);
+        d.set_item(
+            "success",
+            PyArray1::from_vec(py, o.iter().map(|x| x.success).collect()),
+        )?;
+        d.set_item(
+            "crossed",
+            PyArray1::from_vec(py, o.iter().map(|x| x.crossed).collect()),
+        )?;
+        d.set_item(
+            "fell",
+            PyArray1::from_vec(py, o.iter().map(|x| x.fell).collect()),
+        )?;
+        let opt = |f: fn(&Outcome) -> Option<f64>| {
+            PyArray1::from_vec(py, o.iter().map(|x| f(x).unwrap_or(f64::NAN)).collect())
+        };
+        d.set_item("t_cross_s", opt(|x| x.t_cross_s))?;
+        d.set_item("progress", opt(|x| Some(x.progress)))?;
+        d.set_item("speed_mps", opt(|x| Some(x.speed_mps)))?;
+        d.set_item("cost_of_transport", opt(|x| x.cost_of_transport))?;
+        Ok(d)
+    }
+
+    /// As JSON: `{"start": …, "outcomes": […]}`.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&(self.start, &self.outcomes))
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// Outcomes from [`Self::to_json`]'s text.
+    #[staticmethod]
+    fn from_json(text: &str) -> PyResult<Self> {
+        let (start, outcomes): (usize, Vec<Outcome>) = serde_json::from_str(text).map_err(|e| {
+            bad(format!(
+                "outcomes: not valid JSON: {}",
+                one_line(&e.to_string())
+            ))
+        })?;
+        Ok(Self { start, outcomes })
+    }
+
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+        let f = py
+            .import("quadcpg._quadcpg")?
+            .getattr("Outcomes")?
+            .getattr("from_json")?;
+        Ok((f, (self.to_json()?,)))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Outcomes(start={}, items={})",
+            self.start,
+            self.outcomes.len()
+        )
+    }
+}
+
+/// The engine on this process: runs the items of work batches on the CPU backend (SIMD lanes,
+/// `threads` rayon threads, all cores by default).
+#[pyclass(module = "quadcpg._quadcpg")]
+struct Worker {
+    backend: CpuBackend,
+}
+
+#[pymethods]
+impl Worker {
+    #[new]
+    #[pyo3(signature = (threads=None, simd="auto"))]
+    fn new(threads: Option<usize>, simd: &str) -> PyResult<Self> {
+        Ok(Self {
+            backend: cpu_backend(threads, simd)?,
+        })
+    }
+
+    /// The device, as provenance records it.
+    #[getter]
+    fn adapter(&self) -> String {
+        self.backend.adapter()
+    }
+
+    /// The outcomes of items `start .. stop` (default: all) of `batch`, with the GIL released.
+    #[pyo3(signature = (batch, start=0, stop=None))]
+    fn run(
+        &mut self,
+        py: Python<'_>,
+        batch: &WorkBatch,
+        start: usize,
+        stop: Option<usize>,
+    ) -> PyResult<Outcomes> {
+        let stop = stop.unwrap_or(batch.work.len());
+        let work = &batch.work;
+        let backend = &mut self.backend;
+        let outcomes = py
+            .detach(|| work.run(backend, start..stop))
+            .map_err(from_optimizer)?;
+        Ok(Outcomes { start, outcomes })
+    }
+}
+
+/// A campaign in ask/tell form, writing its run directory as `quadcpg optimize` does: the
+/// checkpoint and history.csv after every tell, the report and best.* when done.
+#[pyclass(module = "quadcpg._quadcpg")]
+struct Campaign {
+    state: RunState,
+    dir: RunDir,
+}
+
+/// The state of a fresh or resumed campaign, every input checked, nothing written; `true` when
+/// fresh (the directory is still to be created).
+fn prepare_campaign(
+    out: &std::path::Path,
+    campaign: Option<PathBuf>,
+    campaign_toml: Option<String>,
+    model: Option<&Bound<'_, PyAny>>,
+    resume: bool,
+    adapter: &str,
+) -> PyResult<(RunState, bool)> {
+    let given = match (&campaign, &campaign_toml) {
+        (None, None) => None,
+        _ => Some((
+            campaign
+                .as_ref()
+                .map_or("campaign_toml".to_string(), |p| p.display().to_string()),
+            load_campaign(campaign.clone(), campaign_toml.clone())?,
+        )),
+    };
+    let model_toml = load_model(model)?.map(|m| m.to_toml_string());
+    if resume {
+        let mut s = load_resume(
+            out,
+            given.as_ref().map(|(n, c)| (n.as_str(), c)),
+            model_toml.as_ref(),
+        )
+        .map_err(from_optimizer)?;
+        record_resume(&mut s, "cpu", adapter);
+        return Ok((s, false));
+    }
+    check_fresh(out).map_err(from_optimizer)?;
+    let c = match given {
+        Some((_, c)) => c,
+        None => load_campaign(None, None)?,
+    };
+    let prov = provenance(&c, "cpu", adapter);
+    let s = RunState::new(c, model_toml, prov).map_err(from_optimizer)?;
+    Ok((s, true))
+}
+
+#[pymethods]
+impl Campaign {
+    /// A fresh campaign into the empty or missing directory `out`, or with `resume=True` the
+    /// one whose checkpoint is in `out` (a campaign or model given again must be the same).
+    /// `adapter` is the device provenance records (this process's CPU by default).
+    #[new]
+    #[pyo3(signature = (out, campaign=None, campaign_toml=None, model=None, resume=false, adapter=None))]
+    fn new(
+        out: PathBuf,
+        campaign: Option<PathBuf>,
+        campaign_toml: Option<String>,
+        model: Option<&Bound<'_, PyAny>>,
+        resume: bool,
+        adapter: Option<String>,
+    ) -> PyResult<Self> {
+        let adapter = adapter.unwrap_or_else(|| CpuBackend::new().adapter());
+        let (state, fresh) =
+            prepare_campaign(&out, campaign, campaign_toml, model, resume, &adapter)?;
+        let dir = RunDir::new(&out);
+        if fresh {
+            dir.create(&state).map_err(from_optimizer)?;
+        }
+        Ok(Self { state, dir })
+    }
+
+    /// Checks what [`Campaign::new`] would be given (the directory, the campaign, the model, the
+    /// checkpoint to resume) and writes nothing; raises as it would.
+    #[staticmethod]
+    #[pyo3(signature = (out, campaign=None, campaign_toml=None, model=None, resume=false))]
+    fn check(
+        out: PathBuf,
+        campaign: Option<PathBuf>,
+        campaign_toml: Option<String>,
+        model: Option<&Bound<'_, PyAny>>,
+        resume: bool,
+    ) -> PyResult<()> {
+        prepare_campaign(&out, campaign, campaign_toml, model, resume, "").map(|_| ())
+    }
+
+    /// The next batch of work, or None once the campaign is done. Asking again before
+    /// [`Self::tell`] gives the same batch.
+    fn ask(&mut self) -> PyResult<Option<WorkBatch>> {
+        Ok(self
+            .state
+            .ask()
+            .map_err(from_optimizer)?
+            .map(|work| WorkBatch { work }))
+    }
+
+    /// Advances the campaign with the outcomes of every item of the asked batch: one
+    /// [`Outcomes`] or a list of them that together cover every item once (in any order). Writes
+    /// the checkpoint and history.csv; once done, the report and best.*. Returns
+    /// `(stage, batch, episodes)` of the batch told.
+    fn tell(&mut self, results: &Bound<'_, PyAny>) -> PyResult<(String, u64, u64)> {
+        let mut parts: Vec<Outcomes> = if let Ok(one) = results.extract::<Outcomes>() {
+            vec![one]
+        } else if let Ok(list) = results.downcast::<PyList>() {
+            list.iter()
+                .map(|o| o.extract::<Outcomes>())
+                .collect::<PyResult<_>>()
+                .map_err(|_| bad("tell: expected Outcomes or a list of Outcomes"))?
+        } else {
+            return Err(bad("tell: expected Outcomes or a list of Outcomes"));
+        };
+        parts.sort_by_key(|p| p.start);
+        let mut next = 0;
+        for p in &parts {
+            if p.start != next {
+                return Err(bad(format!(
+                    "tell: the outcomes cover items from {} but item {next} is missing or told twice",
+                    p.start
+                )));
+            }
+            next += p.outcomes.len();
+        }
+        let outcomes: Vec<Outcome> = parts.into_iter().flat_map(|p| p.outcomes).collect();
+        let p = self.state.tell(outcomes).map_err(from_optimizer)?;
+        self.dir.after_batch(&self.state).map_err(from_optimizer)?;
+        if self.state.stage == Stage::Done {
+            self.dir.finish(&mut self.state).map_err(from_optimizer)?;
+        }
+        Ok((p.stage.name().to_string(), p.batch, p.episodes))
+    }
+
+    /// Runs the campaign to the end in this process (ask, run on `worker` or a new one, tell).
+    #[pyo3(signature = (worker=None))]
+    fn run(&mut self, py: Python<'_>, worker: Option<&Bound<'_, Worker>>) -> PyResult<()> {
+        let mut own;
+        let mut borrowed;
+        let w: &mut Worker = match worker {
+            Some(w) => {
+                borrowed = w.borrow_mut();
+                &mut borrowed
+            }
+            None => {
+                own = Worker::new(None, "auto")?;
+                &mut own
+            }
+        };
+        let Self { state, dir } = self;
+        py.detach(|| {
+            let mut runner = Runner::new(&mut w.backend, &state.base_model());
+            dir.drive(state, &mut runner, |_, _| true)
+        })
+        .map_err(from_optimizer)?;
+        Ok(())
+    }
+
+    /// Writes the report, objective plot and (once done) best.* now; a campaign that is done
+    /// has written them already.
+    fn finish(&mut self) -> PyResult<()> {
+        self.dir.finish(&mut self.state).map_err(from_optimizer)
+    }
+
+    /// Whether the campaign is done.
+    #[getter]
+    fn done(&self) -> bool {
+        self.state.stage == Stage::Done
+    }
+
+    /// Where it stands: cma, refine, random, select, test or done.
+    #[getter]
+    fn stage(&self) -> &'static str {
+        self.state.stage.name()
+    }
+
+    /// Episodes simulated so far.
+    #[getter]
+    fn episodes(&self) -> u64 {
+        self.state.episodes
+    }
+
+    /// Episodes the whole campaign will have run (an estimate for progress display).
+    #[getter]
+    fn planned_episodes(&self) -> u64 {
+        self.state.planned_episodes()
+    }
+
+    /// The run directory.
+    #[getter]
+    fn out(&self) -> PathBuf {
+        self.dir.path.clone()
+    }
+
+    /// The tuned gain table, once selected: a dict.
+    fn best_gains(&self) -> Option<Vec<(String, f64)>> {
+        self.state.best_gains().map(|g| gain_table(&g))
+    }
+
+    /// best.toml's text, once done.
+    fn best_toml(&self) -> Option<String> {
+        (self.state.stage == Stage::Done).then(|| best_toml(&self.state))
+    }
+
+    /// The held-out results (once done): a list of dicts with `label`, `success_rate`, `ci95`,
+    /// `episodes`, ….
+    fn tested<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let text = serde_json::to_string(&self.state.tested)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    /// The whole state as the checkpoint's text.
+    fn checkpoint_text(&self) -> String {
+        to_text(&self.state)
+    }
+}
+
+/// The coordinate names, in the order of `q` and `qd`.
+const COORDINATES: [&str; NDOF] = COORDINATE_NAMES;
+
+#[pymodule]
+fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Batch>()?;
+    m.add_class::<WorkBatch>()?;
+    m.add_class::<Outcomes>()?;
+    m.add_class::<Worker>()?;
+    m.add_class::<Campaign>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add("COORDINATES", COORDINATES.to_vec())?;
+    m.add("REFLEX_ALL", REFLEX_ALL)?;
+    m.add("DEFAULT_CAMPAIGN", DEFAULT_CAMPAIGN)?;
+    m.add("VERSION", optimizer::provenance::VERSION)?;
+    m.add("GIT_REVISION", optimizer::provenance::build_git_info().0)?;
+    Ok(())
+}

@@ -1,0 +1,214 @@
+"""The Python package against the command line: the same simulations, evaluations and
+campaign run directories, bad input as ValueError with the CLI's messages."""
+
+import json
+import os
+import pickle
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import quadcpg
+from conftest import TINY, assert_same_run_dir, run_cli, run_dir
+
+
+def test_the_package_is_built_from_this_tree(quadcpg_bin):
+    out = run_cli(quadcpg_bin, "optimize", "--print-default").stdout
+    assert quadcpg.DEFAULT_CAMPAIGN == out
+    assert quadcpg.VERSION == quadcpg.__version__ == "0.1.0"
+    assert len(quadcpg.COORDINATES) == 11 and quadcpg.COORDINATES[0] == "x"
+
+
+def test_simulate_gives_the_command_lines_episodes_bit_for_bit(quadcpg_bin):
+    args = dict(terrain="random:3:0.5", batch=12, duration=6.0, seed=4)
+    py = quadcpg.simulate(**args)
+    cli = json.loads(
+        run_cli(
+            quadcpg_bin, "simulate", "--terrain", args["terrain"], "--batch", 12,
+            "--duration", 6, "--seed", 4, "--backend", "cpu", "--json",
+        ).stdout
+    )
+    assert py["terrain"] == [i["terrain"] for i in cli["instances"]]
+    assert len(set(py["terrain"])) == 12, "random:SEED:D gives each instance its own terrain"
+    for key in ["fell", "crossed", "success", "distance_m", "speed_mps", "period_s",
+                "joule_loss_j", "t_cross_s", "phase", "x_start_m"]:
+        want = [i[key] for i in cli["instances"]]
+        got = py[key]
+        if got.dtype == np.float32:
+            want = np.array([np.nan if w is None else w for w in want], dtype=np.float32)
+            np.testing.assert_array_equal(got, want, err_msg=key)
+        else:
+            assert got.tolist() == want, key
+    assert py["steps"] == cli["summary"]["steps"] == 12000
+    assert py["q"].shape == (12, 11) and py["q"].dtype == np.float32
+    # The check has teeth: the starts and terrains differ, and so do the outcomes.
+    assert len(set(py["distance_m"].tolist())) == 12
+
+
+def test_a_batch_stepped_in_pieces_with_a_trace_ends_as_one_run():
+    whole = quadcpg.Batch(terrain="step:0.03", batch=5, seed=2)
+    whole.step(3000)
+    pieces = quadcpg.Batch(terrain="step:0.03", batch=5, seed=2)
+    trace = pieces.step(1000, record=[4, 1])
+    pieces.step(1500)
+    pieces.step(500, record=[0])
+    np.testing.assert_array_equal(whole.q, pieces.q)
+    np.testing.assert_array_equal(whole.qd, pieces.qd)
+    np.testing.assert_array_equal(whole.time, pieces.time)
+    assert trace.shape == (1001, 2, 23)
+    # Row 0 is the start; after 1000 steps of 0.5 ms the trace's time is 0.5 s.
+    assert trace[0, 0, 0] == 0.0 and abs(trace[-1, 0, 0] - 0.5) < 1e-5
+    early = quadcpg.Batch(terrain="step:0.03", batch=5, seed=2)
+    early.step(1000)
+    np.testing.assert_array_equal(trace[-1, 0, 1:12], early.q[4])
+    np.testing.assert_array_equal(trace[-1, 1, 12:], early.qd[1])
+    # The scalar path gives the same bits as the SIMD lanes.
+    scalar = quadcpg.Batch(terrain="step:0.03", batch=5, seed=2, simd="none", threads=1)
+    scalar.step(3000)
+    np.testing.assert_array_equal(whole.q, scalar.q)
+    e = whole.episodes()
+    assert set(e) >= {"success", "distance_m", "period_s", "phase"}
+    assert e["distance_m"].shape == (5,)
+
+
+def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
+    toml = tmp_path / "g.toml"
+    toml.write_text("k_tsr = 6.0\nk_er = 2.0\n")
+    js = tmp_path / "g.json"
+    js.write_text('{"k_tsr": 6.0, "k_er": 2.0}')
+    runs = [quadcpg.simulate(batch=3, duration=3.0, gains=g) for g in
+            [{"k_tsr": 6.0, "k_er": 2.0}, str(toml), js]]
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r["q"], runs[0]["q"])
+    table1 = quadcpg.simulate(batch=3, duration=3.0)
+    assert not np.array_equal(table1["q"], runs[0]["q"])
+    heavy = quadcpg.simulate(batch=3, duration=3.0, model={"trunk": {"mass": 4.5}})
+    assert not np.array_equal(table1["q"], heavy["q"])
+
+
+@pytest.mark.parametrize(
+    "call, message",
+    [
+        (lambda: quadcpg.simulate(terrain="slope:99"), "terrain:"),
+        (lambda: quadcpg.simulate(gains={"k_tsr": -1.0}), "gains: k_tsr"),
+        (lambda: quadcpg.simulate(gains={"ktsr": 1.0}), "gains: ktsr: unknown field"),
+        (lambda: quadcpg.simulate(gains="/nonexistent/g.toml"), "gains /nonexistent/g.toml: cannot read the file"),
+        (lambda: quadcpg.simulate(model={"leg": {"thigh_length": 0.0}}), "model: leg.thigh_length"),
+        (lambda: quadcpg.simulate(reflexes="tsr,nope"), "reflexes"),
+        (lambda: quadcpg.simulate(controller="walk"), "controller"),
+        (lambda: quadcpg.simulate(duration=0.0), "duration 0"),
+        (lambda: quadcpg.simulate(batch=0), "batch"),
+        (lambda: quadcpg.simulate(simd="avx9"), "simd avx9"),
+        (lambda: quadcpg.simulate(gains=3), "gains: expected None, a dict or a path"),
+        (lambda: quadcpg.Batch(batch=2).step(1, record=[2]), "record: instance 2"),
+        (lambda: quadcpg.evaluate(campaign_toml="[scenarios]\nduration_s = -1.0\n"), "campaign_toml: scenarios.duration_s"),
+    ],
+)
+def test_bad_input_raises_value_error_with_one_line(call, message):
+    with pytest.raises(ValueError) as e:
+        call()
+    text = str(e.value)
+    assert message in text, text
+    assert "\n" not in text
+
+
+def test_bad_input_messages_are_the_command_lines(quadcpg_bin, tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("k_tsr = -1.0\n")
+    cli = run_cli(quadcpg_bin, "simulate", "--gains", bad, check=False)
+    assert cli.returncode == 2
+    with pytest.raises(ValueError) as e:
+        quadcpg.simulate(gains=str(bad))
+    assert str(e.value) in cli.stderr
+
+
+def test_evaluate_gives_the_command_lines_json(quadcpg_bin, tmp_path):
+    g = tmp_path / "g.toml"
+    g.write_text("k_tsr = 7.0\n")
+    py = quadcpg.evaluate(gains=str(g), episodes=60, seed=3, threads=2)
+    cli = json.loads(
+        run_cli(quadcpg_bin, "evaluate", "--gains", g, "--episodes", 60, "--seed", 3,
+                "--backend", "cpu", "--threads", 2, "--json").stdout
+    )
+    assert py == cli
+    assert 0.0 < py["success_rate"] < 1.0 and py["table1"] is not None
+
+
+def test_a_campaign_asked_and_told_writes_the_command_lines_run_directory(cli_tiny, tmp_path):
+    worker = quadcpg.Worker(threads=1)
+    c = quadcpg.Campaign(tmp_path / "py", campaign=TINY, adapter=worker.adapter)
+    stages = []
+    while (batch := c.ask()) is not None:
+        assert c.ask().to_json() == batch.to_json(), "asking again gives the same batch"
+        # Items in uneven pieces, run last first, shipped through pickle as to a worker.
+        n = len(batch)
+        cuts = sorted({0, n, n // 3, n // 3 + 1, (2 * n) // 3})
+        shipped = pickle.loads(pickle.dumps(batch))
+        parts = [pickle.loads(pickle.dumps(worker.run(shipped, a, b)))
+                 for a, b in reversed(list(zip(cuts, cuts[1:])))]
+        if len(parts) > 2:
+            with pytest.raises(ValueError, match="missing or told twice"):
+                c.tell(parts[:1] + parts[2:])
+            with pytest.raises(ValueError, match="missing or told twice"):
+                c.tell(parts + parts[-1:])
+        with pytest.raises(ValueError, match="outcomes for a batch of"):
+            c.tell(parts[1:])
+        stages.append(c.tell(parts)[0])
+    assert c.done and c.ask() is None
+    assert stages == ["cma", "cma", "refine", "refine", "random", "random", "random",
+                      "select", "test"]
+    assert_same_run_dir(cli_tiny, tmp_path / "py")
+    # The comparison has teeth: another seed's campaign is another directory.
+    other = tmp_path / "other"
+    c2 = quadcpg.Campaign(other, campaign_toml=TINY.read_text().replace("seed = 11", "seed = 12"),
+                          adapter=worker.adapter)
+    c2.run(worker)
+    assert run_dir(other)["history.csv"] != run_dir(cli_tiny)["history.csv"]
+
+
+def test_a_campaign_refuses_a_used_directory_and_a_different_campaign_on_resume(cli_tiny, tmp_path):
+    with pytest.raises(ValueError, match="not empty"):
+        quadcpg.Campaign(cli_tiny)
+    before = run_dir(cli_tiny)
+    with pytest.raises(ValueError, match="differs from the campaign"):
+        quadcpg.Campaign(cli_tiny, campaign_toml="name = \"other\"\n", resume=True)
+    with pytest.raises(ValueError, match="nothing to resume"):
+        quadcpg.Campaign(tmp_path / "none", resume=True)
+    assert run_dir(cli_tiny) == before, "nothing was written"
+
+
+DRIVER = """
+import sys, quadcpg
+out, resume = sys.argv[1], sys.argv[2] == "resume"
+w = quadcpg.Worker(threads=1)
+c = quadcpg.Campaign(out, campaign={tiny!r}, adapter=w.adapter, resume=resume)
+while (b := c.ask()) is not None:
+    c.tell(w.run(b))
+    print(c.stage, flush=True)
+"""
+
+
+def test_a_driver_killed_with_sigkill_resumes_to_the_same_result(cli_tiny, tmp_path):
+    out = tmp_path / "killed"
+    script = DRIVER.format(tiny=str(TINY))
+    p = subprocess.Popen([sys.executable, "-c", script, str(out), "fresh"],
+                         stdout=subprocess.PIPE, text=True)
+    # Kill it once a few batches are told (the checkpoint on disk is then mid-campaign).
+    for _ in range(3):
+        assert p.stdout.readline(), "the driver ended early"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    state = json.loads((out / "checkpoint.json").read_text())["state"]
+    assert state["stage"] != "done"
+    assert not (out / "best.toml").exists()
+    r = subprocess.run([sys.executable, "-c", script, str(out), "resume"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert_same_run_dir(cli_tiny, out, resumed=True)
+    resumes = json.loads((out / "checkpoint.json").read_text())["state"]["provenance"]["resumes"]
+    assert len(resumes) == 1
