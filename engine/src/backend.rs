@@ -33,12 +33,24 @@ pub struct EpisodeResult {
     pub metrics: Metrics,
 }
 
+/// What a backend guarantees about its results, so that callers ask instead of telling backends
+/// apart by name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Capabilities {
+    /// Its results are bitwise those of the CPU reference step ([`crate::step::step`]), whatever
+    /// the batch, threads or SIMD width: a step-by-step rerun of an instance on the CPU is the
+    /// same run. (The GPU's arithmetic differs in the last bits, and chaotic gaits amplify that.)
+    pub bitwise_reference: bool,
+}
+
 /// Something that runs whole episodes of a batch.
 pub trait Backend {
     /// `cpu` or `gpu`.
     fn name(&self) -> &'static str;
     /// A human description of the device (CPU threads, GPU adapter).
     fn adapter(&self) -> String;
+    /// What its results guarantee.
+    fn capabilities(&self) -> Capabilities;
     /// Runs every setup for `steps` steps (instances that fall or diverge stop early) and returns
     /// their final states and metrics, in order.
     fn run(
@@ -128,6 +140,12 @@ impl Default for CpuBackend {
 impl Backend for CpuBackend {
     fn name(&self) -> &'static str {
         "cpu"
+    }
+
+    fn capabilities(&self) -> Capabilities {
+        Capabilities {
+            bitwise_reference: true,
+        }
     }
 
     fn adapter(&self) -> String {

@@ -30,7 +30,7 @@ pub mod state;
 pub mod step;
 pub mod unstated;
 
-pub use backend::{Backend, BackendError, CpuBackend, EpisodeResult};
+pub use backend::{Backend, BackendError, Capabilities, CpuBackend, EpisodeResult};
 pub use batch::{Batch, Episode, EpisodeSetup, Summary, standing_state, step_batch};
 pub use contact::TerrainView;
 pub use gains::{GAIN_BOUNDS, Gains};

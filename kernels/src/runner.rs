@@ -677,6 +677,12 @@ impl Backend for GpuBackend {
         describe(&self.info)
     }
 
+    fn capabilities(&self) -> engine::backend::Capabilities {
+        engine::backend::Capabilities {
+            bitwise_reference: false,
+        }
+    }
+
     fn run(
         &mut self,
         model: &ModelConsts,

@@ -143,12 +143,13 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         let (samples, state, metrics) = run_instance(&c, &set, &setups[0], steps);
         // On the CPU the batch and this step-by-step run are the same code: bitwise equal. (The
         // GPU's arithmetic differs in the last bits, and chaotic gaits amplify that.)
-        if backend.name() == "cpu" && (state != results[0].state || metrics != results[0].metrics) {
+        let reference = backend.capabilities().bitwise_reference;
+        if reference && (state != results[0].state || metrics != results[0].metrics) {
             note(
                 "warning: the step-by-step run of instance 0 ended differently from the batch run",
             );
         }
-        if backend.name() != "cpu" {
+        if !reference {
             note(&format!(
                 "note: --trace/--record/--plot/--animate show instance 0 run by the CPU reference \
                  step, not the {} run of the batch (they agree within the parity tests' \
