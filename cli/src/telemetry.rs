@@ -6,10 +6,11 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
-use engine::state::{STATUS_FROZEN, foot_slot};
+use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
 use engine::{
-    EpisodeSetup, Metrics, ModelConsts, NLEGS, NeuralState, State, StepReport, TerrainView, step,
+    EpisodeResult, EpisodeSetup, Metrics, ModelConsts, NLEGS, NeuralState, State, StepReport,
+    TerrainView, step,
 };
 use serde_json::{Value, json};
 
@@ -24,42 +25,44 @@ pub struct Sample {
     pub report: StepReport,
 }
 
-/// Steps one instance exactly as the batch does, keeping every step taken (a diverged step is
-/// discarded by the engine and not kept). Returns the samples and the final state and metrics.
-pub fn run_instance(
+/// The samples of one instance's observed run ([`engine::Backend::trace`] with a snapshot after
+/// every step): one per step taken (a step the engine discarded as diverged, and steps after the
+/// instance froze, are not kept), each with the run's own state after it. The step's forces,
+/// torques and feeds are those of the CPU reference step taken from the run's state before it:
+/// on the CPU backend the very step of the run, on the GPU the reference's evaluation of the
+/// GPU's state (equal within the parity tests' tolerances).
+pub fn samples_of(
     c: &ModelConsts,
     set: &TerrainSet,
     setup: &EpisodeSetup,
-    steps: u32,
-) -> (Vec<Sample>, State, Metrics) {
+    trace: &[EpisodeResult],
+) -> Vec<Sample> {
     let terrain = TerrainView::of(set, setup.params.terrain as usize);
-    let mut state = setup.state;
-    let mut neural = setup.neural;
+    let (mut state, mut neural) = (setup.state, setup.neural);
     let mut metrics = Metrics::new(state.q[0]);
-    let mut samples = Vec::with_capacity(steps as usize);
-    for _ in 0..steps {
-        if state.status & STATUS_FROZEN != 0 {
-            break;
+    let mut samples = Vec::with_capacity(trace.len());
+    for r in trace {
+        if r.state.steps == state.steps {
+            continue;
         }
-        let before = state.steps;
+        let (mut s, mut n, mut m) = (state, neural, metrics);
         let report = step(
             c,
             &terrain,
             &setup.params,
             &setup.gains,
-            &mut state,
-            &mut neural,
-            &mut metrics,
+            &mut s,
+            &mut n,
+            &mut m,
         );
-        if state.steps != before {
-            samples.push(Sample {
-                state,
-                neural,
-                report,
-            });
-        }
+        samples.push(Sample {
+            state: r.state,
+            neural: r.neural,
+            report,
+        });
+        (state, neural, metrics) = (r.state, r.neural, r.metrics);
     }
-    (samples, state, metrics)
+    samples
 }
 
 /// Whether leg `i` is in its supporting phase in the paper's sense (Fig. 10: f_z < 0 in the

@@ -785,18 +785,23 @@ fn simulate_animate_keyframes_map_back_to_the_trace() {
 }
 
 #[test]
-fn a_trace_on_the_gpu_backend_says_it_is_the_cpu_reference_run() {
+fn a_trace_on_the_gpu_backend_is_the_gpu_run() {
     let dir = scratch("gpu-trace");
-    let csv = dir.join("t.csv");
-    let o = quadcpg(&[
-        "simulate",
-        "--backend",
-        "gpu",
-        "--duration",
-        "0.05",
-        "--trace",
-        csv.to_str().unwrap(),
-    ]);
+    let trace = |backend: &str| {
+        let csv = dir.join(format!("{backend}.csv"));
+        let o = quadcpg(&[
+            "simulate",
+            "--backend",
+            backend,
+            "--duration",
+            "0.3",
+            "--json",
+            "--trace",
+            csv.to_str().unwrap(),
+        ]);
+        (o, csv)
+    };
+    let (o, gpu_csv) = trace("gpu");
     if o.status.code() == Some(2) && stderr(&o).contains("--backend") {
         assert!(
             !std::env::var("QUADCPG_REQUIRE_GPU").is_ok_and(|v| v == "1"),
@@ -807,6 +812,29 @@ fn a_trace_on_the_gpu_backend_says_it_is_the_cpu_reference_run() {
         return;
     }
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("CPU reference"), "{}", stderr(&o));
-    assert!(csv.is_file());
+    assert!(stderr(&o).contains("show the gpu run"), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("ended differently"), "{}", stderr(&o));
+    let (c, cpu_csv) = trace("cpu");
+    assert!(c.status.success(), "{}", stderr(&c));
+    let last = |path: &std::path::Path| -> Vec<f64> {
+        let text = std::fs::read_to_string(path).unwrap();
+        assert_eq!(text.lines().count(), 1 + 600, "a row per step");
+        let row = text.lines().last().unwrap();
+        row.split(',').map(|v| v.parse().unwrap()).collect()
+    };
+    let (g, cpu) = (last(&gpu_csv), last(&cpu_csv));
+    // The trace ends where the GPU's batch run ended: its trunk x (column 1, instance 0 starts at
+    // x = 0) is the distance the GPU's JSON reports.
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let gpu_distance = v["instances"][0]["distance_m"].as_f64().unwrap();
+    assert_eq!(g[1] as f32, gpu_distance as f32);
+    let cv: serde_json::Value = serde_json::from_slice(&c.stdout).unwrap();
+    assert_eq!(
+        cpu[1] as f32,
+        cv["instances"][0]["distance_m"].as_f64().unwrap() as f32
+    );
+    // Both walk the same gait, within the parity tolerances.
+    for (k, (a, b)) in g.iter().zip(&cpu).enumerate().skip(1).take(22) {
+        assert!((a - b).abs() < 1e-2, "column {k}: gpu {a} cpu {b}");
+    }
 }

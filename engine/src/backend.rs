@@ -3,9 +3,11 @@
 //! implements the same trait.
 
 use crate::batch::{Batch, EpisodeSetup};
+use crate::contact::TerrainView;
 use crate::lanes::{LaneWidth, step_batch_lanes};
 use crate::model::ModelConsts;
-use crate::state::{Metrics, NeuralState, State};
+use crate::state::{Metrics, NeuralState, STATUS_FROZEN, State};
+use crate::step::step;
 use terrains::TerrainSet;
 
 /// Why a backend could not run a batch.
@@ -59,6 +61,18 @@ pub trait Backend {
         terrains: &TerrainSet,
         setups: &[EpisodeSetup],
         steps: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError>;
+    /// One instance's episode as this backend runs it, observed: its states, neural states and
+    /// metrics after every `every` steps (and after the last), up to `steps` steps or until it
+    /// is frozen (the last snapshot then holds the frozen state). The last snapshot is what
+    /// [`Backend::run`] gives for the same setup.
+    fn trace(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setup: &EpisodeSetup,
+        steps: u32,
+        every: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError>;
 }
 
@@ -179,5 +193,50 @@ impl Backend for CpuBackend {
                 metrics: batch.metrics[i],
             })
             .collect())
+    }
+
+    fn trace(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setup: &EpisodeSetup,
+        steps: u32,
+        every: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        check_setups(terrains, std::slice::from_ref(setup))?;
+        // The reference step, one instance: bitwise what the lanes give (tested).
+        let terrain = TerrainView::of(terrains, setup.params.terrain as usize);
+        let (mut state, mut neural) = (setup.state, setup.neural);
+        let mut metrics = Metrics::new(state.q[0]);
+        let every = every.max(1);
+        let mut out = Vec::new();
+        let mut done = 0;
+        while done < steps {
+            let n = every.min(steps - done);
+            for _ in 0..n {
+                if state.status & STATUS_FROZEN != 0 {
+                    break;
+                }
+                step(
+                    model,
+                    &terrain,
+                    &setup.params,
+                    &setup.gains,
+                    &mut state,
+                    &mut neural,
+                    &mut metrics,
+                );
+            }
+            done += n;
+            out.push(EpisodeResult {
+                state,
+                neural,
+                metrics,
+            });
+            if state.status & STATUS_FROZEN != 0 {
+                break;
+            }
+        }
+        Ok(out)
     }
 }

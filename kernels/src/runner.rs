@@ -266,33 +266,6 @@ impl GpuBackend {
         self.max_steps_per_dispatch = steps.max(1);
     }
 
-    /// One instance's states every `every` steps for `steps` steps (the last snapshot after the
-    /// last step): a trace of one episode on the device, read back at each snapshot.
-    pub fn trace(
-        &mut self,
-        model: &ModelConsts,
-        terrains: &TerrainSet,
-        setup: &EpisodeSetup,
-        steps: u32,
-        every: u32,
-    ) -> Result<Vec<EpisodeResult>, BackendError> {
-        let setups = std::slice::from_ref(setup);
-        check_setups(terrains, setups)?;
-        let every = every.max(1);
-        let global = self.global_terrain(terrains)?;
-        let chunk = self.upload_chunk(model, terrains, global.as_ref(), setups)?;
-        let per_dispatch = self.steps_per_dispatch(model, terrains);
-        let mut out = Vec::new();
-        let mut done = 0;
-        while done < steps {
-            let s = every.min(steps - done);
-            self.advance(&chunk, s, per_dispatch);
-            done += s;
-            out.extend(self.read_back(&chunk)?);
-        }
-        Ok(out)
-    }
-
     fn storage(&self, label: &str, bytes: &[u8], writable: bool) -> wgpu::Buffer {
         let mut usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
         if writable {
@@ -681,6 +654,39 @@ impl Backend for GpuBackend {
         engine::backend::Capabilities {
             bitwise_reference: false,
         }
+    }
+
+    fn trace(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setup: &EpisodeSetup,
+        steps: u32,
+        every: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        // One instance on the device, read back at each snapshot.
+        let setups = std::slice::from_ref(setup);
+        check_setups(terrains, setups)?;
+        let every = every.max(1);
+        let global = self.global_terrain(terrains)?;
+        let chunk = self.upload_chunk(model, terrains, global.as_ref(), setups)?;
+        let per_dispatch = self.steps_per_dispatch(model, terrains);
+        let mut out = Vec::new();
+        let mut done = 0;
+        while done < steps {
+            let s = every.min(steps - done);
+            self.advance(&chunk, s, per_dispatch);
+            done += s;
+            let snap = self.read_back(&chunk)?;
+            let frozen = snap
+                .iter()
+                .any(|r| r.state.status & engine::state::STATUS_FROZEN != 0);
+            out.extend(snap);
+            if frozen {
+                break;
+            }
+        }
+        Ok(out)
     }
 
     fn run(

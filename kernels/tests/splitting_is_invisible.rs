@@ -75,17 +75,29 @@ fn a_trace_ends_where_the_run_does() {
     let steps = 250;
     let run = gpu.run(&c, &set, &setups[..1], steps).unwrap();
     let trace = gpu.trace(&c, &set, &setups[0], steps, 40).unwrap();
-    assert_eq!(
-        trace.len(),
-        7,
-        "snapshots after 40, 80, ..., 240 and 250 steps"
-    );
     same(&run, &trace[trace.len() - 1..]);
     let ran: Vec<u32> = trace.iter().map(|r| r.state.steps).collect();
     let frozen = trace[trace.len() - 1].state.status & engine::state::STATUS_FROZEN != 0;
     if !frozen {
-        assert_eq!(ran, [40, 80, 120, 160, 200, 240, 250]);
+        assert_eq!(
+            ran,
+            [40, 80, 120, 160, 200, 240, 250],
+            "snapshots after 40, 80, ..., 240 and 250 steps"
+        );
     }
+    // Every step observed: the same end, and one snapshot per step taken.
+    let each = gpu.trace(&c, &set, &setups[0], steps, 1).unwrap();
+    same(&run, &each[each.len() - 1..]);
+    assert!(
+        each.windows(2)
+            .all(|w| w[1].state.steps == w[0].state.steps + 1)
+            || frozen
+    );
+    // The CPU's trace is the CPU's run, bit for bit.
+    let mut cpu = engine::CpuBackend::with_threads(1).unwrap();
+    let cpu_run = cpu.run(&c, &set, &setups[..1], steps).unwrap();
+    let cpu_trace = cpu.trace(&c, &set, &setups[0], steps, 40).unwrap();
+    assert_eq!(cpu_trace.last(), cpu_run.first());
 }
 
 #[test]

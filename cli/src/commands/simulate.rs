@@ -18,7 +18,7 @@ use crate::inputs::{
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
 use crate::plot::plots;
 use crate::provenance::provenance;
-use crate::telemetry::{Sample, run_instance, write_mcap};
+use crate::telemetry::{Sample, samples_of, write_mcap};
 use engine::starts::instance_starts;
 
 /// `--plot DIR`: DIR is created if missing, but its parent must exist and DIR must not be a file.
@@ -140,20 +140,23 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     let wall_s = t0.elapsed().as_secs_f64();
 
     if a.trace.is_some() || a.record.is_some() || a.plot.is_some() || a.animate.is_some() {
-        let (samples, state, metrics) = run_instance(&c, &set, &setups[0], steps);
-        // On the CPU the batch and this step-by-step run are the same code: bitwise equal. (The
-        // GPU's arithmetic differs in the last bits, and chaotic gaits amplify that.)
-        let reference = backend.capabilities().bitwise_reference;
-        if reference && (state != results[0].state || metrics != results[0].metrics) {
-            note(
-                "warning: the step-by-step run of instance 0 ended differently from the batch run",
-            );
+        // Instance 0 observed as this backend runs it: the trace is the backend's own run.
+        let trace = backend
+            .trace(&c, &set, &setups[0], steps, 1)
+            .map_err(anyhow::Error::new)?;
+        let samples = samples_of(&c, &set, &setups[0], &trace);
+        let (state, metrics) = trace.last().map_or_else(
+            || (setups[0].state, engine::Metrics::new(setups[0].state.q[0])),
+            |r| (r.state, r.metrics),
+        );
+        if state != results[0].state || metrics != results[0].metrics {
+            note("warning: the observed run of instance 0 ended differently from the batch run");
         }
-        if !reference {
+        if !backend.capabilities().bitwise_reference {
             note(&format!(
-                "note: --trace/--record/--plot/--animate show instance 0 run by the CPU reference \
-                 step, not the {} run of the batch (they agree within the parity tests' \
-                 tolerances, not bit for bit)",
+                "note: --trace/--record/--plot/--animate show the {} run of instance 0 (read back \
+                 after every step); their torques, feeds and contact forces are the CPU reference \
+                 step's evaluation of its states",
                 backend.name()
             ));
         }
