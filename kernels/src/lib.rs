@@ -20,6 +20,7 @@
 #![warn(missing_docs)]
 
 pub mod layout;
+pub mod reflect;
 mod runner;
 
 pub use runner::{GpuBackend, probe_adapter};

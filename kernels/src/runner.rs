@@ -11,6 +11,7 @@ use terrains::{TerrainHeader, TerrainSet, Vertex};
 use wgpu::util::DeviceExt;
 
 use crate::layout::{RunParams, STATUS_LOOP_CUT, uniform_bytes};
+use crate::reflect::{BindingKind, ShaderFacts, shader_facts};
 use crate::{ENTRY_POINT, WORKGROUP_SIZE, shader_source};
 
 /// Steps per dispatch unless set otherwise: short enough that no dispatch runs for long.
@@ -19,34 +20,6 @@ const DEFAULT_MAX_STEPS_PER_DISPATCH: u32 = 2000;
 /// Mesa's llvmpipe (lavapipe) ends every loop of an invocation, silently, once the invocation
 /// has run this many loop iterations in all (back-edges of every loop, nested or not).
 const SOFTWARE_LOOP_LIMIT: u64 = 65535;
-
-/// Loop iterations of one step outside the terrain queries, counted from the WGSL as if no loop
-/// were unrolled (an upper bound; llvmpipe unrolls most): `state_is_sane` 2×11, `kinematics` 4,
-/// `contact_forces` 4 + 4, `controller` 4 + 8, `actuators` 4, torque sum 4, `passive` 4,
-/// `mass_matrix_and_bias` 4, bias 11, `solve_accelerations` 4·(1 + 3·(1 + 3)) + 4·(1 + 3),
-/// `integrate` 2×11, `neural_is_finite` 4, `accumulate_metrics` 4, the step loop 1.
-const FIXED_LOOP_ITERATIONS_PER_STEP: u64 =
-    22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1;
-
-/// The bindings in `bindings.wgsl`.
-const BINDINGS: [(u32, BindingKind); 9] = [
-    (0, BindingKind::Uniform),
-    (1, BindingKind::Uniform),
-    (2, BindingKind::ReadOnly),
-    (3, BindingKind::ReadOnly),
-    (4, BindingKind::ReadWrite),
-    (5, BindingKind::ReadWrite),
-    (6, BindingKind::ReadWrite),
-    (7, BindingKind::ReadOnly),
-    (8, BindingKind::ReadOnly),
-];
-
-#[derive(Clone, Copy)]
-enum BindingKind {
-    Uniform,
-    ReadOnly,
-    ReadWrite,
-}
 
 fn unavailable(e: impl std::fmt::Display) -> BackendError {
     BackendError::Unavailable("GPU", e.to_string())
@@ -99,6 +72,8 @@ pub struct GpuBackend {
     pipeline: wgpu::ComputePipeline,
     bind_layout: wgpu::BindGroupLayout,
     info: wgpu::AdapterInfo,
+    /// The shader's facts, read from its IR: bindings, loop iterations per step.
+    facts: ShaderFacts,
     /// A software (CPU) adapter, whose compiler may cap an invocation's loop iterations.
     loop_limited: bool,
     max_instances_per_dispatch: usize,
@@ -140,13 +115,17 @@ impl GpuBackend {
             // measuring.
             Some(checks) => unsafe { device.create_shader_module_trusted(desc, checks) },
         };
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = BINDINGS
+        // The bind group layout from the shader's own declarations.
+        let facts = shader_facts(&shader_source(), ENTRY_POINT)
+            .map_err(|e| BackendError::Device(format!("the step shader: {e}")))?;
+        let entries: Vec<wgpu::BindGroupLayoutEntry> = facts
+            .bindings
             .iter()
-            .map(|&(binding, kind)| wgpu::BindGroupLayoutEntry {
-                binding,
+            .map(|b| wgpu::BindGroupLayoutEntry {
+                binding: b.binding,
                 visibility: wgpu::ShaderStages::COMPUTE,
                 ty: wgpu::BindingType::Buffer {
-                    ty: match kind {
+                    ty: match b.kind {
                         BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
                         BindingKind::ReadOnly => {
                             wgpu::BufferBindingType::Storage { read_only: true }
@@ -193,6 +172,7 @@ impl GpuBackend {
             queue,
             pipeline,
             bind_layout,
+            facts,
             loop_limited,
             info,
             max_instances_per_dispatch: instances_per_binding(max_binding_bytes)
@@ -256,7 +236,8 @@ impl GpuBackend {
         if !self.loop_limited {
             return self.max_steps_per_dispatch;
         }
-        let per_step = loop_iterations_per_step(model, terrains);
+        let per_step =
+            loop_iterations_per_step(self.facts.fixed_loop_iterations_per_step, model, terrains);
         let budget = SOFTWARE_LOOP_LIMIT * 9 / 10;
         ((budget / per_step).max(1) as u32).min(self.max_steps_per_dispatch)
     }
@@ -420,25 +401,40 @@ impl GpuBackend {
         let states_buf = self.storage("states", bytemuck::cast_slice(&states), true);
         let neural_buf = self.storage("neural", bytemuck::cast_slice(&neural), true);
         let metrics_buf = self.storage("metrics", bytemuck::cast_slice(&metrics), true);
-        let buffers = [
-            &model_buf,
-            &run_buf,
-            &params_buf,
-            &gains_buf,
-            &states_buf,
-            &neural_buf,
-            &metrics_buf,
-            headers,
-            points,
-        ];
-        let entries: Vec<wgpu::BindGroupEntry> = buffers
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
+        // Each buffer bound to the shader variable of its name, at the shader's binding number.
+        let buffer_of = |name: &str| -> Option<(&wgpu::Buffer, BindingKind)> {
+            Some(match name {
+                "c" => (&model_buf, BindingKind::Uniform),
+                "run" => (&run_buf, BindingKind::Uniform),
+                "params" => (&params_buf, BindingKind::ReadOnly),
+                "gains" => (&gains_buf, BindingKind::ReadOnly),
+                "states" => (&states_buf, BindingKind::ReadWrite),
+                "neurals" => (&neural_buf, BindingKind::ReadWrite),
+                "metrics" => (&metrics_buf, BindingKind::ReadWrite),
+                "terrain_headers" => (headers, BindingKind::ReadOnly),
+                "terrain_points" => (points, BindingKind::ReadOnly),
+                _ => return None,
             })
-            .collect();
+        };
+        let mut entries = Vec::with_capacity(self.facts.bindings.len());
+        for b in &self.facts.bindings {
+            let (buffer, kind) = buffer_of(&b.name).ok_or_else(|| {
+                BackendError::Device(format!(
+                    "the step shader binds {:?} (binding {}), which the runner does not supply",
+                    b.name, b.binding
+                ))
+            })?;
+            if kind != b.kind {
+                return Err(BackendError::Device(format!(
+                    "the step shader declares {:?} as {:?}; the runner supplies {kind:?}",
+                    b.name, b.kind
+                )));
+            }
+            entries.push(wgpu::BindGroupEntry {
+                binding: b.binding,
+                resource: buffer.as_entire_binding(),
+            });
+        }
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("quadcpg step"),
             layout: &self.bind_layout,
@@ -569,11 +565,12 @@ struct Chunk {
     readback: wgpu::Buffer,
 }
 
-/// An upper bound on one step's loop iterations on the terrains of `set`: the fixed loops, and
+/// An upper bound on one step's loop iterations on the terrains of `set`: the fixed loops (`fixed`,
+/// counted from the shader's IR by [`crate::reflect`]), and
 /// for each of the 12 circle queries (feet, knees, trunk corners) a binary search over the
 /// vertices plus a scan of the vertices within the circle's reach, and for each of the 4 shank
 /// queries a binary search over the corners plus a scan of the corners within the shank's reach.
-pub(crate) fn loop_iterations_per_step(c: &ModelConsts, set: &TerrainSet) -> u64 {
+pub(crate) fn loop_iterations_per_step(fixed: u64, c: &ModelConsts, set: &TerrainSet) -> u64 {
     let bits = |n: usize| u64::from(usize::BITS - n.leading_zeros());
     let circle_reach = 2.0 * c.foot_radius.max(c.knee_radius);
     let shank_reach = c.thigh_length + c.shank_length + 2.0 * c.shank_radius;
@@ -585,7 +582,7 @@ pub(crate) fn loop_iterations_per_step(c: &ModelConsts, set: &TerrainSet) -> u64
         let shank = bits(k.len()) + 1 + max_in_window(k, shank_reach);
         worst = worst.max(12 * circle + 4 * shank);
     }
-    FIXED_LOOP_ITERATIONS_PER_STEP + worst
+    fixed + worst
 }
 
 /// The most points (sorted by x) with x in any closed window of width `w`.
