@@ -450,7 +450,7 @@ pub struct FreeOscillation {
 /// Integrates one free oscillator (eq. 1 without feeds or network) from an asymmetric start for
 /// `duration` s at step `dt`, and measures its limit cycle over the second half.
 pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
-    let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
+    let steps = crate::model::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
     let gl = g.lanes();
     let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
     let mut cycle = CycleMeter::new(steps, ue - uf);
@@ -528,7 +528,7 @@ impl CycleMeter {
 /// inhibit each neuron further, so the coupled network runs at another period than one free
 /// oscillator ([`free_oscillator`]).
 pub fn free_network_period(g: &Gains, duration: f32, dt: f32) -> Option<f32> {
-    let steps = crate::step::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
+    let steps = crate::model::steps_in(f64::from(duration), f64::from(dt)).max(4.0) as usize;
     let gl = g.lanes();
     let mut n = trot_initial_neural(g, 0.0);
     let mut cycle = CycleMeter::new(steps, n.u_e[0] - n.u_f[0]);

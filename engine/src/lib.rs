@@ -14,6 +14,7 @@
 pub mod actuator;
 pub mod backend;
 pub mod batch;
+pub mod compile;
 pub mod contact;
 pub mod controller;
 pub mod diagnostics;

@@ -311,7 +311,7 @@ pub struct ModelError {
 }
 
 impl ModelError {
-    fn new(field: &str, message: impl Into<String>) -> Self {
+    pub(crate) fn new(field: &str, message: impl Into<String>) -> Self {
         Self {
             field: field.to_string(),
             message: message.into(),
@@ -331,16 +331,25 @@ pub(crate) fn one_line(s: &str) -> String {
         .join(" ")
 }
 
+/// The number of steps of `dt` in an episode of `duration` s: the one rounding rule that
+/// `simulate`, the experiments and the campaign share (to the nearest step, so that 8 s at 0.5 ms
+/// is 16,000 steps, not 15,999). Callers bound the result.
+pub fn steps_in(duration: f64, dt: f64) -> f64 {
+    (duration / dt).round()
+}
+
 impl Model {
-    /// Parses a TOML model (any field may be left out: it keeps its default) and validates it.
-    pub fn from_toml_str(text: &str) -> Result<Self, ModelError> {
+    /// Parses a TOML model (any field may be left out: it keeps its default) and checks its
+    /// fields' ranges ([`Model::check_fields`]); [`Model::from_toml_str`] also checks its
+    /// stability.
+    pub fn parse_toml(text: &str) -> Result<Self, ModelError> {
         let de = toml::Deserializer::parse(text)
             .map_err(|e| ModelError::new("toml", one_line(e.message())))?;
         let model: Model = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             ModelError::new(&path, one_line(e.inner().message()))
         })?;
-        model.validate()?;
+        model.check_fields()?;
         Ok(model)
     }
 
@@ -349,8 +358,9 @@ impl Model {
         toml::to_string(self).expect("a model always serialises")
     }
 
-    /// Checks every value's range and the contact's numerical stability at `sim.dt`.
-    pub fn validate(&self) -> Result<(), ModelError> {
+    /// Checks every value's range (the numerical stability at `sim.dt`, which needs the dynamics,
+    /// is [`crate::compile`]'s: [`Model::validate`]).
+    pub fn check_fields(&self) -> Result<(), ModelError> {
         let positive: [(&str, f32); 23] = [
             ("trunk.mass", self.trunk.mass),
             ("trunk.length", self.trunk.length),
@@ -481,78 +491,6 @@ impl Model {
                 format!(
                     "{} s is above the 2 ms the contact model is built for",
                     self.sim.dt
-                ),
-            ));
-        }
-        self.check_stability()
-    }
-
-    /// The explicit parts of the step (contact springs and dampers, knee end stops) are stable only
-    /// if they are stiff enough for `dt`. For a spring k and damper c acting on an effective mass m,
-    /// semi-implicit Euler is stable when `(k/m)·dt² + 2·(c/m)·dt < 4` and `(c/m)·dt < 2`; this check
-    /// demands `(k/m)·dt² + 2·(c/m)·dt < 2`, half the bound (a margin for postures lighter than the
-    /// nominal one), with m the smallest effective mass any contact point or knee presents along x
-    /// or z in the nominal standing posture (computed from the model's own mass matrix).
-    fn check_stability(&self) -> Result<(), ModelError> {
-        let consts = ModelConsts::from_model(self);
-        let dt = self.sim.dt;
-        let m = crate::dynamics::smallest_contact_effective_mass(&consts);
-        let ratio = |k: f32, c: f32, m: f32| (k / m) * dt * dt + 2.0 * (c / m) * dt;
-        let normal = ratio(self.contact.stiffness, self.contact.damping, m);
-        if normal >= STABILITY_LIMIT {
-            return Err(ModelError::new(
-                "contact.stiffness",
-                format!(
-                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < {STABILITY_LIMIT}, got {:.2}; lower the stiffness, the damping or dt",
-                    self.contact.stiffness, self.contact.damping, dt, m, normal
-                ),
-            ));
-        }
-        let tangential = ratio(
-            self.contact.tangential_stiffness,
-            self.contact.tangential_damping,
-            m,
-        );
-        if tangential >= STABILITY_LIMIT {
-            return Err(ModelError::new(
-                "contact.tangential_stiffness",
-                format!(
-                    "stiffness {} N/m with damping {} N·s/m is unstable at sim.dt = {} s for the smallest contact effective mass {:.4} kg: need (k/m)·dt² + 2(c/m)·dt < {STABILITY_LIMIT}, got {:.2}",
-                    self.contact.tangential_stiffness,
-                    self.contact.tangential_damping,
-                    dt,
-                    m,
-                    tangential
-                ),
-            ));
-        }
-        let hip_inertia = crate::dynamics::hip_effective_inertia(&consts);
-        let hip = ratio(
-            self.hip_limits.stiffness,
-            self.hip_limits.damping,
-            hip_inertia,
-        );
-        if hip >= STABILITY_LIMIT {
-            return Err(ModelError::new(
-                "hip_limits.stiffness",
-                format!(
-                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the hip's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
-                    self.hip_limits.stiffness, self.hip_limits.damping, dt, hip_inertia, hip
-                ),
-            ));
-        }
-        let knee_inertia = crate::dynamics::knee_effective_inertia(&consts);
-        let knee = ratio(
-            self.knee_limits.stiffness,
-            self.knee_limits.damping,
-            knee_inertia,
-        );
-        if knee >= STABILITY_LIMIT {
-            return Err(ModelError::new(
-                "knee_limits.stiffness",
-                format!(
-                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the knee's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
-                    self.knee_limits.stiffness, self.knee_limits.damping, dt, knee_inertia, knee
                 ),
             ));
         }

@@ -47,12 +47,7 @@ pub struct StepReportOf<R: Real> {
 /// What one instance's step measured.
 pub type StepReport = StepReportOf<f32>;
 
-/// The number of steps of `dt` in an episode of `duration` s: the one rounding rule that
-/// `simulate`, the experiments and the campaign share (to the nearest step, so that 8 s at 0.5 ms
-/// is 16,000 steps, not 15,999). Callers bound the result.
-pub fn steps_in(duration: f64, dt: f64) -> f64 {
-    (duration / dt).round()
-}
+pub use crate::model::steps_in;
 
 /// Touchdowns closer together than this (s) are one touchdown (contact chatter at landing).
 pub const TOUCHDOWN_DEBOUNCE: f32 = 0.15;

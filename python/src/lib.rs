@@ -988,6 +988,8 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("REFLEX_ALL", REFLEX_ALL)?;
     m.add("DEFAULT_CAMPAIGN", DEFAULT_CAMPAIGN)?;
     m.add("VERSION", optimizer::provenance::VERSION)?;
-    m.add("GIT_REVISION", optimizer::provenance::build_git_info().0)?;
+    let (revision, dirty) = optimizer::provenance::build_git_info();
+    m.add("GIT_REVISION", revision)?;
+    m.add("GIT_DIRTY", dirty)?;
     Ok(())
 }

@@ -88,9 +88,24 @@ def assert_same_run_dir(a, b, resumed=False):
 @pytest.fixture(scope="session")
 def cli_tiny(tmp_path_factory, quadcpg_bin):
     """`quadcpg optimize` of the tiny campaign on one CPU thread: the reference run directory."""
+    import quadcpg
+
     out = tmp_path_factory.mktemp("cli") / "run"
     run_cli(quadcpg_bin, "optimize", TINY, "--out", out, "--backend", "cpu", "--threads", "1")
+    prov = json.loads((out / "checkpoint.json").read_text())["state"]["provenance"]
+    built = (quadcpg.GIT_REVISION, quadcpg.GIT_DIRTY)
+    if (prov["git_revision"], prov["git_dirty"]) != built:
+        pytest.fail(
+            f"the installed quadcpg package was built from git {built[0]} (dirty: {built[1]}) "
+            f"but {binary_name(quadcpg_bin)} from {prov['git_revision']} (dirty: "
+            f"{prov['git_dirty']}); run directories record the build, so they cannot match: "
+            "pip install ./python again (or rebuild the binary)"
+        )
     return out
+
+
+def binary_name(path):
+    return Path(path).name
 
 
 def ray_available():

@@ -15,6 +15,7 @@ Bad input raises ``ValueError`` with the command line's one-line message.
 from ._quadcpg import (
     COORDINATES,
     DEFAULT_CAMPAIGN,
+    GIT_DIRTY,
     GIT_REVISION,
     REFLEX_ALL,
     VERSION,
@@ -32,6 +33,7 @@ __version__ = VERSION
 __all__ = [
     "COORDINATES",
     "DEFAULT_CAMPAIGN",
+    "GIT_DIRTY",
     "GIT_REVISION",
     "REFLEX_ALL",
     "VERSION",

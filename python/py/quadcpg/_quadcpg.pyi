@@ -15,6 +15,7 @@ REFLEX_ALL: int
 DEFAULT_CAMPAIGN: str
 VERSION: str
 GIT_REVISION: str
+GIT_DIRTY: Optional[bool]
 
 class Batch:
     """A batch of instances on one model, stepped in place (GIL released).
