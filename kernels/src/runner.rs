@@ -21,6 +21,27 @@ const DEFAULT_MAX_STEPS_PER_DISPATCH: u32 = 2000;
 /// has run this many loop iterations in all (back-edges of every loop, nested or not).
 const SOFTWARE_LOOP_LIMIT: u64 = 65535;
 
+/// The bind group layout of `bindings` (compute stage, whole buffers).
+fn layout_entries(bindings: &[crate::reflect::Binding]) -> Vec<wgpu::BindGroupLayoutEntry> {
+    bindings
+        .iter()
+        .map(|b| wgpu::BindGroupLayoutEntry {
+            binding: b.binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: match b.kind {
+                    BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
+                    BindingKind::ReadOnly => wgpu::BufferBindingType::Storage { read_only: true },
+                    BindingKind::ReadWrite => wgpu::BufferBindingType::Storage { read_only: false },
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect()
+}
+
 fn unavailable(e: impl std::fmt::Display) -> BackendError {
     BackendError::Unavailable("GPU", e.to_string())
 }
@@ -118,28 +139,7 @@ impl GpuBackend {
         // The bind group layout from the shader's own declarations.
         let facts = shader_facts(&shader_source(), ENTRY_POINT)
             .map_err(|e| BackendError::Device(format!("the step shader: {e}")))?;
-        let entries: Vec<wgpu::BindGroupLayoutEntry> = facts
-            .bindings
-            .iter()
-            .map(|b| wgpu::BindGroupLayoutEntry {
-                binding: b.binding,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty: match b.kind {
-                        BindingKind::Uniform => wgpu::BufferBindingType::Uniform,
-                        BindingKind::ReadOnly => {
-                            wgpu::BufferBindingType::Storage { read_only: true }
-                        }
-                        BindingKind::ReadWrite => {
-                            wgpu::BufferBindingType::Storage { read_only: false }
-                        }
-                    },
-                    has_dynamic_offset: false,
-                    min_binding_size: None,
-                },
-                count: None,
-            })
-            .collect();
+        let entries = layout_entries(&facts.bindings);
         let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("quadcpg step bindings"),
             entries: &entries,
@@ -361,6 +361,27 @@ impl GpuBackend {
         global: Option<&(wgpu::Buffer, wgpu::Buffer)>,
         setups: &[EpisodeSetup],
     ) -> Result<Chunk, BackendError> {
+        self.upload_chunk_with(
+            model,
+            terrains,
+            global,
+            setups,
+            (&self.facts.bindings, &self.bind_layout),
+            None,
+        )
+    }
+
+    /// [`Self::upload_chunk`] for a pipeline of other bindings; `probe` is the buffer bound to a
+    /// `probe` variable (the per-stage parity tests').
+    fn upload_chunk_with(
+        &self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        global: Option<&(wgpu::Buffer, wgpu::Buffer)>,
+        setups: &[EpisodeSetup],
+        (bindings, layout): (&[crate::reflect::Binding], &wgpu::BindGroupLayout),
+        probe: Option<&wgpu::Buffer>,
+    ) -> Result<Chunk, BackendError> {
         let n = setups.len();
         let mut params: Vec<InstanceParams> = setups.iter().map(|s| s.params).collect();
         let local;
@@ -413,11 +434,12 @@ impl GpuBackend {
                 "metrics" => (&metrics_buf, BindingKind::ReadWrite),
                 "terrain_headers" => (headers, BindingKind::ReadOnly),
                 "terrain_points" => (points, BindingKind::ReadOnly),
+                "probe" => (probe?, BindingKind::ReadWrite),
                 _ => return None,
             })
         };
-        let mut entries = Vec::with_capacity(self.facts.bindings.len());
-        for b in &self.facts.bindings {
+        let mut entries = Vec::with_capacity(bindings.len());
+        for b in bindings {
             let (buffer, kind) = buffer_of(&b.name).ok_or_else(|| {
                 BackendError::Device(format!(
                     "the step shader binds {:?} (binding {}), which the runner does not supply",
@@ -437,7 +459,7 @@ impl GpuBackend {
         }
         let bind_group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("quadcpg step"),
-            layout: &self.bind_layout,
+            layout,
             entries: &entries,
         });
         let sizes = [
@@ -459,6 +481,121 @@ impl GpuBackend {
             sizes,
             readback,
         })
+    }
+
+    /// Runs the test-only entry point `entry` of `source` (the step shader, [`shader_source`],
+    /// with WGSL appended that declares `@group(0) @binding(9) var<storage, read_write> probe:
+    /// array<f32>`) once per instance, and returns `probe`: `words` values per instance. The
+    /// per-stage parity tests call the shader's stage functions this way, on the inputs of
+    /// `setups`.
+    #[doc(hidden)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn probe(
+        &mut self,
+        source: &str,
+        entry: &str,
+        words: usize,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+    ) -> Result<Vec<f32>, BackendError> {
+        check_setups(terrains, setups)?;
+        let source = source.to_string();
+        let facts = shader_facts(&source, ENTRY_POINT)
+            .map_err(|e| BackendError::BadInput(format!("the probe shader: {e}")))?;
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("quadcpg probe"),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        let layout = self
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("quadcpg probe bindings"),
+                entries: &layout_entries(&facts.bindings),
+            });
+        let pipeline_layout = self
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("quadcpg probe layout"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+        let pipeline = self
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some("quadcpg probe"),
+                layout: Some(&pipeline_layout),
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(device_error("compiling the probe kernel", e));
+        }
+        let bytes = (setups.len() * words * 4).max(16) as u64;
+        let probe = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("probe"),
+            size: bytes,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let global = self.global_terrain(terrains)?;
+        let chunk = self.upload_chunk_with(
+            model,
+            terrains,
+            global.as_ref(),
+            setups,
+            (&facts.bindings, &layout),
+            Some(&probe),
+        )?;
+        let run = RunParams {
+            count: setups.len() as u32,
+            steps: 1,
+            _pad: [0; 2],
+        };
+        self.queue
+            .write_buffer(&chunk.run_buf, 0, bytemuck::bytes_of(&run));
+        let readback = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("probe readback"),
+            size: bytes,
+            usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("quadcpg probe"),
+            });
+        {
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("quadcpg probe"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &chunk.bind_group, &[]);
+            pass.dispatch_workgroups((setups.len() as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+        }
+        encoder.copy_buffer_to_buffer(&probe, 0, &readback, 0, bytes);
+        self.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        readback.map_async(wgpu::MapMode::Read, .., move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| device_error("waiting for the GPU", e))?;
+        rx.recv()
+            .map_err(|e| device_error("reading the probe back", e))?
+            .map_err(|e| device_error("reading the probe back", e))?;
+        let view = readback
+            .get_mapped_range(..)
+            .map_err(|e| device_error("reading the probe back", e))?;
+        let bytes: &[u8] = &view;
+        Ok(bytemuck::cast_slice(&bytes[..setups.len() * words * 4]).to_vec())
     }
 
     /// Queues `steps` steps of every instance of the chunk, in dispatches of at most
