@@ -29,6 +29,7 @@ use optimizer::checkpoint::to_text;
 use optimizer::heldout::{HeldoutRequest, heldout};
 use optimizer::objective::Outcome;
 use optimizer::report::best_toml;
+use optimizer::rng::Split;
 use optimizer::run::{RunState, Stage, WorkBatch as Work, gain_table};
 use optimizer::rundir::{RunDir, check_fresh, load_resume, provenance, record_resume};
 use optimizer::{OptimizerError, Runner};
@@ -540,6 +541,118 @@ fn evaluate<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// Per-episode outcomes of gain tables on scenarios drawn from a campaign's distribution: the
+/// raw material of a user's own optimiser. `gains` is one table (a dict or a file) or a list of
+/// them; every table meets the same `episodes` scenarios of `split` (`search`, `validation`,
+/// `test` or `heldout`, the streams the campaign and `evaluate` use) drawn from `seed` and
+/// `generation`. Returns numpy arrays of shape `(tables, episodes)` (`success`, `crossed`,
+/// `fell`, `t_cross_s`, `progress`, `speed_mps`, `cost_of_transport`; NaN where none) and per
+/// scenario its `family` and `difficulty`, and `score`, the campaign objective's score per table
+/// (lower is better) with `success_rate`.
+#[pyfunction]
+#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=100, seed=0, split="heldout", generation=0, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+fn episodes<'py>(
+    py: Python<'py>,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    campaign: Option<PathBuf>,
+    campaign_toml: Option<String>,
+    episodes: usize,
+    seed: u64,
+    split: &str,
+    generation: u64,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let tables: Vec<Gains> = match gains {
+        Some(list) if list.is_instance_of::<PyList>() => list
+            .downcast::<PyList>()?
+            .iter()
+            .map(|g| load_gains(Some(&g)).map(|(g, _)| g))
+            .collect::<PyResult<_>>()?,
+        other => vec![load_gains(other)?.0],
+    };
+    if tables.is_empty() {
+        return Err(bad("gains: an empty list; expected at least one table"));
+    }
+    let model = load_model(model)?.unwrap_or_default();
+    let campaign = load_campaign(campaign, campaign_toml)?;
+    let split = match split {
+        "search" => Split::Search,
+        "validation" => Split::Validation,
+        "test" => Split::Test,
+        "heldout" => Split::Heldout,
+        other => {
+            return Err(bad(format!(
+                "split {other:?}: expected search, validation, test or heldout"
+            )));
+        }
+    };
+    if episodes == 0 {
+        return Err(bad("episodes: expected at least 1"));
+    }
+    let scenarios = campaign
+        .scenarios
+        .distribution()
+        .sample(seed, split, generation, episodes);
+    let mut backend = cpu_backend(threads, simd)?;
+    let (duration, reflexes) = (campaign.scenarios.duration_s, campaign.reflex_bits());
+    let outcomes = py
+        .detach(|| {
+            let mut runner = Runner::new(&mut backend, &model);
+            runner.outcomes_with_models(&tables, None, &scenarios, duration, reflexes)
+        })
+        .map_err(from_optimizer)?;
+    let (t, n) = (tables.len(), scenarios.len());
+    let grid = |f: &dyn Fn(&Outcome) -> f64| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = outcomes.iter().flatten().map(f).collect();
+        Ok(Array2::from_shape_vec((t, n), v)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+            .into_pyarray(py))
+    };
+    let flags = |f: &dyn Fn(&Outcome) -> bool| -> PyResult<Bound<'py, PyArray2<bool>>> {
+        let v: Vec<bool> = outcomes.iter().flatten().map(f).collect();
+        Ok(Array2::from_shape_vec((t, n), v)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?
+            .into_pyarray(py))
+    };
+    let d = PyDict::new(py);
+    d.set_item("success", flags(&|o| o.success)?)?;
+    d.set_item("crossed", flags(&|o| o.crossed)?)?;
+    d.set_item("fell", flags(&|o| o.fell)?)?;
+    d.set_item("t_cross_s", grid(&|o| o.t_cross_s.unwrap_or(f64::NAN))?)?;
+    d.set_item("progress", grid(&|o| o.progress)?)?;
+    d.set_item("speed_mps", grid(&|o| o.speed_mps)?)?;
+    d.set_item(
+        "cost_of_transport",
+        grid(&|o| o.cost_of_transport.unwrap_or(f64::NAN))?,
+    )?;
+    d.set_item(
+        "family",
+        scenarios.iter().map(|s| s.kind.name()).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "difficulty",
+        PyArray1::from_vec(py, scenarios.iter().map(|s| s.difficulty).collect()),
+    )?;
+    let objective = campaign.objective();
+    let scores: Vec<_> = outcomes.iter().map(|o| objective.score(o)).collect();
+    d.set_item(
+        "score",
+        PyArray1::from_vec(py, scores.iter().map(|s| s.score).collect()),
+    )?;
+    d.set_item(
+        "success_rate",
+        PyArray1::from_vec(py, scores.iter().map(|s| s.success_rate).collect()),
+    )?;
+    d.set_item(
+        "scenario_hash",
+        optimizer::scenario::scenarios_hash(&scenarios),
+    )?;
+    Ok(d)
+}
+
 /// One batch of a campaign's work: every candidate on every scenario. Item `k` is candidate
 /// `k // scenarios` on scenario `k % scenarios`; its outcome depends on the item alone. Picklable
 /// (to ship to workers).
@@ -984,6 +1097,7 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Campaign>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(episodes, m)?)?;
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;
     m.add("DEFAULT_CAMPAIGN", DEFAULT_CAMPAIGN)?;

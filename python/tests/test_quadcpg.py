@@ -212,3 +212,21 @@ def test_a_driver_killed_with_sigkill_resumes_to_the_same_result(cli_tiny, tmp_p
     assert_same_run_dir(cli_tiny, out, resumed=True)
     resumes = json.loads((out / "checkpoint.json").read_text())["state"]["provenance"]["resumes"]
     assert len(resumes) == 1
+
+
+def test_episodes_gives_per_episode_outcomes_that_evaluate_summarises():
+    tables = [None, {"k_tsr": 4.0, "k_er": 0.0}]
+    r = quadcpg.episodes(tables, episodes=60, seed=3, threads=2)
+    assert r["success"].shape == (2, 60) and r["progress"].dtype == np.float64
+    assert len(r["family"]) == 60 and r["difficulty"].shape == (60,)
+    # Table 1's row is what evaluate scores on the same held-out scenarios.
+    e = quadcpg.evaluate(episodes=60, seed=3, table1=False, threads=2)
+    assert e["scenario_hash"] == r["scenario_hash"]
+    assert r["success"][0].sum() == e["successes"]
+    assert r["success_rate"][0] == e["success_rate"]
+    # The two tables differ, and a success means the goal line was crossed.
+    assert not np.array_equal(r["progress"][0], r["progress"][1])
+    assert not (r["success"] & ~r["crossed"]).any()
+    assert np.isnan(r["t_cross_s"][~r["crossed"]]).all()
+    with pytest.raises(ValueError, match="split"):
+        quadcpg.episodes(split="training")

@@ -3,6 +3,8 @@
 - ``Batch`` / ``simulate``: step a batch of instances; state, metrics and trajectories as numpy
   arrays (the same starts, set-ups and results as ``quadcpg simulate``).
 - ``evaluate``: a gain table's held-out success rate beside Table 1's (``quadcpg evaluate``).
+- ``episodes``: per-episode outcomes of gain tables on a campaign's scenario distribution, as
+  numpy arrays (for one's own optimiser).
 - ``Campaign``: a gain-optimisation campaign in ask/tell form, writing the same run directory as
   ``quadcpg optimize``; ``Worker`` runs a ``WorkBatch``'s items, in any pieces, anywhere, and
   returns ``Outcomes`` to tell.
@@ -24,6 +26,7 @@ from ._quadcpg import (
     Outcomes,
     Worker,
     WorkBatch,
+    episodes,
     evaluate,
     simulate,
 )
@@ -42,6 +45,7 @@ __all__ = [
     "Outcomes",
     "Worker",
     "WorkBatch",
+    "episodes",
     "evaluate",
     "run_campaign",
     "simulate",

@@ -89,6 +89,22 @@ def evaluate(
 ) -> dict[str, Any]:
     """``quadcpg evaluate --json`` as a dict."""
 
+def episodes(
+    gains: Union[GainsArg, Sequence[GainsArg]] = None,
+    model: ModelArg = None,
+    campaign: Optional[PathLike] = None,
+    campaign_toml: Optional[str] = None,
+    episodes: int = 100,
+    seed: int = 0,
+    split: str = "heldout",
+    generation: int = 0,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """Per-episode outcomes, arrays of shape (tables, episodes), of each table on the same
+    scenarios of the campaign's distribution (split: search, validation, test or heldout), with
+    each scenario's family and difficulty and each table's objective score and success rate."""
+
 class WorkBatch:
     """One batch of a campaign's work; item k is candidate k // scenarios on scenario
     k % scenarios. Picklable."""
