@@ -143,23 +143,27 @@ pub fn gain_table(g: &Gains) -> GainTable {
         .collect()
 }
 
-/// The gains of a table. Every name is one of the gain table's: tables are written by
-/// [`gain_table`], and a state read from a checkpoint is checked by [`RunState::check`].
-pub fn gains_of(t: &GainTable) -> Gains {
-    let mut g = Gains::default();
-    for (n, v) in t {
-        let known = g.set(n, *v as f32);
-        debug_assert!(known, "gain table names an unknown gain {n:?}");
-    }
-    g
-}
+/// A [`Gains`] written as its table, `[[name, value], ...]` in table order (the checkpoint's
+/// form); reading it back refuses a name that is not a gain.
+mod gains_as_table {
+    use super::{GainTable, Gains, gain_table};
+    use serde::de::Error as _;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// The first name of `t` that is not a gain, if any.
-fn unknown_gain(t: &GainTable) -> Option<&str> {
-    let mut g = Gains::default();
-    t.iter()
-        .find(|(n, v)| !g.set(n, *v as f32))
-        .map(|(n, _)| n.as_str())
+    pub fn serialize<S: Serializer>(g: &Gains, s: S) -> Result<S::Ok, S::Error> {
+        gain_table(g).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
+        let table = GainTable::deserialize(d)?;
+        let mut g = Gains::default();
+        for (name, v) in &table {
+            if !g.set(name, *v as f32) {
+                return Err(D::Error::custom(format!("unknown gain {name:?}")));
+            }
+        }
+        Ok(g)
+    }
 }
 
 /// A candidate of the final selection.
@@ -169,8 +173,9 @@ pub struct Candidate {
     pub label: String,
     /// Its method.
     pub method: Method,
-    /// The full gain table.
-    pub gains: GainTable,
+    /// The full gain table (in the checkpoint as `[[name, value], ...]`).
+    #[serde(with = "gains_as_table")]
+    pub gains: Gains,
     /// The searched model values, `(model.path, value)` (empty when only gains are searched).
     #[serde(default)]
     pub model_values: Vec<(String, f64)>,
@@ -603,14 +608,6 @@ impl RunState {
                 r.batch,
                 r.u.len()
             ));
-        }
-        for c in &self.candidates {
-            if let Some(name) = unknown_gain(&c.gains) {
-                return Err(format!(
-                    "candidate {:?} names an unknown gain {name:?}",
-                    c.label
-                ));
-            }
         }
         if self.trust.as_ref().is_some_and(|t| t.center.len() != n) {
             return Err("the trust region's dimension differs from the campaign's".into());
@@ -1156,7 +1153,7 @@ impl RunState {
     fn make_candidates(&self) -> Vec<Candidate> {
         let space = self.space();
         let k = self.campaign.selection.candidates;
-        let table = |u: &[f64]| gain_table(&space.gains(&Gains::default(), u));
+        let table = |u: &[f64]| space.gains(&Gains::default(), u);
         let model_values = |u: &[f64]| space.model_values(u);
         let mut out: Vec<Candidate> = Vec::new();
         let mut tuned: Vec<(String, Vec<f64>)> =
@@ -1216,7 +1213,7 @@ impl RunState {
             0,
             self.campaign.selection.scenarios,
         );
-        let mut gains: Vec<Gains> = candidates.iter().map(|c| gains_of(&c.gains)).collect();
+        let mut gains: Vec<Gains> = candidates.iter().map(|c| c.gains).collect();
         gains.push(Gains::default());
         let values = self.space().has_model().then(|| {
             let mut v: Vec<_> = candidates.iter().map(|c| c.model_values.clone()).collect();
@@ -1272,7 +1269,7 @@ impl RunState {
         for (label, idx) in [("tuned", self.tuned), ("random search", self.random_best)] {
             if let Some(i) = idx {
                 labels.push(label.into());
-                gains.push(gains_of(&self.candidates[i].gains));
+                gains.push(self.candidates[i].gains);
                 values.push(self.candidates[i].model_values.clone());
             }
         }
@@ -1308,7 +1305,7 @@ impl RunState {
 
     /// The tuned gain table (after selection).
     pub fn best_gains(&self) -> Option<Gains> {
-        self.tuned.map(|i| gains_of(&self.candidates[i].gains))
+        self.tuned.map(|i| self.candidates[i].gains)
     }
 
     /// The tuned model, when model values were searched (after selection).

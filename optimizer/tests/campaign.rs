@@ -367,3 +367,22 @@ fn each_outcome_measures_progress_against_its_own_scenario() {
     progresses.dedup();
     assert!(progresses.len() >= 6, "{progresses:?}");
 }
+
+#[test]
+fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut s = fresh();
+    let mut runner = Runner::new(&mut backend, &model);
+    s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    let text = to_text(&s);
+    // Candidates keep their gains as `[[name, value], ...]` tables, typed in memory.
+    assert!(text.contains("[\"k_tsr\","), "the table form");
+    assert_eq!(from_text(&text).unwrap(), s);
+    let bad = text.replacen("[\"k_tsr\",", "[\"k_tsrr\",", 1);
+    let e = from_text(&bad).unwrap_err();
+    assert!(
+        e.contains("candidates") && e.contains("unknown gain \"k_tsrr\""),
+        "{e}"
+    );
+}
