@@ -230,3 +230,30 @@ def test_episodes_gives_per_episode_outcomes_that_evaluate_summarises():
     assert np.isnan(r["t_cross_s"][~r["crossed"]]).all()
     with pytest.raises(ValueError, match="split"):
         quadcpg.episodes(split="training")
+
+
+def test_the_engine_releases_the_gil_while_it_runs():
+    import threading
+
+    done = threading.Event()
+    took = []
+
+    def work():
+        t0 = time.perf_counter()
+        quadcpg.simulate(terrain="course", batch=128, duration=20.0, threads=1)
+        took.append(time.perf_counter() - t0)
+        done.set()
+
+    t = threading.Thread(target=work)
+    t.start()
+    # Python code keeps running beside the engine: with the GIL held, this loop would stall
+    # for the whole simulation (one gap as long as the run).
+    last = time.perf_counter()
+    gap = 0.0
+    while not done.is_set():
+        now = time.perf_counter()
+        gap = max(gap, now - last)
+        last = now
+    t.join()
+    assert took[0] > 0.2, f"the run is long enough to see a stall ({took[0]:.3f} s)"
+    assert gap < took[0] / 4, f"the main thread stalled {gap:.3f} s of a {took[0]:.3f} s run"

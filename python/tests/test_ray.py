@@ -87,3 +87,27 @@ def test_a_worker_killed_mid_run_costs_a_retry_not_a_different_result(cluster, c
     assert "a worker died" in stderr, stderr
     assert "1 workers replaced" in stdout, stdout
     assert_same_run_dir(cli_tiny, out)
+
+
+def test_a_ray_driver_killed_with_sigkill_resumes_to_the_same_result(cluster, cli_tiny, tmp_path):
+    out = tmp_path / "driver-killed"
+    p = subprocess.Popen(_driver(cluster, out, 3), stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    killed = False
+    while time.monotonic() < deadline and p.poll() is None:
+        ck = out / "checkpoint.json"
+        if ck.exists() and json.loads(ck.read_text())["state"]["cma_batches"] >= 1:
+            p.send_signal(signal.SIGKILL)
+            killed = True
+            break
+        time.sleep(0.01)
+    p.communicate(timeout=60)
+    assert killed, "the driver ended before it could be killed"
+    state = json.loads((out / "checkpoint.json").read_text())["state"]
+    assert state["stage"] != "done" and not (out / "best.toml").exists()
+    r = subprocess.run(_driver(cluster, out, 3, "--resume", "--json"), capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["finished"]
+    assert_same_run_dir(cli_tiny, out, resumed=True)
