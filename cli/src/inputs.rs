@@ -314,21 +314,15 @@ pub fn build_setups(
     starts: &[Start],
     init: Option<&State>,
 ) -> Vec<EpisodeSetup> {
-    starts
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let params = InstanceParams {
-                terrain: terrains.index_of(i) as u32,
-                ..base
-            };
-            let mut setup = EpisodeSetup::standing(c, set, params, gains, s.x, s.phase);
-            if let Some(state) = init {
-                setup.state = *state;
-            }
-            setup
-        })
-        .collect()
+    let mut setups = engine::batch::standing_setups(c, set, base, gains, starts, |i| {
+        terrains.index_of(i) as u32
+    });
+    if let Some(state) = init {
+        for setup in &mut setups {
+            setup.state = *state;
+        }
+    }
+    setups
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ use crate::contact::{TerrainLanes, TerrainView};
 use crate::controller::trot_initial_neural;
 use crate::gains::Gains;
 use crate::model::{ModelConsts, NDOF, NLEGS, knee_index};
+use crate::starts::Start;
 use crate::state::{
     InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
     STATUS_FROZEN, STATUS_STOOD, State,
@@ -79,6 +80,31 @@ pub fn standing_state(c: &ModelConsts, ground: f32, x: f32, knee: f32) -> State 
         contacts: 0,
         steps: 0,
     }
+}
+
+/// The set-ups of a batch of starts: instance i standing at `starts[i]` (trunk x offset and CPG
+/// phase, [`crate::starts::instance_starts`]) on terrain `terrain_of(i)` of `set`, with `params`
+/// (its terrain replaced) and `gains`. What `simulate`, the experiments and the Python package's
+/// `Batch` build.
+pub fn standing_setups(
+    c: &ModelConsts,
+    set: &TerrainSet,
+    params: InstanceParams,
+    gains: Gains,
+    starts: &[Start],
+    terrain_of: impl Fn(usize) -> u32,
+) -> Vec<EpisodeSetup> {
+    starts
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let params = InstanceParams {
+                terrain: terrain_of(i),
+                ..params
+            };
+            EpisodeSetup::standing(c, set, params, gains, s.x, s.phase)
+        })
+        .collect()
 }
 
 /// A batch: structure-of-arrays over instances.

@@ -19,8 +19,8 @@ use engine::starts::instance_starts;
 use engine::state::{FLAG_FIX_BASE, STATUS_FROZEN};
 use engine::terrains::{BatchTerrains, TerrainSet};
 use engine::{
-    Backend, ControllerKind, CpuBackend, Episode, EpisodeSetup, Gains, InstanceParams, LaneWidth,
-    Model, ModelConsts, NDOF,
+    Backend, ControllerKind, CpuBackend, Episode, Gains, InstanceParams, LaneWidth, Model,
+    ModelConsts, NDOF,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
@@ -263,19 +263,15 @@ impl Batch {
         let consts = ModelConsts::from_model(&model);
         let set = terrains.pack();
         let starts = instance_starts(seed, batch);
-        let setups: Vec<EpisodeSetup> = starts
-            .iter()
-            .enumerate()
-            .map(|(i, s)| {
-                let params = InstanceParams {
-                    terrain: terrains.index_of(i) as u32,
-                    controller: kind as u32,
-                    flags: if fix_base { FLAG_FIX_BASE } else { 0 },
-                    reflexes,
-                };
-                EpisodeSetup::standing(&consts, &set, params, gains, s.x, s.phase)
-            })
-            .collect();
+        let params = InstanceParams {
+            terrain: 0,
+            controller: kind as u32,
+            flags: if fix_base { FLAG_FIX_BASE } else { 0 },
+            reflexes,
+        };
+        let setups = engine::batch::standing_setups(&consts, &set, params, gains, &starts, |i| {
+            terrains.index_of(i) as u32
+        });
         Ok(Self {
             consts,
             dt: model.sim.dt,

@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 
 use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{ControllerKind, Episode, EpisodeSetup, InstanceParams, ModelConsts};
+use engine::{ControllerKind, Episode, InstanceParams, ModelConsts};
 use serde::Serialize;
 
 use crate::args::{ExperimentArgs, ExperimentName};
@@ -99,11 +99,14 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
                 flags: FLAG_STOP_WHEN_DECIDED,
                 reflexes: bits,
             };
-            for s in &starts {
-                setups.push(EpisodeSetup::standing(
-                    &c, &set, params, gains, s.x, s.phase,
-                ));
-            }
+            setups.extend(engine::batch::standing_setups(
+                &c,
+                &set,
+                params,
+                gains,
+                &starts,
+                |_| t as u32,
+            ));
         }
     }
     let (mut backend, _) = start_backend(a.backend, a.threads)?;

@@ -14,7 +14,7 @@ use engine::controller::REFLEX_ALL;
 use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
 use engine::unstated::{UNSTATED, Unstated, unstated, unstated_names};
-use engine::{Backend, ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model};
+use engine::{Backend, ControllerKind, Episode, Gains, InstanceParams, Model};
 use engine::{ModelConsts, terrains};
 use serde::Serialize;
 
@@ -112,11 +112,14 @@ fn run_point(
             flags: FLAG_STOP_WHEN_DECIDED,
             reflexes: REFLEX_ALL,
         };
-        for s in starts {
-            setups.push(EpisodeSetup::standing(
-                &c, set, params, *gains, s.x, s.phase,
-            ));
-        }
+        setups.extend(engine::batch::standing_setups(
+            &c,
+            set,
+            params,
+            *gains,
+            starts,
+            |_| t as u32,
+        ));
     }
     let results = backend
         .run(&c, set, &setups, steps)
