@@ -57,8 +57,9 @@ pub enum ExperimentName {
     /// Reflex sets tsr, tsr+vsr, tsr+vsr+tr, all against flat, ±12°, 7°, a 3 cm step, 3 cm bumps
     /// and the Fig. 12 course: crossed rate and mean crossing time over varied starts.
     Ablation,
-    /// Fig. 4: one leg as a pendulum driven by one CPG with joint-angle feedback: half period
-    /// against k_tsr, beside the pendulum's natural half period.
+    /// Fig. 4: the robot's legs swinging from its held trunk (knees held), each driven by its
+    /// own CPG with joint-angle feedback: half period against k_tsr, beside the leg's natural
+    /// half period.
     Entrainment,
     /// Fig. 5: half the CPG walking period against leg length (0.15–0.35 m), τ matched to the
     /// swing leg's natural period.

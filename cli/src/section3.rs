@@ -11,7 +11,7 @@ use engine::experiments::{
 };
 use serde::Serialize;
 
-use crate::args::{BackendChoice, ExperimentArgs, ExperimentName};
+use crate::args::{ExperimentArgs, ExperimentName};
 use crate::error::{CliResult, bad};
 use crate::inputs::{check_backend, load_gains, load_model, start_backend};
 use crate::output::{print_json, print_stdout, write_output};
@@ -53,18 +53,6 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             a.seed
         )));
     }
-    if a.name == ExperimentName::Entrainment {
-        if a.backend == BackendChoice::Gpu {
-            return Err(bad(
-                "--backend gpu: experiment entrainment integrates a one-leg pendulum on the CPU, not the robot",
-            ));
-        }
-        if a.threads.is_some() {
-            return Err(bad(
-                "--threads: experiment entrainment integrates one pendulum on one thread",
-            ));
-        }
-    }
     let dir = a
         .out
         .clone()
@@ -82,8 +70,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         ))
     })?;
     let starts = a.starts as usize;
-    // Figs. 5 and 6 run on the backend the user chose (entrainment integrates its own one-leg
-    // pendulum, not the robot).
+    // Figs. 4, 5 and 6 run on the backend the user chose.
     check_backend(a.backend)?;
     let (mut backend, _) = start_backend(a.backend, a.threads)?;
     let mut files = Vec::new();
@@ -105,7 +92,8 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
                     a.duration
                 );
             }
-            let rows = entrainment(&model, &gains, &ENTRAINMENT_K, duration);
+            let rows = entrainment(backend.as_mut(), &model, &gains, &ENTRAINMENT_K, duration)
+                .map_err(anyhow::Error::new)?;
             let mut csv = String::from("k_tsr,half_period_s,natural_half_period_s,free_cpg_half_period_s,amplitude_rad\n");
             for r in &rows {
                 let _ = writeln!(csv, "{},{},{},{},{}", r.k_tsr, opt(r.half_period_s), r.natural_half_period_s, r.free_cpg_half_period_s, r.amplitude_rad);
@@ -123,7 +111,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
                 _ => false,
             });
             summary = format!(
-                "# Fig. 4: entrainment\n\nOne leg (knee locked) swinging from a fixed hip as a compound pendulum, driven by one CPG with the tonic stretch reflex; τ, τ' scaled so the free CPG period equals the pendulum's natural period T_sw = {:.3} s.\n\n| k_tsr | half period (s) | amplitude (rad) |\n|---|---|---|\n{}\nThe entrained half period {} with k_tsr (the paper: the larger k_tsr, the smaller the period).\n",
+                "# Fig. 4: entrainment\n\nThe robot's legs swinging from its trunk held in the air (knees held at the stance angle by a stiff PD, the trot network's links cut), each driven by its own CPG with the tonic stretch reflex; τ, τ' scaled so the free CPG period equals the leg's natural period T_sw = {:.3} s. The left fore hip is measured over the second half of the run.\n\n| k_tsr | half period (s) | amplitude (rad) |\n|---|---|---|\n{}\nThe entrained half period {} with k_tsr (the paper: the larger k_tsr, the smaller the period).\n",
                 2.0 * rows[0].natural_half_period_s,
                 rows.iter().map(|r| format!("| {} | {} | {:.3} |\n", r.k_tsr, r.half_period_s.map_or("—".into(), |v| format!("{v:.3}")), r.amplitude_rad)).collect::<String>(),
                 if mono { "decreases monotonically" } else { "does NOT decrease monotonically" }

@@ -533,18 +533,40 @@ fn section3_experiments_refuse_flags_they_cannot_honour_and_write_nothing() {
         let o = quadcpg(&["experiment", name, "--seed", "3", "--out", out]);
         assert_bad_input(&o, &["--seed 3", name, "takes no seed"]);
     }
-    let o = quadcpg(&[
-        "experiment",
-        "entrainment",
-        "--backend",
-        "gpu",
-        "--out",
-        out,
-    ]);
-    assert_bad_input(&o, &["--backend gpu", "pendulum"]);
-    let o = quadcpg(&["experiment", "entrainment", "--threads", "2", "--out", out]);
-    assert_bad_input(&o, &["--threads", "pendulum"]);
     assert!(!dir.exists(), "a refused experiment created {out}");
+}
+
+#[test]
+fn experiment_entrainment_runs_on_the_chosen_backend_and_honours_threads() {
+    // Fig. 4 steps the robot through the backend (no pendulum of its own): `--threads` and
+    // `--backend cpu` are taken, and the JSON rows are the same for 1 and 2 threads.
+    let rows = |threads: &str| {
+        let dir = scratch(&format!("entrain-{threads}"));
+        let v = json_of(&[
+            "experiment",
+            "entrainment",
+            "--backend",
+            "cpu",
+            "--threads",
+            threads,
+            "--duration",
+            "10",
+            "--out",
+            dir.join("e").to_str().unwrap(),
+            "--json",
+        ]);
+        v["rows"].clone()
+    };
+    let one = rows("1");
+    assert_eq!(one, rows("2"));
+    let halves: Vec<f64> = one
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["half_period_s"].as_f64().unwrap())
+        .collect();
+    assert_eq!(halves.len(), 9);
+    assert!(halves.windows(2).all(|w| w[1] < w[0]), "{halves:?}");
 }
 
 #[test]

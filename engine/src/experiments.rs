@@ -1,11 +1,13 @@
 //! The paper's Section 3 analyses of how a CPG entrains with the mechanism (Figs. 4–6), on this
 //! model.
 //!
-//! - [`entrainment`] (Fig. 4): one leg, knee locked, swinging as a compound pendulum from a fixed
-//!   hip, driven by one Matsuoka oscillator whose only feedback is the tonic stretch reflex
-//!   (eq. 3). τ and τ' are scaled (their ratio kept) so that the free oscillator's period equals
-//!   the pendulum's natural period T_sw (§3.2.2); the entrained half period is measured against
-//!   k_tsr.
+//! - [`entrainment`] (Fig. 4): the robot's legs, knees held, swinging from a trunk held in the
+//!   air, each driven by its own Matsuoka oscillator (the trot network's links cut) whose only
+//!   feedback is the tonic stretch reflex (eq. 3), stepped by a [`Backend`]. τ and τ' are scaled
+//!   (their ratio kept) so that the free oscillator's period equals the leg's natural period T_sw
+//!   (§3.2.2); the entrained half period is measured against k_tsr. [`pendulum_entrainment`] is
+//!   the same experiment on a one-degree-of-freedom compound pendulum with its own integrator:
+//!   the independent reference the backend's run is tested against.
 //! - [`leg_length_sweep`] (Fig. 5) and [`cpg_period_sweep`] (Fig. 6): the whole robot walking on
 //!   flat ground, its walking period, stability and Joule loss as the leg length or the free CPG
 //!   period changes.
@@ -75,9 +77,140 @@ pub struct EntrainmentRow {
     pub amplitude_rad: f32,
 }
 
-/// Fig. 4: the entrained half period of the leg pendulum for each k_tsr, over `duration` s
-/// (measured over the second half).
+/// m: how high the trunk is held above flat ground in [`entrainment`], beyond the legs' reach.
+pub const ENTRAINMENT_TRUNK_HEIGHT: f32 = 1.0;
+/// Knee PD of [`entrainment`]'s held knee, N·m/rad and N·m·s/rad: stiff enough that the knee
+/// bends by at most 0.01 rad while the leg swings (the paper's Fig. 4 leg is one rigid link;
+/// 20 N·m/rad let it bend 0.024 rad), and stable at the model's time step (ω·dt ≈ 0.05).
+pub const ENTRAINMENT_KNEE_PD: [f32; 2] = [50.0, 0.6];
+/// Steps between the samples of the hip angle in [`entrainment`] (a zero crossing is placed by
+/// linear interpolation between two samples).
+pub const ENTRAINMENT_SAMPLE_STEPS: u32 = 4;
+
+/// The gain table of [`entrainment`] at `k_tsr`: `gains` with τ, τ' matched to the leg's T_sw,
+/// the trot network's links cut (each leg's oscillator on its own), the knee held at the stance
+/// angle by a stiff PD.
+pub fn entrainment_gains(model: &Model, gains: &Gains, k_tsr: f32) -> Gains {
+    let g0 = with_free_period(gains, leg_swing_period(model)).unwrap_or(*gains);
+    Gains {
+        k_tsr,
+        w_ij: 0.0,
+        knee_swing_gain: 0.0,
+        knee_swing_offset: g0.knee_stance,
+        knee_kp: ENTRAINMENT_KNEE_PD[0],
+        knee_kd: ENTRAINMENT_KNEE_PD[1],
+        ..g0
+    }
+}
+
+/// The set-up of [`entrainment`]: the trunk held level at [`ENTRAINMENT_TRUNK_HEIGHT`] over flat
+/// ground (terrain 0), legs hanging, knees at the stance angle, the tonic stretch reflex alone,
+/// the oscillators started with their extensors active (as the pendulum's).
+pub fn entrainment_setup(model: &Model, gains: &Gains, k_tsr: f32) -> EpisodeSetup {
+    let g = entrainment_gains(model, gains, k_tsr);
+    let mut state = crate::state::State::default();
+    state.q[1] = ENTRAINMENT_TRUNK_HEIGHT;
+    for leg in 0..crate::model::NLEGS {
+        state.q[crate::model::knee_index(leg)] = g.knee_stance;
+    }
+    let mut neural = crate::controller::trot_initial_neural(&g, 0.0);
+    for leg in 0..crate::model::NLEGS {
+        (
+            neural.u_e[leg],
+            neural.u_f[leg],
+            neural.v_e[leg],
+            neural.v_f[leg],
+        ) = (1.0, 0.0, 0.0, 0.0);
+    }
+    EpisodeSetup {
+        params: InstanceParams {
+            terrain: 0,
+            controller: ControllerKind::Cpg as u32,
+            flags: crate::state::FLAG_FIX_BASE,
+            reflexes: crate::controller::REFLEX_TSR,
+        },
+        gains: g,
+        state,
+        neural,
+    }
+}
+
+/// Fig. 4 on `backend`: for each k_tsr, the robot's leg swinging from its held trunk (see
+/// [`entrainment_setup`]) for `duration` s; the entrained half period and amplitude of the left
+/// fore hip, measured over the second half.
 pub fn entrainment(
+    backend: &mut dyn Backend,
+    model: &Model,
+    gains: &Gains,
+    k_values: &[f32],
+    duration: f32,
+) -> Result<Vec<EntrainmentRow>, BackendError> {
+    let c = ModelConsts::from_model(model);
+    let set = TerrainSet::pack(&[Profile::from_spec("flat").expect("flat is a valid spec")]);
+    let t_sw = leg_swing_period(model);
+    let free = with_free_period(gains, t_sw)
+        .and_then(|g| free_cpg_period(&g))
+        .unwrap_or(f32::NAN);
+    let steps = crate::step::steps_in(f64::from(duration), f64::from(c.dt)).max(1.0) as u32;
+    let every = ENTRAINMENT_SAMPLE_STEPS;
+    let hip = crate::model::hip_index(0);
+    k_values
+        .iter()
+        .map(|&k| {
+            let setup = entrainment_setup(model, gains, k);
+            let snaps = backend.trace(&c, &set, &setup, steps, every)?;
+            // Snapshot n is taken after min((n + 1)·every, steps) steps.
+            let samples: Vec<(f32, f32)> = snaps
+                .iter()
+                .enumerate()
+                .map(|(n, r)| {
+                    let after = ((n as u32 + 1) * every).min(steps);
+                    (after as f32 * c.dt, r.state.q[hip])
+                })
+                .collect();
+            Ok(EntrainmentRow::of(k, &samples, 0.5 * duration, t_sw, free))
+        })
+        .collect()
+}
+
+impl EntrainmentRow {
+    /// The row of `k_tsr` from the hip-angle samples `(t, θ)`: the half period (from upward zero
+    /// crossings, placed by linear interpolation) and the amplitude of the samples at or after
+    /// `from` s; no half period without three crossings and an amplitude above 1 mrad. `t_sw` and
+    /// `free` are the leg's natural and the free oscillator's periods, s.
+    fn of(k_tsr: f32, samples: &[(f32, f32)], from: f32, t_sw: f32, free: f32) -> Self {
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        let mut crossings = Vec::new();
+        for w in samples.windows(2) {
+            let ((t0, a), (t1, b)) = (w[0], w[1]);
+            if t1 < from {
+                continue;
+            }
+            lo = lo.min(b);
+            hi = hi.max(b);
+            if a < 0.0 && b >= 0.0 {
+                crossings.push(t0 + (t1 - t0) * a / (a - b));
+            }
+        }
+        let amplitude = if hi >= lo { 0.5 * (hi - lo) } else { 0.0 };
+        let half = (crossings.len() >= 3 && amplitude > 1e-3).then(|| {
+            0.5 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32
+        });
+        Self {
+            k_tsr,
+            half_period_s: half,
+            natural_half_period_s: 0.5 * t_sw,
+            free_cpg_half_period_s: 0.5 * free,
+            amplitude_rad: amplitude,
+        }
+    }
+}
+
+/// Fig. 4 on a one-degree-of-freedom compound pendulum (the rigid leg from a fixed hip, with the
+/// hip motor's reflected inertia, damping, torque limit and end stops) and one oscillator, each
+/// integrated here at [`PENDULUM_DT`], not by the engine's step: the independent reference of
+/// [`entrainment`]. Measured over the second half of `duration` s.
+pub fn pendulum_entrainment(
     model: &Model,
     gains: &Gains,
     k_values: &[f32],
@@ -98,8 +231,7 @@ pub fn entrainment(
             let gl = g.lanes();
             let (mut th, mut om) = (0.0f32, 0.0f32);
             let (mut ue, mut uf, mut ve, mut vf) = (1.0f32, 0.0f32, 0.0f32, 0.0f32);
-            let mut crossings = Vec::new();
-            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            let mut samples = Vec::with_capacity(steps / 2 + 1);
             for n in 0..steps {
                 // The hip motor as in the robot: clipped at its torque limit, inside its end stops.
                 let torque = (g.torque_gain * oscillator_torque(&gl, ue, uf))
@@ -115,29 +247,14 @@ pub fn entrainment(
                 let acc =
                     (torque - mgd * th.sin() - c.hip_damping * om) / (inertia + dt * c.hip_damping);
                 om += dt * acc;
-                let prev = th;
                 th += dt * om;
                 (ue, uf, ve, vf) =
                     matsuoka_step(&gl, dt, ue, uf, ve, vf, g.k_tsr * th, -g.k_tsr * th);
-                if n >= steps / 2 {
-                    lo = lo.min(th);
-                    hi = hi.max(th);
-                    if prev < 0.0 && th >= 0.0 {
-                        crossings.push((n as f32 + prev / (prev - th)) * dt);
-                    }
+                if n + 1 >= steps / 2 {
+                    samples.push(((n + 1) as f32 * dt, th));
                 }
             }
-            let amplitude = 0.5 * (hi - lo);
-            let half = (crossings.len() >= 3 && amplitude > 1e-3).then(|| {
-                0.5 * (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f32
-            });
-            EntrainmentRow {
-                k_tsr: k,
-                half_period_s: half,
-                natural_half_period_s: 0.5 * t_sw,
-                free_cpg_half_period_s: 0.5 * free,
-                amplitude_rad: amplitude,
-            }
+            EntrainmentRow::of(k, &samples, steps as f32 * dt * 0.5, t_sw, free)
         })
         .collect()
 }

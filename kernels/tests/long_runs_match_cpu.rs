@@ -213,3 +213,32 @@ fn a_dispatch_cut_short_by_a_software_loop_limit_is_an_error_not_a_result() {
     let r = gpu.run(&c, &set, &setups, 2000).unwrap();
     assert_eq!(r[0].state.steps, 2000);
 }
+
+#[test]
+fn fig_4_entrainment_on_the_gpu_is_the_cpus() {
+    // `experiment entrainment --backend gpu`: the GPU's own run of the held-trunk robot, read back
+    // every 4 steps, gives the CPU's half periods and amplitudes (float rounding apart).
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    use engine::experiments::entrainment;
+    let (model, gains) = (engine::Model::default(), engine::Gains::default());
+    let k = [0.0, 8.0, 24.0];
+    let on_gpu = entrainment(&mut gpu, &model, &gains, &k, 10.0).unwrap();
+    let on_cpu = entrainment(&mut engine::CpuBackend::new(), &model, &gains, &k, 10.0).unwrap();
+    for (g, c) in on_gpu.iter().zip(&on_cpu) {
+        let (hg, hc) = (g.half_period_s.unwrap(), c.half_period_s.unwrap());
+        assert!(
+            (hg - hc).abs() < 1e-3 * hc,
+            "k_tsr {}: gpu {hg} s, cpu {hc} s",
+            c.k_tsr
+        );
+        assert!(
+            (g.amplitude_rad - c.amplitude_rad).abs() < 1e-3,
+            "k_tsr {}: gpu {} rad, cpu {} rad",
+            c.k_tsr,
+            g.amplitude_rad,
+            c.amplitude_rad
+        );
+    }
+}

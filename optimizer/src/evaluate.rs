@@ -24,6 +24,9 @@ pub struct Runner<'a> {
     pub dt: f64,
     /// Episodes run so far.
     pub episodes: u64,
+    /// Episodes not run because their model (a candidate's searched values with a scenario's
+    /// randomisation) does not validate; each is scored as [`Outcome::infeasible`].
+    pub infeasible: u64,
     /// The model (what candidates without a model of their own, and domain randomisation,
     /// start from).
     pub model: Model,
@@ -37,6 +40,7 @@ impl<'a> Runner<'a> {
             consts: ModelConsts::from_model(model),
             dt: f64::from(model.sim.dt),
             episodes: 0,
+            infeasible: 0,
             model: model.clone(),
         }
     }
@@ -132,6 +136,17 @@ impl<'a> Runner<'a> {
                 let variant = scenarios[pairs[ks[0]].1]
                     .model_of(model)
                     .map_err(OptimizerError::Input)?;
+                // A candidate's searched values and a scenario's randomisation, each inside its
+                // bounds, can together make a model that the integrator cannot step (a contact
+                // or end stop unstable at dt, for example). Such a design is not walkable, not
+                // bad input: its episodes are failures that never moved, and the run goes on.
+                if variant.validate().is_err() {
+                    self.infeasible += ks.len() as u64;
+                    for &k in &ks {
+                        out[k] = Some(Outcome::infeasible());
+                    }
+                    continue;
+                }
                 ModelConsts::from_model(&variant)
             };
             let group: Vec<(usize, usize)> = ks.iter().map(|&k| pairs[k]).collect();

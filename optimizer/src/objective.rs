@@ -54,6 +54,23 @@ pub struct Outcome {
     pub cost_of_transport: Option<f64>,
 }
 
+impl Outcome {
+    /// The outcome of an episode whose model the integrator cannot step (it does not validate):
+    /// not a success, not crossed, no way covered, no speed. It is not a fall either: the robot
+    /// never stood.
+    pub fn infeasible() -> Self {
+        Self {
+            success: false,
+            crossed: false,
+            fell: false,
+            t_cross_s: None,
+            progress: 0.0,
+            speed_mps: 0.0,
+            cost_of_transport: None,
+        }
+    }
+}
+
 /// The objective's settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Objective {

@@ -22,7 +22,7 @@ use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
 use crate::scenario::{Scenario, scenarios_hash};
-use crate::space::{MODEL_PREFIX, SearchSpace, apply_model_values};
+use crate::space::{MODEL_PREFIX, SearchSpace, apply_model_values, assign_model_values};
 
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
@@ -444,7 +444,7 @@ impl WorkBatch {
             Some(v) => Some(
                 v.iter()
                     .map(|v| {
-                        apply_model_values(&base, v)
+                        assign_model_values(&base, v)
                             .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
                     })
                     .collect::<Result<Vec<_>, _>>()?,
@@ -576,7 +576,7 @@ impl RunState {
         let base = self.base_model();
         values
             .map(|v| {
-                apply_model_values(&base, &v)
+                assign_model_values(&base, &v)
                     .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
             })
             .collect::<Result<Vec<_>, _>>()

@@ -387,13 +387,15 @@ pub struct Scenario {
 }
 
 impl Scenario {
-    /// `model` with this scenario's randomised values scaled.
+    /// `model` with this scenario's randomised values scaled, not validated: a variant may be
+    /// unstable at the model's time step (the runner scores its episodes as failures). `Err`
+    /// only for a path that names no number of the model.
     pub fn model_of(&self, model: &engine::Model) -> Result<engine::Model, String> {
         let mut m = model.clone();
         for (path, k) in &self.model_scale {
             let v = crate::space::model_value(&m, path)
                 .ok_or_else(|| format!("randomize_model.{path}: the model has no such number"))?;
-            m = crate::space::set_model_value(&m, path, v * *k as f32)
+            m = crate::space::assign_model_value(&m, path, v * *k as f32)
                 .map_err(|e| format!("randomize_model.{path}: {e}"))?;
         }
         Ok(m)

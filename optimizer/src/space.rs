@@ -20,6 +20,15 @@ pub const MODEL_PREFIX: &str = "model.";
 /// Sets model value `path` (a dotted field path of the model's TOML, without `model.`) to `v`,
 /// and validates the result.
 pub fn set_model_value(base: &Model, path: &str, v: f32) -> Result<Model, String> {
+    let m = assign_model_value(base, path, v)?;
+    m.validate().map_err(|e| format!("at {v}: {e}"))?;
+    Ok(m)
+}
+
+/// Sets model value `path` to `v` without validating the result: for setting several values at
+/// once, where a state between two of them may not validate although the final one does. `Err`
+/// only for a path that names no number of the model.
+pub fn assign_model_value(base: &Model, path: &str, v: f32) -> Result<Model, String> {
     let mut m = base.clone();
     if let Some(u) = engine::unstated::unstated(path) {
         let mut g = Gains::default();
@@ -38,7 +47,6 @@ pub fn set_model_value(base: &Model, path: &str, v: f32) -> Result<Model, String
         *at = toml::Value::Float(f64::from(v));
         m = val.try_into().map_err(|e: toml::de::Error| e.to_string())?;
     }
-    m.validate().map_err(|e| format!("at {v}: {e}"))?;
     Ok(m)
 }
 
@@ -249,12 +257,25 @@ impl SearchSpace {
     }
 }
 
-/// Applies searched model values (`model.path`, value) to `base`.
+/// Applies searched model values (`model.path`, value) to `base`, and validates the result
+/// (once, after all of them are set).
 pub fn apply_model_values(base: &Model, values: &[(String, f64)]) -> Result<Model, String> {
+    let m = assign_model_values(base, values)?;
+    m.validate().map_err(|e| {
+        let names: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
+        format!("{}: {e}", names.join(", "))
+    })?;
+    Ok(m)
+}
+
+/// Applies searched model values to `base` without validating the result: a candidate's model,
+/// which the runner checks (a combination of values that is unstable counts as failed episodes,
+/// not as an error; see `Runner::outcomes_of_pairs`). `Err` only for a path that names no number.
+pub fn assign_model_values(base: &Model, values: &[(String, f64)]) -> Result<Model, String> {
     let mut m = base.clone();
     for (name, v) in values {
         let path = name.strip_prefix(MODEL_PREFIX).unwrap_or(name);
-        m = set_model_value(&m, path, *v as f32).map_err(|e| format!("{name}: {e}"))?;
+        m = assign_model_value(&m, path, *v as f32).map_err(|e| format!("{name}: {e}"))?;
     }
     Ok(m)
 }

@@ -221,6 +221,25 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     assert!(report_md(&s).contains("| model.hip_motor.damping |"));
 }
 
+/// Scenario `s`'s outcome run alone, on a one-thread backend, with its randomised variant of
+/// `model` as the runner's own model (no randomisation left in the scenario).
+fn alone_on_its_variant(
+    s: &optimizer::scenario::Scenario,
+    model: &Model,
+    g: &engine::Gains,
+    duration_s: f64,
+) -> optimizer::objective::Outcome {
+    let mut alone = s.clone();
+    alone.model_scale.clear();
+    let scaled = s.model_of(model).unwrap();
+    let mut b = CpuBackend::with_threads(1).unwrap();
+    let mut r = Runner::new(&mut b, &scaled);
+    let one = r
+        .outcomes(&[*g], &[alone], duration_s, engine::controller::REFLEX_ALL)
+        .unwrap();
+    one[0][0]
+}
+
 #[test]
 fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
     use engine::Gains;
@@ -263,12 +282,11 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
             (scaled.hip_motor.damping / model.hip_motor.damping - s.model_scale[1].1 as f32).abs()
                 < 1e-5
         );
-        let mut alone = s.clone();
-        alone.model_scale.clear();
-        let mut b = CpuBackend::with_threads(1).unwrap();
-        let mut r = Runner::new(&mut b, &scaled);
-        let one = r.outcomes(&g, &[alone], 4.0, REFLEX_ALL).unwrap();
-        assert_eq!(one[0][0], dr[0][j], "scenario {j} ran its own variant");
+        assert_eq!(
+            alone_on_its_variant(s, &model, &g[0], 4.0),
+            dr[0][j],
+            "scenario {j} ran its own variant"
+        );
     }
     // Bad randomisation names the field.
     let e = Campaign::from_toml("[scenarios.randomize_model]\n\"hip_motor.dampng\" = 0.2\n")
@@ -277,6 +295,46 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
     let e = Campaign::from_toml("[scenarios.randomize_model]\n\"contact.friction\" = 1.5\n")
         .unwrap_err();
     assert!(e.message.contains("half-range"), "{e}");
+}
+
+#[test]
+fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_run_goes_on() {
+    use engine::Gains;
+    use engine::controller::REFLEX_ALL;
+    use optimizer::objective::Outcome;
+    use optimizer::rng::Split;
+
+    // Each range alone is stable on the default model (the campaign is accepted), but a light
+    // shank with a stiff contact damper is not: the contact is unstable at dt.
+    let c = Campaign::from_toml(
+        "[scenarios]\nper_generation = 16\nmodel_variants = 16\n\
+         [scenarios.randomize_model]\n\"contact.damping\" = 0.4\n\"leg.shank_mass\" = 0.4\n\
+         [[scenarios.families]]\nkind = \"step\"\ndifficulty = [0.2, 0.4]\n",
+    )
+    .unwrap();
+    let set = c.scenarios.distribution().sample(3, Split::Search, 0, 16);
+    let model = Model::default();
+    let valid: Vec<bool> = set
+        .iter()
+        .map(|s| s.model_of(&model).unwrap().validate().is_ok())
+        .collect();
+    let bad = valid.iter().position(|v| !v).expect("an unstable variant");
+    let good = valid.iter().position(|v| *v).expect("a stable variant");
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    let g = [Gains::default()];
+    let all = runner
+        .outcomes_with_models(&g, None, &set, 3.0, REFLEX_ALL)
+        .unwrap();
+    assert_eq!(all[0][bad], Outcome::infeasible());
+    assert_eq!(
+        runner.infeasible,
+        valid.iter().filter(|v| !**v).count() as u64
+    );
+    // A stable variant beside it runs as it would alone.
+    let one = alone_on_its_variant(&set[good], &model, &g[0], 3.0);
+    assert_eq!(one, all[0][good]);
+    assert!(one.progress > 0.0, "the stable variant walked");
 }
 
 #[test]

@@ -6,8 +6,16 @@ use engine::{Gains, Model};
 
 #[test]
 fn entrained_half_period_decreases_monotonically_with_k_tsr() {
-    // Fig. 4: the stretch reflex's inhibitory feedback shortens the entrained period.
-    let rows = entrainment(&Model::default(), &Gains::default(), &ENTRAINMENT_K, 20.0);
+    // Fig. 4 as `quadcpg experiment entrainment` runs it: the robot's leg from its held trunk,
+    // stepped by the backend. The stretch reflex's inhibitory feedback shortens the period.
+    let rows = entrainment(
+        &mut engine::CpuBackend::new(),
+        &Model::default(),
+        &Gains::default(),
+        &ENTRAINMENT_K,
+        20.0,
+    )
+    .unwrap();
     let halves: Vec<f32> = rows
         .iter()
         .map(|r| r.half_period_s.expect("the pendulum swings"))
@@ -24,6 +32,59 @@ fn entrained_half_period_decreases_monotonically_with_k_tsr() {
     assert!(
         halves[halves.len() - 1] < 0.5 * halves[0],
         "k_tsr = 24 at least halves it: {halves:?}"
+    );
+}
+
+#[test]
+fn the_robots_entrained_leg_matches_an_independently_integrated_compound_pendulum() {
+    // The backend's run (the whole robot, trunk held: a two-link leg with a stiff knee PD, the
+    // engine's contact-free step at 0.5 ms) against a one-degree-of-freedom rigid pendulum with
+    // its own semi-implicit integrator at 0.1 ms, both driven by the same oscillator through the
+    // same hip motor (torque limit, damping, reflected inertia, end stops). Measured: half
+    // periods within 0.04–0.31% of each other (the robot's longer, growing with k_tsr),
+    // amplitudes within 0.16%; the knee bends by at most 0.010 rad.
+    let (model, gains) = (Model::default(), Gains::default());
+    let robot = entrainment(
+        &mut engine::CpuBackend::new(),
+        &model,
+        &gains,
+        &ENTRAINMENT_K,
+        20.0,
+    )
+    .unwrap();
+    let pendulum = pendulum_entrainment(&model, &gains, &ENTRAINMENT_K, 20.0);
+    for (r, p) in robot.iter().zip(&pendulum) {
+        let (hr, hp) = (r.half_period_s.unwrap(), p.half_period_s.unwrap());
+        assert!(
+            (hr - hp).abs() < 0.006 * hp,
+            "k_tsr {}: robot {hr} s, pendulum {hp} s",
+            r.k_tsr
+        );
+        assert!(
+            (r.amplitude_rad - p.amplitude_rad).abs() < 0.005 * p.amplitude_rad,
+            "k_tsr {}: robot {} rad, pendulum {} rad",
+            r.k_tsr,
+            r.amplitude_rad,
+            p.amplitude_rad
+        );
+        assert_eq!(r.natural_half_period_s, p.natural_half_period_s);
+    }
+    // The held knee stays held: the leg swung as one link.
+    let setup = entrainment_setup(&model, &gains, 8.0);
+    let c = engine::ModelConsts::from_model(&model);
+    let set = terrains::TerrainSet::pack(&[terrains::Profile::from_spec("flat").unwrap()]);
+    let snaps =
+        engine::Backend::trace(&mut engine::CpuBackend::new(), &c, &set, &setup, 10_000, 10)
+            .unwrap();
+    let knee = engine::model::knee_index(0);
+    let bend = snaps
+        .iter()
+        .map(|r| (r.state.q[knee] - setup.gains.knee_stance).abs())
+        .fold(0.0f32, f32::max);
+    assert!(bend < 0.015, "the knee bent by {bend} rad");
+    assert!(
+        snaps.iter().all(|r| r.state.contacts == 0),
+        "a foot touched the ground"
     );
 }
 
