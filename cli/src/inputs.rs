@@ -314,7 +314,7 @@ pub fn build_setups(
     starts: &[Start],
     init: Option<&State>,
 ) -> Vec<EpisodeSetup> {
-    let mut setups = engine::batch::standing_setups(c, set, base, gains, starts, |i| {
+    let mut setups = engine::episode::standing_setups(c, set, base, gains, starts, |i| {
         terrains.index_of(i) as u32
     });
     if let Some(state) = init {

@@ -9,8 +9,8 @@ use engine::model::{COORDINATE_NAMES, LEG_NAMES};
 use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
 use engine::{
-    EpisodeResult, EpisodeSetup, Metrics, ModelConsts, NLEGS, NeuralState, State, StepReport,
-    TerrainView, step,
+    EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, NeuralState, State, StepReport, TerrainView,
+    step,
 };
 use serde_json::{Value, json};
 
@@ -39,7 +39,7 @@ pub fn samples_of(
 ) -> Vec<Sample> {
     let terrain = TerrainView::of(set, setup.params.terrain as usize);
     let (mut state, mut neural) = (setup.state, setup.neural);
-    let mut metrics = Metrics::new(state.q[0]);
+    let mut metrics = setup.fresh_metrics();
     let mut samples = Vec::with_capacity(trace.len());
     for r in trace {
         if r.state.steps == state.steps {

@@ -2,12 +2,11 @@
 //! device steps them. The CPU backend here is the reference; the GPU backend (crate `kernels`)
 //! implements the same trait.
 
-use crate::batch::{Batch, EpisodeSetup};
-use crate::contact::TerrainView;
+use crate::batch::Batch;
+pub use crate::episode::EpisodeResult;
+use crate::episode::{EpisodeSetup, step_episode};
 use crate::lanes::{LaneWidth, step_batch_lanes};
 use crate::model::ModelConsts;
-use crate::state::{Metrics, NeuralState, STATUS_FROZEN, State};
-use crate::step::step;
 use terrains::TerrainSet;
 
 /// Why a backend could not run a batch.
@@ -22,17 +21,6 @@ pub enum BackendError {
     /// A setup refers to something that does not exist (a terrain index, say).
     #[error("{0}")]
     BadInput(String),
-}
-
-/// The final state of one episode.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct EpisodeResult {
-    /// Mechanical state at the end.
-    pub state: State,
-    /// Neural state at the end.
-    pub neural: NeuralState,
-    /// Accumulated metrics.
-    pub metrics: Metrics,
 }
 
 /// What a backend guarantees about its results, so that callers ask instead of telling backends
@@ -204,38 +192,18 @@ impl Backend for CpuBackend {
         every: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError> {
         check_setups(terrains, std::slice::from_ref(setup))?;
-        // The reference step, one instance: bitwise what the lanes give (tested).
-        let terrain = TerrainView::of(terrains, setup.params.terrain as usize);
-        let (mut state, mut neural) = (setup.state, setup.neural);
-        let mut metrics = Metrics::new(state.q[0]);
         let every = every.max(1);
         let mut out = Vec::new();
-        let mut done = 0;
-        while done < steps {
-            let n = every.min(steps - done);
-            for _ in 0..n {
-                if state.status & STATUS_FROZEN != 0 {
-                    break;
-                }
-                step(
-                    model,
-                    &terrain,
-                    &setup.params,
-                    &setup.gains,
-                    &mut state,
-                    &mut neural,
-                    &mut metrics,
-                );
+        let mut taken = 0;
+        let last = step_episode(model, terrains, setup, steps, |now, _| {
+            taken += 1;
+            if taken % every == 0 {
+                out.push(*now);
             }
-            done += n;
-            out.push(EpisodeResult {
-                state,
-                neural,
-                metrics,
-            });
-            if state.status & STATUS_FROZEN != 0 {
-                break;
-            }
+        });
+        // The last snapshot: after the last step, or where the episode froze.
+        if taken % every != 0 || (taken == 0 && steps > 0) {
+            out.push(last);
         }
         Ok(out)
     }

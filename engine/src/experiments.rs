@@ -14,8 +14,8 @@
 
 use crate::actuator::end_stop;
 use crate::backend::{Backend, BackendError};
-use crate::batch::{Episode, EpisodeSetup};
 use crate::controller::{free_oscillator, matsuoka_step, oscillator_torque};
+use crate::episode::{Episode, EpisodeSetup};
 use crate::gains::Gains;
 use crate::model::{Model, ModelConsts};
 use crate::state::{ControllerKind, InstanceParams};
@@ -318,7 +318,7 @@ fn walk_row(
     let results = backend.run(&c, &set, &setups, steps)?;
     let stable: Vec<Episode> = results
         .iter()
-        .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
+        .map(|r| r.episode(&c))
         .filter(|e| !e.fell && !e.diverged && e.speed_mps >= WALKING_SPEED)
         .collect();
     let mean = |f: &dyn Fn(&Episode) -> Option<f32>| {

@@ -19,6 +19,7 @@ pub mod contact;
 pub mod controller;
 pub mod diagnostics;
 pub mod dynamics;
+pub mod episode;
 pub mod experiments;
 pub mod gains;
 pub mod kinematics;
@@ -32,8 +33,9 @@ pub mod step;
 pub mod unstated;
 
 pub use backend::{Backend, BackendError, Capabilities, CpuBackend, EpisodeResult};
-pub use batch::{Batch, Episode, EpisodeSetup, Summary, standing_state, step_batch};
+pub use batch::{Batch, step_batch};
 pub use contact::TerrainView;
+pub use episode::{Episode, EpisodeSetup, Summary, standing_state, step_episode};
 pub use gains::{GAIN_BOUNDS, Gains};
 pub use lanes::{LaneWidth, step_batch_lanes};
 pub use model::{Model, ModelConsts, ModelError, NDOF, NLEGS};

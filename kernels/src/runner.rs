@@ -414,7 +414,7 @@ impl GpuBackend {
         let gains: Vec<Gains> = setups.iter().map(|s| s.gains).collect();
         let states: Vec<State> = setups.iter().map(|s| s.state).collect();
         let neural: Vec<NeuralState> = setups.iter().map(|s| s.neural).collect();
-        let metrics: Vec<Metrics> = setups.iter().map(|s| Metrics::new(s.state.q[0])).collect();
+        let metrics: Vec<Metrics> = setups.iter().map(EpisodeSetup::fresh_metrics).collect();
         let model_buf = self.uniform("model", &uniform_bytes(model));
         let run_buf = self.uniform("run", &uniform_bytes(&RunParams::default()));
         let params_buf = self.storage("params", bytemuck::cast_slice(&params), false);

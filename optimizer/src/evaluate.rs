@@ -3,9 +3,7 @@
 
 use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{
-    Backend, ControllerKind, Episode, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts,
-};
+use engine::{Backend, ControllerKind, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts};
 
 use crate::error::OptimizerError;
 use crate::objective::Outcome;
@@ -215,7 +213,7 @@ impl<'a> Runner<'a> {
             for (k, r) in results.iter().enumerate() {
                 let s = pairs[first + k].1;
                 let t = used.binary_search(&s).expect("a used scenario");
-                let e = Episode::from_metrics(consts, &r.state, &r.metrics);
+                let e = r.episode(consts);
                 let goal = f64::from(profiles[t].goal_x) - scenarios[s].start_x_m;
                 let progress = f64::from(e.distance_m) / goal.max(1e-6);
                 let progress = if progress.is_finite() {

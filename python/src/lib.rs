@@ -269,7 +269,7 @@ impl Batch {
             flags: if fix_base { FLAG_FIX_BASE } else { 0 },
             reflexes,
         };
-        let setups = engine::batch::standing_setups(&consts, &set, params, gains, &starts, |i| {
+        let setups = engine::episode::standing_setups(&consts, &set, params, gains, &starts, |i| {
             terrains.index_of(i) as u32
         });
         Ok(Self {

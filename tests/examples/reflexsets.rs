@@ -47,10 +47,7 @@ fn main() {
         let r = CpuBackend::new()
             .run(&c, &set, &setups, (dur / c.dt) as u32)
             .unwrap();
-        let eps: Vec<Episode> = r
-            .iter()
-            .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
-            .collect();
+        let eps: Vec<Episode> = r.iter().map(|r| r.episode(&c)).collect();
         let up = eps.iter().filter(|e| !e.fell).count();
         let crossed = eps.iter().filter(|e| e.crossed).count();
         let v: f32 = eps

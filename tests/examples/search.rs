@@ -56,7 +56,7 @@ fn main() {
                 let r = CpuBackend::new()
                     .run(&c, &set, std::slice::from_ref(&s), steps)
                     .unwrap();
-                let e = Episode::from_metrics(&c, &r[0].state, &r[0].metrics);
+                let e = r[0].episode(&c);
                 let score = if e.fell {
                     e.distance_m / dur - 1.0
                 } else {

@@ -40,7 +40,7 @@ pub fn run_watching(
 ) -> (EpisodeSetup, Metrics) {
     let terrain = TerrainView::of(set, setup.params.terrain as usize);
     let mut s = *setup;
-    let mut m = Metrics::new(s.state.q[0]);
+    let mut m = s.fresh_metrics();
     for _ in 0..steps {
         let r = step(
             c,

@@ -99,7 +99,7 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
                 flags: FLAG_STOP_WHEN_DECIDED,
                 reflexes: bits,
             };
-            setups.extend(engine::batch::standing_setups(
+            setups.extend(engine::episode::standing_setups(
                 &c,
                 &set,
                 params,
@@ -113,10 +113,7 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     let results = backend
         .run(&c, &set, &setups, steps)
         .map_err(anyhow::Error::new)?;
-    let episodes: Vec<Episode> = results
-        .iter()
-        .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
-        .collect();
+    let episodes: Vec<Episode> = results.iter().map(|r| r.episode(&c)).collect();
     let n = starts.len();
     let mut rows = Vec::new();
     let mut cells = episodes.chunks(n);

@@ -14,7 +14,7 @@ use engine::controller::REFLEX_ALL;
 use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
 use engine::unstated::{UNSTATED, Unstated, unstated, unstated_names};
-use engine::{Backend, ControllerKind, Episode, Gains, InstanceParams, Model};
+use engine::{Backend, ControllerKind, Gains, InstanceParams, Model};
 use engine::{ModelConsts, terrains};
 use serde::Serialize;
 
@@ -112,7 +112,7 @@ fn run_point(
             flags: FLAG_STOP_WHEN_DECIDED,
             reflexes: REFLEX_ALL,
         };
-        setups.extend(engine::batch::standing_setups(
+        setups.extend(engine::episode::standing_setups(
             &c,
             set,
             params,
@@ -125,10 +125,7 @@ fn run_point(
         .run(&c, set, &setups, steps)
         .map_err(anyhow::Error::new)?;
     let rate = |cell: &[engine::EpisodeResult]| {
-        cell.iter()
-            .filter(|r| Episode::from_metrics(&c, &r.state, &r.metrics).success)
-            .count() as f32
-            / cell.len() as f32
+        cell.iter().filter(|r| r.episode(&c).success).count() as f32 / cell.len() as f32
     };
     let (flat, course) = results.split_at(starts.len());
     Ok(PointResult {

@@ -146,7 +146,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             .map_err(anyhow::Error::new)?;
         let samples = samples_of(&c, &set, &setups[0], &trace);
         let (state, metrics) = trace.last().map_or_else(
-            || (setups[0].state, engine::Metrics::new(setups[0].state.q[0])),
+            || (setups[0].state, setups[0].fresh_metrics()),
             |r| (r.state, r.metrics),
         );
         if state != results[0].state || metrics != results[0].metrics {
@@ -223,10 +223,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         }
     }
 
-    let episodes: Vec<Episode> = results
-        .iter()
-        .map(|r| Episode::from_metrics(&c, &r.state, &r.metrics))
-        .collect();
+    let episodes: Vec<Episode> = results.iter().map(|r| r.episode(&c)).collect();
     let summary = Summary::of(&episodes);
     let instances: Vec<InstanceOut> = episodes
         .into_iter()
