@@ -9,7 +9,9 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::run::{CHECKPOINT_FORMAT, CHECKPOINT_VERSION, RunState};
+use crate::run::{
+    Archive, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, RunConfig, RunState, SolverState,
+};
 use crate::scenario::fnv1a_hex;
 
 #[derive(Serialize)]
@@ -66,8 +68,10 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
         }
         None => return Err("no \"version\" field".into()),
     }
-    let file: FileIn = serde_path_to_error::deserialize(value)
-        .map_err(|e| crate::error::one_line(&format!("field {}: {}", e.path(), e.inner())))?;
+    let file: FileIn = match serde_path_to_error::deserialize(value.clone()) {
+        Ok(f) => f,
+        Err(e) => return Err(crate::error::one_line(&locate(&value, e))),
+    };
     let _ = (&file.format, file.version);
     let body = serde_json::to_string(&file.state).expect("a run state always serialises");
     let sum = fnv1a_hex(body.as_bytes());
@@ -79,6 +83,28 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
     }
     file.state.check()?;
     Ok(file.state)
+}
+
+/// Where a checkpoint failed to read. The state's three parts are flattened into one JSON object,
+/// through which serde cannot follow the path; so each part is read alone, and the first that
+/// fails names the field (`state.candidates[0].gains`, say).
+fn locate(
+    value: &serde_json::Value,
+    whole: serde_path_to_error::Error<serde_json::Error>,
+) -> String {
+    fn part<T: serde::de::DeserializeOwned>(state: &serde_json::Value) -> Option<String> {
+        serde_path_to_error::deserialize::<_, T>(state.clone())
+            .err()
+            .map(|e| format!("field state.{}: {}", e.path(), e.inner()))
+    }
+    value
+        .get("state")
+        .and_then(|state| {
+            part::<RunConfig>(state)
+                .or_else(|| part::<SolverState>(state))
+                .or_else(|| part::<Archive>(state))
+        })
+        .unwrap_or_else(|| format!("field {}: {}", whole.path(), whole.inner()))
 }
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename over `path`,

@@ -40,7 +40,7 @@ fn pct(v: f64) -> String {
 
 /// `(key, value)` provenance lines; timestamp keys end in `_at`.
 pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
-    let p = &s.provenance;
+    let p = &s.config.provenance;
     let mut v = vec![
         ("tool".to_string(), "quadcpg optimize".to_string()),
         ("version".into(), p.version.clone()),
@@ -51,7 +51,7 @@ pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
         ),
         ("backend".into(), p.backend.clone()),
         ("adapter".into(), p.adapter.clone()),
-        ("campaign".into(), s.campaign.name.clone()),
+        ("campaign".into(), s.config.campaign.name.clone()),
         ("master_seed".into(), p.master_seed.to_string()),
         ("scenario_hash".into(), p.scenario_hash.clone()),
         ("test_set_hash".into(), s.test_set_hash()),
@@ -77,26 +77,26 @@ pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
 
 /// The budget actually used, in words.
 pub fn budget_line(s: &RunState) -> String {
-    let c = &s.campaign;
+    let c = &s.config.campaign;
     let mut line = format!(
         "{} of {} search episodes of {} s (CMA-ES {} episodes in {} candidate evaluations, \
          refinement {} in {})",
         s.tuned_episodes(),
         c.search_episodes(),
         c.scenarios.duration_s,
-        s.cma_episodes,
-        s.cma_evaluations,
-        s.refine_episodes,
-        s.refine_evaluations,
+        s.solver.cma_episodes,
+        s.solver.cma_evaluations,
+        s.solver.refine_episodes,
+        s.solver.refine_evaluations,
     );
     if c.report.random_search {
         let _ = write!(
             line,
             "; random search {} episodes in {} evaluations",
-            s.random_episodes, s.random_evaluations
+            s.solver.random_episodes, s.solver.random_evaluations
         );
     }
-    let _ = write!(line, "; {} episodes in all", s.episodes);
+    let _ = write!(line, "; {} episodes in all", s.archive.episodes);
     line
 }
 
@@ -127,7 +127,7 @@ pub fn best_toml(s: &RunState) -> String {
     for (k, v) in provenance_lines(s) {
         let _ = writeln!(t, "# {k} = {v}");
     }
-    if let Some(r) = s.tested.first() {
+    if let Some(r) = s.archive.tested.first() {
         let _ = writeln!(
             t,
             "# held_out = {} of {} crossed ({}), Wilson 95% [{:.3}, {:.3}]",
@@ -167,8 +167,9 @@ pub fn best_toml(s: &RunState) -> String {
 
 /// The tuned candidate's searched model values (empty when only gains were searched).
 pub fn tuned_model_values(s: &RunState) -> Vec<(String, f64)> {
-    s.tuned
-        .map(|i| s.candidates[i].model_values.clone())
+    s.archive
+        .tuned
+        .map(|i| s.archive.candidates[i].model_values.clone())
         .unwrap_or_default()
 }
 
@@ -223,9 +224,9 @@ pub fn provenance_json(s: &RunState) -> serde_json::Value {
     serde_json::json!({
         "gains_file": "best.json",
         "provenance": prov,
-        "provenance_struct": s.provenance,
+        "provenance_struct": s.config.provenance,
         "searched": space.params,
-        "held_out": s.tested,
+        "held_out": s.archive.tested,
         "gains": gains_json_value(&best_or_table1(s)),
     })
 }
@@ -288,7 +289,7 @@ pub fn history_csv(s: &RunState) -> String {
         "method,batch,index,evaluation,role,step,episodes,successes,success_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}",
         names.join(",")
     );
-    for r in &s.records {
+    for r in &s.archive.records {
         let sc = &r.score;
         let values: Vec<String> = r.values.iter().map(|v| fmt_f32(*v)).collect();
         let _ = writeln!(
@@ -329,19 +330,19 @@ fn score_cells(sc: &Score) -> String {
 
 /// report.md.
 pub fn report_md(s: &RunState) -> String {
-    let c = &s.campaign;
+    let c = &s.config.campaign;
     let mut t = String::new();
     let _ = writeln!(t, "# quadcpg campaign `{}`\n", c.name);
-    if s.stage != Stage::Done {
+    if s.solver.stage != Stage::Done {
         let _ = writeln!(
             t,
             "**Unfinished** (stage {}): resume with `quadcpg optimize --out DIR --resume`.\n",
-            s.stage.name()
+            s.solver.stage.name()
         );
     }
     let _ = writeln!(t, "Objective: {}.\n", c.objective_line());
     let _ = writeln!(t, "Budget: {}.\n", budget_line(s));
-    if !s.tested.is_empty() {
+    if !s.archive.tested.is_empty() {
         let _ = writeln!(
             t,
             "## Held-out test\n\n{} fresh episodes per gain table (test split, seeds never used by the \
@@ -355,7 +356,7 @@ pub fn report_md(s: &RunState) -> String {
             "| gains | succeeded | rate | Wilson 95% | fell | mean speed m/s | CVaR time s | CVaR CoT |"
         );
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
-        for r in &s.tested {
+        for r in &s.archive.tested {
             let sc = &r.score;
             let _ = writeln!(
                 t,
@@ -372,8 +373,8 @@ pub fn report_md(s: &RunState) -> String {
                 sc.cvar_cot
             );
         }
-        let tuned = s.tested.iter().find(|r| r.label == "tuned");
-        let t1 = s.tested.iter().find(|r| r.label == "table1");
+        let tuned = s.archive.tested.iter().find(|r| r.label == "tuned");
+        let t1 = s.archive.tested.iter().find(|r| r.label == "table1");
         if let (Some(a), Some(b)) = (tuned, t1) {
             let verdict = if a.ci95[0] > b.ci95[1] {
                 "the tuned gains win with non-overlapping 95% intervals"
@@ -384,13 +385,14 @@ pub fn report_md(s: &RunState) -> String {
             };
             let _ = writeln!(t, "\nVerdict: {verdict}.");
         }
-        if let Some(first) = s.tested.first().filter(|r| !r.families.is_empty()) {
+        if let Some(first) = s.archive.tested.first().filter(|r| !r.families.is_empty()) {
             let _ = writeln!(t, "\nPer terrain family (success rate):\n");
-            let labels: Vec<&str> = s.tested.iter().map(|r| r.label.as_str()).collect();
+            let labels: Vec<&str> = s.archive.tested.iter().map(|r| r.label.as_str()).collect();
             let _ = writeln!(t, "| family | episodes | {} |", labels.join(" | "));
             let _ = writeln!(t, "|---|---|{}", "---|".repeat(labels.len()));
             for (k, (name, n, _)) in first.families.iter().enumerate() {
                 let cells: Vec<String> = s
+                    .archive
                     .tested
                     .iter()
                     .map(|r| r.families.get(k).map_or("-".into(), |f| pct(f.2)))
@@ -439,7 +441,7 @@ pub fn report_md(s: &RunState) -> String {
         "\nEvery other gain keeps its Table 1 value ({} gains in the table).\n",
         GAIN_BOUNDS.len()
     );
-    if !s.candidates.is_empty() {
+    if !s.archive.candidates.is_empty() {
         let _ = writeln!(
             t,
             "## Selection\n\nThe final candidates on {} validation scenarios (a split of their own); \
@@ -451,8 +453,8 @@ pub fn report_md(s: &RunState) -> String {
             "| candidate | chosen | succeeded | rate | fell | mean speed m/s | CVaR time s | CVaR CoT |"
         );
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
-        for (i, cand) in s.candidates.iter().enumerate() {
-            let chosen = Some(i) == s.tuned || Some(i) == s.random_best;
+        for (i, cand) in s.archive.candidates.iter().enumerate() {
+            let chosen = Some(i) == s.archive.tuned || Some(i) == s.archive.random_best;
             if let Some(v) = &cand.validation {
                 let _ = writeln!(
                     t,
@@ -463,13 +465,13 @@ pub fn report_md(s: &RunState) -> String {
                 );
             }
         }
-        if let Some(v) = &s.table1_validation {
+        if let Some(v) = &s.archive.table1_validation {
             let _ = writeln!(t, "| Table 1 | | {} |", score_cells(v));
         }
         let _ = writeln!(t);
     }
-    if !s.generations.is_empty() {
-        let g = &s.generations;
+    if !s.solver.generations.is_empty() {
+        let g = &s.solver.generations;
         let per: Vec<usize> = g.iter().map(|n| n.per_candidate).collect();
         let rho: Vec<f64> = g.iter().map(|n| n.rank_correlation).collect();
         let _ = writeln!(
@@ -511,13 +513,13 @@ pub fn report_md(s: &RunState) -> String {
     );
     let _ = writeln!(t, "|---|---|---|---|---|---|---|");
     let mut i = 0;
-    while i < s.records.len() {
-        let (m, b) = (s.records[i].method, s.records[i].batch);
-        let j = s.records[i..]
+    while i < s.archive.records.len() {
+        let (m, b) = (s.archive.records[i].method, s.archive.records[i].batch);
+        let j = s.archive.records[i..]
             .iter()
             .position(|r| r.method != m || r.batch != b)
-            .map_or(s.records.len(), |k| i + k);
-        let group = &s.records[i..j];
+            .map_or(s.archive.records.len(), |k| i + k);
+        let group = &s.archive.records[i..j];
         let best = group
             .iter()
             .map(|r| r.score.score)
@@ -540,17 +542,17 @@ pub fn report_md(s: &RunState) -> String {
         i = j;
     }
     let _ = writeln!(t);
-    if let Some(tr) = &s.trust {
+    if let Some(tr) = &s.solver.trust {
         let _ = writeln!(
             t,
             "## Refinement\n\n{} trust-region iterations ({} evaluations): {} model steps accepted, {} \
              subproblems failed; final radius {:.4}.\n",
-            tr.iterations, s.refine_evaluations, tr.accepted, tr.failures, tr.radius
+            tr.iterations, s.solver.refine_evaluations, tr.accepted, tr.failures, tr.radius
         );
     }
-    if !s.events.is_empty() {
+    if !s.archive.events.is_empty() {
         let _ = writeln!(t, "## Events\n");
-        for e in &s.events {
+        for e in &s.archive.events {
             let _ = writeln!(t, "- {} batch {}: {}", e.stage.name(), e.batch, e.message);
         }
         let _ = writeln!(t);

@@ -262,15 +262,40 @@ pub fn rank_correlation(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-/// Everything a campaign is.
+/// Everything a campaign is: what it was asked to do ([`RunConfig`]), where its search stands
+/// ([`SolverState`]), what it has found ([`Archive`]), and the batch handed out and not yet told.
+/// Stages move in one place, [`RunState::enter`]. The checkpoint keeps the flat JSON object of
+/// earlier versions (the three parts are flattened into it, in the same field order).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunState {
+    /// The campaign, its model and provenance: fixed when the run starts.
+    #[serde(flatten)]
+    pub config: RunConfig,
+    /// The search's state: the stage, CMA-ES, the trust region, what each stage has spent.
+    #[serde(flatten)]
+    pub solver: SolverState,
+    /// What the run has found: every evaluation, the final candidates, the held-out results.
+    #[serde(flatten)]
+    pub archive: Archive,
+    /// The batch [`RunState::ask`] gave and [`RunState::tell`] has not yet consumed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pending: Option<WorkBatch>,
+}
+
+/// What a campaign was asked to do: fixed when the run starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
     /// The resolved campaign.
     pub campaign: Campaign,
     /// The model as TOML (None: the built-in model).
     pub model_toml: Option<String>,
     /// Provenance.
     pub provenance: Provenance,
+}
+
+/// Where a campaign's search stands.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverState {
     /// Where the campaign stands.
     pub stage: Stage,
     /// CMA-ES with IPOP restarts.
@@ -299,6 +324,11 @@ pub struct RunState {
     pub random_evaluations: u64,
     /// Episodes random search has spent.
     pub random_episodes: u64,
+}
+
+/// What a campaign has found and recorded.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Archive {
     /// Every search evaluation, in order.
     pub records: Vec<Record>,
     /// The final candidates (tuned first, then random search's) and Table 1's validation score.
@@ -315,9 +345,6 @@ pub struct RunState {
     pub events: Vec<Event>,
     /// Episodes simulated.
     pub episodes: u64,
-    /// The batch [`RunState::ask`] gave and [`RunState::tell`] has not yet consumed.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub pending: Option<WorkBatch>,
 }
 
 /// What one `advance` did (for progress display).
@@ -513,38 +540,45 @@ impl RunState {
         )
         .map_err(|e| OptimizerError::Input(format!("search: {e}")))?;
         Ok(Self {
-            cma_per_candidate: campaign.scenarios.per_generation,
-            campaign,
-            model_toml,
-            provenance,
-            stage: Stage::Cma,
-            ipop,
-            cma_batches: 0,
-            cma_evaluations: 0,
-            cma_episodes: 0,
-            generations: Vec::new(),
-            trust: None,
-            refine_batches: 0,
-            refine_evaluations: 0,
-            refine_episodes: 0,
-            random_batches: 0,
-            random_evaluations: 0,
-            random_episodes: 0,
-            records: Vec::new(),
-            candidates: Vec::new(),
-            table1_validation: None,
-            tuned: None,
-            random_best: None,
-            tested: Vec::new(),
-            events: Vec::new(),
-            episodes: 0,
+            solver: SolverState {
+                cma_per_candidate: campaign.scenarios.per_generation,
+                stage: Stage::Cma,
+                ipop,
+                cma_batches: 0,
+                cma_evaluations: 0,
+                cma_episodes: 0,
+                generations: Vec::new(),
+                trust: None,
+                refine_batches: 0,
+                refine_evaluations: 0,
+                refine_episodes: 0,
+                random_batches: 0,
+                random_evaluations: 0,
+                random_episodes: 0,
+            },
+            config: RunConfig {
+                campaign,
+                model_toml,
+                provenance,
+            },
+            archive: Archive {
+                records: Vec::new(),
+                candidates: Vec::new(),
+                table1_validation: None,
+                tuned: None,
+                random_best: None,
+                tested: Vec::new(),
+                events: Vec::new(),
+                episodes: 0,
+            },
             pending: None,
         })
     }
 
     /// The model the campaign runs (the built-in one, or its `--model`).
     pub fn base_model(&self) -> Model {
-        self.model_toml
+        self.config
+            .model_toml
             .as_deref()
             .and_then(|t| Model::from_toml_str(t).ok())
             .unwrap_or_default()
@@ -585,23 +619,26 @@ impl RunState {
 
     /// The search space (valid: checked when the state was made or loaded).
     pub fn space(&self) -> SearchSpace {
-        self.campaign
+        self.config
+            .campaign
             .space()
             .expect("the campaign was validated when the state was built")
     }
 
     /// Checks a state read from a checkpoint hangs together.
     pub fn check(&self) -> Result<(), String> {
-        self.campaign.validate().map_err(|e| e.to_string())?;
+        self.config.campaign.validate().map_err(|e| e.to_string())?;
         let n = self.space().dim();
-        if self.ipop.cma.n != n || self.ipop.cma.mean.len() != n || self.ipop.cma.cov.len() != n * n
+        if self.solver.ipop.cma.n != n
+            || self.solver.ipop.cma.mean.len() != n
+            || self.solver.ipop.cma.cov.len() != n * n
         {
             return Err(format!(
                 "the CMA-ES state has dimension {} but the campaign searches {n} gains",
-                self.ipop.cma.n
+                self.solver.ipop.cma.n
             ));
         }
-        if let Some(r) = self.records.iter().find(|r| r.u.len() != n) {
+        if let Some(r) = self.archive.records.iter().find(|r| r.u.len() != n) {
             return Err(format!(
                 "record {} of batch {} has {} coordinates; expected {n}",
                 r.index,
@@ -609,14 +646,22 @@ impl RunState {
                 r.u.len()
             ));
         }
-        if self.trust.as_ref().is_some_and(|t| t.center.len() != n) {
+        if self
+            .solver
+            .trust
+            .as_ref()
+            .is_some_and(|t| t.center.len() != n)
+        {
             return Err("the trust region's dimension differs from the campaign's".into());
         }
-        for idx in [self.tuned, self.random_best].into_iter().flatten() {
-            if idx >= self.candidates.len() {
+        for idx in [self.archive.tuned, self.archive.random_best]
+            .into_iter()
+            .flatten()
+        {
+            if idx >= self.archive.candidates.len() {
                 return Err(format!(
                     "candidate index {idx} but only {} candidates",
-                    self.candidates.len()
+                    self.archive.candidates.len()
                 ));
             }
         }
@@ -625,18 +670,18 @@ impl RunState {
 
     /// Evaluations of the tuned method (CMA-ES plus refinement).
     pub fn tuned_evaluations(&self) -> u64 {
-        self.cma_evaluations + self.refine_evaluations
+        self.solver.cma_evaluations + self.solver.refine_evaluations
     }
 
     /// Episodes the tuned method (CMA-ES plus refinement) has spent.
     pub fn tuned_episodes(&self) -> u64 {
-        self.cma_episodes + self.refine_episodes
+        self.solver.cma_episodes + self.solver.refine_episodes
     }
 
     /// Episodes the whole campaign will have run when done (for an ETA; the search part is
     /// exact, IPOP population changes aside).
     pub fn planned_episodes(&self) -> u64 {
-        let c = &self.campaign;
+        let c = &self.config.campaign;
         let search = c.search_episodes();
         let random = if c.report.random_search { search } else { 0 };
         let methods = if c.report.random_search { 2 } else { 1 };
@@ -648,7 +693,8 @@ impl RunState {
     /// The best search score so far of the tuned method and of random search.
     pub fn best_scores(&self) -> (Option<&Record>, Option<&Record>) {
         let best = |tuned: bool| {
-            self.records
+            self.archive
+                .records
                 .iter()
                 .filter(|r| r.method.is_tuned() == tuned && r.method != Method::Table1)
                 .min_by(|a, b| a.score.score.total_cmp(&b.score.score))
@@ -657,17 +703,19 @@ impl RunState {
     }
 
     fn search_set(&self, batch: u64, n: usize) -> Vec<Scenario> {
-        self.campaign
-            .scenarios
-            .distribution()
-            .sample(self.campaign.seed, Split::Search, batch, n)
+        self.config.campaign.scenarios.distribution().sample(
+            self.config.campaign.seed,
+            Split::Search,
+            batch,
+            n,
+        )
     }
 
     /// The noise treatment: the next generation's episodes per candidate, from this one's and the
     /// rank correlation between its halves.
     fn adapt_per_candidate(&self, per: usize, rho: f64) -> usize {
-        let nz = &self.campaign.noise;
-        let min = self.campaign.scenarios.per_generation;
+        let nz = &self.config.campaign.noise;
+        let min = self.config.campaign.scenarios.per_generation;
         if !nz.adaptive {
             return min;
         }
@@ -682,16 +730,34 @@ impl RunState {
     }
 
     fn event(&mut self, batch: u64, message: String) {
-        self.events.push(Event {
-            stage: self.stage,
+        self.archive.events.push(Event {
+            stage: self.solver.stage,
             batch,
             message,
         });
     }
 
     /// The stage after the search.
+    /// Moves the campaign to stage `next`: the one place a stage changes. Entering refinement
+    /// starts its trust region.
+    fn enter(&mut self, next: Stage) {
+        if next == Stage::Refine {
+            self.start_refine();
+        }
+        self.solver.stage = next;
+    }
+
+    /// The stage after CMA-ES: refinement when enabled, else what follows the search.
+    fn after_cma(&self) -> Stage {
+        if self.config.campaign.refine.enabled {
+            Stage::Refine
+        } else {
+            self.after_search()
+        }
+    }
+
     fn after_search(&self) -> Stage {
-        if self.campaign.report.random_search {
+        if self.config.campaign.report.random_search {
             Stage::Random
         } else {
             Stage::Select
@@ -721,7 +787,7 @@ impl RunState {
             return Ok(Some(w.clone()));
         }
         loop {
-            let plan = match self.stage {
+            let plan = match self.solver.stage {
                 Stage::Cma => self.cma_ask()?,
                 Stage::Refine => self.refine_ask()?,
                 Stage::Random => self.random_ask()?,
@@ -756,7 +822,7 @@ impl RunState {
         }
         let per = work.scenarios.len().max(1);
         let rows: Vec<Vec<Outcome>> = outcomes.chunks(per).map(<[Outcome]>::to_vec).collect();
-        self.episodes += outcomes.len() as u64;
+        self.archive.episodes += outcomes.len() as u64;
         let progress = Progress {
             stage: work.stage,
             batch: work.batch,
@@ -780,9 +846,9 @@ impl RunState {
 
     fn batch_of(&self, stage: Stage) -> u64 {
         match stage {
-            Stage::Cma => self.cma_batches,
-            Stage::Refine => self.refine_batches,
-            Stage::Random => self.random_batches,
+            Stage::Cma => self.solver.cma_batches,
+            Stage::Refine => self.solver.refine_batches,
+            Stage::Random => self.solver.random_batches,
             _ => 0,
         }
     }
@@ -797,14 +863,14 @@ impl RunState {
         plan: Plan,
     ) -> WorkBatch {
         WorkBatch {
-            stage: self.stage,
-            batch: self.batch_of(self.stage),
+            stage: self.solver.stage,
+            batch: self.batch_of(self.solver.stage),
             gains,
             model_values,
-            model_toml: self.model_toml.clone(),
+            model_toml: self.config.model_toml.clone(),
             scenarios,
-            duration_s: self.campaign.scenarios.duration_s,
-            reflexes: self.campaign.reflex_bits(),
+            duration_s: self.config.campaign.scenarios.duration_s,
+            reflexes: self.config.campaign.reflex_bits(),
             plan,
         }
     }
@@ -821,27 +887,26 @@ impl RunState {
     }
 
     fn cma_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
-        let lambda = self.ipop.cma.lambda as u64;
-        let left = self.campaign.cma_budget().saturating_sub(self.cma_episodes);
-        let min = self.campaign.scenarios.per_generation as u64;
+        let lambda = self.solver.ipop.cma.lambda as u64;
+        let left = self
+            .config
+            .campaign
+            .cma_budget()
+            .saturating_sub(self.solver.cma_episodes);
+        let min = self.config.campaign.scenarios.per_generation as u64;
         // The generation's episodes per candidate: as the noise treatment asks, or what the
         // budget has left (at least `scenarios.per_generation`).
-        let per = (self.cma_per_candidate as u64).min(left / lambda.max(1));
+        let per = (self.solver.cma_per_candidate as u64).min(left / lambda.max(1));
         if per < min {
-            self.stage = if self.campaign.refine.enabled {
-                self.start_refine();
-                Stage::Refine
-            } else {
-                self.after_search()
-            };
+            self.enter(self.after_cma());
             return Ok(None);
         }
-        let pop = self.ipop.ask();
+        let pop = self.solver.ipop.ask();
         let (gains, values) = self.tables_and_values(&pop)?;
-        let scenarios = self.search_set(self.cma_batches, per as usize);
+        let scenarios = self.search_set(self.solver.cma_batches, per as usize);
         let plan = Plan::Cma {
             points: pop,
-            sigma: self.ipop.cma.sigma,
+            sigma: self.solver.ipop.cma.sigma,
         };
         Ok(Some(self.work(gains, values, scenarios, plan)))
     }
@@ -856,8 +921,8 @@ impl RunState {
         let space = self.space();
         let batch = work.batch;
         let per = work.scenarios.len();
-        self.cma_episodes += (pop.len() * per) as u64;
-        let objective = self.campaign.objective();
+        self.solver.cma_episodes += (pop.len() * per) as u64;
+        let objective = self.config.campaign.objective();
         let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
         // The halves interleave, so that each holds every family (sets are family-ordered).
         let half = |o: &[Outcome], k: usize| -> f64 {
@@ -867,19 +932,19 @@ impl RunState {
         let a: Vec<f64> = outcomes.iter().map(|o| half(o, 0)).collect();
         let b: Vec<f64> = outcomes.iter().map(|o| half(o, 1)).collect();
         let rho = rank_correlation(&a, &b);
-        self.generations.push(GenerationNote {
+        self.solver.generations.push(GenerationNote {
             batch,
             per_candidate: per,
             rank_correlation: rho,
         });
-        self.cma_per_candidate = self.adapt_per_candidate(per, rho);
+        self.solver.cma_per_candidate = self.adapt_per_candidate(per, rho);
         for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
-            self.cma_evaluations += 1;
-            self.records.push(Record {
+            self.solver.cma_evaluations += 1;
+            self.archive.records.push(Record {
                 method: Method::Cma,
                 batch,
                 index: i as u32,
-                evaluation: self.cma_evaluations,
+                evaluation: self.solver.cma_evaluations,
                 u: u.clone(),
                 values: space.values(u),
                 score: s.clone(),
@@ -888,29 +953,25 @@ impl RunState {
             });
         }
         let values: Vec<f64> = scores.iter().map(|s| s.score).collect();
-        let restarts = self.ipop.restarts;
+        let restarts = self.solver.ipop.restarts;
         let stopped = self
+            .solver
             .ipop
             .tell(&values)
             .map_err(|e| OptimizerError::Internal(format!("CMA-ES: {e}")))?;
-        self.cma_batches += 1;
+        self.solver.cma_batches += 1;
         if let Some(reason) = stopped {
-            let msg = if self.ipop.restarts > restarts {
+            let msg = if self.solver.ipop.restarts > restarts {
                 format!(
                     "CMA-ES run {restarts} stopped ({reason:?}); IPOP restart with population {}",
-                    self.ipop.cma.lambda
+                    self.solver.ipop.cma.lambda
                 )
             } else {
                 format!("CMA-ES stopped ({reason:?}); no restart left")
             };
             self.event(batch, msg);
-            if self.ipop.restarts == restarts {
-                self.stage = if self.campaign.refine.enabled {
-                    self.start_refine();
-                    Stage::Refine
-                } else {
-                    self.after_search()
-                };
+            if self.solver.ipop.restarts == restarts {
+                self.enter(self.after_cma());
             }
         }
         Ok(())
@@ -921,6 +982,7 @@ impl RunState {
     /// or at the CMA-ES mean when nothing was evaluated.
     fn start_refine(&mut self) {
         let best = self
+            .archive
             .records
             .iter()
             .filter(|r| r.method.is_tuned())
@@ -931,9 +993,9 @@ impl RunState {
                     .then(a.evaluation.cmp(&b.evaluation))
             })
             .map(|r| r.u.clone());
-        self.trust = Some(TrustRegion {
-            center: best.unwrap_or_else(|| self.ipop.cma.mean_phenotype()),
-            radius: self.campaign.refine.radius,
+        self.solver.trust = Some(TrustRegion {
+            center: best.unwrap_or_else(|| self.solver.ipop.cma.mean_phenotype()),
+            radius: self.config.campaign.refine.radius,
             iterations: 0,
             accepted: 0,
             failures: 0,
@@ -944,12 +1006,13 @@ impl RunState {
     fn model_step(&self, center: &[f64], radius: f64) -> Result<(Vec<f64>, f64), String> {
         let n = center.len();
         let terms = quadratic_terms(n);
-        let want = if self.campaign.refine.neighbours > 0 {
-            self.campaign.refine.neighbours
+        let want = if self.config.campaign.refine.neighbours > 0 {
+            self.config.campaign.refine.neighbours
         } else {
             2 * terms
         };
         let mut near: Vec<(f64, &Record)> = self
+            .archive
             .records
             .iter()
             .filter(|r| r.method.is_tuned())
@@ -972,19 +1035,19 @@ impl RunState {
     }
 
     fn refine_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
-        let k = self.campaign.refine.batch;
-        let per = self.campaign.scenarios.per_generation;
-        let budget = self.campaign.search_episodes();
+        let k = self.config.campaign.refine.batch;
+        let per = self.config.campaign.scenarios.per_generation;
+        let budget = self.config.campaign.search_episodes();
         if self.tuned_episodes() + (k * per) as u64 > budget {
-            self.stage = self.after_search();
+            self.enter(self.after_search());
             return Ok(None);
         }
-        let Some(tr) = self.trust.clone() else {
+        let Some(tr) = self.solver.trust.clone() else {
             self.start_refine();
             return Ok(None);
         };
         let n = self.space().dim();
-        let batch = self.refine_batches;
+        let batch = self.solver.refine_batches;
         let step = self.model_step(&tr.center, tr.radius);
         let mut points = vec![tr.center.clone()];
         let mut roles = vec!["incumbent".to_string()];
@@ -999,7 +1062,13 @@ impl RunState {
                 None
             }
         };
-        let mut rng = Stream::new(self.campaign.seed, Split::Search, Purpose::Refine, batch, 0);
+        let mut rng = Stream::new(
+            self.config.campaign.seed,
+            Split::Search,
+            Purpose::Refine,
+            batch,
+            0,
+        );
         while points.len() < k {
             let z: Vec<f64> = (0..n).map(|_| rng.normal()).collect();
             let zn = norm(&z).max(1e-12);
@@ -1011,7 +1080,7 @@ impl RunState {
         }
         let (gains, values) = self.tables_and_values(&points)?;
         // Refinement continues the search-set numbering after CMA-ES.
-        let scenarios = self.search_set(self.cma_batches + batch, per);
+        let scenarios = self.search_set(self.solver.cma_batches + batch, per);
         let plan = Plan::Refine {
             points,
             roles,
@@ -1033,16 +1102,16 @@ impl RunState {
         let space = self.space();
         let batch = work.batch;
         let per = work.scenarios.len();
-        let objective = self.campaign.objective();
+        let objective = self.config.campaign.objective();
         let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
-        self.refine_episodes += (points.len() * per) as u64;
+        self.solver.refine_episodes += (points.len() * per) as u64;
         for (i, ((u, s), role)) in points.iter().zip(&scores).zip(roles).enumerate() {
-            self.refine_evaluations += 1;
-            self.records.push(Record {
+            self.solver.refine_evaluations += 1;
+            self.archive.records.push(Record {
                 method: Method::Refine,
                 batch,
                 index: i as u32,
-                evaluation: self.cma_evaluations + self.refine_evaluations,
+                evaluation: self.solver.cma_evaluations + self.solver.refine_evaluations,
                 u: u.clone(),
                 values: space.values(u),
                 score: s.clone(),
@@ -1050,7 +1119,7 @@ impl RunState {
                 role: role.clone(),
             });
         }
-        let r = &self.campaign.refine;
+        let r = &self.config.campaign.refine;
         let (min_r, max_r) = (r.min_radius, r.max_radius);
         let mut tr = tr;
         tr.iterations += 1;
@@ -1076,8 +1145,8 @@ impl RunState {
                 tr.radius = (0.5 * tr.radius).max(min_r);
             }
         }
-        self.trust = Some(tr);
-        self.refine_batches += 1;
+        self.solver.trust = Some(tr);
+        self.solver.refine_batches += 1;
     }
 
     /// Random search: uniform points of the box, each on `scenarios.per_generation` episodes of
@@ -1085,19 +1154,19 @@ impl RunState {
     /// point on the rest: a prefix of the set, though the whole set is run).
     fn random_ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
         let total = self.tuned_episodes();
-        if self.random_episodes >= total {
-            self.stage = Stage::Select;
+        if self.solver.random_episodes >= total {
+            self.enter(Stage::Select);
             return Ok(None);
         }
         let n = self.space().dim();
-        let batch = self.random_batches;
-        let per = self.campaign.scenarios.per_generation as u64;
-        let left = total - self.random_episodes;
-        let size = (self.campaign.population(n) as u64).min(left.div_ceil(per));
+        let batch = self.solver.random_batches;
+        let per = self.config.campaign.scenarios.per_generation as u64;
+        let left = total - self.solver.random_episodes;
+        let size = (self.config.campaign.population(n) as u64).min(left.div_ceil(per));
         let points: Vec<Vec<f64>> = (0..size)
             .map(|i| {
                 let mut rng = Stream::new(
-                    self.campaign.seed,
+                    self.config.campaign.seed,
                     Split::Search,
                     Purpose::RandomSearch,
                     batch,
@@ -1125,19 +1194,19 @@ impl RunState {
     ) {
         let space = self.space();
         let per = work.scenarios.len() as u64;
-        let objective = self.campaign.objective();
+        let objective = self.config.campaign.objective();
         let mut left = left;
         for (i, (u, o)) in points.iter().zip(outcomes).enumerate() {
             let take = per.min(left);
             left -= take;
             let s = objective.score(&o[..take as usize]);
-            self.random_evaluations += 1;
-            self.random_episodes += take;
-            self.records.push(Record {
+            self.solver.random_evaluations += 1;
+            self.solver.random_episodes += take;
+            self.archive.records.push(Record {
                 method: Method::Random,
                 batch: work.batch,
                 index: i as u32,
-                evaluation: self.random_evaluations,
+                evaluation: self.solver.random_evaluations,
                 u: u.clone(),
                 values: space.values(u),
                 score: s,
@@ -1145,24 +1214,24 @@ impl RunState {
                 role: "sample".into(),
             });
         }
-        self.random_batches += 1;
+        self.solver.random_batches += 1;
     }
 
     /// The final candidates: for the tuned method the CMA-ES mean, the refined incumbent and its
     /// best-scored points; for random search its best-scored points; as many for each.
     fn make_candidates(&self) -> Vec<Candidate> {
         let space = self.space();
-        let k = self.campaign.selection.candidates;
+        let k = self.config.campaign.selection.candidates;
         let table = |u: &[f64]| space.gains(&Gains::default(), u);
         let model_values = |u: &[f64]| space.model_values(u);
         let mut out: Vec<Candidate> = Vec::new();
         let mut tuned: Vec<(String, Vec<f64>)> =
-            vec![("cma mean".into(), self.ipop.cma.mean_phenotype())];
-        if let Some(t) = &self.trust {
+            vec![("cma mean".into(), self.solver.ipop.cma.mean_phenotype())];
+        if let Some(t) = &self.solver.trust {
             tuned.push(("refined incumbent".into(), t.center.clone()));
         }
         let best_of = |pred: &dyn Fn(&Record) -> bool| {
-            let mut v: Vec<&Record> = self.records.iter().filter(|r| pred(r)).collect();
+            let mut v: Vec<&Record> = self.archive.records.iter().filter(|r| pred(r)).collect();
             v.sort_by(|a, b| {
                 a.score
                     .score
@@ -1190,7 +1259,7 @@ impl RunState {
                 validation: None,
             });
         }
-        if self.campaign.report.random_search {
+        if self.config.campaign.report.random_search {
             let random_best = best_of(&|r: &Record| r.method == Method::Random);
             for (i, r) in random_best.iter().take(k).enumerate() {
                 out.push(Candidate {
@@ -1207,11 +1276,11 @@ impl RunState {
 
     fn select_ask(&mut self) -> Result<WorkBatch, OptimizerError> {
         let candidates = self.make_candidates();
-        let scenarios = self.campaign.scenarios.distribution().sample(
-            self.campaign.seed,
+        let scenarios = self.config.campaign.scenarios.distribution().sample(
+            self.config.campaign.seed,
             Split::Validation,
             0,
-            self.campaign.selection.scenarios,
+            self.config.campaign.selection.scenarios,
         );
         let mut gains: Vec<Gains> = candidates.iter().map(|c| c.gains).collect();
         gains.push(Gains::default());
@@ -1225,12 +1294,12 @@ impl RunState {
     }
 
     fn select_tell(&mut self, mut candidates: Vec<Candidate>, outcomes: &[Vec<Outcome>]) {
-        let objective = self.campaign.objective();
+        let objective = self.config.campaign.objective();
         let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
         for (c, s) in candidates.iter_mut().zip(&scores) {
             c.validation = Some(s.clone());
         }
-        self.table1_validation = scores.last().cloned();
+        self.archive.table1_validation = scores.last().cloned();
         let pick = |m: Method| {
             candidates
                 .iter()
@@ -1246,31 +1315,35 @@ impl RunState {
                 })
                 .map(|(i, _)| i)
         };
-        self.tuned = pick(Method::Cma);
-        self.random_best = pick(Method::Random);
-        self.candidates = candidates;
-        self.stage = Stage::Test;
+        self.archive.tuned = pick(Method::Cma);
+        self.archive.random_best = pick(Method::Random);
+        self.archive.candidates = candidates;
+        self.enter(Stage::Test);
     }
 
     fn test_ask(&mut self) -> Option<WorkBatch> {
-        let n = self.campaign.report.test_episodes;
+        let n = self.config.campaign.report.test_episodes;
         if n == 0 {
-            self.stage = Stage::Done;
+            self.enter(Stage::Done);
             return None;
         }
-        let scenarios =
-            self.campaign
-                .scenarios
-                .distribution()
-                .sample(self.campaign.seed, Split::Test, 0, n);
+        let scenarios = self.config.campaign.scenarios.distribution().sample(
+            self.config.campaign.seed,
+            Split::Test,
+            0,
+            n,
+        );
         let mut labels: Vec<String> = Vec::new();
         let mut gains: Vec<Gains> = Vec::new();
         let mut values: Vec<Vec<(String, f64)>> = Vec::new();
-        for (label, idx) in [("tuned", self.tuned), ("random search", self.random_best)] {
+        for (label, idx) in [
+            ("tuned", self.archive.tuned),
+            ("random search", self.archive.random_best),
+        ] {
             if let Some(i) = idx {
                 labels.push(label.into());
-                gains.push(self.candidates[i].gains);
-                values.push(self.candidates[i].model_values.clone());
+                gains.push(self.archive.candidates[i].gains);
+                values.push(self.archive.candidates[i].model_values.clone());
             }
         }
         labels.push("table1".into());
@@ -1281,9 +1354,9 @@ impl RunState {
     }
 
     fn test_tell(&mut self, work: &WorkBatch, labels: Vec<String>, outcomes: &[Vec<Outcome>]) {
-        let objective = self.campaign.objective();
-        let families = &self.campaign.scenarios.families;
-        self.tested = labels
+        let objective = self.config.campaign.objective();
+        let families = &self.config.campaign.scenarios.families;
+        self.archive.tested = labels
             .into_iter()
             .zip(outcomes)
             .map(|(label, o)| {
@@ -1300,17 +1373,17 @@ impl RunState {
                 }
             })
             .collect();
-        self.stage = Stage::Done;
+        self.enter(Stage::Done);
     }
 
     /// The tuned gain table (after selection).
     pub fn best_gains(&self) -> Option<Gains> {
-        self.tuned.map(|i| self.candidates[i].gains)
+        self.archive.tuned.map(|i| self.archive.candidates[i].gains)
     }
 
     /// The tuned model, when model values were searched (after selection).
     pub fn best_model(&self) -> Option<Model> {
-        let c = &self.candidates[self.tuned?];
+        let c = &self.archive.candidates[self.archive.tuned?];
         if c.model_values.is_empty() {
             return None;
         }
@@ -1319,11 +1392,11 @@ impl RunState {
 
     /// The hash of the held-out test set.
     pub fn test_set_hash(&self) -> String {
-        scenarios_hash(&self.campaign.scenarios.distribution().sample(
-            self.campaign.seed,
+        scenarios_hash(&self.config.campaign.scenarios.distribution().sample(
+            self.config.campaign.seed,
             Split::Test,
             0,
-            self.campaign.report.test_episodes,
+            self.config.campaign.report.test_episodes,
         ))
     }
 
@@ -1333,7 +1406,7 @@ impl RunState {
         runner: &mut Runner,
         mut after: impl FnMut(&RunState, Option<&Progress>) -> Result<(), OptimizerError>,
     ) -> Result<(), OptimizerError> {
-        while self.stage != Stage::Done {
+        while self.solver.stage != Stage::Done {
             let p = self.advance(runner)?;
             after(self, p.as_ref())?;
         }

@@ -116,13 +116,13 @@ pub fn load_resume(
             path.display()
         ))
     })?;
-    if let Some((file, _)) = campaign.filter(|(_, c)| **c != state.campaign) {
+    if let Some((file, _)) = campaign.filter(|(_, c)| **c != state.config.campaign) {
         return Err(bad(format!(
             "{file}: differs from the campaign in {} (see its campaign.toml); resume without a CAMPAIGN file or with the same one",
             path.display()
         )));
     }
-    if model_toml.is_some_and(|m| state.model_toml.as_ref() != Some(m)) {
+    if model_toml.is_some_and(|m| state.config.model_toml.as_ref() != Some(m)) {
         return Err(bad(format!(
             "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
             path.display()
@@ -134,10 +134,10 @@ pub fn load_resume(
 /// Notes in a resumed campaign's provenance (unless it is done) when, where and on which build
 /// it continues.
 pub fn record_resume(state: &mut RunState, backend: &str, adapter: &str) {
-    if state.stage != Stage::Done {
-        state.provenance.resumes.push(Resume {
+    if state.solver.stage != Stage::Done {
+        state.config.provenance.resumes.push(Resume {
             at: now_utc(),
-            stage: state.stage.name().into(),
+            stage: state.solver.stage.name().into(),
             backend: backend.into(),
             adapter: adapter.into(),
             git_revision: build_git_info().0,
@@ -173,7 +173,7 @@ impl RunDir {
         std::fs::create_dir_all(&self.path)
             .map_err(|e| io_error("create the directory", &self.path, e))?;
         self.checkpoint(state)?;
-        self.write("campaign.toml", &state.campaign.to_toml())
+        self.write("campaign.toml", &state.config.campaign.to_toml())
     }
 
     /// Writes `checkpoint.json`.
@@ -190,16 +190,16 @@ impl RunDir {
     /// What ends a run (done, or stopped early): the finish time once done, the checkpoint, and
     /// every output (`best.*` once done).
     pub fn finish(&self, state: &mut RunState) -> Result<(), OptimizerError> {
-        if state.stage == Stage::Done && state.provenance.finished_at.is_none() {
-            state.provenance.finished_at = Some(now_utc());
+        if state.solver.stage == Stage::Done && state.config.provenance.finished_at.is_none() {
+            state.config.provenance.finished_at = Some(now_utc());
         }
         self.checkpoint(state)?;
         self.write("history.csv", &history_csv(state))?;
-        let (svg, csv) = campaign_plot(&state.records);
+        let (svg, csv) = campaign_plot(&state.archive.records);
         self.write("objective.svg", &svg)?;
         self.write("objective.csv", &csv)?;
         self.write("report.md", &report_md(state))?;
-        if state.stage == Stage::Done {
+        if state.solver.stage == Stage::Done {
             self.write("best.toml", &best_toml(state))?;
             self.write("best.json", &best_json(state))?;
             let prov = serde_json::to_string_pretty(&provenance_json(state))
@@ -223,7 +223,7 @@ impl RunDir {
         mut observe: impl FnMut(&RunState, &Progress) -> bool,
     ) -> Result<u64, OptimizerError> {
         let mut batches = 0;
-        while state.stage != Stage::Done {
+        while state.solver.stage != Stage::Done {
             let Some(p) = state.advance(runner)? else {
                 continue;
             };

@@ -93,18 +93,18 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
             Ok(())
         })
         .unwrap();
-    assert_eq!(whole.stage, Stage::Done);
+    assert_eq!(whole.solver.stage, Stage::Done);
     // 2 CMA-ES generations of 4, 1 refinement iteration of 3, random search 11 in batches of 4
     // (4, 4, 3), the selection and the test.
     assert_eq!(batches, 2 + 1 + 3 + 1 + 1);
-    assert_eq!(whole.cma_evaluations, 8);
-    assert_eq!(whole.refine_evaluations, 3);
-    assert_eq!(whole.random_evaluations, 11);
+    assert_eq!(whole.solver.cma_evaluations, 8);
+    assert_eq!(whole.solver.refine_evaluations, 3);
+    assert_eq!(whole.solver.random_evaluations, 11);
     // One account of episodes: 33 for the search, exactly as many for random search.
     assert_eq!(whole.tuned_episodes(), 33);
-    assert_eq!(whole.random_episodes, 33);
-    assert_eq!(whole.generations.len(), 2);
-    assert_eq!(whole.tested.len(), 3);
+    assert_eq!(whole.solver.random_episodes, 33);
+    assert_eq!(whole.solver.generations.len(), 2);
+    assert_eq!(whole.archive.tested.len(), 3);
 
     for k in [1, 3, 5] {
         let mut part = fresh();
@@ -207,7 +207,7 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     let mut s = RunState::new(c, None, p).unwrap();
     let mut runner = Runner::new(&mut backend, &model);
     s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
-    let tuned = &s.candidates[s.tuned.unwrap()];
+    let tuned = &s.archive.candidates[s.archive.tuned.unwrap()];
     assert_eq!(tuned.model_values.len(), 1);
     let (name, v) = &tuned.model_values[0];
     assert_eq!(name, "model.hip_motor.damping");

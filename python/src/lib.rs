@@ -991,7 +991,7 @@ impl Campaign {
         let outcomes: Vec<Outcome> = parts.into_iter().flat_map(|p| p.outcomes).collect();
         let p = self.state.tell(outcomes).map_err(from_optimizer)?;
         self.dir.after_batch(&self.state).map_err(from_optimizer)?;
-        if self.state.stage == Stage::Done {
+        if self.state.solver.stage == Stage::Done {
             self.dir.finish(&mut self.state).map_err(from_optimizer)?;
         }
         Ok((p.stage.name().to_string(), p.batch, p.episodes))
@@ -1030,19 +1030,19 @@ impl Campaign {
     /// Whether the campaign is done.
     #[getter]
     fn done(&self) -> bool {
-        self.state.stage == Stage::Done
+        self.state.solver.stage == Stage::Done
     }
 
     /// Where it stands: cma, refine, random, select, test or done.
     #[getter]
     fn stage(&self) -> &'static str {
-        self.state.stage.name()
+        self.state.solver.stage.name()
     }
 
     /// Episodes simulated so far.
     #[getter]
     fn episodes(&self) -> u64 {
-        self.state.episodes
+        self.state.archive.episodes
     }
 
     /// Episodes the whole campaign will have run (an estimate for progress display).
@@ -1064,13 +1064,13 @@ impl Campaign {
 
     /// best.toml's text, once done.
     fn best_toml(&self) -> Option<String> {
-        (self.state.stage == Stage::Done).then(|| best_toml(&self.state))
+        (self.state.solver.stage == Stage::Done).then(|| best_toml(&self.state))
     }
 
     /// The held-out results (once done): a list of dicts with `label`, `success_rate`, `ci95`,
     /// `episodes`, ….
     fn tested<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.state.tested)
+        let text = serde_json::to_string(&self.state.archive.tested)
             .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
         py.import("json")?.call_method1("loads", (text,))
     }

@@ -29,11 +29,11 @@ pub fn run(a: &ExportArgs) -> CliResult<()> {
     })?;
     let state = from_text(&text)
         .map_err(|e| bad(format!("{}: corrupt checkpoint: {e}", path.display())))?;
-    if state.stage != Stage::Done {
+    if state.solver.stage != Stage::Done {
         return Err(bad(format!(
             "RUN_DIR {}: the campaign is not finished (stage {}); continue it with quadcpg optimize --out {} --resume",
             dir.display(),
-            state.stage.name(),
+            state.solver.stage.name(),
             dir.display()
         )));
     }

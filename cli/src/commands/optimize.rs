@@ -84,14 +84,15 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
             )
         })
     };
-    let budget = s.campaign.search_episodes();
+    let budget = s.config.campaign.search_episodes();
     match p.stage {
         Stage::Cma | Stage::Refine => format!(
             "{} batch {}: episodes {}/{budget}{}, best {}",
             p.stage.name(),
             p.batch,
             s.tuned_episodes(),
-            s.generations
+            s.solver
+                .generations
                 .last()
                 .filter(|_| p.stage == Stage::Cma)
                 .map_or(String::new(), |g| format!(
@@ -103,18 +104,18 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
         Stage::Random => format!(
             "random search batch {}: episodes {}/{}, best {}",
             p.batch,
-            s.random_episodes,
+            s.solver.random_episodes,
             s.tuned_episodes(),
             best(random)
         ),
         Stage::Select => format!(
             "selection: {} candidates and Table 1 on {} validation scenarios",
-            s.candidates.len(),
-            s.campaign.selection.scenarios
+            s.archive.candidates.len(),
+            s.config.campaign.selection.scenarios
         ),
         Stage::Test | Stage::Done => format!(
             "held-out test: {} episodes per gain table",
-            s.campaign.report.test_episodes
+            s.config.campaign.report.test_episodes
         ),
     }
 }
@@ -152,11 +153,11 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         None
     };
     let campaign = match (&resumed, given) {
-        (Some(s), _) => s.campaign.clone(),
+        (Some(s), _) => s.config.campaign.clone(),
         (None, Some((_, c))) => c,
         (None, None) => default_campaign(),
     };
-    let model = match resumed.as_ref().and_then(|s| s.model_toml.as_ref()) {
+    let model = match resumed.as_ref().and_then(|s| s.config.model_toml.as_ref()) {
         Some(text) => engine::Model::from_toml_str(text).map_err(|e| {
             bad(format!(
                 "{CHECKPOINT}: the stored model: {}: {}",
@@ -184,8 +185,8 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
 
     let started = Instant::now();
-    let start_episodes = state.episodes;
-    let total = state.planned_episodes().max(state.episodes + 1);
+    let start_episodes = state.archive.episodes;
+    let total = state.planned_episodes().max(state.archive.episodes + 1);
     let bar = std::io::stderr().is_terminal().then(|| {
         let bar = ProgressBar::new(total);
         bar.set_style(
@@ -195,7 +196,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             .expect("a valid progress template")
             .progress_chars("=> "),
         );
-        bar.set_position(state.episodes);
+        bar.set_position(state.archive.episodes);
         bar.reset_eta();
         bar.enable_steady_tick(Duration::from_millis(250));
         bar
@@ -203,7 +204,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     if bar.is_none() {
         note(&format!(
             "optimize: campaign {:?} into {} ({} on {}); {}",
-            state.campaign.name,
+            state.config.campaign.name,
             dir.display(),
             backend.name(),
             backend.adapter(),
@@ -219,16 +220,16 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                 let line = progress_line(state, p);
                 match &bar {
                     Some(bar) => {
-                        bar.set_position(state.episodes.min(total));
+                        bar.set_position(state.archive.episodes.min(total));
                         bar.set_message(line);
                     }
                     None => {
-                        let done = (state.episodes - start_episodes) as f64;
-                        let left = total.saturating_sub(state.episodes) as f64;
+                        let done = (state.archive.episodes - start_episodes) as f64;
+                        let left = total.saturating_sub(state.archive.episodes) as f64;
                         let eta = started.elapsed().as_secs_f64() / done.max(1.0) * left;
                         note(&format!(
                             "optimize: {line}; {}/{total} episodes, ETA {}",
-                            state.episodes,
+                            state.archive.episodes,
                             fmt_eta(eta)
                         ));
                     }
@@ -240,12 +241,12 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    let stopped_early = state.stage != Stage::Done;
+    let stopped_early = state.solver.stage != Stage::Done;
     let wall_s = started.elapsed().as_secs_f64();
     if stopped_early {
         note(&format!(
             "optimize: stopped after {batches} batches at stage {}; continue with quadcpg optimize --out {} --resume",
-            state.stage.name(),
+            state.solver.stage.name(),
             dir.display()
         ));
     }
@@ -260,32 +261,32 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         });
         return print_json(&OptimizeOut {
             out: dir.display().to_string(),
-            campaign: &state.campaign.name,
-            stage: state.stage.name(),
-            finished: state.stage == Stage::Done,
-            cma_evaluations: state.cma_evaluations,
-            refine_evaluations: state.refine_evaluations,
-            random_evaluations: state.random_evaluations,
-            cma_episodes: state.cma_episodes,
-            refine_episodes: state.refine_episodes,
-            random_episodes: state.random_episodes,
-            episodes: state.episodes,
+            campaign: &state.config.campaign.name,
+            stage: state.solver.stage.name(),
+            finished: state.solver.stage == Stage::Done,
+            cma_evaluations: state.solver.cma_evaluations,
+            refine_evaluations: state.solver.refine_evaluations,
+            random_evaluations: state.solver.random_evaluations,
+            cma_episodes: state.solver.cma_episodes,
+            refine_episodes: state.solver.refine_episodes,
+            random_episodes: state.solver.random_episodes,
+            episodes: state.archive.episodes,
             wall_s,
             budget: budget_line(&state),
-            objective: state.campaign.objective_line(),
+            objective: state.config.campaign.objective_line(),
             best_gains: best,
-            held_out: &state.tested,
-            provenance: &state.provenance,
+            held_out: &state.archive.tested,
+            provenance: &state.config.provenance,
         });
     }
     let mut text = String::new();
-    if state.stage == Stage::Done {
+    if state.solver.stage == Stage::Done {
         text.push_str(&format!(
             "campaign {:?} done in {wall_s:.1} s: {}\n",
-            state.campaign.name,
+            state.config.campaign.name,
             budget_line(&state)
         ));
-        for r in &state.tested {
+        for r in &state.archive.tested {
             text.push_str(&format!(
                 "  {:<14} {:>4}/{:<4} success = {:5.1}%  Wilson 95% [{:.3}, {:.3}]  fell {:5.1}%  {:.3} m/s\n",
                 r.label,
@@ -306,8 +307,8 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     } else {
         text.push_str(&format!(
             "campaign {:?} stopped at stage {} after {wall_s:.1} s; checkpoint in {}\n",
-            state.campaign.name,
-            state.stage.name(),
+            state.config.campaign.name,
+            state.solver.stage.name(),
             dir.join(CHECKPOINT).display()
         ));
     }
