@@ -7,6 +7,7 @@ pub use crate::episode::EpisodeResult;
 use crate::episode::{EpisodeSetup, step_episode};
 use crate::lanes::{LaneWidth, step_batch_lanes};
 use crate::model::ModelConsts;
+use rayon::prelude::*;
 use terrains::TerrainSet;
 
 /// Why a backend could not run a batch.
@@ -50,6 +51,21 @@ pub trait Backend {
         setups: &[EpisodeSetup],
         steps: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError>;
+    /// Runs several batches, each on its own model and terrains, for `steps` steps each, and
+    /// returns each batch's results, in order: for every batch what [`Backend::run`] gives for
+    /// it. The default runs them one after another; the CPU backend runs them side by side over
+    /// its threads (a campaign that co-designs or randomises the model makes many small
+    /// batches, one per model, each too small to fill the threads alone).
+    fn run_batches(
+        &mut self,
+        batches: &[BatchRun<'_>],
+        steps: u32,
+    ) -> Result<Vec<Vec<EpisodeResult>>, BackendError> {
+        batches
+            .iter()
+            .map(|b| self.run(b.model, b.terrains, b.setups, steps))
+            .collect()
+    }
     /// One instance's episode as this backend runs it, observed: its states, neural states and
     /// metrics after every `every` steps (and after the last), up to `steps` steps or until it
     /// is frozen (the last snapshot then holds the frozen state). The last snapshot is what
@@ -62,6 +78,17 @@ pub trait Backend {
         steps: u32,
         every: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError>;
+}
+
+/// One batch of [`Backend::run_batches`]: its model, its terrains and its set-ups.
+#[derive(Clone, Copy, Debug)]
+pub struct BatchRun<'a> {
+    /// The model's constants.
+    pub model: &'a ModelConsts,
+    /// The terrains the set-ups index.
+    pub terrains: &'a TerrainSet,
+    /// The episodes.
+    pub setups: &'a [EpisodeSetup],
 }
 
 /// Checks that every setup's terrain index exists.
@@ -174,13 +201,35 @@ impl Backend for CpuBackend {
             }
             None => step_batch_lanes(model, terrains, &mut batch, steps, width),
         }
-        Ok((0..batch.len())
-            .map(|i| EpisodeResult {
-                state: batch.states[i],
-                neural: batch.neural[i],
-                metrics: batch.metrics[i],
-            })
-            .collect())
+        Ok(batch.results())
+    }
+
+    fn run_batches(
+        &mut self,
+        batches: &[BatchRun<'_>],
+        steps: u32,
+    ) -> Result<Vec<Vec<EpisodeResult>>, BackendError> {
+        for b in batches {
+            check_setups(b.terrains, b.setups)?;
+        }
+        let width = self.width;
+        // Each batch is stepped by the lanes as `run` would step it; rayon spreads the batches
+        // (and their chunks) over the pool. Instances never read each other's data, so the
+        // results are bitwise those of `run`, batch by batch.
+        let all = || {
+            batches
+                .par_iter()
+                .map(|b| {
+                    let mut batch = Batch::from_setups(b.setups);
+                    step_batch_lanes(b.model, b.terrains, &mut batch, steps, width);
+                    batch.results()
+                })
+                .collect()
+        };
+        Ok(match &self.pool {
+            Some(pool) => pool.install(all),
+            None => all(),
+        })
     }
 
     fn trace(

@@ -5,7 +5,7 @@
 //! the number of threads.
 
 use crate::contact::{TerrainLanes, TerrainView};
-use crate::episode::EpisodeSetup;
+use crate::episode::{EpisodeResult, EpisodeSetup};
 use crate::gains::Gains;
 use crate::model::ModelConsts;
 use crate::state::{InstanceParams, Metrics, NeuralState, STATUS_FROZEN, State};
@@ -38,6 +38,17 @@ impl Batch {
             neural: setups.iter().map(|s| s.neural).collect(),
             metrics: setups.iter().map(EpisodeSetup::fresh_metrics).collect(),
         }
+    }
+
+    /// Each instance's state, neural state and metrics, in order.
+    pub fn results(&self) -> Vec<EpisodeResult> {
+        (0..self.len())
+            .map(|i| EpisodeResult {
+                state: self.states[i],
+                neural: self.neural[i],
+                metrics: self.metrics[i],
+            })
+            .collect()
     }
 
     /// Number of instances.

@@ -32,7 +32,7 @@ pub mod state;
 pub mod step;
 pub mod unstated;
 
-pub use backend::{Backend, BackendError, Capabilities, CpuBackend, EpisodeResult};
+pub use backend::{Backend, BackendError, BatchRun, Capabilities, CpuBackend, EpisodeResult};
 pub use batch::{Batch, step_batch};
 pub use contact::TerrainView;
 pub use episode::{Episode, EpisodeSetup, Summary, standing_state, step_episode};

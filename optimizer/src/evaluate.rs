@@ -3,7 +3,10 @@
 
 use engine::state::FLAG_STOP_WHEN_DECIDED;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{Backend, ControllerKind, EpisodeSetup, Gains, InstanceParams, Model, ModelConsts};
+use engine::{
+    Backend, BatchRun, ControllerKind, EpisodeResult, EpisodeSetup, Gains, InstanceParams, Model,
+    ModelConsts,
+};
 
 use crate::error::OptimizerError;
 use crate::objective::Outcome;
@@ -123,6 +126,7 @@ impl<'a> Runner<'a> {
             }
         }
         let mut out: Vec<Option<Outcome>> = vec![None; pairs.len()];
+        let mut prepared: Vec<Group> = Vec::with_capacity(groups.len());
         for ((cand, scale), ks) in groups {
             let consts = if cand.is_none() && scale.is_empty() {
                 self.consts
@@ -148,38 +152,94 @@ impl<'a> Runner<'a> {
                 ModelConsts::from_model(&variant)
             };
             let group: Vec<(usize, usize)> = ks.iter().map(|&k| pairs[k]).collect();
-            let rows =
-                self.outcomes_on(&consts, candidates, scenarios, &group, duration_s, reflexes)?;
-            for (&k, o) in ks.iter().zip(rows) {
-                out[k] = Some(o);
+            prepared.push(Group::new(
+                consts, candidates, scenarios, &group, ks, reflexes,
+            ));
+        }
+        // Every group's episodes in one call (the CPU backend runs the groups side by side), cut
+        // into pieces of at most MAX_BATCH episodes.
+        let pieces: Vec<(usize, std::ops::Range<usize>)> = prepared
+            .iter()
+            .enumerate()
+            .flat_map(|(g, p)| {
+                (0..p.setups.len())
+                    .step_by(MAX_BATCH)
+                    .map(move |a| (g, a..(a + MAX_BATCH).min(p.setups.len())))
+            })
+            .collect();
+        let runs: Vec<BatchRun> = pieces
+            .iter()
+            .map(|(g, r)| BatchRun {
+                model: &prepared[*g].consts,
+                terrains: &prepared[*g].set,
+                setups: &prepared[*g].setups[r.clone()],
+            })
+            .collect();
+        let steps = self.steps(duration_s);
+        let results = self.backend.run_batches(&runs, steps)?;
+        if results.len() != runs.len() {
+            return Err(OptimizerError::Internal(format!(
+                "the {} backend returned {} batches for {}",
+                self.backend.name(),
+                results.len(),
+                runs.len()
+            )));
+        }
+        for ((g, range), rows) in pieces.iter().zip(results) {
+            if rows.len() != range.len() {
+                return Err(OptimizerError::Internal(format!(
+                    "the {} backend returned {} results for {} episodes",
+                    self.backend.name(),
+                    rows.len(),
+                    range.len()
+                )));
             }
+            let p = &prepared[*g];
+            for (i, r) in range.clone().zip(rows) {
+                out[p.ks[i]] = Some(p.outcome(i, &r, scenarios));
+            }
+            self.episodes += range.len() as u64;
         }
         Ok(out
             .into_iter()
             .map(|o| o.expect("every pair ran"))
             .collect())
     }
+}
 
-    /// The outcomes of `pairs` on the model of `consts`.
-    fn outcomes_on(
-        &mut self,
-        consts: &ModelConsts,
+/// The pairs of one model, ready to run: that model's constants, the terrains of the scenarios
+/// they use (an episode sees its own profile only), and one set-up per pair.
+struct Group {
+    consts: ModelConsts,
+    /// The pairs' indices in the caller's list.
+    ks: Vec<usize>,
+    /// The used scenarios' indices, sorted; episode i runs terrain `terrain[i]` of `set`.
+    used: Vec<usize>,
+    terrain: Vec<usize>,
+    profiles: Vec<Profile>,
+    set: TerrainSet,
+    setups: Vec<EpisodeSetup>,
+}
+
+impl Group {
+    fn new(
+        consts: ModelConsts,
         candidates: &[Gains],
         scenarios: &[Scenario],
         pairs: &[(usize, usize)],
-        duration_s: f64,
+        ks: Vec<usize>,
         reflexes: u32,
-    ) -> Result<Vec<Outcome>, OptimizerError> {
-        // Only the scenarios the pairs use are packed: an episode sees its own profile only.
+    ) -> Self {
         let mut used: Vec<usize> = pairs.iter().map(|&(_, s)| s).collect();
         used.sort_unstable();
         used.dedup();
         let profiles: Vec<Profile> = used.iter().map(|&s| scenarios[s].profile()).collect();
         let set = TerrainSet::pack(&profiles);
-        let steps = self.steps(duration_s);
+        let mut terrain = Vec::with_capacity(pairs.len());
         let mut setups = Vec::with_capacity(pairs.len());
         for &(c, s) in pairs {
             let t = used.binary_search(&s).expect("a used scenario");
+            terrain.push(t);
             let params = InstanceParams {
                 terrain: t as u32,
                 controller: ControllerKind::Cpg as u32,
@@ -190,7 +250,7 @@ impl<'a> Runner<'a> {
             };
             let sc = &scenarios[s];
             setups.push(EpisodeSetup::standing(
-                consts,
+                &consts,
                 &set,
                 params,
                 candidates[c],
@@ -198,41 +258,38 @@ impl<'a> Runner<'a> {
                 sc.phase as f32,
             ));
         }
-        let mut flat = Vec::with_capacity(setups.len());
-        for chunk in setups.chunks(MAX_BATCH) {
-            let results = self.backend.run(consts, &set, chunk, steps)?;
-            if results.len() != chunk.len() {
-                return Err(OptimizerError::Internal(format!(
-                    "the {} backend returned {} results for {} episodes",
-                    self.backend.name(),
-                    results.len(),
-                    chunk.len()
-                )));
-            }
-            let first = flat.len();
-            for (k, r) in results.iter().enumerate() {
-                let s = pairs[first + k].1;
-                let t = used.binary_search(&s).expect("a used scenario");
-                let e = r.episode(consts);
-                let goal = f64::from(profiles[t].goal_x) - scenarios[s].start_x_m;
-                let progress = f64::from(e.distance_m) / goal.max(1e-6);
-                let progress = if progress.is_finite() {
-                    progress.clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                flat.push(Outcome {
-                    success: e.success,
-                    crossed: e.crossed,
-                    fell: e.fell,
-                    t_cross_s: e.t_cross_s.map(f64::from),
-                    progress: if e.success { 1.0 } else { progress },
-                    speed_mps: f64::from(e.speed_mps),
-                    cost_of_transport: e.cost_of_transport.map(f64::from),
-                });
-            }
+        Self {
+            consts,
+            ks,
+            used,
+            terrain,
+            profiles,
+            set,
+            setups,
         }
-        self.episodes += flat.len() as u64;
-        Ok(flat)
+    }
+
+    /// The outcome of episode `i` of this group, from its result.
+    fn outcome(&self, i: usize, r: &EpisodeResult, scenarios: &[Scenario]) -> Outcome {
+        let t = self.terrain[i];
+        let s = self.used[t];
+        let e = r.episode(&self.consts);
+        // Progress against this episode's own scenario's goal line.
+        let goal = f64::from(self.profiles[t].goal_x) - scenarios[s].start_x_m;
+        let progress = f64::from(e.distance_m) / goal.max(1e-6);
+        let progress = if progress.is_finite() {
+            progress.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        Outcome {
+            success: e.success,
+            crossed: e.crossed,
+            fell: e.fell,
+            t_cross_s: e.t_cross_s.map(f64::from),
+            progress: if e.success { 1.0 } else { progress },
+            speed_mps: f64::from(e.speed_mps),
+            cost_of_transport: e.cost_of_transport.map(f64::from),
+        }
     }
 }

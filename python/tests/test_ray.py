@@ -3,6 +3,7 @@ workers, and of 3 workers one of which is killed mid-run, is the single-process 
 
 import json
 import os
+import secrets
 import signal
 import socket
 import subprocess
@@ -27,8 +28,12 @@ def _free_port():
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
-    """A local Ray head with room for 4 one-CPU workers; stopped afterwards."""
+    """A local Ray head with room for 4 one-CPU workers; stopped afterwards. Ray 2.5x turns token
+    authentication on by default: the cluster gets a fresh token of its own through
+    RAY_AUTH_TOKEN, which the drivers started here inherit (older Rays ignore it)."""
     port = _free_port()
+    previous = os.environ.get("RAY_AUTH_TOKEN")
+    os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(32)
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     start = [
         "ray", "start", "--head", f"--port={port}", "--node-ip-address=127.0.0.1",
@@ -40,6 +45,10 @@ def cluster(tmp_path_factory):
         yield f"127.0.0.1:{port}"
     finally:
         subprocess.run(["ray", "stop", "--force"], capture_output=True, env=env)
+        if previous is None:
+            os.environ.pop("RAY_AUTH_TOKEN", None)
+        else:
+            os.environ["RAY_AUTH_TOKEN"] = previous
 
 
 def _driver(address, out, workers, *extra):

@@ -216,3 +216,80 @@ fn crossing_and_then_falling_within_the_hold_is_not_a_success() {
     let e = Episode::from_metrics(&c, &state, &m);
     assert!(e.crossed && e.fell && !e.success);
 }
+
+#[test]
+fn batches_run_side_by_side_give_what_each_gives_alone() {
+    // `Backend::run_batches` on the CPU spreads several batches, each with its own model and
+    // terrains, over the threads; each batch's results are bitwise what `run` gives for it.
+    use engine::{Backend, BatchRun, CpuBackend, EpisodeSetup};
+    let mut stiff = engine::Model::default();
+    stiff.hip_motor.damping *= 1.2;
+    let models = [
+        engine::ModelConsts::from_model(&engine::Model::default()),
+        engine::ModelConsts::from_model(&stiff),
+    ];
+    let sets = [
+        terrains::TerrainSet::pack(&[terrains::Profile::from_spec("step:0.03").unwrap()]),
+        terrains::TerrainSet::pack(&[
+            terrains::Profile::from_spec("flat").unwrap(),
+            terrains::Profile::from_spec("bumps:0.03").unwrap(),
+        ]),
+    ];
+    let params = |terrain| engine::InstanceParams {
+        terrain,
+        controller: engine::ControllerKind::Cpg as u32,
+        flags: engine::state::FLAG_STOP_WHEN_DECIDED,
+        reflexes: engine::controller::REFLEX_ALL,
+    };
+    let setups: Vec<Vec<EpisodeSetup>> = (0..5)
+        .map(|b| {
+            let (m, t) = (&models[b % 2], &sets[b % 2]);
+            (0..(3 + 7 * b))
+                .map(|i| {
+                    let g = engine::Gains {
+                        k_tsr: 6.0 + i as f32 * 0.3,
+                        ..Default::default()
+                    };
+                    let terrain = (i % t.len()) as u32;
+                    EpisodeSetup::standing(
+                        m,
+                        t,
+                        params(terrain),
+                        g,
+                        0.01 * i as f32,
+                        0.1 * b as f32,
+                    )
+                })
+                .collect()
+        })
+        .collect();
+    let runs: Vec<BatchRun> = setups
+        .iter()
+        .enumerate()
+        .map(|(b, s)| BatchRun {
+            model: &models[b % 2],
+            terrains: &sets[b % 2],
+            setups: s,
+        })
+        .collect();
+    let steps = 6000;
+    let together = CpuBackend::with_threads(2)
+        .unwrap()
+        .run_batches(&runs, steps)
+        .unwrap();
+    let mut one = CpuBackend::with_threads(1).unwrap();
+    let mut falls = 0;
+    for (b, r) in runs.iter().enumerate() {
+        let alone = one.run(r.model, r.terrains, r.setups, steps).unwrap();
+        assert_eq!(together[b], alone, "batch {b}");
+        falls += alone
+            .iter()
+            .filter(|e| e.state.status & engine::state::STATUS_FELL != 0)
+            .count();
+    }
+    // The models differ: the same set-ups on the other model end elsewhere.
+    let swapped = one.run(&models[1], &sets[0], &setups[0], steps).unwrap();
+    assert_ne!(swapped, together[0]);
+    // Some episodes fall and stop early (measured: 20 of 85), so batches end unevenly.
+    assert!(falls > 0);
+}
