@@ -290,6 +290,7 @@ impl Group {
             progress: if e.success { 1.0 } else { progress },
             speed_mps: f64::from(e.speed_mps),
             cost_of_transport: e.cost_of_transport.map(f64::from),
+            infeasible: false,
         }
     }
 }

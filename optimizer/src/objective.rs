@@ -52,6 +52,10 @@ pub struct Outcome {
     pub speed_mps: f64,
     /// J/(N·m), if the robot moved forward.
     pub cost_of_transport: Option<f64>,
+    /// The episode did not run: its model (a candidate's searched values with its scenario's
+    /// randomisation) does not validate; see [`Outcome::infeasible`].
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub infeasible: bool,
 }
 
 impl Outcome {
@@ -67,6 +71,7 @@ impl Outcome {
             progress: 0.0,
             speed_mps: 0.0,
             cost_of_transport: None,
+            infeasible: true,
         }
     }
 }
@@ -228,6 +233,7 @@ mod tests {
             progress: 1.0,
             speed_mps: 0.4,
             cost_of_transport: Some(1.0),
+            infeasible: false,
         }
     }
 
@@ -240,6 +246,7 @@ mod tests {
             progress,
             speed_mps: 0.1,
             cost_of_transport: None,
+            infeasible: false,
         }
     }
 

@@ -823,6 +823,17 @@ impl RunState {
         let per = work.scenarios.len().max(1);
         let rows: Vec<Vec<Outcome>> = outcomes.chunks(per).map(<[Outcome]>::to_vec).collect();
         self.archive.episodes += outcomes.len() as u64;
+        let infeasible = outcomes.iter().filter(|o| o.infeasible).count();
+        if infeasible > 0 {
+            self.event(
+                work.batch,
+                format!(
+                    "{infeasible} of {} episodes ran on models that do not validate (a searched \
+                     value with a scenario's randomisation unstable at sim.dt): scored as failures",
+                    outcomes.len()
+                ),
+            );
+        }
         let progress = Progress {
             stage: work.stage,
             batch: work.batch,

@@ -327,6 +327,7 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
         .outcomes_with_models(&g, None, &set, 3.0, REFLEX_ALL)
         .unwrap();
     assert_eq!(all[0][bad], Outcome::infeasible());
+    assert!(all[0][bad].infeasible && !all[0][good].infeasible);
     assert_eq!(
         runner.infeasible,
         valid.iter().filter(|v| !**v).count() as u64
@@ -335,6 +336,33 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     let one = alone_on_its_variant(&set[good], &model, &g[0], 3.0);
     assert_eq!(one, all[0][good]);
     assert!(one.progress > 0.0, "the stable variant walked");
+
+    // A whole campaign on that distribution runs to the end, and says how many episodes could
+    // not run.
+    let text = format!(
+        "{TINY}\n[scenarios.randomize_model]\n\"contact.damping\" = 0.1\n\"leg.shank_mass\" = 0.4\n"
+    );
+    let c =
+        Campaign::from_toml(&text.replace("[scenarios]\n", "[scenarios]\nmodel_variants = 16\n"))
+            .unwrap();
+    let p = provenance(&c);
+    // On a stiffer contact damper (200 N·s/m, stable alone) most light-shank variants are not.
+    let toml = "[contact]\ndamping = 200.0\n";
+    let damped = Model::from_toml_str(toml).unwrap();
+    let mut state = RunState::new(c, Some(toml.into()), p).unwrap();
+    let mut b = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut b, &damped);
+    state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    assert!(state.best_gains().is_some());
+    assert!(
+        state
+            .archive
+            .events
+            .iter()
+            .any(|e| e.message.contains("do not validate")),
+        "{:?}",
+        state.archive.events
+    );
 }
 
 #[test]
