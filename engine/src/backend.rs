@@ -192,16 +192,14 @@ impl Backend for CpuBackend {
         setups: &[EpisodeSetup],
         steps: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError> {
-        check_setups(terrains, setups)?;
-        let mut batch = Batch::from_setups(setups);
-        let width = self.width;
-        match &self.pool {
-            Some(pool) => {
-                pool.install(|| step_batch_lanes(model, terrains, &mut batch, steps, width))
-            }
-            None => step_batch_lanes(model, terrains, &mut batch, steps, width),
-        }
-        Ok(batch.results())
+        // One batch is the one-element case of several.
+        let one = BatchRun {
+            model,
+            terrains,
+            setups,
+        };
+        let mut out = self.run_batches(&[one], steps)?;
+        Ok(out.pop().expect("one result list per batch"))
     }
 
     fn run_batches(

@@ -72,35 +72,30 @@ fn check_stability(model: &Model, consts: &ModelConsts) -> Result<(), ModelError
             ),
         ));
     }
-    let hip_inertia = hip_effective_inertia(consts);
-    let hip = ratio(
-        model.hip_limits.stiffness,
-        model.hip_limits.damping,
-        hip_inertia,
-    );
-    if hip >= STABILITY_LIMIT {
-        return Err(ModelError::new(
+    for (field, limits, joint, inertia) in [
+        (
             "hip_limits.stiffness",
-            format!(
-                "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the hip's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
-                model.hip_limits.stiffness, model.hip_limits.damping, dt, hip_inertia, hip
-            ),
-        ));
-    }
-    let knee_inertia = knee_effective_inertia(consts);
-    let knee = ratio(
-        model.knee_limits.stiffness,
-        model.knee_limits.damping,
-        knee_inertia,
-    );
-    if knee >= STABILITY_LIMIT {
-        return Err(ModelError::new(
+            &model.hip_limits,
+            "hip",
+            hip_effective_inertia(consts),
+        ),
+        (
             "knee_limits.stiffness",
-            format!(
-                "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the knee's inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
-                model.knee_limits.stiffness, model.knee_limits.damping, dt, knee_inertia, knee
-            ),
-        ));
+            &model.knee_limits,
+            "knee",
+            knee_effective_inertia(consts),
+        ),
+    ] {
+        let r = ratio(limits.stiffness, limits.damping, inertia);
+        if r >= STABILITY_LIMIT {
+            return Err(ModelError::new(
+                field,
+                format!(
+                    "end-stop stiffness {} N·m/rad with damping {} is unstable at sim.dt = {} s for the {joint}'s inertia {:.2e} kg·m² (got {:.2}, need < {STABILITY_LIMIT})",
+                    limits.stiffness, limits.damping, dt, inertia, r
+                ),
+            ));
+        }
     }
     Ok(())
 }

@@ -722,11 +722,7 @@ impl WorkBatch {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let f = py
-            .import("quadcpg._quadcpg")?
-            .getattr("WorkBatch")?
-            .getattr("from_json")?;
-        Ok((f, (self.to_json()?,)))
+        reduce_by_json(py, "WorkBatch", self.to_json()?)
     }
 
     fn __repr__(&self) -> String {
@@ -739,6 +735,19 @@ impl WorkBatch {
             self.work.len()
         )
     }
+}
+
+/// Pickling through JSON: `class.from_json(json)` rebuilds the object.
+fn reduce_by_json<'py>(
+    py: Python<'py>,
+    class: &str,
+    json: String,
+) -> PyResult<(Bound<'py, PyAny>, (String,))> {
+    let f = py
+        .import("quadcpg._quadcpg")?
+        .getattr(class)?
+        .getattr("from_json")?;
+    Ok((f, (json,)))
 }
 
 /// The outcomes of items `start .. start + len(self)` of a batch. Picklable.
@@ -807,11 +816,7 @@ impl Outcomes {
     }
 
     fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (String,))> {
-        let f = py
-            .import("quadcpg._quadcpg")?
-            .getattr("Outcomes")?
-            .getattr("from_json")?;
-        Ok((f, (self.to_json()?,)))
+        reduce_by_json(py, "Outcomes", self.to_json()?)
     }
 
     fn __repr__(&self) -> String {

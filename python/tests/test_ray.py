@@ -69,6 +69,12 @@ def test_ray_workers_write_the_single_process_run_directory(cluster, cli_tiny, t
     assert_same_run_dir(cli_tiny, out)
 
 
+def _first_generation_told(out):
+    """Whether the run directory's checkpoint holds at least one told CMA-ES generation."""
+    ck = out / "checkpoint.json"
+    return ck.exists() and json.loads(ck.read_text())["state"]["cma_batches"] >= 1
+
+
 def _worker_pids():
     r = subprocess.run(["pgrep", "-f", "ray::EngineWorker"], capture_output=True, text=True)
     return [int(p) for p in r.stdout.split()]
@@ -82,13 +88,10 @@ def test_a_worker_killed_mid_run_costs_a_retry_not_a_different_result(cluster, c
     deadline = time.monotonic() + 120
     killed = None
     while killed is None and time.monotonic() < deadline and p.poll() is None:
-        ck = out / "checkpoint.json"
         pids = _worker_pids()
-        if ck.exists() and len(pids) >= 3:
-            state = json.loads(ck.read_text())["state"]
-            if state["cma_batches"] >= 1:
-                killed = pids[0]
-                os.kill(killed, signal.SIGKILL)
+        if len(pids) >= 3 and _first_generation_told(out):
+            killed = pids[0]
+            os.kill(killed, signal.SIGKILL)
         time.sleep(0.01)
     stdout, stderr = p.communicate(timeout=300)
     assert killed is not None, f"no worker to kill before the driver ended: {stderr}"
@@ -105,8 +108,7 @@ def test_a_ray_driver_killed_with_sigkill_resumes_to_the_same_result(cluster, cl
     deadline = time.monotonic() + 120
     killed = False
     while time.monotonic() < deadline and p.poll() is None:
-        ck = out / "checkpoint.json"
-        if ck.exists() and json.loads(ck.read_text())["state"]["cma_batches"] >= 1:
+        if _first_generation_told(out):
             p.send_signal(signal.SIGKILL)
             killed = True
             break
