@@ -47,18 +47,42 @@ macro_rules! gain_table {
         /// Every gain's name with its bounds `[low, high]`, in table order.
         pub const GAIN_BOUNDS: &[(&str, f32, f32)] = &[ $( (stringify!($name), $lo, $hi), )* ];
 
+        /// A gain of the table, by a typed id: one variant per field of [`Gains`], in table
+        /// order (the field list is this macro's, so the two cannot differ). Written as the
+        /// gain's name (`k_tsr`) wherever it is serialised.
+        #[allow(non_camel_case_types)]
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+        pub enum GainId {
+            $( $(#[doc = $doc])* $name, )*
+        }
+
+        impl GainId {
+            /// Every gain, in table order.
+            pub const ALL: &[GainId] = &[ $( GainId::$name, )* ];
+
+            /// The gain's name in the table (its field name).
+            pub const fn name(self) -> &'static str {
+                match self { $( GainId::$name => stringify!($name), )* }
+            }
+
+            /// The gain of this name, if there is one.
+            pub fn parse(name: &str) -> Option<Self> {
+                match name { $( stringify!($name) => Some(GainId::$name), )* _ => None }
+            }
+        }
+
         impl Gains {
-            /// A gain by name.
-            pub fn get(&self, name: &str) -> Option<f32> {
-                match name { $( stringify!($name) => Some(self.$name), )* _ => None }
+            /// Gain `id`.
+            pub fn get(&self, id: GainId) -> f32 {
+                match id { $( GainId::$name => self.$name, )* }
             }
-            /// Sets a gain by name; `false` if no gain has that name.
-            pub fn set(&mut self, name: &str, value: f32) -> bool {
-                match name { $( stringify!($name) => { self.$name = value; true } )* _ => false }
+            /// Sets gain `id` to `value`.
+            pub fn set(&mut self, id: GainId, value: f32) {
+                match id { $( GainId::$name => self.$name = value, )* }
             }
-            /// `(name, value)` for every gain, in table order.
-            pub fn values(&self) -> Vec<(&'static str, f32)> {
-                vec![ $( (stringify!($name), self.$name), )* ]
+            /// `(gain, value)` for every gain, in table order.
+            pub fn values(&self) -> Vec<(GainId, f32)> {
+                vec![ $( (GainId::$name, self.$name), )* ]
             }
         }
     };
@@ -129,6 +153,47 @@ unsafe impl bytemuck::Pod for GainLanes<f32> {}
 unsafe impl<const N: usize> bytemuck::Zeroable for GainLanes<crate::real::Lanes<N>> {}
 unsafe impl<const N: usize> bytemuck::Pod for GainLanes<crate::real::Lanes<N>> {}
 
+impl GainId {
+    /// The gain's bounds `[low, high]` (its row of [`GAIN_BOUNDS`]).
+    pub fn bounds(self) -> (f32, f32) {
+        let (_, lo, hi) = GAIN_BOUNDS[self as usize];
+        (lo, hi)
+    }
+
+    /// Every gain's name, comma-separated (for error messages).
+    pub fn names() -> String {
+        Self::ALL
+            .iter()
+            .map(|g| g.name())
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl std::fmt::Display for GainId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Serialize for GainId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for GainId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = std::borrow::Cow::<'de, str>::deserialize(d)?;
+        Self::parse(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "no gain is named {name:?}; expected one of {}",
+                Self::names()
+            ))
+        })
+    }
+}
+
 impl Gains {
     /// The table as the step reads it at width 1.
     pub fn lanes(&self) -> GainLanes<f32> {
@@ -137,8 +202,9 @@ impl Gains {
 
     /// Checks every gain is finite and inside its bounds, and the time constants positive.
     pub fn validate(&self) -> Result<(), ModelError> {
-        for &(name, lo, hi) in GAIN_BOUNDS {
-            let v = self.get(name).unwrap_or(f32::NAN);
+        for &id in GainId::ALL {
+            let (name, (lo, hi)) = (id.name(), id.bounds());
+            let v = self.get(id);
             if !v.is_finite() {
                 return Err(ModelError {
                     field: name.into(),
@@ -176,5 +242,40 @@ impl Gains {
         };
         g.validate()?;
         Ok(g)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_gain_id_reads_and_sets_its_own_field_in_table_order() {
+        // The serialised table's keys are the fields in declaration order (serde's), and the
+        // ids, their names and GAIN_BOUNDS follow the same order.
+        let g = Gains::default();
+        let json = serde_json::to_value(g).unwrap();
+        let keys: Vec<&String> = json.as_object().unwrap().keys().collect();
+        let names: Vec<&str> = GainId::ALL.iter().map(|id| id.name()).collect();
+        let mut sorted = names.clone();
+        sorted.sort_unstable();
+        assert_eq!(keys, sorted, "serde_json's map is sorted by key");
+        for (k, id) in GainId::ALL.iter().enumerate() {
+            assert_eq!(GAIN_BOUNDS[k].0, id.name());
+            assert_eq!(GainId::parse(id.name()), Some(*id));
+            assert_eq!(g.get(*id) as f64, json[id.name()].as_f64().unwrap(), "{id}");
+            let mut h = g;
+            h.set(*id, 123.0);
+            let moved: Vec<GainId> = GainId::ALL
+                .iter()
+                .copied()
+                .filter(|&o| h.get(o) != g.get(o))
+                .collect();
+            assert_eq!(moved, [*id]);
+            assert_eq!(serde_json::to_value(h).unwrap()[id.name()], 123.0);
+        }
+        assert_eq!(GainId::parse("k_nope"), None);
+        let e = serde_json::from_str::<GainId>(r#""k_nope""#).unwrap_err();
+        assert!(e.to_string().contains("no gain is named"), "{e}");
     }
 }

@@ -116,7 +116,7 @@ impl<'a> Runner<'a> {
         }
         // Groups of pairs that share a model: the candidate's (or the runner's) and the
         // scenario's randomisation, in first-seen order.
-        type Key<'s> = (Option<usize>, &'s [(String, f64)]);
+        type Key<'s> = (Option<usize>, &'s [(engine::ModelValueId, f64)]);
         let mut groups: Vec<(Key, Vec<usize>)> = Vec::new();
         for (k, &(c, s)) in pairs.iter().enumerate() {
             let key = (models.map(|_| c), scenarios[s].model_scale.as_slice());
@@ -135,9 +135,7 @@ impl<'a> Runner<'a> {
                     (Some(c), Some(m)) => &m[c],
                     _ => &self.model,
                 };
-                let variant = scenarios[pairs[ks[0]].1]
-                    .model_of(model)
-                    .map_err(OptimizerError::Input)?;
+                let variant = scenarios[pairs[ks[0]].1].model_of(model);
                 // A candidate's searched values and a scenario's randomisation, each inside its
                 // bounds, can together make a model that the integrator cannot step (a contact
                 // or end stop unstable at dt, for example). Such a design is not walkable, not

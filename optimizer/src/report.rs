@@ -9,7 +9,7 @@ use engine::{GAIN_BOUNDS, Gains};
 
 use crate::objective::Score;
 use crate::run::{RunState, Stage};
-use crate::space::table_bounds;
+use crate::space::{ModelValues, ParamId};
 
 /// An export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -101,14 +101,14 @@ pub fn budget_line(s: &RunState) -> String {
 }
 
 fn searched(s: &RunState) -> Vec<String> {
-    s.space().names().iter().map(|n| n.to_string()).collect()
+    s.space().names()
 }
 
-fn bounds_of(s: &RunState, name: &str) -> Option<(f64, f64)> {
+fn bounds_of(s: &RunState, id: ParamId) -> Option<(f64, f64)> {
     s.space()
         .params
         .iter()
-        .find(|p| p.name == name)
+        .find(|p| p.id == id)
         .map(|p| (p.lo, p.hi))
 }
 
@@ -138,20 +138,21 @@ pub fn best_toml(s: &RunState) -> String {
             r.ci95[1]
         );
     }
-    for (name, v) in tuned_model_values(s) {
+    for &(id, v) in tuned_model_values(s).iter() {
         let _ = writeln!(
             t,
-            "# co-designed {name} = {} (the whole model: best.model.toml, load it with --model)",
+            "# co-designed {} = {} (the whole model: best.model.toml, load it with --model)",
+            ParamId::Model(id),
             fmt_f32(v)
         );
     }
     let _ = writeln!(t);
     let g = best_or_table1(s);
     let table1 = Gains::default();
-    for (name, v) in g.values() {
+    for (id, v) in g.values() {
         let v = f64::from(v);
-        let t1 = f64::from(table1.get(name).unwrap_or(f32::NAN));
-        let note = match bounds_of(s, name) {
+        let t1 = f64::from(table1.get(id));
+        let note = match bounds_of(s, ParamId::Gain(id)) {
             Some((lo, hi)) => format!(
                 "  # searched in [{}, {}]; Table 1: {}",
                 fmt_f32(lo),
@@ -160,13 +161,13 @@ pub fn best_toml(s: &RunState) -> String {
             ),
             None => String::new(),
         };
-        let _ = writeln!(t, "{name} = {}{note}", fmt_f32(v));
+        let _ = writeln!(t, "{id} = {}{note}", fmt_f32(v));
     }
     t
 }
 
 /// The tuned candidate's searched model values (empty when only gains were searched).
-pub fn tuned_model_values(s: &RunState) -> Vec<(String, f64)> {
+pub fn tuned_model_values(s: &RunState) -> ModelValues {
     s.archive
         .tuned
         .map(|i| s.archive.candidates[i].model_values.clone())
@@ -179,8 +180,8 @@ pub fn best_model_toml(s: &RunState) -> Option<String> {
     let m = s.best_model()?;
     let mut t =
         String::from("# quadcpg model co-designed with best.toml (load with --model FILE)\n");
-    for (name, v) in tuned_model_values(s) {
-        let _ = writeln!(t, "# searched: {name} = {}", fmt_f32(v));
+    for &(id, v) in tuned_model_values(s).iter() {
+        let _ = writeln!(t, "# searched: {} = {}", ParamId::Model(id), fmt_f32(v));
     }
     t.push_str(&m.to_toml_string());
     Some(t)
@@ -244,30 +245,28 @@ pub fn best_csv(s: &RunState) -> String {
     let _ = writeln!(t, "gain,value,table1,searched,low,high");
     let g = best_or_table1(s);
     let table1 = Gains::default();
-    for (name, v) in g.values() {
-        let t1 = table1.get(name).unwrap_or(f32::NAN);
-        let (searched, lo, hi) = match bounds_of(s, name) {
+    for (id, v) in g.values() {
+        let t1 = table1.get(id);
+        let (searched, lo, hi) = match bounds_of(s, ParamId::Gain(id)) {
             Some((lo, hi)) => ("true", fmt_f32(lo), fmt_f32(hi)),
             None => {
-                let (lo, hi) = table_bounds(name).unwrap_or((f32::NAN, f32::NAN));
+                let (lo, hi) = id.bounds();
                 ("false", fmt_f32(f64::from(lo)), fmt_f32(f64::from(hi)))
             }
         };
         let _ = writeln!(
             t,
-            "{name},{},{},{searched},{lo},{hi}",
+            "{id},{},{},{searched},{lo},{hi}",
             fmt_f32(f64::from(v)),
             fmt_f32(f64::from(t1))
         );
     }
     // Co-designed model values: `table1` holds the campaign's base model value.
     let base = s.base_model();
-    for (name, v) in tuned_model_values(s) {
-        let path = name
-            .strip_prefix(crate::space::MODEL_PREFIX)
-            .unwrap_or(&name);
-        let b = crate::space::model_value(&base, path).unwrap_or(f32::NAN);
-        let (lo, hi) = bounds_of(s, &name).unwrap_or((f64::NAN, f64::NAN));
+    for &(id, v) in tuned_model_values(s).iter() {
+        let b = id.get(&base);
+        let name = ParamId::Model(id);
+        let (lo, hi) = bounds_of(s, name).unwrap_or((f64::NAN, f64::NAN));
         let _ = writeln!(
             t,
             "{name},{},{},true,{},{}",
@@ -413,23 +412,20 @@ pub fn report_md(s: &RunState) -> String {
     let base = s.base_model();
     let model_values = tuned_model_values(s);
     for p in s.space().params {
-        let (tuned, paper) = match p.name.strip_prefix(crate::space::MODEL_PREFIX) {
-            Some(path) => (
+        let (tuned, paper) = match p.id {
+            ParamId::Model(id) => (
                 model_values
                     .iter()
-                    .find(|(n, _)| *n == p.name)
+                    .find(|(m, _)| *m == id)
                     .map_or(f32::NAN, |(_, v)| *v as f32),
-                crate::space::model_value(&base, path).unwrap_or(f32::NAN),
+                id.get(&base),
             ),
-            None => (
-                g.get(&p.name).unwrap_or(f32::NAN),
-                table1.get(&p.name).unwrap_or(f32::NAN),
-            ),
+            ParamId::Gain(id) => (g.get(id), table1.get(id)),
         };
         let _ = writeln!(
             t,
             "| {} | {} | {} | [{}, {}] |",
-            p.name,
+            p.id,
             fmt_f32(f64::from(tuned)),
             fmt_f32(f64::from(paper)),
             fmt_f32(p.lo),

@@ -9,7 +9,7 @@
 //! the same evaluation count → selection of the final candidates on a validation set →
 //! held-out test of the tuned gains, random search's best and Table 1 on fresh seeds → done.
 
-use engine::{Gains, Model};
+use engine::{GainId, Gains, Model};
 use serde::{Deserialize, Serialize};
 
 use crate::campaign::{Campaign, StartPoint};
@@ -22,7 +22,7 @@ use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
 use crate::scenario::{Scenario, scenarios_hash};
-use crate::space::{MODEL_PREFIX, SearchSpace, apply_model_values, assign_model_values};
+use crate::space::{ModelValues, SearchSpace, apply_model_values, assign_model_values};
 
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
@@ -129,17 +129,15 @@ pub struct TrustRegion {
     pub failures: u64,
 }
 
-/// Searched model values, `(model.path, value)`.
-pub type ModelValues = Vec<(String, f64)>;
-
-/// A full gain table as `(name, value)` in table order (values as f64, exactly the f32 gains).
-pub type GainTable = Vec<(String, f64)>;
+/// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains);
+/// serialised as `[[name, value], ...]`.
+pub type GainTable = Vec<(GainId, f64)>;
 
 /// The table of `g`.
 pub fn gain_table(g: &Gains) -> GainTable {
     g.values()
         .into_iter()
-        .map(|(n, v)| (n.to_string(), f64::from(v)))
+        .map(|(id, v)| (id, f64::from(v)))
         .collect()
 }
 
@@ -147,7 +145,6 @@ pub fn gain_table(g: &Gains) -> GainTable {
 /// form); reading it back refuses a name that is not a gain.
 mod gains_as_table {
     use super::{GainTable, Gains, gain_table};
-    use serde::de::Error as _;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     pub fn serialize<S: Serializer>(g: &Gains, s: S) -> Result<S::Ok, S::Error> {
@@ -155,12 +152,11 @@ mod gains_as_table {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
+        // A name that is not a gain is refused by `GainId`'s own deserialisation.
         let table = GainTable::deserialize(d)?;
         let mut g = Gains::default();
-        for (name, v) in &table {
-            if !g.set(name, *v as f32) {
-                return Err(D::Error::custom(format!("unknown gain {name:?}")));
-            }
+        for &(id, v) in &table {
+            g.set(id, v as f32);
         }
         Ok(g)
     }
@@ -176,9 +172,10 @@ pub struct Candidate {
     /// The full gain table (in the checkpoint as `[[name, value], ...]`).
     #[serde(with = "gains_as_table")]
     pub gains: Gains,
-    /// The searched model values, `(model.path, value)` (empty when only gains are searched).
+    /// The searched model values (empty when only gains are searched), in the checkpoint as
+    /// `[["model.<path>", value], ...]`.
     #[serde(default)]
-    pub model_values: Vec<(String, f64)>,
+    pub model_values: ModelValues,
     /// Its validation score (after the selection stage).
     pub validation: Option<Score>,
 }
@@ -467,17 +464,10 @@ impl WorkBatch {
             )));
         }
         let base = self.base_model()?;
-        let models = match &self.model_values {
-            Some(v) => Some(
-                v.iter()
-                    .map(|v| {
-                        assign_model_values(&base, v)
-                            .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
-                    })
-                    .collect::<Result<Vec<_>, _>>()?,
-            ),
-            None => None,
-        };
+        let models: Option<Vec<Model>> = self
+            .model_values
+            .as_ref()
+            .map(|v| v.iter().map(|v| assign_model_values(&base, v)).collect());
         let pairs: Vec<(usize, usize)> = range.map(|k| self.item(k)).collect();
         let mut runner = Runner::new(backend, &base);
         runner.outcomes_of_pairs(
@@ -510,13 +500,13 @@ impl RunState {
                 .map_err(|e| OptimizerError::Input(format!("model: {e}")))?,
             None => Model::default(),
         };
-        for p in space
+        for (p, id) in space
             .params
             .iter()
-            .filter(|p| p.name.starts_with(MODEL_PREFIX))
+            .filter_map(|p| p.id.model().map(|id| (p, id)))
         {
             for v in [p.lo, p.hi] {
-                apply_model_values(&base, &[(p.name.clone(), v)]).map_err(|e| {
+                apply_model_values(&base, &ModelValues(vec![(id, v)])).map_err(|e| {
                     OptimizerError::Input(format!("search.bounds.{e} (with the given --model)"))
                 })?;
             }
@@ -594,27 +584,18 @@ impl RunState {
             .iter()
             .map(|u| space.gains(&Gains::default(), u))
             .collect();
-        let models = self.models_from(us.iter().map(|u| space.model_values(u)))?;
+        let models = self.models_from(us.iter().map(|u| space.model_values(u)));
         Ok((gains, models))
     }
 
     /// The base model with each set of searched model values applied (None when no model value
     /// is searched).
-    fn models_from(
-        &self,
-        values: impl Iterator<Item = Vec<(String, f64)>>,
-    ) -> Result<Option<Vec<Model>>, OptimizerError> {
+    fn models_from(&self, values: impl Iterator<Item = ModelValues>) -> Option<Vec<Model>> {
         if !self.space().has_model() {
-            return Ok(None);
+            return None;
         }
         let base = self.base_model();
-        values
-            .map(|v| {
-                assign_model_values(&base, &v)
-                    .map_err(|e| OptimizerError::Input(format!("search.bounds.{e}")))
-            })
-            .collect::<Result<Vec<_>, _>>()
-            .map(Some)
+        Some(values.map(|v| assign_model_values(&base, &v)).collect())
     }
 
     /// The search space (valid: checked when the state was made or loaded).
@@ -1298,7 +1279,7 @@ impl RunState {
         let values = self.space().has_model().then(|| {
             let mut v: Vec<_> = candidates.iter().map(|c| c.model_values.clone()).collect();
             // Table 1 on the base model.
-            v.push(Vec::new());
+            v.push(ModelValues::default());
             v
         });
         Ok(self.work(gains, values, scenarios, Plan::Select { candidates }))
@@ -1346,7 +1327,7 @@ impl RunState {
         );
         let mut labels: Vec<String> = Vec::new();
         let mut gains: Vec<Gains> = Vec::new();
-        let mut values: Vec<Vec<(String, f64)>> = Vec::new();
+        let mut values: Vec<ModelValues> = Vec::new();
         for (label, idx) in [
             ("tuned", self.archive.tuned),
             ("random search", self.archive.random_best),
@@ -1359,7 +1340,7 @@ impl RunState {
         }
         labels.push("table1".into());
         gains.push(Gains::default());
-        values.push(Vec::new());
+        values.push(ModelValues::default());
         let values = self.space().has_model().then_some(values);
         Some(self.work(gains, values, scenarios, Plan::Test { labels }))
     }

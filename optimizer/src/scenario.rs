@@ -9,6 +9,7 @@
 //! other quantity is drawn from its own purpose's stream keyed by `(generation, index)`, so that
 //! changing e.g. the phase range does not move any terrain.
 
+use engine::ModelValueId;
 use engine::terrains::{
     GOAL_MARGIN, Piece, Profile, ProfileBuilder, bump_height_for, slope_deg_for, step_height_for,
 };
@@ -228,12 +229,15 @@ impl Distribution {
         }
         for (path, &r) in &self.randomize_model {
             let f = format!("{prefix}.randomize_model.{path}");
-            if path.starts_with("sim.") || path.starts_with(crate::space::MODEL_PREFIX) {
-                return Err(FieldError::new(
-                    &f,
-                    "expected a model path such as hip_motor.damping (no model. prefix, no sim.*)",
-                ));
-            }
+            let id = match ModelValueId::parse(path) {
+                Some(id) if !id.is_sim() => id,
+                _ => {
+                    return Err(FieldError::new(
+                        &f,
+                        "expected a model path such as hip_motor.damping (no model. prefix, no sim.*)",
+                    ));
+                }
+            };
             if !(r.is_finite() && r > 0.0 && r < 1.0) {
                 return Err(FieldError::new(
                     &f,
@@ -241,10 +245,9 @@ impl Distribution {
                 ));
             }
             let base = engine::Model::default();
-            let v = crate::space::model_value(&base, path)
-                .ok_or_else(|| FieldError::new(&f, format!("the model has no number {path:?}")))?;
+            let v = id.get(&base);
             for k in [1.0 - r, 1.0 + r] {
-                crate::space::set_model_value(&base, path, v * k as f32)
+                crate::space::set_model_value(&base, id, v * k as f32)
                     .map_err(|e| FieldError::new(&f, e))?;
             }
         }
@@ -259,7 +262,7 @@ impl Distribution {
         split: Split,
         generation: u64,
         k: u32,
-    ) -> Vec<(String, f64)> {
+    ) -> Vec<(ModelValueId, f64)> {
         let mut s = Stream::new(
             master,
             split,
@@ -267,9 +270,12 @@ impl Distribution {
             generation,
             u64::from(k),
         );
+        // Drawn in the order of the paths' names (the map's), whatever their ids; a path that
+        // names no model value is refused by `validate` before any scenario is drawn.
         self.randomize_model
             .iter()
-            .map(|(p, &r)| (p.clone(), s.uniform(1.0 - r, 1.0 + r)))
+            .filter_map(|(p, &r)| ModelValueId::parse(p).map(|id| (id, r)))
+            .map(|(id, r)| (id, s.uniform(1.0 - r, 1.0 + r)))
             .collect()
     }
 
@@ -383,22 +389,19 @@ pub struct Scenario {
     pub pair: Option<[FamilyKind; 2]>,
     /// Domain randomisation: each randomised model value's scale factor in this scenario.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub model_scale: Vec<(String, f64)>,
+    pub model_scale: Vec<(ModelValueId, f64)>,
 }
 
 impl Scenario {
     /// `model` with this scenario's randomised values scaled, not validated: a variant may be
-    /// unstable at the model's time step (the runner scores its episodes as failures). `Err`
-    /// only for a path that names no number of the model.
-    pub fn model_of(&self, model: &engine::Model) -> Result<engine::Model, String> {
+    /// unstable at the model's time step (the runner scores its episodes as failures).
+    pub fn model_of(&self, model: &engine::Model) -> engine::Model {
         let mut m = model.clone();
-        for (path, k) in &self.model_scale {
-            let v = crate::space::model_value(&m, path)
-                .ok_or_else(|| format!("randomize_model.{path}: the model has no such number"))?;
-            m = crate::space::assign_model_value(&m, path, v * *k as f32)
-                .map_err(|e| format!("randomize_model.{path}: {e}"))?;
+        for &(id, k) in &self.model_scale {
+            let v = id.get(&m);
+            id.set(&mut m, v * k as f32);
         }
-        Ok(m)
+        m
     }
 }
 

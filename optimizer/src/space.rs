@@ -1,15 +1,16 @@
 //! The search space: a subset of the gain table's fields, each with bounds inside the table's
-//! own [`GAIN_BOUNDS`], and any numeric field of the model as `model.<path>` (for example
+//! own bounds ([`engine::GAIN_BOUNDS`]), and any number of the model as `model.<path>` (for example
 //! `model.hip_motor.damping`): co-design of the gains with the model they need. The optimisers
 //! work in the unit box `[0, 1]^n`; [`SearchSpace::gains`] maps a point of it to a full gain
-//! table and [`SearchSpace::model`] to a full model.
+//! table and [`SearchSpace::model_values`] to the model values it sets.
 //!
-//! A model value is set through `engine::unstated` when it is one of the unstated values (a leg
-//! mass then moves the trunk's by the opposite amount, keeping the paper's 5.2 kg), otherwise by
-//! its path in the model's TOML form; the model must validate at both bounds. `model.sim.*`
-//! (integration settings) cannot be searched.
+//! Names are parsed once, here, into typed ids ([`ParamId`]: an [`engine::GainId`] or an
+//! [`engine::ModelValueId`]); everything downstream (candidates, work batches, reports) carries
+//! the ids, and writes them as the same names. A leg mass is set with the trunk's moved by the
+//! opposite amount, keeping the paper's 5.2 kg (`engine::model_values`); the model must validate
+//! at both bounds. `model.sim.*` (integration settings) cannot be searched.
 
-use engine::{GAIN_BOUNDS, Gains, Model};
+use engine::{GainId, Gains, Model, ModelValueId};
 use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
@@ -17,51 +18,143 @@ use crate::error::FieldError;
 /// The prefix of a searched model value.
 pub const MODEL_PREFIX: &str = "model.";
 
-/// Sets model value `path` (a dotted field path of the model's TOML, without `model.`) to `v`,
-/// and validates the result.
-pub fn set_model_value(base: &Model, path: &str, v: f32) -> Result<Model, String> {
-    let m = assign_model_value(base, path, v)?;
-    m.validate().map_err(|e| format!("at {v}: {e}"))?;
-    Ok(m)
+/// What a searched parameter is: a gain of the table or a number of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ParamId {
+    /// A gain.
+    Gain(GainId),
+    /// A model value (`model.<path>` in a campaign).
+    Model(ModelValueId),
 }
 
-/// Sets model value `path` to `v` without validating the result: for setting several values at
-/// once, where a state between two of them may not validate although the final one does. `Err`
-/// only for a path that names no number of the model.
-pub fn assign_model_value(base: &Model, path: &str, v: f32) -> Result<Model, String> {
-    let mut m = base.clone();
-    if let Some(u) = engine::unstated::unstated(path) {
-        let mut g = Gains::default();
-        (u.set)(&mut m, &mut g, v);
-    } else {
-        let mut val = toml::Value::try_from(&m).map_err(|e| e.to_string())?;
-        let mut at = &mut val;
-        for seg in path.split('.') {
-            at = at
-                .get_mut(seg)
-                .ok_or_else(|| format!("the model has no field {path:?}"))?;
+impl ParamId {
+    /// The parameter of a campaign's name: a gain's name, or `model.<path>`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name.strip_prefix(MODEL_PREFIX) {
+            Some(path) => ModelValueId::parse(path).map(Self::Model),
+            None => GainId::parse(name).map(Self::Gain),
         }
-        if !at.is_float() {
-            return Err(format!("model field {path:?} is not a number"));
-        }
-        *at = toml::Value::Float(f64::from(v));
-        m = val.try_into().map_err(|e: toml::de::Error| e.to_string())?;
     }
+
+    /// Its name in a campaign (`k_tsr`, `model.hip_motor.damping`).
+    pub fn name(&self) -> String {
+        match self {
+            Self::Gain(g) => g.name().to_string(),
+            Self::Model(m) => format!("{MODEL_PREFIX}{}", m.path()),
+        }
+    }
+
+    /// The model value, if it is one.
+    pub fn model(&self) -> Option<ModelValueId> {
+        match self {
+            Self::Model(m) => Some(*m),
+            Self::Gain(_) => None,
+        }
+    }
+}
+
+impl std::fmt::Display for ParamId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for ParamId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ParamId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::parse(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "{name:?} is neither a gain nor {MODEL_PREFIX}<a number of the model>"
+            ))
+        })
+    }
+}
+
+/// Searched model values with what they are set to: a candidate's model, relative to the
+/// campaign's base model. Written as `[["model.<path>", value], ...]` (the checkpoint's form).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModelValues(pub Vec<(ModelValueId, f64)>);
+
+impl ModelValues {
+    /// True when no model value is set.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// How many values are set.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// The values, in order.
+    pub fn iter(&self) -> impl Iterator<Item = &(ModelValueId, f64)> {
+        self.0.iter()
+    }
+
+    /// `model.path = value, ...` (for messages).
+    pub fn describe(&self) -> String {
+        self.0
+            .iter()
+            .map(|(id, v)| format!("{MODEL_PREFIX}{id} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+impl Serialize for ModelValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let pairs: Vec<(ParamId, f64)> = self
+            .0
+            .iter()
+            .map(|&(id, v)| (ParamId::Model(id), v))
+            .collect();
+        pairs.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for ModelValues {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let pairs = Vec::<(ParamId, f64)>::deserialize(d)?;
+        pairs
+            .into_iter()
+            .map(|(p, v)| match p {
+                ParamId::Model(id) => Ok((id, v)),
+                ParamId::Gain(g) => Err(serde::de::Error::custom(format!(
+                    "{g} is a gain, not a model value"
+                ))),
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map(Self)
+    }
+}
+
+/// `base` with model value `id` set to `v`, validated.
+pub fn set_model_value(base: &Model, id: ModelValueId, v: f32) -> Result<Model, String> {
+    let m = id.with(base, v);
+    m.validate()
+        .map_err(|e| format!("{MODEL_PREFIX}{id} at {v}: {e}"))?;
     Ok(m)
 }
 
 /// One searched gain or model value.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Param {
-    /// The gain's name in the table, or `model.<path>` for a model value.
-    pub name: String,
+    /// The gain, or the model value.
+    #[serde(rename = "name")]
+    pub id: ParamId,
     /// Lower bound.
     pub lo: f64,
     /// Upper bound.
     pub hi: f64,
 }
 
-/// The searched gains, in gain-table order.
+/// The searched gains, in gain-table order, then the model values by name.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SearchSpace {
     /// Parameters.
@@ -70,19 +163,12 @@ pub struct SearchSpace {
 
 /// The table's bounds of gain `name`, if it exists.
 pub fn table_bounds(name: &str) -> Option<(f32, f32)> {
-    GAIN_BOUNDS
-        .iter()
-        .find(|(n, _, _)| *n == name)
-        .map(|&(_, lo, hi)| (lo, hi))
+    GainId::parse(name).map(GainId::bounds)
 }
 
 /// Every gain name, comma-separated (for error messages).
 pub fn gain_names() -> String {
-    GAIN_BOUNDS
-        .iter()
-        .map(|(n, _, _)| *n)
-        .collect::<Vec<_>>()
-        .join(", ")
+    GainId::names()
 }
 
 impl SearchSpace {
@@ -102,7 +188,16 @@ impl SearchSpace {
         for (name, [lo, hi]) in bounds {
             let f = format!("{field}.{name}");
             if let Some(path) = name.strip_prefix(MODEL_PREFIX) {
-                if path.starts_with("sim.") || path == "sim" {
+                let Some(id) = ModelValueId::parse(path) else {
+                    return Err(FieldError::new(
+                        &f,
+                        format!(
+                            "the model has no field {path:?}; expected model.<one of {}>",
+                            ModelValueId::paths()
+                        ),
+                    ));
+                };
+                if id.is_sim() {
                     return Err(FieldError::new(
                         &f,
                         "sim.* are integration settings, not model values; they cannot be searched",
@@ -116,17 +211,17 @@ impl SearchSpace {
                 }
                 let (l32, h32) = (*lo as f32, *hi as f32);
                 for v in [l32, h32] {
-                    set_model_value(&Model::default(), path, v)
+                    set_model_value(&Model::default(), id, v)
                         .map_err(|e| FieldError::new(&f, e))?;
                 }
                 params.push(Param {
-                    name: name.clone(),
+                    id: ParamId::Model(id),
                     lo: f64::from(l32),
                     hi: f64::from(h32),
                 });
                 continue;
             }
-            let Some((tlo, thi)) = table_bounds(name) else {
+            let Some(id) = GainId::parse(name) else {
                 return Err(FieldError::new(
                     &f,
                     format!(
@@ -135,6 +230,7 @@ impl SearchSpace {
                     ),
                 ));
             };
+            let (tlo, thi) = id.bounds();
             if !lo.is_finite() || !hi.is_finite() {
                 return Err(FieldError::new(
                     &f,
@@ -161,22 +257,19 @@ impl SearchSpace {
                 ));
             }
             params.push(Param {
-                name: name.clone(),
+                id: ParamId::Gain(id),
                 lo: f64::from(l32),
                 hi: f64::from(h32),
             });
         }
         // Gains in table order, then model values by name.
-        let order = |n: &str| {
-            GAIN_BOUNDS
-                .iter()
-                .position(|(g, _, _)| *g == n)
-                .map_or((1, n.to_string()), |k| (0, format!("{k:04}")))
-        };
-        params.sort_by_key(|p| order(&p.name));
-        if let Some(w) = params.windows(2).find(|w| w[0].name == w[1].name) {
+        params.sort_by_key(|p| match p.id {
+            ParamId::Gain(g) => (0, g as usize, ""),
+            ParamId::Model(m) => (1, 0, m.path()),
+        });
+        if let Some(w) = params.windows(2).find(|w| w[0].id == w[1].id) {
             return Err(FieldError::new(
-                &format!("{field}.{}", w[0].name),
+                &format!("{field}.{}", w[0].id),
                 "named twice".to_string(),
             ));
         }
@@ -188,9 +281,9 @@ impl SearchSpace {
         self.params.len()
     }
 
-    /// Names in order.
-    pub fn names(&self) -> Vec<&str> {
-        self.params.iter().map(|p| p.name.as_str()).collect()
+    /// Names in order (`k_tsr`, `model.hip_motor.damping`).
+    pub fn names(&self) -> Vec<String> {
+        self.params.iter().map(|p| p.id.name()).collect()
     }
 
     /// The value of parameter `p` at unit coordinate `u` (clamped to `[0, 1]`, then to the
@@ -209,8 +302,8 @@ impl SearchSpace {
     pub fn gains(&self, base: &Gains, u: &[f64]) -> Gains {
         let mut g = *base;
         for (p, &u) in self.params.iter().zip(u) {
-            if !p.name.starts_with(MODEL_PREFIX) {
-                g.set(&p.name, Self::value(p, u));
+            if let ParamId::Gain(id) = p.id {
+                g.set(id, Self::value(p, u));
             }
         }
         g
@@ -218,21 +311,22 @@ impl SearchSpace {
 
     /// True when some searched value is a model value.
     pub fn has_model(&self) -> bool {
-        self.params.iter().any(|p| p.name.starts_with(MODEL_PREFIX))
+        self.params.iter().any(|p| p.id.model().is_some())
     }
 
-    /// The searched model values at unit point `u`: `(model.path, value)`.
-    pub fn model_values(&self, u: &[f64]) -> Vec<(String, f64)> {
-        self.params
-            .iter()
-            .zip(u)
-            .filter(|(p, _)| p.name.starts_with(MODEL_PREFIX))
-            .map(|(p, &u)| (p.name.clone(), f64::from(Self::value(p, u))))
-            .collect()
+    /// The searched model values at unit point `u`.
+    pub fn model_values(&self, u: &[f64]) -> ModelValues {
+        ModelValues(
+            self.params
+                .iter()
+                .zip(u)
+                .filter_map(|(p, &u)| p.id.model().map(|id| (id, f64::from(Self::value(p, u)))))
+                .collect(),
+        )
     }
 
     /// The values of every searched parameter at unit point `u` (as [`Self::gains`] and
-    /// [`Self::model`] set them).
+    /// [`Self::model_values`] set them).
     pub fn values(&self, u: &[f64]) -> Vec<f64> {
         self.params
             .iter()
@@ -247,9 +341,9 @@ impl SearchSpace {
         self.params
             .iter()
             .map(|p| {
-                let v = match p.name.strip_prefix(MODEL_PREFIX) {
-                    Some(path) => model_value(model, path).unwrap_or(p.lo as f32),
-                    None => gains.get(&p.name).unwrap_or(0.0),
+                let v = match p.id {
+                    ParamId::Model(id) => id.get(model),
+                    ParamId::Gain(id) => gains.get(id),
                 };
                 ((f64::from(v) - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
             })
@@ -257,40 +351,24 @@ impl SearchSpace {
     }
 }
 
-/// Applies searched model values (`model.path`, value) to `base`, and validates the result
-/// (once, after all of them are set).
-pub fn apply_model_values(base: &Model, values: &[(String, f64)]) -> Result<Model, String> {
-    let m = assign_model_values(base, values)?;
-    m.validate().map_err(|e| {
-        let names: Vec<String> = values.iter().map(|(n, v)| format!("{n} = {v}")).collect();
-        format!("{}: {e}", names.join(", "))
-    })?;
+/// Applies searched model values to `base`, and validates the result (once, after all of them
+/// are set).
+pub fn apply_model_values(base: &Model, values: &ModelValues) -> Result<Model, String> {
+    let m = assign_model_values(base, values);
+    m.validate()
+        .map_err(|e| format!("{}: {e}", values.describe()))?;
     Ok(m)
 }
 
 /// Applies searched model values to `base` without validating the result: a candidate's model,
 /// which the runner checks (a combination of values that is unstable counts as failed episodes,
-/// not as an error; see `Runner::outcomes_of_pairs`). `Err` only for a path that names no number.
-pub fn assign_model_values(base: &Model, values: &[(String, f64)]) -> Result<Model, String> {
+/// not as an error; see `Runner::outcomes_of_pairs`).
+pub fn assign_model_values(base: &Model, values: &ModelValues) -> Model {
     let mut m = base.clone();
-    for (name, v) in values {
-        let path = name.strip_prefix(MODEL_PREFIX).unwrap_or(name);
-        m = assign_model_value(&m, path, *v as f32).map_err(|e| format!("{name}: {e}"))?;
+    for &(id, v) in values.iter() {
+        id.set(&mut m, v as f32);
     }
-    Ok(m)
-}
-
-/// Model value `path` of `m`, if it is a number.
-pub fn model_value(m: &Model, path: &str) -> Option<f32> {
-    if let Some(u) = engine::unstated::unstated(path) {
-        return Some((u.get)(m, &Gains::default()));
-    }
-    let val = toml::Value::try_from(m).ok()?;
-    let mut at = &val;
-    for seg in path.split('.') {
-        at = at.get(seg)?;
-    }
-    at.as_float().map(|f| f as f32)
+    m
 }
 
 #[cfg(test)]
@@ -316,8 +394,20 @@ mod tests {
         let u = [0.5, 0.25, 1.0];
         assert_eq!(s.gains(&Gains::default(), &u).k_tsr, 11.0);
         let mv = s.model_values(&u);
-        assert_eq!(mv[0].0, "model.hip_motor.damping");
-        assert_eq!(mv[0].1, f64::from(0.2f32));
+        assert_eq!(mv.0[0].0, ModelValueId::of("hip_motor.damping"));
+        assert_eq!(mv.0[0].1, f64::from(0.2f32));
+        // Written as the campaign's names, and read back to the same ids; a gain is refused.
+        let json = serde_json::to_string(&mv).unwrap();
+        assert!(
+            json.starts_with(r#"[["model.hip_motor.damping",0.2"#),
+            "{json}"
+        );
+        assert_eq!(serde_json::from_str::<ModelValues>(&json).unwrap(), mv);
+        let e = serde_json::from_str::<ModelValues>(r#"[["k_tsr", 1.0]]"#).unwrap_err();
+        assert!(e.to_string().contains("not a model value"), "{e}");
+        let e = serde_json::from_str::<ModelValues>(r#"[["model.hip_motor.dampng", 1.0]]"#)
+            .unwrap_err();
+        assert!(e.to_string().contains("neither a gain"), "{e}");
         let base = Model::default();
         let m = apply_model_values(&base, &mv).unwrap();
         assert!((m.hip_motor.damping - 0.2).abs() < 1e-7);

@@ -155,16 +155,17 @@ fn a_corrupt_checkpoint_is_refused_with_a_reason() {
 #[test]
 fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     use engine::Gains;
+    use engine::ModelValueId;
     use engine::controller::REFLEX_ALL;
     use optimizer::report::{best_csv, best_model_toml};
-    use optimizer::space::apply_model_values;
+    use optimizer::space::{ModelValues, apply_model_values};
 
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     // The same gains on two models: a hip motor with a 0.05 N·m limit cannot walk.
     let weak = apply_model_values(
         &model,
-        &[("model.hip_motor.torque_limit".to_string(), 0.05)],
+        &ModelValues(vec![(ModelValueId::of("hip_motor.torque_limit"), 0.05)]),
     )
     .unwrap();
     let c = Campaign::from_toml(
@@ -209,8 +210,8 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     let tuned = &s.archive.candidates[s.archive.tuned.unwrap()];
     assert_eq!(tuned.model_values.len(), 1);
-    let (name, v) = &tuned.model_values[0];
-    assert_eq!(name, "model.hip_motor.damping");
+    let (id, v) = &tuned.model_values.0[0];
+    assert_eq!(id.path(), "hip_motor.damping");
     assert!((0.2..=0.4).contains(v), "{v}");
     let m = s.best_model().unwrap();
     assert_eq!(m.hip_motor.damping, *v as f32);
@@ -231,7 +232,7 @@ fn alone_on_its_variant(
 ) -> optimizer::objective::Outcome {
     let mut alone = s.clone();
     alone.model_scale.clear();
-    let scaled = s.model_of(model).unwrap();
+    let scaled = s.model_of(model);
     let mut b = CpuBackend::with_threads(1).unwrap();
     let mut r = Runner::new(&mut b, &scaled);
     let one = r
@@ -261,7 +262,7 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
             d.variant_scales(7, Split::Search, 2, (i % 3) as u32)
         );
         let k = &s.model_scale;
-        assert_eq!(k[0].0, "contact.friction");
+        assert_eq!(k[0].0.path(), "contact.friction");
         assert!(
             (0.8..=1.2).contains(&k[0].1) && (0.5..=1.5).contains(&k[1].1),
             "{k:?}"
@@ -277,7 +278,7 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
         .outcomes_with_models(&g, None, &set, 4.0, REFLEX_ALL)
         .unwrap();
     for (j, s) in set.iter().enumerate().take(3) {
-        let scaled = s.model_of(&model).unwrap();
+        let scaled = s.model_of(&model);
         assert!(
             (scaled.hip_motor.damping / model.hip_motor.damping - s.model_scale[1].1 as f32).abs()
                 < 1e-5
@@ -316,7 +317,7 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     let model = Model::default();
     let valid: Vec<bool> = set
         .iter()
-        .map(|s| s.model_of(&model).unwrap().validate().is_ok())
+        .map(|s| s.model_of(&model).validate().is_ok())
         .collect();
     let bad = valid.iter().position(|v| !v).expect("an unstable variant");
     let good = valid.iter().position(|v| *v).expect("a stable variant");
@@ -468,7 +469,50 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
     let bad = text.replacen("[\"k_tsr\",", "[\"k_tsrr\",", 1);
     let e = from_text(&bad).unwrap_err();
     assert!(
-        e.contains("candidates") && e.contains("unknown gain \"k_tsrr\""),
+        e.contains("state.candidates[0].gains[8][0]")
+            && e.contains("no gain is named \"k_tsrr\"; expected one of u0,"),
         "{e}"
     );
+}
+
+/// Checkpoints written by the build before candidates, work batches and scenarios carried typed
+/// ids (`fixtures/codesign_*.json`, from f9c5805 running `fixtures/codesign.toml`: a gain and
+/// two model values searched, two model values randomised): they load, write back byte for byte,
+/// and the one stopped with a batch pending resumes to exactly the state the old build finished
+/// with.
+#[test]
+fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same() {
+    let fixture = |name: &str| {
+        let path = format!("{}/tests/fixtures/{name}", env!("CARGO_MANIFEST_DIR"));
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+    };
+    let (pending, done) = (
+        fixture("codesign_pending.json"),
+        fixture("codesign_done.json"),
+    );
+    let mid = from_text(&pending).unwrap();
+    let end = from_text(&done).unwrap();
+    assert_eq!(to_text(&mid), pending);
+    assert_eq!(to_text(&end), done);
+    // What the ids are, in memory.
+    let work = mid.pending.as_ref().expect("a batch was pending");
+    let values = work.model_values.as_ref().unwrap();
+    assert_eq!(values.len(), work.gains.len());
+    let ids: Vec<&str> = values[0].iter().map(|(id, _)| id.path()).collect();
+    assert_eq!(ids, ["hip_motor.damping", "leg.thigh_mass"]);
+    let scaled: Vec<&str> = work.scenarios[0]
+        .model_scale
+        .iter()
+        .map(|(id, _)| id.path())
+        .collect();
+    assert_eq!(scaled, ["contact.friction", "leg.shank_mass"]);
+    let tuned = &end.archive.candidates[end.archive.tuned.unwrap()];
+    assert_eq!(tuned.model_values.len(), 2);
+    // The pending batch, run and told by this build, and the rest of the campaign.
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    let mut resumed = mid;
+    resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    assert_eq!(to_text(&resumed), done);
 }

@@ -31,6 +31,14 @@ use optimizer::objective::Outcome;
 use optimizer::report::best_toml;
 use optimizer::rng::Split;
 use optimizer::run::{RunState, Stage, WorkBatch as Work, gain_table};
+
+/// A gain table as Python sees it: `[(name, value), ...]` in table order.
+fn named_table(g: &Gains) -> Vec<(String, f64)> {
+    gain_table(g)
+        .into_iter()
+        .map(|(id, v)| (id.name().to_string(), v))
+        .collect()
+}
 use optimizer::rundir::{RunDir, check_fresh, load_resume, provenance, record_resume};
 use optimizer::{OptimizerError, Runner};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
@@ -689,7 +697,7 @@ impl WorkBatch {
 
     /// The candidates' gain tables, as dicts.
     fn gains(&self) -> Vec<Vec<(String, f64)>> {
-        self.work.gains.iter().map(gain_table).collect()
+        self.work.gains.iter().map(named_table).collect()
     }
 
     /// `(candidate, scenario)` of item `k`.
@@ -1064,7 +1072,7 @@ impl Campaign {
 
     /// The tuned gain table, once selected: a dict.
     fn best_gains(&self) -> Option<Vec<(String, f64)>> {
-        self.state.best_gains().map(|g| gain_table(&g))
+        self.state.best_gains().map(|g| named_table(&g))
     }
 
     /// best.toml's text, once done.

@@ -81,7 +81,8 @@ fn gain_table_defaults_are_table_1() {
         ("k_fr", 50.0),
     ];
     for (name, v) in table1 {
-        assert_eq!(g.get(name), Some(v), "{name}");
+        let id = engine::GainId::parse(name).unwrap();
+        assert_eq!(g.get(id), v, "{name}");
     }
     assert_eq!(g.w_ij.abs(), 1.0);
     assert!((g.stumble_threshold - 1.5 * 9.80665).abs() < 0.01);

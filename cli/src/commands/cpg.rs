@@ -1,8 +1,8 @@
 //! `quadcpg cpg`: the free (uncoupled, no feedback) Matsuoka oscillator of eq. (1) for given
 //! gains: does it oscillate, its period and amplitude.
 
-use engine::Gains;
 use engine::controller::{FreeOscillation, free_network_period, free_oscillator};
+use engine::{GainId, Gains};
 use serde::Serialize;
 
 use crate::args::CpgArgs;
@@ -41,21 +41,21 @@ struct CpgOut {
 pub fn run(a: &CpgArgs) -> CliResult<()> {
     let mut g: Gains = load_gains(a.gains.as_deref())?;
     let overrides = [
-        ("--u0", "u0", a.u0),
-        ("--tau", "tau", a.tau),
-        ("--tau-prime", "tau_prime", a.tau_prime),
-        ("--beta", "beta", a.beta),
-        ("--w-fe", "w_fe", a.w_fe),
+        ("--u0", GainId::u0, a.u0),
+        ("--tau", GainId::tau, a.tau),
+        ("--tau-prime", GainId::tau_prime, a.tau_prime),
+        ("--beta", GainId::beta, a.beta),
+        ("--w-fe", GainId::w_fe, a.w_fe),
     ];
-    for (_, name, value) in overrides {
+    for (_, id, value) in overrides {
         if let Some(v) = value {
-            g.set(name, v);
+            g.set(id, v);
         }
     }
     if let Err(e) = g.validate() {
         let flag = overrides
             .iter()
-            .find(|(_, name, _)| *name == e.field)
+            .find(|(_, id, _)| id.name() == e.field)
             .map_or("--gains", |(flag, _, _)| flag);
         return Err(bad(format!("{flag}: {}: {}", e.field, e.message)));
     }

@@ -255,7 +255,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             serde_json::Value::Object(
                 gain_table(&g)
                     .into_iter()
-                    .map(|(k, v)| (k, serde_json::json!(v as f32)))
+                    .map(|(id, v)| (id.name().to_string(), serde_json::json!(v as f32)))
                     .collect(),
             )
         });

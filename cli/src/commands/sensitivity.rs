@@ -243,7 +243,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         let course_range = holding_range(&factors, mid, |i| points[i].course_holds());
         sweeps.push(ValueSweep {
             name: u.name,
-            default: (u.get)(&model, &gains),
+            default: u.get(&model, &gains),
             factors: factors.clone(),
             points,
             flat_range,
@@ -261,8 +261,8 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             .collect();
         let (mut m, mut g) = (model.clone(), gains);
         for (u, &fi) in values.iter().zip(&f) {
-            let v = (u.get)(&m, &g);
-            (u.set)(&mut m, &mut g, v * fi);
+            let v = u.get(&m, &g);
+            u.set(&mut m, &mut g, v * fi);
         }
         let result = run_point(backend, &set, &m, &g, &starts, steps)?;
         lhs.push(LhsSample { factors: f, result });
