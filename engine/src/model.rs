@@ -221,7 +221,7 @@ impl Motor {
         }
     }
 
-    /// The knee motor: the hip's, with more damping (see `damping`).
+    /// The knee motor: the hip's, with its own (lower) damping (see `damping`).
     pub fn knee() -> Self {
         Self {
             damping: 0.03591,
@@ -331,6 +331,19 @@ pub(crate) fn one_line(s: &str) -> String {
         .join(" ")
 }
 
+/// Lays `given` over `base`: a table into a table field by field, anything else in place of what
+/// was there (so a wrong type or an unknown field still reaches the deserialiser, which names it).
+fn overlay(base: &mut toml::Table, given: toml::Table) {
+    for (k, v) in given {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(g)) => overlay(b, g),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
 /// The number of steps of `dt` in an episode of `duration` s: the one rounding rule that
 /// `simulate`, the experiments and the campaign share (to the nearest step, so that 8 s at 0.5 ms
 /// is 16,000 steps, not 15,999). Callers bound the result.
@@ -339,16 +352,25 @@ pub fn steps_in(duration: f64, dt: f64) -> f64 {
 }
 
 impl Model {
-    /// Parses a TOML model (any field may be left out: it keeps its default) and checks its
-    /// fields' ranges ([`Model::check_fields`]); [`Model::from_toml_str`] also checks its
-    /// stability.
+    /// Parses a TOML model (any field may be left out: it keeps the default model's value) and
+    /// checks its fields' ranges ([`Model::check_fields`]); [`Model::from_toml_str`] also checks
+    /// its stability.
+    ///
+    /// The text is laid over the default model's TOML form, field by field, before it is read: a
+    /// table given in part keeps the default model's values of the fields it leaves out. (Read
+    /// directly, a partial `[knee_motor]` would fill its gaps from `Motor::default()`, the
+    /// hip's: a knee damping of 0.2971 instead of 0.03591, which stops the robot walking; and a
+    /// partial `[hip_limits]` the knee's stops, −0.05 … 2 rad.)
     pub fn parse_toml(text: &str) -> Result<Self, ModelError> {
-        let de = toml::Deserializer::parse(text)
-            .map_err(|e| ModelError::new("toml", one_line(e.message())))?;
-        let model: Model = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            ModelError::new(&path, one_line(e.inner().message()))
-        })?;
+        let given: toml::Table =
+            toml::from_str(text).map_err(|e| ModelError::new("toml", one_line(e.message())))?;
+        let mut full = toml::Table::try_from(Model::default()).expect("a model always serialises");
+        overlay(&mut full, given);
+        let model: Model =
+            serde_path_to_error::deserialize(toml::Value::Table(full)).map_err(|e| {
+                let path = e.path().to_string();
+                ModelError::new(&path, one_line(e.inner().message()))
+            })?;
         model.check_fields()?;
         Ok(model)
     }

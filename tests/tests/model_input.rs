@@ -118,3 +118,40 @@ fn hip_stops_are_checked_for_order_and_stability() {
     );
     Model::from_toml_str("[hip_limits]\nmin = -1.2\nmax = 1.2\n").unwrap();
 }
+
+#[test]
+fn a_table_given_in_part_keeps_the_default_models_other_values() {
+    let d = Model::default();
+    // The knee motor keeps the knee's damping, not Motor::default()'s (the hip's).
+    let m = Model::from_toml_str("[knee_motor]\ntorque_limit = 2.6\n").unwrap();
+    assert_eq!(m.knee_motor.torque_limit, 2.6);
+    assert_eq!(m.knee_motor.damping, d.knee_motor.damping);
+    assert_ne!(m.knee_motor.damping, d.hip_motor.damping);
+    // The hip stops keep the hip's range, not JointLimits::default()'s (the knee's).
+    let m = Model::from_toml_str("[hip_limits]\nstiffness = 60.0\n").unwrap();
+    assert_eq!(
+        (m.hip_limits.min, m.hip_limits.max),
+        (d.hip_limits.min, d.hip_limits.max)
+    );
+    assert_eq!(m.hip_limits.stiffness, 60.0);
+    // Everything left out is the default model; the empty text is the default model.
+    let m = Model::from_toml_str("[leg]\nfoot_mass = 0.02\n").unwrap();
+    assert_eq!(
+        Model {
+            leg: d.leg.clone(),
+            ..m.clone()
+        },
+        d
+    );
+    assert_eq!(Model::from_toml_str("").unwrap(), d);
+    // Unknown fields and wrong types are still named by their path.
+    assert_eq!(
+        field_of("[knee_motor]\ntorque_limt = 2.6\n"),
+        "knee_motor.torque_limt"
+    );
+    assert_eq!(
+        field_of("[knee_motor]\ntorque_limit = \"big\"\n"),
+        "knee_motor.torque_limit"
+    );
+    assert_eq!(field_of("knee_motor = 3\n"), "knee_motor");
+}
