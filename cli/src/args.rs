@@ -118,6 +118,14 @@ pub struct ExperimentArgs {
     /// sensitivity: a comma list of the unstated values to sweep (default: all of them).
     #[arg(long, value_name = "LIST")]
     pub values: Option<String>,
+    /// ablation: a terrain column (a Terrain SPEC, as simulate's --terrain); repeat it for more
+    /// columns (default: flat, slope:7, slope:12, slope:-12, step:0.03, bumps:0.03, course).
+    #[arg(long = "terrain", value_name = "SPEC", action = clap::ArgAction::Append)]
+    pub terrains: Vec<String>,
+    /// ablation: a row, a reflex set as --reflexes takes it (tsr,vsr); repeat it for more rows
+    /// (default: tsr; tsr,vsr; tsr,vsr,tr; all).
+    #[arg(long = "reflex-set", value_name = "LIST", action = clap::ArgAction::Append)]
+    pub reflex_sets: Vec<String>,
 }
 
 /// `--backend`.

@@ -607,6 +607,99 @@ fn experiment_ablation_json_has_a_row_per_reflex_set_and_terrain() {
 }
 
 #[test]
+fn experiment_ablation_takes_its_rows_and_columns_and_each_cell_is_simulates_batch() {
+    // Eight seconds: flat ground is crossed and held; the 5 cm step makes some starts fall and
+    // leaves others standing in front of it.
+    let v = json_of(&[
+        "experiment",
+        "ablation",
+        "--starts",
+        "4",
+        "--duration",
+        "8",
+        "--seed",
+        "3",
+        "--backend",
+        "cpu",
+        "--terrain",
+        "flat",
+        "--terrain",
+        "step:0.05",
+        "--reflex-set",
+        "tsr",
+        "--reflex-set",
+        "tsr,vsr,tr",
+        "--json",
+    ]);
+    assert_eq!(v["terrains"], serde_json::json!(["flat", "step:0.05"]));
+    assert_eq!(v["reflex_sets"], serde_json::json!(["tsr", "tsr,vsr,tr"]));
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 4);
+    let cell = |k: usize| (rows[k]["reflexes"].clone(), rows[k]["terrain"].clone());
+    assert_eq!(
+        cell(1),
+        (serde_json::json!("tsr"), serde_json::json!("step:0.05"))
+    );
+    assert_eq!(
+        cell(2),
+        (serde_json::json!("tsr,vsr,tr"), serde_json::json!("flat"))
+    );
+    for r in rows {
+        let f = |k: &str| r[k].as_f64().unwrap();
+        let successes = r["successes"].as_u64().unwrap();
+        assert_eq!(f("success_rate"), successes as f64 / 4.0, "{r}");
+        let [lo, hi] = [
+            r["ci95"][0].as_f64().unwrap(),
+            r["ci95"][1].as_f64().unwrap(),
+        ];
+        assert!(
+            lo <= f("success_rate") && f("success_rate") <= hi && hi - lo > 0.2,
+            "{r}"
+        );
+        // A start succeeds, falls, or is left standing (none diverges here).
+        let sum = f("success_rate") + f("fell_rate") + f("stalled_rate");
+        assert!((sum - 1.0).abs() < 1e-6, "{r}");
+        // The cell is `simulate` on the same starts.
+        let sim = json_of(&[
+            "simulate",
+            "--batch",
+            "4",
+            "--seed",
+            "3",
+            "--duration",
+            "8",
+            "--backend",
+            "cpu",
+            "--terrain",
+            r["terrain"].as_str().unwrap(),
+            "--reflexes",
+            r["reflexes"].as_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(
+            sim["summary"]["success_rate"].as_f64().unwrap(),
+            f("success_rate"),
+            "{r}"
+        );
+    }
+    assert_eq!(rows[2]["success_rate"], 1.0, "tsr,vsr,tr on flat ground");
+    let any = |k: &str| rows.iter().any(|r| r[k].as_f64().unwrap() > 0.0);
+    assert!(any("fell_rate") && any("stalled_rate"), "{rows:?}");
+    assert_bad_input(
+        &quadcpg(&["experiment", "ablation", "--terrain", "stairs:3"]),
+        &["--terrain", "stairs:3"],
+    );
+    assert_bad_input(
+        &quadcpg(&["experiment", "ablation", "--reflex-set", "tsr,nope"]),
+        &["--reflex-set", "nope"],
+    );
+    assert_bad_input(
+        &quadcpg(&["experiment", "entrainment", "--terrain", "flat"]),
+        &["--terrain", "ablation"],
+    );
+}
+
+#[test]
 fn experiment_with_an_unknown_name_is_bad_input() {
     let o = quadcpg(&["experiment", "nonsense"]);
     assert_eq!(o.status.code(), Some(2));

@@ -9,7 +9,7 @@ use engine::{ControllerKind, Episode, InstanceParams, ModelConsts};
 use serde::Serialize;
 
 use crate::args::{ExperimentArgs, ExperimentName};
-use crate::error::CliResult;
+use crate::error::{CliResult, bad};
 use crate::inputs::{check_backend, load_gains, load_model, start_backend, steps_for};
 use crate::output::{print_json, print_stdout};
 use engine::starts::instance_starts;
@@ -29,8 +29,8 @@ pub const ABLATION_TERRAINS: [&str; 7] = [
 
 #[derive(Serialize)]
 struct Row {
-    reflexes: &'static str,
-    terrain: &'static str,
+    reflexes: String,
+    terrain: String,
     /// Fraction of the starts that crossed the goal line.
     crossed_rate: f32,
     /// Fraction of the starts that succeeded: crossed, and still standing `sim.success_hold` s
@@ -39,13 +39,24 @@ struct Row {
     /// Mean time to the goal line over the starts that crossed, s (null if none did).
     mean_time_s: Option<f32>,
     fell_rate: f32,
+    /// Fraction of the starts still standing at the end without having crossed (or crossed
+    /// without holding on for `sim.success_hold`): neither a success nor a fall.
+    stalled_rate: f32,
     mean_distance_m: f32,
     starts: usize,
+    /// Starts that succeeded.
+    successes: usize,
+    /// Wilson 95% interval of `success_rate`.
+    ci95: [f64; 2],
 }
 
 #[derive(Serialize)]
 struct AblationOut {
     rows: Vec<Row>,
+    /// The columns, in order.
+    terrains: Vec<String>,
+    /// The rows' reflex sets, in order.
+    reflex_sets: Vec<String>,
     starts: usize,
     duration_s: f32,
     seed: u64,
@@ -68,6 +79,18 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             }
         }
     }
+    if a.name != ExperimentName::Ablation {
+        for (flag, given) in [
+            ("--terrain", !a.terrains.is_empty()),
+            ("--reflex-set", !a.reflex_sets.is_empty()),
+        ] {
+            if given {
+                return Err(crate::error::bad(format!(
+                    "{flag}: only experiment ablation takes it"
+                )));
+            }
+        }
+    }
     match a.name {
         ExperimentName::Ablation => ablation(a),
         ExperimentName::Sensitivity => super::sensitivity::run(a),
@@ -83,16 +106,32 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     let gains = load_gains(a.gains.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
     let starts = instance_starts(a.seed, a.starts as usize);
-    let profiles: Vec<Profile> = ABLATION_TERRAINS
+    let terrains: Vec<String> = if a.terrains.is_empty() {
+        ABLATION_TERRAINS.iter().map(|t| t.to_string()).collect()
+    } else {
+        a.terrains.clone()
+    };
+    let reflex_sets: Vec<String> = if a.reflex_sets.is_empty() {
+        ABLATION_REFLEXES.iter().map(|r| r.to_string()).collect()
+    } else {
+        a.reflex_sets.clone()
+    };
+    let profiles: Vec<Profile> = terrains
         .iter()
-        .map(|s| Profile::from_spec(s).expect("built-in terrain specs are valid"))
-        .collect();
+        .map(|s| Profile::from_spec(s).map_err(|e| bad(format!("--terrain {s:?}: {e}"))))
+        .collect::<CliResult<_>>()?;
+    let rows_bits: Vec<u32> = reflex_sets
+        .iter()
+        .map(|r| {
+            engine::controller::parse_reflexes(r)
+                .map_err(|m| bad(format!("--reflex-set {r:?}: {m}")))
+        })
+        .collect::<CliResult<_>>()?;
     let set = TerrainSet::pack(&profiles);
     let c = ModelConsts::from_model(&model);
     let mut setups = Vec::new();
-    for reflexes in ABLATION_REFLEXES {
-        let bits = engine::controller::parse_reflexes(reflexes).expect("built-in reflex sets");
-        for t in 0..ABLATION_TERRAINS.len() {
+    for &bits in &rows_bits {
+        for t in 0..terrains.len() {
             let params = InstanceParams {
                 terrain: t as u32,
                 controller: ControllerKind::Cpg as u32,
@@ -117,25 +156,36 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     let n = starts.len();
     let mut rows = Vec::new();
     let mut cells = episodes.chunks(n);
-    for reflexes in ABLATION_REFLEXES {
-        for terrain in ABLATION_TERRAINS {
+    for reflexes in &reflex_sets {
+        for terrain in &terrains {
             let cell = cells.next().expect("one chunk per cell");
             let crossed: Vec<f32> = cell.iter().filter_map(|e| e.t_cross_s).collect();
+            let successes = cell.iter().filter(|e| e.success).count();
+            let fell = cell.iter().filter(|e| e.fell).count();
+            let stalled = cell
+                .iter()
+                .filter(|e| !e.success && !e.fell && !e.diverged)
+                .count();
             rows.push(Row {
-                reflexes,
-                terrain,
+                reflexes: reflexes.clone(),
+                terrain: terrain.clone(),
                 crossed_rate: crossed.len() as f32 / n as f32,
-                success_rate: cell.iter().filter(|e| e.success).count() as f32 / n as f32,
+                success_rate: successes as f32 / n as f32,
                 mean_time_s: (!crossed.is_empty())
                     .then(|| crossed.iter().sum::<f32>() / crossed.len() as f32),
-                fell_rate: cell.iter().filter(|e| e.fell).count() as f32 / n as f32,
+                fell_rate: fell as f32 / n as f32,
+                stalled_rate: stalled as f32 / n as f32,
                 mean_distance_m: cell.iter().map(|e| e.distance_m).sum::<f32>() / n as f32,
                 starts: n,
+                successes,
+                ci95: optimizer::wilson95(successes as u64, n as u64),
             });
         }
     }
     let out = AblationOut {
         rows,
+        terrains,
+        reflex_sets,
         starts: n,
         duration_s: a.duration,
         seed: a.seed,
@@ -157,9 +207,9 @@ fn table(out: &AblationOut) -> String {
          ({} s each); mean crossing time in brackets.\n",
         out.starts, out.duration_s
     );
-    let _ = writeln!(s, "| reflexes | {} |", ABLATION_TERRAINS.join(" | "));
-    let _ = writeln!(s, "|---|{}", "---|".repeat(ABLATION_TERRAINS.len()));
-    for chunk in out.rows.chunks(ABLATION_TERRAINS.len()) {
+    let _ = writeln!(s, "| reflexes | {} |", out.terrains.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(out.terrains.len()));
+    for chunk in out.rows.chunks(out.terrains.len()) {
         let cells: Vec<String> = chunk
             .iter()
             .map(|r| match r.mean_time_s {
