@@ -352,9 +352,8 @@ pub fn steps_in(duration: f64, dt: f64) -> f64 {
 }
 
 impl Model {
-    /// Parses a TOML model (any field may be left out: it keeps the default model's value) and
-    /// checks its fields' ranges ([`Model::check_fields`]); [`Model::from_toml_str`] also checks
-    /// its stability.
+    /// Parses a TOML model (any field may be left out: it keeps the default model's value),
+    /// without checking it: [`Model::from_toml_str`] parses and checks (ranges, then stability).
     ///
     /// The text is laid over the default model's TOML form, field by field, before it is read: a
     /// table given in part keeps the default model's values of the fields it leaves out. (Read
@@ -371,7 +370,6 @@ impl Model {
                 let path = e.path().to_string();
                 ModelError::new(&path, one_line(e.inner().message()))
             })?;
-        model.check_fields()?;
         Ok(model)
     }
 
@@ -380,96 +378,10 @@ impl Model {
         toml::to_string(self).expect("a model always serialises")
     }
 
-    /// Checks every value's range (the numerical stability at `sim.dt`, which needs the dynamics,
-    /// is [`crate::compile`]'s: [`Model::validate`]).
-    pub fn check_fields(&self) -> Result<(), ModelError> {
-        let positive: [(&str, f32); 23] = [
-            ("trunk.mass", self.trunk.mass),
-            ("trunk.length", self.trunk.length),
-            ("trunk.height", self.trunk.height),
-            ("leg.thigh_length", self.leg.thigh_length),
-            ("leg.thigh_mass", self.leg.thigh_mass),
-            ("leg.shank_length", self.leg.shank_length),
-            ("leg.shank_mass", self.leg.shank_mass),
-            ("leg.foot_radius", self.leg.foot_radius),
-            ("leg.knee_radius", self.leg.knee_radius),
-            ("leg.shank_radius", self.leg.shank_radius),
-            ("hip_motor.gear_ratio", self.hip_motor.gear_ratio),
-            ("hip_motor.torque_constant", self.hip_motor.torque_constant),
-            ("hip_motor.torque_limit", self.hip_motor.torque_limit),
-            ("knee_motor.gear_ratio", self.knee_motor.gear_ratio),
-            (
-                "knee_motor.torque_constant",
-                self.knee_motor.torque_constant,
-            ),
-            ("knee_motor.torque_limit", self.knee_motor.torque_limit),
-            ("contact.stiffness", self.contact.stiffness),
-            (
-                "contact.tangential_stiffness",
-                self.contact.tangential_stiffness,
-            ),
-            ("sim.dt", self.sim.dt),
-            ("sim.gravity", self.sim.gravity),
-            ("sim.pitch_limit", self.sim.pitch_limit),
-            ("sim.blowup", self.sim.blowup),
-            ("sim.success_hold", self.sim.success_hold),
-        ];
-        for (name, v) in positive {
-            if !v.is_finite() || v <= 0.0 {
-                return Err(ModelError::new(
-                    name,
-                    format!("{v} must be a finite number > 0"),
-                ));
-            }
-        }
-        let non_negative: [(&str, f32); 14] = [
-            ("leg.foot_mass", self.leg.foot_mass),
-            ("hip_motor.rotor_inertia", self.hip_motor.rotor_inertia),
-            (
-                "hip_motor.winding_resistance",
-                self.hip_motor.winding_resistance,
-            ),
-            ("hip_motor.damping", self.hip_motor.damping),
-            ("knee_motor.rotor_inertia", self.knee_motor.rotor_inertia),
-            (
-                "knee_motor.winding_resistance",
-                self.knee_motor.winding_resistance,
-            ),
-            ("knee_motor.damping", self.knee_motor.damping),
-            ("knee_limits.stiffness", self.knee_limits.stiffness),
-            ("knee_limits.damping", self.knee_limits.damping),
-            ("hip_limits.stiffness", self.hip_limits.stiffness),
-            ("hip_limits.damping", self.hip_limits.damping),
-            ("contact.damping", self.contact.damping),
-            ("contact.friction", self.contact.friction),
-            (
-                "contact.tangential_damping",
-                self.contact.tangential_damping,
-            ),
-        ];
-        for (name, v) in non_negative {
-            if !v.is_finite() || v < 0.0 {
-                return Err(ModelError::new(
-                    name,
-                    format!("{v} must be a finite number >= 0"),
-                ));
-            }
-        }
-        for (name, v) in [
-            ("trunk.hip_x_fore", self.trunk.hip_x_fore),
-            ("trunk.hip_x_hind", self.trunk.hip_x_hind),
-            ("knee_limits.min", self.knee_limits.min),
-            ("knee_limits.max", self.knee_limits.max),
-            ("hip_limits.min", self.hip_limits.min),
-            ("hip_limits.max", self.hip_limits.max),
-        ] {
-            if !v.is_finite() {
-                return Err(ModelError::new(
-                    name,
-                    format!("{v} must be a finite number"),
-                ));
-            }
-        }
+    /// The checks between fields (hips on the trunk, stops in order) and the time step's bound;
+    /// each field's own range is checked first, from [`crate::model_values::MODEL_VALUES`]
+    /// ([`Model::check_fields`]).
+    pub(crate) fn check_relations(&self) -> Result<(), ModelError> {
         let half = 0.5 * self.trunk.length;
         if !(self.trunk.hip_x_fore > 0.0 && self.trunk.hip_x_fore <= half) {
             return Err(ModelError::new(

@@ -10,8 +10,41 @@
 //! that the robot keeps the paper's 5.2 kg: varying a leg mass is a question about where the mass
 //! sits, not about how heavy the robot is. `trunk.mass` itself is set alone.
 
-use crate::model::{Model, NLEGS};
+use crate::model::{Model, ModelError, NLEGS};
 use serde::{Deserialize, Serialize};
+
+/// The range a model value must lie in, whatever the others are (the checks between values, such
+/// as a joint's stops being in order, are the model's own: `Model::check_relations`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Range {
+    /// A finite number > 0 (masses, lengths, gear ratios, limits, the time step).
+    Positive,
+    /// A finite number ≥ 0 (dampings, inertias that may vanish, friction).
+    NonNegative,
+    /// Any finite number (positions and joint angles).
+    Finite,
+}
+
+impl Range {
+    /// Whether `v` lies in the range.
+    pub fn holds(self, v: f32) -> bool {
+        v.is_finite()
+            && match self {
+                Self::Positive => v > 0.0,
+                Self::NonNegative => v >= 0.0,
+                Self::Finite => true,
+            }
+    }
+
+    /// What the range is, for a message.
+    pub fn expected(self) -> &'static str {
+        match self {
+            Self::Positive => "a finite number > 0",
+            Self::NonNegative => "a finite number >= 0",
+            Self::Finite => "a finite number",
+        }
+    }
+}
 
 /// How one number of the model is read and set.
 #[derive(Clone, Copy)]
@@ -22,6 +55,8 @@ pub struct ModelValue {
     pub get: fn(&Model) -> f32,
     /// Sets it (a leg mass moves the trunk's by the opposite amount).
     pub set: fn(&mut Model, f32),
+    /// The range it must lie in.
+    pub range: Range,
 }
 
 impl std::fmt::Debug for ModelValue {
@@ -31,19 +66,21 @@ impl std::fmt::Debug for ModelValue {
 }
 
 macro_rules! field {
-    ($path:literal, $($field:ident).+) => {
+    ($range:ident, $path:literal, $($field:ident).+) => {
         ModelValue {
             path: $path,
             get: |m| m.$($field).+,
             set: |m, v| m.$($field).+ = v,
+            range: Range::$range,
         }
     };
 }
 
 macro_rules! leg_mass {
-    ($path:literal, $field:ident) => {
+    ($range:ident, $path:literal, $field:ident) => {
         ModelValue {
             path: $path,
+            range: Range::$range,
             get: |m| m.leg.$field,
             set: |m, v| {
                 m.trunk.mass -= NLEGS as f32 * (v - m.leg.$field);
@@ -55,53 +92,101 @@ macro_rules! leg_mass {
 
 /// Every number of the model, in the order of its TOML form.
 pub const MODEL_VALUES: &[ModelValue] = &[
-    field!("trunk.mass", trunk.mass),
-    field!("trunk.length", trunk.length),
-    field!("trunk.height", trunk.height),
-    field!("trunk.hip_x_fore", trunk.hip_x_fore),
-    field!("trunk.hip_x_hind", trunk.hip_x_hind),
-    field!("leg.thigh_length", leg.thigh_length),
-    leg_mass!("leg.thigh_mass", thigh_mass),
-    field!("leg.shank_length", leg.shank_length),
-    leg_mass!("leg.shank_mass", shank_mass),
-    leg_mass!("leg.foot_mass", foot_mass),
-    field!("leg.foot_radius", leg.foot_radius),
-    field!("leg.knee_radius", leg.knee_radius),
-    field!("leg.shank_radius", leg.shank_radius),
-    field!("hip_motor.gear_ratio", hip_motor.gear_ratio),
-    field!("hip_motor.rotor_inertia", hip_motor.rotor_inertia),
-    field!("hip_motor.torque_constant", hip_motor.torque_constant),
-    field!("hip_motor.winding_resistance", hip_motor.winding_resistance),
-    field!("hip_motor.damping", hip_motor.damping),
-    field!("hip_motor.torque_limit", hip_motor.torque_limit),
-    field!("knee_motor.gear_ratio", knee_motor.gear_ratio),
-    field!("knee_motor.rotor_inertia", knee_motor.rotor_inertia),
-    field!("knee_motor.torque_constant", knee_motor.torque_constant),
+    field!(Positive, "trunk.mass", trunk.mass),
+    field!(Positive, "trunk.length", trunk.length),
+    field!(Positive, "trunk.height", trunk.height),
+    field!(Finite, "trunk.hip_x_fore", trunk.hip_x_fore),
+    field!(Finite, "trunk.hip_x_hind", trunk.hip_x_hind),
+    field!(Positive, "leg.thigh_length", leg.thigh_length),
+    leg_mass!(Positive, "leg.thigh_mass", thigh_mass),
+    field!(Positive, "leg.shank_length", leg.shank_length),
+    leg_mass!(Positive, "leg.shank_mass", shank_mass),
+    leg_mass!(NonNegative, "leg.foot_mass", foot_mass),
+    field!(Positive, "leg.foot_radius", leg.foot_radius),
+    field!(Positive, "leg.knee_radius", leg.knee_radius),
+    field!(Positive, "leg.shank_radius", leg.shank_radius),
+    field!(Positive, "hip_motor.gear_ratio", hip_motor.gear_ratio),
     field!(
+        NonNegative,
+        "hip_motor.rotor_inertia",
+        hip_motor.rotor_inertia
+    ),
+    field!(
+        Positive,
+        "hip_motor.torque_constant",
+        hip_motor.torque_constant
+    ),
+    field!(
+        NonNegative,
+        "hip_motor.winding_resistance",
+        hip_motor.winding_resistance
+    ),
+    field!(NonNegative, "hip_motor.damping", hip_motor.damping),
+    field!(Positive, "hip_motor.torque_limit", hip_motor.torque_limit),
+    field!(Positive, "knee_motor.gear_ratio", knee_motor.gear_ratio),
+    field!(
+        NonNegative,
+        "knee_motor.rotor_inertia",
+        knee_motor.rotor_inertia
+    ),
+    field!(
+        Positive,
+        "knee_motor.torque_constant",
+        knee_motor.torque_constant
+    ),
+    field!(
+        NonNegative,
         "knee_motor.winding_resistance",
         knee_motor.winding_resistance
     ),
-    field!("knee_motor.damping", knee_motor.damping),
-    field!("knee_motor.torque_limit", knee_motor.torque_limit),
-    field!("hip_limits.min", hip_limits.min),
-    field!("hip_limits.max", hip_limits.max),
-    field!("hip_limits.stiffness", hip_limits.stiffness),
-    field!("hip_limits.damping", hip_limits.damping),
-    field!("knee_limits.min", knee_limits.min),
-    field!("knee_limits.max", knee_limits.max),
-    field!("knee_limits.stiffness", knee_limits.stiffness),
-    field!("knee_limits.damping", knee_limits.damping),
-    field!("contact.stiffness", contact.stiffness),
-    field!("contact.damping", contact.damping),
-    field!("contact.friction", contact.friction),
-    field!("contact.tangential_stiffness", contact.tangential_stiffness),
-    field!("contact.tangential_damping", contact.tangential_damping),
-    field!("sim.dt", sim.dt),
-    field!("sim.gravity", sim.gravity),
-    field!("sim.pitch_limit", sim.pitch_limit),
-    field!("sim.blowup", sim.blowup),
-    field!("sim.success_hold", sim.success_hold),
+    field!(NonNegative, "knee_motor.damping", knee_motor.damping),
+    field!(Positive, "knee_motor.torque_limit", knee_motor.torque_limit),
+    field!(Finite, "hip_limits.min", hip_limits.min),
+    field!(Finite, "hip_limits.max", hip_limits.max),
+    field!(NonNegative, "hip_limits.stiffness", hip_limits.stiffness),
+    field!(NonNegative, "hip_limits.damping", hip_limits.damping),
+    field!(Finite, "knee_limits.min", knee_limits.min),
+    field!(Finite, "knee_limits.max", knee_limits.max),
+    field!(NonNegative, "knee_limits.stiffness", knee_limits.stiffness),
+    field!(NonNegative, "knee_limits.damping", knee_limits.damping),
+    field!(Positive, "contact.stiffness", contact.stiffness),
+    field!(NonNegative, "contact.damping", contact.damping),
+    field!(NonNegative, "contact.friction", contact.friction),
+    field!(
+        Positive,
+        "contact.tangential_stiffness",
+        contact.tangential_stiffness
+    ),
+    field!(
+        NonNegative,
+        "contact.tangential_damping",
+        contact.tangential_damping
+    ),
+    field!(Positive, "sim.dt", sim.dt),
+    field!(Positive, "sim.gravity", sim.gravity),
+    field!(Positive, "sim.pitch_limit", sim.pitch_limit),
+    field!(Positive, "sim.blowup", sim.blowup),
+    field!(Positive, "sim.success_hold", sim.success_hold),
 ];
+
+impl Model {
+    /// Checks every value's range ([`MODEL_VALUES`]: each number's own [`Range`]), then the
+    /// checks between values (hips on the trunk, stops in order, the time step's bound). The
+    /// numerical stability at `sim.dt`, which needs the dynamics, is [`crate::compile`]'s
+    /// ([`Model::validate`]). The first value that fails is named by its path.
+    pub fn check_fields(&self) -> Result<(), ModelError> {
+        for v in MODEL_VALUES {
+            let x = (v.get)(self);
+            if !v.range.holds(x) {
+                return Err(ModelError::new(
+                    v.path,
+                    format!("{x} must be {}", v.range.expected()),
+                ));
+            }
+        }
+        self.check_relations()
+    }
+}
 
 /// A number of the model, by a typed id: an index into [`MODEL_VALUES`], made only from a path
 /// that is in it. Written as its path (`hip_motor.damping`) wherever it is serialised.
@@ -286,6 +371,45 @@ mod tests {
                 assert!((m.total_mass() - base.total_mass()).abs() < 1e-4, "{id}");
             } else {
                 assert_eq!(moved, [id.path()], "{id} sets another field");
+            }
+        }
+    }
+
+    #[test]
+    fn each_value_is_checked_against_its_own_range_and_named_by_its_path() {
+        let d = Model::default();
+        d.check_fields().unwrap();
+        for v in MODEL_VALUES {
+            let id = ModelValueId::parse(v.path).unwrap();
+            // Only this value moved (a leg mass's setter also moves the trunk's: undone here).
+            let with = |x: f32| {
+                let mut m = id.with(&d, x);
+                if v.path != "trunk.mass" {
+                    m.trunk.mass = d.trunk.mass;
+                }
+                m
+            };
+            let refused = |x: f32| {
+                let e = with(x).check_fields().unwrap_err();
+                assert_eq!(e.field, v.path, "{x}: {e}");
+                assert!(e.message.contains(v.range.expected()), "{e}");
+            };
+            refused(f32::NAN);
+            refused(f32::INFINITY);
+            match v.range {
+                Range::Positive => refused(0.0),
+                Range::NonNegative => {
+                    refused(-1e-3);
+                    // Zero is in range (another check between values may still refuse it).
+                    if let Err(e) = with(0.0).check_fields() {
+                        assert!(!e.message.contains("finite number"), "{e}");
+                    }
+                }
+                Range::Finite => {
+                    if let Err(e) = with(-1e3).check_fields() {
+                        assert!(!e.message.contains("finite number"), "{e}");
+                    }
+                }
             }
         }
     }
