@@ -625,23 +625,28 @@ fn experiment_ablation_takes_its_rows_and_columns_and_each_cell_is_simulates_bat
         "flat",
         "--terrain",
         "step:0.05",
+        "--terrain",
+        "random:5:0.6",
         "--reflex-set",
         "tsr",
         "--reflex-set",
         "tsr,vsr,tr",
         "--json",
     ]);
-    assert_eq!(v["terrains"], serde_json::json!(["flat", "step:0.05"]));
+    assert_eq!(
+        v["terrains"],
+        serde_json::json!(["flat", "step:0.05", "random:5:0.6"])
+    );
     assert_eq!(v["reflex_sets"], serde_json::json!(["tsr", "tsr,vsr,tr"]));
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    assert_eq!(rows.len(), 6);
     let cell = |k: usize| (rows[k]["reflexes"].clone(), rows[k]["terrain"].clone());
     assert_eq!(
         cell(1),
         (serde_json::json!("tsr"), serde_json::json!("step:0.05"))
     );
     assert_eq!(
-        cell(2),
+        cell(3),
         (serde_json::json!("tsr,vsr,tr"), serde_json::json!("flat"))
     );
     for r in rows {
@@ -681,8 +686,24 @@ fn experiment_ablation_takes_its_rows_and_columns_and_each_cell_is_simulates_bat
             f("success_rate"),
             "{r}"
         );
+        // And the crossing times, which differ between any two terrains a start could walk (a
+        // random column gives start i its own terrain, as simulate does). The ablation stops an
+        // episode once it is decided, so distances and late falls are not compared.
+        let times: Vec<f64> = sim["instances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|i| i["t_cross_s"].as_f64())
+            .collect();
+        match r["mean_time_s"].as_f64() {
+            None => assert!(times.is_empty(), "{times:?} vs {r}"),
+            Some(t) => {
+                let mean = times.iter().sum::<f64>() / times.len() as f64;
+                assert!((mean - t).abs() < 1e-4, "{times:?} vs {r}");
+            }
+        }
     }
-    assert_eq!(rows[2]["success_rate"], 1.0, "tsr,vsr,tr on flat ground");
+    assert_eq!(rows[3]["success_rate"], 1.0, "tsr,vsr,tr on flat ground");
     let any = |k: &str| rows.iter().any(|r| r[k].as_f64().unwrap() > 0.0);
     assert!(any("fell_rate") && any("stalled_rate"), "{rows:?}");
     assert_bad_input(

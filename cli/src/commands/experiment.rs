@@ -4,7 +4,7 @@
 use std::fmt::Write as _;
 
 use engine::state::FLAG_STOP_WHEN_DECIDED;
-use engine::terrains::{Profile, TerrainSet};
+use engine::terrains::{BatchTerrains, Profile, TerrainSet};
 use engine::{ControllerKind, Episode, InstanceParams, ModelConsts};
 use serde::Serialize;
 
@@ -116,10 +116,21 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     } else {
         a.reflex_sets.clone()
     };
-    let profiles: Vec<Profile> = terrains
+    // Each column's terrains for the starts, as `simulate --batch` builds them (`random:SEED:D`
+    // gives start i `random:(SEED+i):D`; any other spec is shared), packed one after another.
+    let columns: Vec<BatchTerrains> = terrains
         .iter()
-        .map(|s| Profile::from_spec(s).map_err(|e| bad(format!("--terrain {s:?}: {e}"))))
+        .map(|s| {
+            BatchTerrains::from_spec(s, starts.len())
+                .map_err(|e| bad(format!("--terrain {s:?}: {e}")))
+        })
         .collect::<CliResult<_>>()?;
+    let mut offsets = Vec::with_capacity(columns.len());
+    let mut profiles: Vec<Profile> = Vec::new();
+    for col in &columns {
+        offsets.push(profiles.len());
+        profiles.extend(col.profiles.iter().cloned());
+    }
     let rows_bits: Vec<u32> = reflex_sets
         .iter()
         .map(|r| {
@@ -138,13 +149,14 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
                 flags: FLAG_STOP_WHEN_DECIDED,
                 reflexes: bits,
             };
+            let (col, offset) = (&columns[t], offsets[t]);
             setups.extend(engine::episode::standing_setups(
                 &c,
                 &set,
                 params,
                 gains,
                 &starts,
-                |_| t as u32,
+                |i| (offset + col.index_of(i)) as u32,
             ));
         }
     }
