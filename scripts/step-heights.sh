@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Step height against reflex set: crossed, fell and stalled (standing, not across at 20 s) of
 # 256 starts per cell (seed 101): the README's "More starts, and higher steps" table, from one
-# `experiment ablation` batch. About 2.5 minutes on 2 cores.
+# `experiment ablation` batch. About 11 s on 2 cores with a release build (85 s with the
+# debug profile's binary).
 # Usage: scripts/step-heights.sh [path/to/quadcpg]
 set -euo pipefail
 bin=${1:-target/release/quadcpg}
