@@ -221,12 +221,14 @@ pub fn flexor_response<R: Real>(k_fr: R, duration: R, t: R) -> R {
 /// paper: it tells an obstacle's face (whose push is horizontal) from the braking friction of a
 /// foot landing on flat ground, which in this model's hard landings reaches 35 N at 110 N of
 /// vertical load — enough to pass the paper's threshold alone and fire the flexor response on
-/// every step. On ground with friction below 1, friction alone never passes it.
+/// every step. On ground with friction below 1, friction alone never passes it. The gain
+/// `stumble_literal = 1` drops the second condition (the paper's test as written).
 #[inline(always)]
 pub fn stumbled<R: Real>(g: &GainLanes<R>, contact: &ContactForcesOf<R>, leg: usize) -> R::Mask {
     let f = contact.leg_force(leg);
     let fx = -f.x();
-    fx.gt(g.stumble_threshold) & fx.gt(f.y().abs())
+    let literal = g.stumble_literal.gt(R::splat(0.5));
+    fx.gt(g.stumble_threshold) & (fx.gt(f.y().abs()) | literal)
 }
 
 /// Lanes whose `bits` word has any of `flag`.

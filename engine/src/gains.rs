@@ -18,12 +18,12 @@ macro_rules! gain_table {
             $( $(#[doc = $doc])* pub $name: f32, )*
             /// Padding to a multiple of 16 bytes (not a gain).
             #[serde(skip)]
-            pub _pad: [f32; 1],
+            pub _pad: [f32; 4],
         }
 
         impl Default for Gains {
             fn default() -> Self {
-                Self { $( $name: $default, )* _pad: [0.0; 1] }
+                Self { $( $name: $default, )* _pad: [0.0; 4] }
             }
         }
 
@@ -35,7 +35,7 @@ macro_rules! gain_table {
         pub struct GainLanes<R: crate::real::Real> {
             $( $(#[doc = $doc])* pub $name: R, )*
             /// Padding (not a gain).
-            pub _pad: [R; 1],
+            pub _pad: [R; 4],
         }
 
         impl From<&Gains> for GainLanes<f32> {
@@ -118,6 +118,13 @@ gain_table! {
     stumble_threshold: 14.7, [1.0, 100.0];
     /// s: how long the flexor response lasts after a stumble, eq. (9) (§4.4: 0.12 s).
     flexor_duration: 0.12, [0.01, 1.0];
+    /// Which test tells a stumble (§4.4): 0 — the force sensor's f_x beyond the threshold and
+    /// beyond |f_z| (this model's default: an obstacle's face pushes horizontally, a landing's
+    /// braking does not); 1 — f_x beyond the threshold alone, as the paper writes it (in this
+    /// model's hard landings it then fires the extensor response at most touchdowns on flat
+    /// ground). Not a paper value: a switch between two readings of §4.4, so that `experiment
+    /// ablation` can compare them (README, "More starts, and higher steps").
+    stumble_literal: 0.0, [0.0, 1.0];
     /// rad: knee target in the supporting phase (§2.3: 4°).
     knee_stance: 0.069_813_17, [-0.05, 1.0];
     /// rad/(N·m): knee target slope on N_Tr in the swinging phase, eq. (4) (1.7).

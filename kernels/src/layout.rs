@@ -366,6 +366,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 k_fr,
                 stumble_threshold,
                 flexor_duration,
+                stumble_literal,
                 knee_stance,
                 knee_swing_gain,
                 knee_swing_offset,

@@ -75,7 +75,11 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
     let _ = (&file.format, file.version);
     let body = serde_json::to_string(&file.state).expect("a run state always serialises");
     let sum = fnv1a_hex(body.as_bytes());
-    if sum != file.checksum {
+    // A checkpoint an earlier build wrote lacks what this build added (a new gain, say), which
+    // reads as its default, so the state re-serialised differs from the file's; the state's own
+    // bytes in the file (the last field, as `to_text` writes it) then carry the checksum.
+    let as_written = || raw_state(text).map(|raw| fnv1a_hex(raw.as_bytes()));
+    if sum != file.checksum && as_written().as_deref() != Some(file.checksum.as_str()) {
         return Err(format!(
             "checksum mismatch (file says {}, content hashes to {sum}): it was modified or damaged",
             file.checksum
@@ -83,6 +87,16 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
     }
     file.state.check()?;
     Ok(file.state)
+}
+
+/// The text of the checkpoint's `state` field as written: everything after the top-level
+/// `"state":` key (the last field, and the first of the file's fields to contain that key: the
+/// format, version and checksum before it are plain strings and numbers) up to the closing brace.
+fn raw_state(text: &str) -> Option<&str> {
+    let start = text.find("\"state\":")? + "\"state\":".len();
+    text.trim_end()
+        .strip_suffix('}')
+        .and_then(|t| t.get(start..))
 }
 
 /// Where a checkpoint failed to read. The state's three parts are flattened into one JSON object,

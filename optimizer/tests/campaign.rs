@@ -477,9 +477,10 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
 
 /// Checkpoints written by the build before candidates, work batches and scenarios carried typed
 /// ids (`fixtures/codesign_*.json`, from f9c5805 running `fixtures/codesign.toml`: a gain and
-/// two model values searched, two model values randomised): they load, write back byte for byte,
-/// and the one stopped with a batch pending resumes to exactly the state the old build finished
-/// with.
+/// two model values searched, two model values randomised), and before the gain table had
+/// `stumble_literal`: they load (the new gain at its default), write back the same but for the
+/// new gain and the checksum, and the one stopped with a batch pending resumes to exactly the
+/// state the old build finished with.
 #[test]
 fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same() {
     let fixture = |name: &str| {
@@ -492,8 +493,24 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     );
     let mid = from_text(&pending).unwrap();
     let end = from_text(&done).unwrap();
-    assert_eq!(to_text(&mid), pending);
-    assert_eq!(to_text(&end), done);
+    // What this build writes, less what it added since: the new gain's entries, and the checksum
+    // (over the state with them).
+    let as_old = |text: &str| {
+        let text = text
+            .replace(",[\"stumble_literal\",0.0]", "")
+            .replace(",\"stumble_literal\":0.0", "");
+        let at = text.find("\"checksum\":\"").unwrap() + "\"checksum\":\"".len();
+        let end = at + text[at..].find('"').unwrap();
+        format!("{}{}", &text[..at], &text[end..])
+    };
+    assert_eq!(as_old(&to_text(&mid)), as_old(&pending));
+    assert_eq!(as_old(&to_text(&end)), as_old(&done));
+    assert!(to_text(&end).contains("[\"stumble_literal\",0.0]"));
+    // A checkpoint edited after it was written is still refused.
+    let edited = done
+        .replacen("\"k_tsr\",", "\"k_tsr\", ", 1)
+        .replacen("0.3", "0.4", 1);
+    assert!(from_text(&edited).unwrap_err().contains("checksum"));
     // What the ids are, in memory.
     let work = mid.pending.as_ref().expect("a batch was pending");
     let values = work.model_values.as_ref().unwrap();
@@ -514,5 +531,6 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     let mut runner = Runner::new(&mut backend, &model);
     let mut resumed = mid;
     resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
-    assert_eq!(to_text(&resumed), done);
+    assert_eq!(resumed, end);
+    assert_eq!(as_old(&to_text(&resumed)), as_old(&done));
 }

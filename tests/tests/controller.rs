@@ -272,7 +272,16 @@ fn shank_stopped_by_obstacle_face_is_a_stumble_and_fires_the_flexor_response() {
     assert!(fired, "the flexor response fired");
 }
 
-fn walk(reflexes: u32, seconds: f32, mut watch: impl FnMut(&engine::StepReport)) -> Episode {
+fn walk(reflexes: u32, seconds: f32, watch: impl FnMut(&engine::StepReport)) -> Episode {
+    walk_with(Gains::default(), reflexes, seconds, watch)
+}
+
+fn walk_with(
+    gains: Gains,
+    reflexes: u32,
+    seconds: f32,
+    mut watch: impl FnMut(&engine::StepReport),
+) -> Episode {
     let c = ModelConsts::from_model(&Model::default());
     let set = TerrainSet::pack(&[Profile::from_spec("flat").unwrap()]);
     let params = InstanceParams {
@@ -281,9 +290,35 @@ fn walk(reflexes: u32, seconds: f32, mut watch: impl FnMut(&engine::StepReport))
         flags: 0,
         reflexes,
     };
-    let setup = EpisodeSetup::standing(&c, &set, params, Gains::default(), 0.0, 0.0);
+    let setup = EpisodeSetup::standing(&c, &set, params, gains, 0.0, 0.0);
     let (end, metrics) = run_watching(&c, &set, &setup, (seconds / c.dt) as usize, |_, r| watch(r));
     Episode::from_metrics(&c, &end.state, &metrics)
+}
+
+#[test]
+fn the_papers_literal_stumble_test_fires_the_extensor_response_at_flat_touchdowns() {
+    // `stumble_literal = 1`: f_x beyond 1.5 kgf alone. This model's landings brake harder than
+    // that, so on flat ground the extensor response fires at touchdowns (the default test, which
+    // also asks f_x > |f_z|, fires none: the test above). The flexor response still never fires:
+    // a leg that has landed is not lifted.
+    let g = Gains {
+        stumble_literal: 1.0,
+        ..Gains::default()
+    };
+    let (mut er, mut fr) = (0, 0);
+    let e = walk_with(g, REFLEX_ALL, 10.0, |r| {
+        for i in 0..4 {
+            er += (r.feeds.extensor_response[i] > 0.0) as u32;
+            fr += (r.feeds.flexor_response[i] > 0.0) as u32;
+        }
+    });
+    assert!(!e.fell && !e.diverged, "{e:?}");
+    // About 22 ms at each of some 58 touchdowns in 10 s.
+    assert!(
+        (1000..5000).contains(&er),
+        "{er} leg-steps of extensor response"
+    );
+    assert_eq!(fr, 0);
 }
 
 #[test]

@@ -63,7 +63,7 @@ fn flexor_response(k_fr: f32, duration: f32, t: f32) -> f32 {
 fn stumbled(contact: ptr<function, ContactForces>, leg: u32) -> bool {
     let f = leg_force(contact, leg);
     let fx = -f.x;
-    return fx > g.stumble_threshold && fx > abs(f.y);
+    return fx > g.stumble_threshold && (fx > abs(f.y) || g.stumble_literal > 0.5);
 }
 
 /// The controller stage: commanded joint torques per leg into `tau`; advances the neural state
