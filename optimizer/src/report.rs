@@ -104,14 +104,6 @@ fn searched(s: &RunState) -> Vec<String> {
     s.space().names()
 }
 
-fn bounds_of(s: &RunState, id: ParamId) -> Option<(f64, f64)> {
-    s.space()
-        .params
-        .iter()
-        .find(|p| p.id == id)
-        .map(|p| (p.lo, p.hi))
-}
-
 fn best_or_table1(s: &RunState) -> Gains {
     s.best_gains().unwrap_or_default()
 }
@@ -149,10 +141,11 @@ pub fn best_toml(s: &RunState) -> String {
     let _ = writeln!(t);
     let g = best_or_table1(s);
     let table1 = Gains::default();
+    let space = s.space();
     for (id, v) in g.values() {
         let v = f64::from(v);
         let t1 = f64::from(table1.get(id));
-        let note = match bounds_of(s, ParamId::Gain(id)) {
+        let note = match space.bounds(ParamId::Gain(id)) {
             Some((lo, hi)) => format!(
                 "  # searched in [{}, {}]; Table 1: {}",
                 fmt_f32(lo),
@@ -245,9 +238,10 @@ pub fn best_csv(s: &RunState) -> String {
     let _ = writeln!(t, "gain,value,table1,searched,low,high");
     let g = best_or_table1(s);
     let table1 = Gains::default();
+    let space = s.space();
     for (id, v) in g.values() {
         let t1 = table1.get(id);
-        let (searched, lo, hi) = match bounds_of(s, ParamId::Gain(id)) {
+        let (searched, lo, hi) = match space.bounds(ParamId::Gain(id)) {
             Some((lo, hi)) => ("true", fmt_f32(lo), fmt_f32(hi)),
             None => {
                 let (lo, hi) = id.bounds();
@@ -266,7 +260,7 @@ pub fn best_csv(s: &RunState) -> String {
     for &(id, v) in tuned_model_values(s).iter() {
         let b = id.get(&base);
         let name = ParamId::Model(id);
-        let (lo, hi) = bounds_of(s, name).unwrap_or((f64::NAN, f64::NAN));
+        let (lo, hi) = space.bounds(name).unwrap_or((f64::NAN, f64::NAN));
         let _ = writeln!(
             t,
             "{name},{},{},true,{},{}",

@@ -22,7 +22,9 @@ use crate::provenance::Provenance;
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream, stream_seed};
 use crate::scenario::{Scenario, scenarios_hash};
-use crate::space::{ModelValues, SearchSpace, apply_model_values, assign_model_values};
+use crate::space::{
+    ModelValues, SearchSpace, apply_model_values, assign_model_values, set_model_value,
+};
 
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
@@ -506,7 +508,7 @@ impl RunState {
             .filter_map(|p| p.id.model().map(|id| (p, id)))
         {
             for v in [p.lo, p.hi] {
-                apply_model_values(&base, &ModelValues(vec![(id, v)])).map_err(|e| {
+                set_model_value(&base, id, v as f32).map_err(|e| {
                     OptimizerError::Input(format!("search.bounds.{e} (with the given --model)"))
                 })?;
             }

@@ -161,16 +161,6 @@ pub struct SearchSpace {
     pub params: Vec<Param>,
 }
 
-/// The table's bounds of gain `name`, if it exists.
-pub fn table_bounds(name: &str) -> Option<(f32, f32)> {
-    GainId::parse(name).map(GainId::bounds)
-}
-
-/// Every gain name, comma-separated (for error messages).
-pub fn gain_names() -> String {
-    GainId::names()
-}
-
 impl SearchSpace {
     /// A space from `(name, [lo, hi])` pairs (any order; kept in table order). `field` prefixes
     /// the field names in errors (e.g. `search.bounds`).
@@ -180,7 +170,7 @@ impl SearchSpace {
                 field,
                 format!(
                     "no gain to search; name at least one, e.g. k_tsr = [2.0, 20.0] (gains: {})",
-                    gain_names()
+                    GainId::names()
                 ),
             ));
         }
@@ -226,7 +216,7 @@ impl SearchSpace {
                     &f,
                     format!(
                         "no gain is named {name:?}; expected one of {}",
-                        gain_names()
+                        GainId::names()
                     ),
                 ));
             };
@@ -279,6 +269,14 @@ impl SearchSpace {
     /// Dimension.
     pub fn dim(&self) -> usize {
         self.params.len()
+    }
+
+    /// The bounds of parameter `id`, if it is searched.
+    pub fn bounds(&self, id: ParamId) -> Option<(f64, f64)> {
+        self.params
+            .iter()
+            .find(|p| p.id == id)
+            .map(|p| (p.lo, p.hi))
     }
 
     /// Names in order (`k_tsr`, `model.hip_motor.damping`).
