@@ -299,7 +299,7 @@ pub struct ModelArgs {
     /// Parameters, coordinate order and derived values as one JSON object.
     #[arg(long, conflicts_with_all = ["mjcf", "toml"])]
     pub json: bool,
-    /// An equivalent MuJoCo MJCF model on stdout (joints in the coordinate order).
+    /// An equivalent MuJoCo MJCF model on stdout (joints in the coordinate order; a passive ankle after each knee).
     #[arg(long, conflicts_with = "toml")]
     pub mjcf: bool,
     /// The model as TOML on stdout: a template to edit and pass back with --model.

@@ -416,20 +416,67 @@ fn apply<R: Real>(
     slip: &mut [R; NCONTACTS],
     out: &mut ContactForcesOf<R>,
     tau: &mut [R; NDOF],
-) {
+) -> R::V2 {
+    let zero = R::v2(R::splat(0.0), R::splat(0.0));
     if !hit.hit.any() {
         slip[slot] = R::splat(0.0);
-        return;
+        return zero;
     }
     let v = point_velocity(kin, body, hit.point);
     let mut s = slip[slot];
     let f = penalty_force(c, hit.pen, v, &mut s);
     slip[slot] = R::select(hit.hit, s, R::splat(0.0));
     add_point_force_where(kin, body, hit.point, f, hit.hit, tau);
-    let zero = R::v2(R::splat(0.0), R::splat(0.0));
-    out.forces[slot] = select_v2(hit.hit, f, zero);
+    let f = select_v2(hit.hit, f, zero);
+    out.forces[slot] = f;
     out.contacts =
         out.contacts | R::U32::select(hit.hit, R::U32::splat(1 << slot), R::U32::splat(0));
+    f
+}
+
+/// The steepest ground, as the z component of its normal, on which a loaded foot lies flat and
+/// its ankle gives a couple (45°); a step's face or a corner's side gives none.
+pub const FOOT_FLAT_MIN_NORMAL_Z: f32 = std::f32::consts::FRAC_1_SQRT_2;
+
+/// Whether the model has an ankle couple at all (`ankle.heel + ankle.toe > 0`); without one the
+/// contact stage skips [`ankle_couple`], and the round foot alone is the model of before.
+#[inline(always)]
+pub fn has_ankle(c: &ModelConsts) -> bool {
+    c.heel_length + c.toe_length > 0.0
+}
+
+/// N·m, counter-clockwise on leg `leg`'s shank: the passive ankle's couple (see
+/// [`crate::model::Ankle`]) from the foot contact `hit` that carries the force `f` (zero where
+/// there was none). The spring-damper `−k·sin δ − c·ω`, δ the shank's angle from the inward
+/// ground normal (`sin δ = (−n) × shank_dir`), clipped to what the sole's centre of pressure can
+/// give: `[−heel·f_n, toe·f_n]`; zero off the ground and on surfaces steeper than 45°.
+#[inline(always)]
+pub fn ankle_couple<R: Real>(
+    c: &ModelConsts,
+    leg: &crate::kinematics::LegKinematicsOf<R>,
+    hit: &HitOf<R>,
+    f: R::V2,
+) -> R {
+    let n = hit.pen.normal;
+    let f_n = dot(f, n).max(R::splat(0.0));
+    let flat = hit.hit & n.y().gt(R::splat(FOOT_FLAT_MIN_NORMAL_Z));
+    let sin_delta = crate::kinematics::cross(-n, leg.shank_dir);
+    let spring =
+        -(R::splat(c.ankle_stiffness) * sin_delta) - R::splat(c.ankle_damping) * leg.shank_rate;
+    let couple = spring.clamp(
+        -(R::splat(c.heel_length) * f_n),
+        R::splat(c.toe_length) * f_n,
+    );
+    R::select(flat, couple, R::splat(0.0))
+}
+
+/// Adds a couple `t` on leg `leg`'s shank to `tau`: the shank's absolute angle is
+/// `pitch + hip − knee`, so its angular Jacobian is `(0, 0, 1, 1, −1)`.
+#[inline(always)]
+pub fn add_shank_couple<R: Real>(leg: usize, t: R, tau: &mut [R; NDOF]) {
+    tau[2] += t;
+    tau[crate::model::hip_index(leg)] += t;
+    tau[crate::model::knee_index(leg)] -= t;
 }
 
 /// The contact stage: finds every contact, computes its force, adds the generalised forces to
@@ -449,7 +496,7 @@ pub fn contact_forces<R: Real>(
         let l = &kin.legs[i];
         let h = slot_hint(&mut hints, foot_slot(i));
         let foot = circle_vs_profile_lanes(terrain, l.foot, c.foot_radius, h);
-        apply(
+        let f = apply(
             c,
             kin,
             foot_slot(i),
@@ -459,6 +506,10 @@ pub fn contact_forces<R: Real>(
             &mut out,
             tau,
         );
+        if has_ankle(c) {
+            let couple = ankle_couple(c, l, &foot, f);
+            add_shank_couple(i, couple, tau);
+        }
         let h = slot_hint(&mut hints, knee_slot(i));
         let knee = circle_vs_profile_lanes(terrain, l.knee, c.knee_radius, h);
         apply(

@@ -10,6 +10,15 @@
 //! MuJoCo's soft contacts are
 //! not quadcpg's penalty contacts: `solref` is set to the same stiffness and damping per unit
 //! mass of a foot's share of the robot, close but not identical.
+//!
+//! The passive ankle (`[ankle]`, when `heel + toe > 0`) is exported as what quadcpg's couple
+//! stands for: a foot body on a hinge `{leg}_ankle` at the round foot's centre (axis −y, so
+//! positive turns the toe up; `stiffness` and `damping` from the model, rest at 0, the sole
+//! perpendicular to the shank) with a box sole from `heel` behind to `toe` in front of the
+//! ankle, its bottom level with the round foot's. quadcpg's foot is massless and has no
+//! coordinate; MuJoCo needs a moving body to have mass, so the foot body gets a token 1 mg and a
+//! 1e-6 kg·m² armature (its 10 g stay in the shank, as in quadcpg). MuJoCo then has four more
+//! degrees of freedom, after each leg's knee; quadcpg's coordinates are found by joint name.
 
 use crate::model::{LEG_NAMES, Model, ModelConsts, NLEGS};
 
@@ -106,6 +115,29 @@ pub fn to_mjcf(model: &Model) -> String {
             f(timeconst),
             f(dampratio)
         );
+        if crate::contact::has_ankle(&c) {
+            s += &format!(
+                "          <body name=\"{name}_foot\" pos=\"0 0 -{}\">\n",
+                f(c.shank_length)
+            );
+            s += &format!(
+                "            <joint name=\"{name}_ankle\" type=\"hinge\" axis=\"0 -1 0\" stiffness=\"{}\" damping=\"{}\" springref=\"0\" armature=\"1e-6\"/>\n",
+                f(c.ankle_stiffness),
+                f(c.ankle_damping)
+            );
+            s += "            <inertial pos=\"0 0 0\" mass=\"1e-6\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n";
+            let half_thickness = 0.002f32.min(0.5 * c.foot_radius);
+            s += &format!(
+                "            <geom name=\"{name}_sole\" type=\"box\" pos=\"{} 0 -{}\" size=\"{} 0.02 {}\" mass=\"0\" contype=\"1\" conaffinity=\"0\" solref=\"{} {}\"/>\n",
+                f(0.5 * (c.toe_length - c.heel_length)),
+                f(c.foot_radius - half_thickness),
+                f(0.5 * (c.toe_length + c.heel_length)),
+                f(half_thickness),
+                f(timeconst),
+                f(dampratio)
+            );
+            s += "          </body>\n";
+        }
         s += "        </body>\n      </body>\n";
     }
     s += "    </body>\n  </worldbody>\n  <actuator>\n";

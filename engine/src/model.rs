@@ -51,6 +51,8 @@ pub struct Model {
     pub knee_limits: JointLimits,
     /// Penalty contact between the robot and the terrain.
     pub contact: Contact,
+    /// The passive ankle and its short foot.
+    pub ankle: Ankle,
     /// Integration and episode settings.
     pub sim: Sim,
 }
@@ -162,6 +164,59 @@ pub struct Contact {
     pub tangential_stiffness: f32,
     /// N·s/m. Assumption: 40.
     pub tangential_damping: f32,
+}
+
+/// The passive ankle (§2.1: "the ankle joint is passive") with a short flat foot, as a massless
+/// foot: the foot has no mass of its own (its 10 g are lumped in the shank, `leg.foot_mass`) and
+/// lies flat on the ground whenever it is loaded, so the ankle's spring-damper acts on the shank as
+/// a couple, `−stiffness·sin δ − damping·ω`, δ the shank's angle from the ground's normal (0 with
+/// the shank perpendicular to the ground: the foot's rest angle) and ω the shank's absolute rate.
+/// The ground can return that couple only while the sole's centre of pressure stays on the foot:
+/// at most `toe · f_n` forward and `heel · f_n` back of the round foot's contact point, `f_n` the
+/// normal force; past that the foot rolls on its toe or heel and the couple stays at the bound.
+/// The round foot (`leg.foot_radius`) stays the contact, so the ankle adds only the couple. Off
+/// the ground, or on a surface steeper than 45° (a step's face), the foot gives no couple.
+///
+/// The paper gives no values. The defaults (1.0 N·m/rad, 0.06 N·m·s/rad, a 6 cm sole from 2 cm
+/// behind to 4 cm in front of the contact point) are the middle of the region where the paper's
+/// terrains hold (README, "The passive ankle"): with them, all reflexes cross the 3 cm step and the
+/// Fig. 12 course in 92–96% of 256 starts, against 87% and 78% with the round foot alone. All four
+/// at zero (`heel + toe = 0`) give the round foot alone, bit for bit: the model every result
+/// before the ankle was measured on.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Ankle {
+    /// N·m/rad, the ankle spring.
+    pub stiffness: f32,
+    /// N·m·s/rad, the ankle damper.
+    pub damping: f32,
+    /// m, the sole's reach behind the round foot's contact point.
+    pub heel: f32,
+    /// m, the sole's reach in front of it.
+    pub toe: f32,
+}
+
+impl Ankle {
+    /// No ankle couple: the round foot alone (`heel = toe = 0`).
+    pub const fn none() -> Self {
+        Self {
+            stiffness: 0.0,
+            damping: 0.0,
+            heel: 0.0,
+            toe: 0.0,
+        }
+    }
+}
+
+impl Default for Ankle {
+    fn default() -> Self {
+        Self {
+            stiffness: 1.0,
+            damping: 0.06,
+            heel: 0.02,
+            toe: 0.04,
+        }
+    }
 }
 
 /// Integration and episode settings.
@@ -295,6 +350,7 @@ impl Default for Model {
             hip_limits: JointLimits::hip(),
             knee_limits: JointLimits::default(),
             contact: Contact::default(),
+            ankle: Ankle::default(),
             sim: Sim::default(),
         }
     }
@@ -431,6 +487,16 @@ impl Model {
         Ok(())
     }
 
+    /// The default model as it was before the passive ankle: the same with [`Ankle::none`], the
+    /// round foot alone. What a campaign checkpoint that names no model ran on (builds before the
+    /// ankle stored no model for a campaign on the built-in one).
+    pub fn before_ankle() -> Self {
+        Self {
+            ankle: Ankle::none(),
+            ..Self::default()
+        }
+    }
+
     /// Total mass, kg.
     pub fn total_mass(&self) -> f32 {
         self.trunk.mass
@@ -531,6 +597,14 @@ pub struct ModelConsts {
     pub tangential_stiffness: f32,
     /// N·s/m.
     pub tangential_damping: f32,
+    /// N·m/rad, `ankle.stiffness`.
+    pub ankle_stiffness: f32,
+    /// N·m·s/rad, `ankle.damping`.
+    pub ankle_damping: f32,
+    /// m, `ankle.heel`.
+    pub heel_length: f32,
+    /// m, `ankle.toe`.
+    pub toe_length: f32,
     /// s.
     pub dt: f32,
     /// m/s².
@@ -611,6 +685,10 @@ impl ModelConsts {
             friction: m.contact.friction,
             tangential_stiffness: m.contact.tangential_stiffness,
             tangential_damping: m.contact.tangential_damping,
+            ankle_stiffness: m.ankle.stiffness,
+            ankle_damping: m.ankle.damping,
+            heel_length: m.ankle.heel,
+            toe_length: m.ankle.toe,
             dt: m.sim.dt,
             gravity: m.sim.gravity,
             pitch_limit: m.sim.pitch_limit,

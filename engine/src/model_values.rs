@@ -162,6 +162,10 @@ pub const MODEL_VALUES: &[ModelValue] = &[
         "contact.tangential_damping",
         contact.tangential_damping
     ),
+    field!(NonNegative, "ankle.stiffness", ankle.stiffness),
+    field!(NonNegative, "ankle.damping", ankle.damping),
+    field!(NonNegative, "ankle.heel", ankle.heel),
+    field!(NonNegative, "ankle.toe", ankle.toe),
     field!(Positive, "sim.dt", sim.dt),
     field!(Positive, "sim.gravity", sim.gravity),
     field!(Positive, "sim.pitch_limit", sim.pitch_limit),

@@ -18,6 +18,7 @@
 use std::fmt::Write as _;
 use std::mem::{align_of, offset_of, size_of};
 
+use engine::contact::FOOT_FLAT_MIN_NORMAL_Z;
 use engine::controller::{
     KNEE_STANCE_ARMED, KNEE_STANCE_LANDED, KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, REFLEX_ER,
     REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
@@ -296,6 +297,10 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 friction,
                 tangential_stiffness,
                 tangential_damping,
+                ankle_stiffness,
+                ankle_damping,
+                heel_length,
+                toe_length,
                 dt,
                 gravity,
                 pitch_limit,
@@ -466,6 +471,7 @@ pub fn shared_constants() -> String {
     f(&mut s, "KNEE_SWING_AIRBORNE", KNEE_SWING_AIRBORNE);
     f(&mut s, "TOUCHDOWN_DEBOUNCE", TOUCHDOWN_DEBOUNCE);
     f(&mut s, "GAIT_SETTLE", GAIT_SETTLE);
+    f(&mut s, "FOOT_FLAT_MIN_NORMAL_Z", FOOT_FLAT_MIN_NORMAL_Z);
     let nb: Vec<String> = TROT_NEIGHBOURS
         .iter()
         .map(|[a, b]| format!("vec2<u32>({a}u, {b}u)"))

@@ -286,7 +286,10 @@ pub struct RunState {
 pub struct RunConfig {
     /// The resolved campaign.
     pub campaign: Campaign,
-    /// The model as TOML (None: the built-in model).
+    /// The model as TOML. Every campaign since the passive ankle stores its model here, the
+    /// built-in one too, so that a later build's different default cannot change a resumed
+    /// campaign's robot. None: a checkpoint of a build before the ankle on its built-in model,
+    /// which was [`Model::before_ankle`].
     pub model_toml: Option<String>,
     /// Provenance.
     pub provenance: Provenance,
@@ -413,7 +416,8 @@ pub struct WorkBatch {
     pub gains: Vec<Gains>,
     /// Each candidate's searched model values (None when the campaign searches no model value).
     pub model_values: Option<Vec<ModelValues>>,
-    /// The campaign's base model as TOML (None: the built-in model).
+    /// The campaign's base model as TOML (None: [`Model::before_ankle`], see
+    /// [`RunConfig::model_toml`]).
     pub model_toml: Option<String>,
     /// The scenarios.
     pub scenarios: Vec<Scenario>,
@@ -447,7 +451,7 @@ impl WorkBatch {
         match &self.model_toml {
             Some(t) => Model::from_toml_str(t)
                 .map_err(|e| OptimizerError::Input(format!("model: {}: {}", e.field, e.message))),
-            None => Ok(Model::default()),
+            None => Ok(Model::before_ankle()),
         }
     }
 
@@ -502,6 +506,8 @@ impl RunState {
                 .map_err(|e| OptimizerError::Input(format!("model: {e}")))?,
             None => Model::default(),
         };
+        // The built-in model is stored too (see `RunConfig::model_toml`).
+        let model_toml = Some(model_toml.unwrap_or_else(|| base.to_toml_string()));
         for (p, id) in space
             .params
             .iter()
@@ -567,13 +573,13 @@ impl RunState {
         })
     }
 
-    /// The model the campaign runs (the built-in one, or its `--model`).
+    /// The model the campaign runs (the built-in one, or its `--model`; see
+    /// [`RunConfig::model_toml`] for a checkpoint that names none).
     pub fn base_model(&self) -> Model {
-        self.config
-            .model_toml
-            .as_deref()
-            .and_then(|t| Model::from_toml_str(t).ok())
-            .unwrap_or_default()
+        match self.config.model_toml.as_deref() {
+            Some(t) => Model::from_toml_str(t).unwrap_or_default(),
+            None => Model::before_ankle(),
+        }
     }
 
     /// Gain tables and, when model values are searched, models of unit-box points.

@@ -534,3 +534,23 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     assert_eq!(resumed, end);
     assert_eq!(as_old(&to_text(&resumed)), as_old(&done));
 }
+
+#[test]
+fn a_campaign_on_the_built_in_model_stores_it_so_a_later_default_cannot_change_its_robot() {
+    // A fresh campaign given no model writes the built-in one into its checkpoint; a checkpoint
+    // that names none (a build before the passive ankle) resumes on that build's built-in
+    // model, the round foot (`Model::before_ankle`), not on today's default.
+    let mut s = fresh();
+    assert_eq!(
+        s.config.model_toml.as_deref(),
+        Some(Model::default().to_toml_string().as_str())
+    );
+    assert_eq!(s.base_model(), Model::default());
+    let back = from_text(&to_text(&s)).unwrap();
+    assert_eq!(back.base_model(), Model::default());
+    s.config.model_toml = None;
+    assert_eq!(s.base_model(), Model::before_ankle());
+    assert_ne!(Model::before_ankle(), Model::default());
+    let batch = s.ask().unwrap().expect("a batch to run");
+    assert_eq!(batch.base_model().unwrap(), Model::before_ankle());
+}

@@ -6,7 +6,7 @@
 use engine::dynamics::{dense_mass_matrix, mass_matrix_and_bias};
 use engine::kinematics::kinematics;
 use engine::mjcf::to_mjcf;
-use engine::model::{hip_index, knee_index};
+use engine::model::{COORDINATE_NAMES, hip_index, knee_index};
 use engine::{Model, ModelConsts, NDOF};
 use quadcpg_tests::TestRng;
 use std::process::Command;
@@ -43,11 +43,19 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
     let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mujoco_cases.json");
     std::fs::write(
         &file,
-        serde_json::json!({"mjcf": to_mjcf(&model), "cases": cases}).to_string(),
+        serde_json::json!({"mjcf": to_mjcf(&model), "coordinates": COORDINATE_NAMES, "cases": cases})
+            .to_string(),
     )
     .unwrap();
     let v = run_script("mujoco_crosscheck.py", &file);
-    assert_eq!(v["nv"], 11, "MuJoCo sees 11 degrees of freedom");
+    assert_eq!(
+        v["nv"], 15,
+        "MuJoCo sees quadcpg's 11 degrees of freedom and the four passive ankles"
+    );
+    assert_eq!(
+        v["matched"], NDOF,
+        "every quadcpg coordinate is a MuJoCo joint"
+    );
     // f32 against MuJoCo's f64: agreement to about 1e-5 of the largest entry.
     assert!(
         v["M_rel"].as_f64().unwrap() < 1e-4,
@@ -135,8 +143,9 @@ fn mujoco_passive_flight_trajectory_matches_the_engine() {
     let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mujoco_flight.json");
     std::fs::write(
         &file,
-        serde_json::json!({"mjcf": to_mjcf(&model), "dt": model.sim.dt, "steps": steps, "cases": cases})
-            .to_string(),
+        serde_json::json!({"mjcf": to_mjcf(&model), "dt": model.sim.dt, "steps": steps,
+            "coordinates": COORDINATE_NAMES, "cases": cases})
+        .to_string(),
     )
     .unwrap();
     let v = run_script("mujoco_flight.py", &file);

@@ -88,19 +88,12 @@ fn the_robots_entrained_leg_matches_an_independently_integrated_compound_pendulu
     );
 }
 
-#[test]
-fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
-    // Fig. 6 as `quadcpg experiment cpg-period` runs it: 16 starts × 20 s per point. A point is
-    // stable when at least half its starts walk (≥ 0.1 m/s) without falling. §3.2.3: "T_cpg^o close
-    // to T_sw gives the minimum energy consumption": the least Joule loss per metre over the
-    // stable band lies within 0.1 s of T_sw/2 on the half-period axis. (On the previous model,
-    // whose band lay at 0.75–1.05 s, the minimum sat strictly inside the band, far from T_sw/2;
-    // on this one the band starts at T_sw/2 and the minimum is there: measured 54.2 J/m at 0.50 s,
-    // T_sw/2 = 0.515 s, against 57–69 J/m over the rest of the band.)
-    let model = Model::default();
+/// Fig. 6 as `quadcpg experiment cpg-period` runs it on `model`: 16 starts × 20 s per point, and
+/// the stable points (at least half the starts walk at ≥ 0.1 m/s without falling).
+fn fig_6_band(model: &Model) -> Vec<WalkRow> {
     let rows = cpg_period_sweep(
         &mut engine::CpuBackend::new(),
-        &model,
+        model,
         &Gains::default(),
         REFLEX_TSR,
         &cpg_half_periods(),
@@ -108,12 +101,30 @@ fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
         SWEEP_DURATION,
     )
     .unwrap();
-    let band: Vec<&WalkRow> = rows.iter().filter(|r| r.stable_rate >= 0.5).collect();
+    let band: Vec<WalkRow> = rows.into_iter().filter(|r| r.stable_rate >= 0.5).collect();
     assert!(
         band.len() >= 3,
         "a stable band of at least three points: {}",
         band.len()
     );
+    // Entrainment: walking is much faster than the free oscillator (§3.2.2, point (i)).
+    for r in &band {
+        assert!(r.walking_half_period_s.unwrap() < 0.6 * r.free_cpg_half_period_s);
+    }
+    band
+}
+
+#[test]
+fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
+    // §3.2.3: "T_cpg^o close to T_sw gives the minimum energy consumption": the least Joule loss
+    // per metre over the stable band lies within 0.1 s of T_sw/2 on the half-period axis. This
+    // holds on the round foot alone (`Model::before_ankle`), whose band starts at T_sw/2 with the
+    // minimum there: measured 54.2 J/m at 0.50 s, T_sw/2 = 0.515 s, against 57–69 J/m over the
+    // rest of the band. (On the model before the refit, whose band lay at 0.75–1.05 s, the
+    // minimum sat strictly inside the band, far from T_sw/2.) With the passive ankle, the
+    // default, the curve is flat instead: the next test.
+    let model = Model::before_ankle();
+    let band = fig_6_band(&model);
     let best = band
         .iter()
         .filter(|r| r.joule_per_m.is_some())
@@ -125,8 +136,37 @@ fn walking_energy_is_least_where_the_free_cpg_period_matches_the_swing_leg() {
         "least Joule loss at {} s, T_sw/2 = {half_sw} s",
         best.free_cpg_half_period_s
     );
-    // Entrainment: walking is much faster than the free oscillator (§3.2.2, point (i)).
-    for r in &band {
-        assert!(r.walking_half_period_s.unwrap() < 0.6 * r.free_cpg_half_period_s);
-    }
+}
+
+#[test]
+fn with_the_passive_ankle_the_stable_band_starts_at_the_swing_leg_and_the_energy_is_flat() {
+    // The default model (passive ankle): the stable band still starts within 0.1 s of T_sw/2
+    // (measured 0.45 s, T_sw/2 = 0.515 s), but the Joule loss per metre is flat from there to
+    // 1.05 s (57.3–59.6 J/m, against 65.8 J/m at the band's first point and 65.9–70.2 J/m
+    // beyond 1.05 s), so there is no minimum near T_sw/2 to find: the paper's claim holds only
+    // as "no less than anywhere else in the band".
+    let model = Model::default();
+    let band = fig_6_band(&model);
+    let half_sw = 0.5 * leg_swing_period(&model);
+    let first = band[0].free_cpg_half_period_s;
+    assert!(
+        (first - half_sw).abs() < 0.1,
+        "the band starts at {first} s, T_sw/2 = {half_sw} s"
+    );
+    let plateau: Vec<f32> = band
+        .iter()
+        .filter(|r| (0.5..=1.05).contains(&r.free_cpg_half_period_s))
+        .filter_map(|r| r.joule_per_m)
+        .collect();
+    assert!(
+        plateau.len() >= 8,
+        "{} points on the plateau",
+        plateau.len()
+    );
+    let lo = plateau.iter().cloned().fold(f32::INFINITY, f32::min);
+    let hi = plateau.iter().cloned().fold(0.0, f32::max);
+    assert!(
+        hi < 1.05 * lo,
+        "flat within 5% over 0.5–1.05 s: {lo}–{hi} J/m"
+    );
 }

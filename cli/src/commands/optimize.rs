@@ -164,7 +164,8 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                 e.field, e.message
             ))
         })?,
-        None if resumed.is_some() => engine::Model::default(),
+        // A checkpoint of a build before the passive ankle, on its built-in model.
+        None if resumed.is_some() => engine::Model::before_ankle(),
         None => load_model(a.model.as_deref(), None)?,
     };
 

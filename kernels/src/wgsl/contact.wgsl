@@ -176,6 +176,7 @@ fn leg_force(contact: ptr<function, ContactForces>, leg: u32) -> vec2<f32> {
     return (*contact).forces[foot_slot(leg)] + (*contact).forces[shank_slot(leg)];
 }
 
+/// Applies one slot's contact and returns its force (zero where there was none).
 fn apply(
     kin: ptr<function, Kinematics>,
     slot: u32,
@@ -185,16 +186,42 @@ fn apply(
     slip: ptr<function, array<f32, NCONTACTS>>,
     out: ptr<function, ContactForces>,
     tau: ptr<function, array<f32, NDOF>>,
-) {
+) -> vec2<f32> {
     if hit.pen.hit {
         let v = point_velocity(kin, body, leg, hit.point);
         let f = penalty_force(hit.pen, v, slip, slot);
         add_point_force(kin, body, leg, hit.point, f, tau);
         (*out).forces[slot] = f;
         (*out).contacts |= 1u << slot;
-    } else {
-        (*slip)[slot] = 0.0;
+        return f;
     }
+    (*slip)[slot] = 0.0;
+    return vec2<f32>(0.0, 0.0);
+}
+
+/// Whether the model has an ankle couple at all (`ankle.heel + ankle.toe > 0`).
+fn has_ankle() -> bool {
+    return c.heel_length + c.toe_length > 0.0;
+}
+
+/// N·m, counter-clockwise on the shank: the passive ankle's couple from the foot contact `hit`
+/// carrying the force `f`, clipped to the sole's centre of pressure; zero off the ground and on
+/// surfaces steeper than 45°.
+fn ankle_couple(l: LegKinematics, hit: Hit, f: vec2<f32>) -> f32 {
+    let n = hit.pen.normal;
+    let f_n = max(dot(f, n), 0.0);
+    let flat = hit.pen.hit && n.y > FOOT_FLAT_MIN_NORMAL_Z;
+    let sin_delta = cross2(-n, l.shank_dir);
+    let spring = -(c.ankle_stiffness * sin_delta) - c.ankle_damping * l.shank_rate;
+    let couple = clamp(spring, -(c.heel_length * f_n), c.toe_length * f_n);
+    return select(0.0, couple, flat);
+}
+
+/// Adds a couple `t` on leg `leg`'s shank to `tau` (angular Jacobian (0, 0, 1, 1, −1)).
+fn add_shank_couple(leg: u32, t: f32, tau: ptr<function, array<f32, NDOF>>) {
+    (*tau)[2] += t;
+    (*tau)[hip_index(leg)] += t;
+    (*tau)[knee_index(leg)] -= t;
 }
 
 /// The engine's `circle` closure: a circle against the profile, acting at its deepest point.
@@ -213,8 +240,12 @@ fn contact_forces(
 ) {
     for (var i = 0u; i < NLEGS; i++) {
         let l = (*kin).legs[i];
-        apply(kin, foot_slot(i), BODY_SHANK, i, circle(l.foot, c.foot_radius), slip, out, tau);
-        apply(kin, knee_slot(i), BODY_THIGH, i, circle(l.knee, c.knee_radius), slip, out, tau);
+        let foot = circle(l.foot, c.foot_radius);
+        let f = apply(kin, foot_slot(i), BODY_SHANK, i, foot, slip, out, tau);
+        if has_ankle() {
+            add_shank_couple(i, ankle_couple(l, foot, f), tau);
+        }
+        _ = apply(kin, knee_slot(i), BODY_THIGH, i, circle(l.knee, c.knee_radius), slip, out, tau);
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
         let shank_end = l.foot - l.shank_dir * c.foot_radius;
         let shank = capsule_vs_corners(
@@ -224,9 +255,9 @@ fn contact_forces(
             shank_end,
             c.shank_radius,
         );
-        apply(kin, shank_slot(i), BODY_SHANK, i, shank, slip, out, tau);
+        _ = apply(kin, shank_slot(i), BODY_SHANK, i, shank, slip, out, tau);
     }
     for (var j = 0u; j < 4u; j++) {
-        apply(kin, trunk_slot(j), BODY_TRUNK, 0u, circle(trunk_corner(kin, j), 0.0), slip, out, tau);
+        _ = apply(kin, trunk_slot(j), BODY_TRUNK, 0u, circle(trunk_corner(kin, j), 0.0), slip, out, tau);
     }
 }
