@@ -34,7 +34,7 @@ impl Model {
     }
 }
 
-/// The explicit parts of the step (contact springs and dampers, knee end stops) are stable only
+/// The explicit parts of the step (contact springs and dampers, end stops, the ankle) are stable only
 /// if they are stiff enough for `dt`. For a spring k and damper c acting on an effective mass m,
 /// semi-implicit Euler is stable when `(k/m)·dt² + 2·(c/m)·dt < 4` and `(c/m)·dt < 2`; this check
 /// demands `(k/m)·dt² + 2·(c/m)·dt < 2`, half the bound (a margin for postures lighter than the
@@ -96,6 +96,24 @@ fn check_stability(model: &Model, consts: &ModelConsts) -> Result<(), ModelError
                 ),
             ));
         }
+    }
+    // The ankle's spring-damper turns the shank about the ankle against at least the knee's
+    // effective inertia (the shank's rotation relative to the thigh).
+    let inertia = knee_effective_inertia(consts);
+    let (k, c) = (model.ankle.stiffness, model.ankle.damping);
+    let r = ratio(k, c, inertia);
+    if crate::contact::has_ankle(consts) && r >= STABILITY_LIMIT {
+        let field = if (k / inertia) * dt * dt > 2.0 * (c / inertia) * dt {
+            "ankle.stiffness"
+        } else {
+            "ankle.damping"
+        };
+        return Err(ModelError::new(
+            field,
+            format!(
+                "ankle stiffness {k} N·m/rad with damping {c} N·m·s/rad is unstable at sim.dt = {dt} s for the shank's inertia {inertia:.2e} kg·m² (got {r:.2}, need < {STABILITY_LIMIT}); lower them or dt"
+            ),
+        ));
     }
     Ok(())
 }

@@ -155,3 +155,21 @@ fn a_table_given_in_part_keeps_the_default_models_other_values() {
     );
     assert_eq!(field_of("knee_motor = 3\n"), "knee_motor");
 }
+
+#[test]
+fn ankle_stability_check_accepts_the_default_and_refuses_a_damper_the_step_cannot_hold() {
+    // The ankle's damper acts explicitly on the shank; at 0.5 ms the knee's effective inertia
+    // (about 5e-3 kg·m²) bounds it near 10 N·m·s/rad. The default's 0.06 is far inside.
+    let mut m = Model::default();
+    m.validate().unwrap();
+    m.ankle.damping = 20.0;
+    let e = m.validate().unwrap_err();
+    assert_eq!(e.field, "ankle.damping");
+    assert!(e.message.contains("dt"), "{}", e.message);
+    m.sim.dt = 1e-4;
+    m.validate().unwrap();
+    // Without the ankle (heel = toe = 0) its values are not used and not checked.
+    let mut m = Model::before_ankle();
+    m.ankle.damping = 20.0;
+    m.validate().unwrap();
+}
