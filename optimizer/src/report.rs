@@ -105,7 +105,7 @@ fn searched(s: &RunState) -> Vec<String> {
 }
 
 fn best_or_table1(s: &RunState) -> Gains {
-    s.best_gains().unwrap_or_default()
+    s.best_gains().unwrap_or_else(|| s.base_gains())
 }
 
 /// best.toml: every gain, loadable with `--gains`; provenance and the searched ranges in
@@ -140,7 +140,7 @@ pub fn best_toml(s: &RunState) -> String {
     }
     let _ = writeln!(t);
     let g = best_or_table1(s);
-    let table1 = Gains::default();
+    let table1 = s.base_gains();
     let space = s.space();
     for (id, v) in g.values() {
         let v = f64::from(v);
@@ -237,7 +237,7 @@ pub fn best_csv(s: &RunState) -> String {
     }
     let _ = writeln!(t, "gain,value,table1,searched,low,high");
     let g = best_or_table1(s);
-    let table1 = Gains::default();
+    let table1 = s.base_gains();
     let space = s.space();
     for (id, v) in g.values() {
         let t1 = table1.get(id);
@@ -402,7 +402,7 @@ pub fn report_md(s: &RunState) -> String {
     );
     let _ = writeln!(t, "|---|---|---|---|");
     let g = best_or_table1(s);
-    let table1 = Gains::default();
+    let table1 = s.base_gains();
     let base = s.base_model();
     let model_values = tuned_model_values(s);
     for p in s.space().params {

@@ -293,6 +293,16 @@ pub struct RunConfig {
     pub model_toml: Option<String>,
     /// Provenance.
     pub provenance: Provenance,
+    /// The gain table every candidate starts from (Table 1 and the unstated gains: the knee PD,
+    /// the torque gain, the switches): a gain the campaign does not search keeps its value here,
+    /// and the report's "Table 1" is this table. Stored since the passive ankle's release, so
+    /// that a later build's different default gains cannot change a resumed campaign's
+    /// controller. None: a checkpoint written before; its base was that build's
+    /// `Gains::default()`, which is this build's too (no default gain has changed since). A
+    /// build that changes a default gain must return the old table for None
+    /// ([`RunState::base_gains`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_gains: Option<GainTable>,
 }
 
 /// Where a campaign's search stands.
@@ -558,6 +568,7 @@ impl RunState {
                 campaign,
                 model_toml,
                 provenance,
+                base_gains: Some(gain_table(&Gains::default())),
             },
             archive: Archive {
                 records: Vec::new(),
@@ -582,6 +593,15 @@ impl RunState {
         }
     }
 
+    /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
+    pub fn base_gains(&self) -> Gains {
+        let mut g = Gains::default();
+        for &(id, v) in self.config.base_gains.iter().flatten() {
+            g.set(id, v as f32);
+        }
+        g
+    }
+
     /// Gain tables and, when model values are searched, models of unit-box points.
     fn tables_of(
         &self,
@@ -590,7 +610,7 @@ impl RunState {
         let space = self.space();
         let gains = us
             .iter()
-            .map(|u| space.gains(&Gains::default(), u))
+            .map(|u| space.gains(&self.base_gains(), u))
             .collect();
         let models = self.models_from(us.iter().map(|u| space.model_values(u)));
         Ok((gains, models))
@@ -1222,7 +1242,8 @@ impl RunState {
     fn make_candidates(&self) -> Vec<Candidate> {
         let space = self.space();
         let k = self.config.campaign.selection.candidates;
-        let table = |u: &[f64]| space.gains(&Gains::default(), u);
+        let base = self.base_gains();
+        let table = |u: &[f64]| space.gains(&base, u);
         let model_values = |u: &[f64]| space.model_values(u);
         let mut out: Vec<Candidate> = Vec::new();
         let mut tuned: Vec<(String, Vec<f64>)> =
@@ -1283,7 +1304,7 @@ impl RunState {
             self.config.campaign.selection.scenarios,
         );
         let mut gains: Vec<Gains> = candidates.iter().map(|c| c.gains).collect();
-        gains.push(Gains::default());
+        gains.push(self.base_gains());
         let values = self.space().has_model().then(|| {
             let mut v: Vec<_> = candidates.iter().map(|c| c.model_values.clone()).collect();
             // Table 1 on the base model.
@@ -1347,7 +1368,7 @@ impl RunState {
             }
         }
         labels.push("table1".into());
-        gains.push(Gains::default());
+        gains.push(self.base_gains());
         values.push(ModelValues::default());
         let values = self.space().has_model().then_some(values);
         Some(self.work(gains, values, scenarios, Plan::Test { labels }))

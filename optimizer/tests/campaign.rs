@@ -466,7 +466,21 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
     // Candidates keep their gains as `[[name, value], ...]` tables, typed in memory.
     assert!(text.contains("[\"k_tsr\","), "the table form");
     assert_eq!(from_text(&text).unwrap(), s);
+    // The base gain table comes first (state.base_gains), then the candidates'.
     let bad = text.replacen("[\"k_tsr\",", "[\"k_tsrr\",", 1);
+    let e = from_text(&bad).unwrap_err();
+    assert!(
+        e.contains("state.base_gains[8][0]") && e.contains("no gain is named \"k_tsrr\""),
+        "{e}"
+    );
+    let at = text
+        .rfind("\"candidates\"")
+        .expect("the archive's candidates");
+    let bad = format!(
+        "{}{}",
+        &text[..at],
+        text[at..].replacen("[\"k_tsr\",", "[\"k_tsrr\",", 1)
+    );
     let e = from_text(&bad).unwrap_err();
     assert!(
         e.contains("state.candidates[0].gains[8][0]")
@@ -553,4 +567,34 @@ fn a_campaign_on_the_built_in_model_stores_it_so_a_later_default_cannot_change_i
     assert_ne!(Model::before_ankle(), Model::default());
     let batch = s.ask().unwrap().expect("a batch to run");
     assert_eq!(batch.base_model().unwrap(), Model::before_ankle());
+}
+
+#[test]
+fn a_campaign_stores_the_gains_it_starts_from_and_its_candidates_keep_the_unsearched_ones() {
+    // A fresh campaign writes its base gain table (Table 1 and the unstated gains) into the
+    // checkpoint; every candidate keeps the gains it does not search at that table's values, so
+    // a later build's different default gains cannot change a resumed campaign's controller.
+    let mut s = fresh();
+    assert_eq!(s.base_gains(), engine::Gains::default());
+    assert!(s.config.base_gains.is_some());
+    let back = from_text(&to_text(&s)).unwrap();
+    assert_eq!(back.config.base_gains, s.config.base_gains);
+    // As if a build with another knee PD had started it: the candidates carry that PD.
+    let mut table = s.config.base_gains.clone().unwrap();
+    for (id, v) in table.iter_mut() {
+        if *id == engine::GainId::knee_kp {
+            *v = 2.5;
+        }
+    }
+    s.config.base_gains = Some(table);
+    assert_eq!(s.base_gains().knee_kp, 2.5);
+    let batch = s.ask().unwrap().expect("a batch to run");
+    assert!(
+        batch.gains.iter().all(|g| g.knee_kp == 2.5),
+        "{:?}",
+        batch.gains
+    );
+    // A checkpoint written before base gains were stored starts from the defaults.
+    s.config.base_gains = None;
+    assert_eq!(s.base_gains(), engine::Gains::default());
 }
