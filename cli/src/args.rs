@@ -297,11 +297,14 @@ pub struct ModelArgs {
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
     /// Parameters, coordinate order and derived values as one JSON object.
-    #[arg(long, conflicts_with_all = ["mjcf", "toml"])]
+    #[arg(long, conflicts_with_all = ["mjcf", "mjcf_ankle", "toml"])]
     pub json: bool,
-    /// An equivalent MuJoCo MJCF model on stdout (joints in the coordinate order; a passive ankle after each knee).
-    #[arg(long, conflicts_with = "toml")]
+    /// An equivalent MuJoCo MJCF model on stdout, its joints in the coordinate order (qpos = q); the passive ankle is not in it (--mjcf-ankle).
+    #[arg(long, conflicts_with_all = ["toml", "mjcf_ankle"])]
     pub mjcf: bool,
+    /// The MJCF with the passive ankle as MuJoCo joints: a foot body on a spring hinge after each knee (15 joints; quadcpg's 11 by name).
+    #[arg(long, conflicts_with = "toml")]
+    pub mjcf_ankle: bool,
     /// The model as TOML on stdout: a template to edit and pass back with --model.
     #[arg(long)]
     pub toml: bool,

@@ -367,46 +367,48 @@ fn a_bad_terrain_spec_exits_2_and_clobbers_nothing() {
 }
 
 #[test]
-fn model_mjcf_has_its_11_joints_in_the_coordinate_order_and_a_passive_ankle_after_each_knee() {
-    let o = quadcpg(&["model", "--mjcf"]);
-    assert!(o.status.success());
-    let text = stdout(&o);
-    let joints: Vec<&str> = text
-        .lines()
-        .filter(|l| l.trim_start().starts_with("<joint"))
-        .map(|l| {
-            let rest = &l[l.find("name=\"").expect("a named joint") + 6..];
-            &rest[..rest.find('"').unwrap()]
-        })
-        .collect();
+fn model_mjcf_has_its_11_joints_in_the_coordinate_order_and_mjcf_ankle_a_passive_ankle_after_each_knee()
+ {
+    let joints_of = |args: &[&str]| -> Vec<String> {
+        let o = quadcpg(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        stdout(&o)
+            .lines()
+            .filter(|l| l.trim_start().starts_with("<joint"))
+            .map(|l| {
+                let rest = &l[l.find("name=\"").expect("a named joint") + 6..];
+                rest[..rest.find('"').unwrap()].to_string()
+            })
+            .collect()
+    };
     let coords = json_of(&["model", "--json"])["coordinates"].clone();
-    let coords: Vec<&str> = coords
+    let coords: Vec<String> = coords
         .as_array()
         .unwrap()
         .iter()
-        .map(|c| c.as_str().unwrap())
+        .map(|c| c.as_str().unwrap().to_string())
         .collect();
     assert_eq!(coords.len(), 11);
-    // The passive ankles are MuJoCo joints but not quadcpg coordinates (its foot is massless).
-    let (ankles, rest): (Vec<&str>, Vec<&str>) = joints.iter().partition(|j| j.ends_with("_ankle"));
+    // `--mjcf` keeps the contract: exactly the coordinates, in order (qpos = q).
+    assert_eq!(joints_of(&["model", "--mjcf"]), coords);
+    // `--mjcf-ankle` adds the passive ankles (not quadcpg coordinates: its foot is massless),
+    // one after each knee.
+    let joints = joints_of(&["model", "--mjcf-ankle"]);
+    let (ankles, rest): (Vec<String>, Vec<String>) =
+        joints.iter().cloned().partition(|j| j.ends_with("_ankle"));
     assert_eq!(rest, coords);
     assert_eq!(ankles, ["LF_ankle", "RF_ankle", "LH_ankle", "RH_ankle"]);
     for leg in ["LF", "RF", "LH", "RH"] {
         let knee = joints.iter().position(|j| *j == format!("{leg}_knee"));
         assert_eq!(joints[knee.unwrap() + 1], format!("{leg}_ankle"));
     }
-    // Without the ankle ([ankle] heel = toe = 0) the export is the 11 coordinates alone.
+    // Without the ankle ([ankle] heel = toe = 0) both exports are the 11 coordinates.
     let dir = std::env::temp_dir().join(format!("quadcpg-mjcf-round-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("round-foot.toml");
     std::fs::write(&file, "[ankle]\nheel = 0.0\ntoe = 0.0\n").unwrap();
-    let o = quadcpg(&["model", "--mjcf", "--model", file.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let n = stdout(&o)
-        .lines()
-        .filter(|l| l.trim_start().starts_with("<joint"))
-        .count();
-    assert_eq!(n, 11);
+    let f = file.to_str().unwrap();
+    assert_eq!(joints_of(&["model", "--mjcf-ankle", "--model", f]), coords);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

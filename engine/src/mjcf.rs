@@ -11,8 +11,11 @@
 //! not quadcpg's penalty contacts: `solref` is set to the same stiffness and damping per unit
 //! mass of a foot's share of the robot, close but not identical.
 //!
-//! The passive ankle (`[ankle]`, when `heel + toe > 0`) is exported as what quadcpg's couple
-//! stands for: a foot body on a hinge `{leg}_ankle` at the round foot's centre (axis −y, so
+//! [`to_mjcf`] has exactly quadcpg's 11 joints, so that `qpos = q` (the command-line contract
+//! of `quadcpg model --mjcf`); the passive ankle's couple is not in it (a comment says so when
+//! the model has one). [`to_mjcf_with_ankle`] (`--mjcf-ankle`) adds the passive ankle
+//! (`[ankle]`, when `heel + toe > 0`) as what quadcpg's couple stands for: a foot body on a
+//! hinge `{leg}_ankle` at the round foot's centre (axis −y, so
 //! positive turns the toe up; `stiffness` and `damping` from the model, rest at 0, the sole
 //! perpendicular to the shank) with a box sole from `heel` behind to `toe` in front of the
 //! ankle, its bottom level with the round foot's. quadcpg's foot is massless and has no
@@ -22,9 +25,19 @@
 
 use crate::model::{LEG_NAMES, Model, ModelConsts, NLEGS};
 
-/// The MJCF text of `model`.
-#[allow(clippy::needless_range_loop)]
+/// The MJCF text of `model`, with quadcpg's 11 joints only (`qpos = q`).
 pub fn to_mjcf(model: &Model) -> String {
+    mjcf(model, false)
+}
+
+/// The MJCF text of `model` with its passive ankle as MuJoCo joints (one after each knee; the
+/// same as [`to_mjcf`] for a model without an ankle).
+pub fn to_mjcf_with_ankle(model: &Model) -> String {
+    mjcf(model, true)
+}
+
+#[allow(clippy::needless_range_loop)]
+fn mjcf(model: &Model, with_ankle: bool) -> String {
     let c = ModelConsts::from_model(model);
     let mut s = String::new();
     let f = |x: f32| format!("{x}");
@@ -34,6 +47,9 @@ pub fn to_mjcf(model: &Model) -> String {
     let timeconst = 1.0 / omega;
     let dampratio = c.contact_damping / (2.0 * (c.contact_stiffness * m_foot).sqrt());
     s += "<mujoco model=\"quadcpg_patrush\">\n";
+    if crate::contact::has_ankle(&c) && !with_ankle {
+        s += "  <!-- The passive ankle ([ankle]) is not in this export, so that qpos = q: quadcpg model --mjcf-ankle adds it as a spring hinge after each knee. -->\n";
+    }
     // MJCF reads angles (joint ranges among them) in degrees unless told otherwise; every angle
     // here is in radians, as in quadcpg.
     s += "  <compiler angle=\"radian\"/>\n";
@@ -115,7 +131,7 @@ pub fn to_mjcf(model: &Model) -> String {
             f(timeconst),
             f(dampratio)
         );
-        if crate::contact::has_ankle(&c) {
+        if with_ankle && crate::contact::has_ankle(&c) {
             s += &format!(
                 "          <body name=\"{name}_foot\" pos=\"0 0 -{}\">\n",
                 f(c.shank_length)

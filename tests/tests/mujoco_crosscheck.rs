@@ -5,7 +5,7 @@
 
 use engine::dynamics::{dense_mass_matrix, mass_matrix_and_bias};
 use engine::kinematics::kinematics;
-use engine::mjcf::to_mjcf;
+use engine::mjcf::{to_mjcf, to_mjcf_with_ankle};
 use engine::model::{COORDINATE_NAMES, hip_index, knee_index};
 use engine::{Model, ModelConsts, NDOF};
 use quadcpg_tests::TestRng;
@@ -40,31 +40,33 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
         let dense = dense_mass_matrix(&mm);
         cases.push(serde_json::json!({"q": q, "qd": qd, "M": dense, "bias": bias}));
     }
-    let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mujoco_cases.json");
-    std::fs::write(
-        &file,
-        serde_json::json!({"mjcf": to_mjcf(&model), "coordinates": COORDINATE_NAMES, "cases": cases})
-            .to_string(),
-    )
-    .unwrap();
-    let v = run_script("mujoco_crosscheck.py", &file);
-    assert_eq!(
-        v["nv"], 15,
-        "MuJoCo sees quadcpg's 11 degrees of freedom and the four passive ankles"
-    );
-    assert_eq!(
-        v["matched"], NDOF,
-        "every quadcpg coordinate is a MuJoCo joint"
-    );
-    // f32 against MuJoCo's f64: agreement to about 1e-5 of the largest entry.
-    assert!(
-        v["M_rel"].as_f64().unwrap() < 1e-4,
-        "mass matrix differs: {v}"
-    );
-    assert!(
-        v["bias_rel"].as_f64().unwrap() < 1e-4,
-        "bias forces differ: {v}"
-    );
+    // Both exports: `--mjcf` (quadcpg's 11 joints, qpos = q) and `--mjcf-ankle` (the passive
+    // ankles as four more joints, quadcpg's found by name).
+    for (mjcf, nv) in [(to_mjcf(&model), 11), (to_mjcf_with_ankle(&model), 15)] {
+        let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("mujoco_cases_{nv}.json"));
+        std::fs::write(
+            &file,
+            serde_json::json!({"mjcf": mjcf, "coordinates": COORDINATE_NAMES, "cases": cases})
+                .to_string(),
+        )
+        .unwrap();
+        let v = run_script("mujoco_crosscheck.py", &file);
+        assert_eq!(v["nv"], nv, "MuJoCo's degrees of freedom");
+        assert_eq!(
+            v["matched"], NDOF,
+            "every quadcpg coordinate is a MuJoCo joint"
+        );
+        // f32 against MuJoCo's f64: agreement to about 1e-5 of the largest entry.
+        assert!(
+            v["M_rel"].as_f64().unwrap() < 1e-4,
+            "mass matrix differs: {v}"
+        );
+        assert!(
+            v["bias_rel"].as_f64().unwrap() < 1e-4,
+            "bias forces differ: {v}"
+        );
+    }
 }
 
 /// Runs `scripts/NAME` on the cases file and returns the one JSON object it prints.
@@ -140,27 +142,31 @@ fn mujoco_passive_flight_trajectory_matches_the_engine() {
         assert_eq!(end.state.contacts, 0, "the flight touches nothing");
         cases.push(serde_json::json!({"q0": q, "qd0": qd, "q": end.state.q, "qd": end.state.qd}));
     }
-    let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("mujoco_flight.json");
-    std::fs::write(
-        &file,
-        serde_json::json!({"mjcf": to_mjcf(&model), "dt": model.sim.dt, "steps": steps,
-            "coordinates": COORDINATE_NAMES, "cases": cases})
-        .to_string(),
-    )
-    .unwrap();
-    let v = run_script("mujoco_flight.py", &file);
-    let range = v["knee_range"].as_array().unwrap();
-    assert!(
-        (range[1].as_f64().unwrap() - c.knee_max as f64).abs() < 1e-6,
-        "MuJoCo reads the knee range as quadcpg's radians: {v}"
-    );
-    let hip = v["hip_range"].as_array().unwrap();
-    assert!(
-        (hip[0].as_f64().unwrap() - c.hip_min as f64).abs() < 1e-6
-            && (hip[1].as_f64().unwrap() - c.hip_max as f64).abs() < 1e-6,
-        "MuJoCo has quadcpg's hip range: {v}"
-    );
-    // f32 against f64 over 300 steps of 0.5 ms: the two agree to about 1e-5.
-    assert!(v["q_abs"].as_f64().unwrap() < 1e-4, "q differs: {v}");
-    assert!(v["qd_abs"].as_f64().unwrap() < 1e-3, "qd differs: {v}");
+    for (mjcf, nv) in [(to_mjcf(&model), 11), (to_mjcf_with_ankle(&model), 15)] {
+        let file = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("mujoco_flight_{nv}.json"));
+        std::fs::write(
+            &file,
+            serde_json::json!({"mjcf": mjcf, "dt": model.sim.dt, "steps": steps,
+                "coordinates": COORDINATE_NAMES, "cases": cases})
+            .to_string(),
+        )
+        .unwrap();
+        let v = run_script("mujoco_flight.py", &file);
+        assert_eq!(v["nv"], nv, "MuJoCo's degrees of freedom");
+        let range = v["knee_range"].as_array().unwrap();
+        assert!(
+            (range[1].as_f64().unwrap() - c.knee_max as f64).abs() < 1e-6,
+            "MuJoCo reads the knee range as quadcpg's radians: {v}"
+        );
+        let hip = v["hip_range"].as_array().unwrap();
+        assert!(
+            (hip[0].as_f64().unwrap() - c.hip_min as f64).abs() < 1e-6
+                && (hip[1].as_f64().unwrap() - c.hip_max as f64).abs() < 1e-6,
+            "MuJoCo has quadcpg's hip range: {v}"
+        );
+        // f32 against f64 over 300 steps of 0.5 ms: the two agree to about 1e-5.
+        assert!(v["q_abs"].as_f64().unwrap() < 1e-4, "q differs: {v}");
+        assert!(v["qd_abs"].as_f64().unwrap() < 1e-3, "qd differs: {v}");
+    }
 }

@@ -53,6 +53,9 @@ pub fn run(a: &ModelArgs) -> CliResult<()> {
     if a.mjcf {
         return print_stdout(&engine::mjcf::to_mjcf(&model));
     }
+    if a.mjcf_ankle {
+        return print_stdout(&engine::mjcf::to_mjcf_with_ankle(&model));
+    }
     if a.toml {
         let source = a
             .model
