@@ -143,10 +143,30 @@ pub fn gain_table(g: &Gains) -> GainTable {
         .collect()
 }
 
+/// The gains of a table: the defaults, with each listed gain set (a gain the table leaves out,
+/// one added after it was written, keeps its default).
+pub fn gains_of(table: &GainTable) -> Gains {
+    let mut g = Gains::default();
+    for &(id, v) in table {
+        g.set(id, v as f32);
+    }
+    g
+}
+
+/// A campaign's stored model (see [`RunConfig::model_toml`]): the TOML, or for a checkpoint that
+/// names none, [`Model::before_ankle`], the built-in model of the builds that wrote such
+/// checkpoints.
+pub fn stored_model(model_toml: Option<&str>) -> Result<Model, engine::ModelError> {
+    match model_toml {
+        Some(t) => Model::from_toml_str(t),
+        None => Ok(Model::before_ankle()),
+    }
+}
+
 /// A [`Gains`] written as its table, `[[name, value], ...]` in table order (the checkpoint's
 /// form); reading it back refuses a name that is not a gain.
 mod gains_as_table {
-    use super::{GainTable, Gains, gain_table};
+    use super::{GainTable, Gains, gain_table, gains_of};
     use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
     pub fn serialize<S: Serializer>(g: &Gains, s: S) -> Result<S::Ok, S::Error> {
@@ -155,12 +175,7 @@ mod gains_as_table {
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
         // A name that is not a gain is refused by `GainId`'s own deserialisation.
-        let table = GainTable::deserialize(d)?;
-        let mut g = Gains::default();
-        for &(id, v) in &table {
-            g.set(id, v as f32);
-        }
-        Ok(g)
+        Ok(gains_of(&GainTable::deserialize(d)?))
     }
 }
 
@@ -458,11 +473,8 @@ impl WorkBatch {
 
     /// The base model of the batch.
     pub fn base_model(&self) -> Result<Model, OptimizerError> {
-        match &self.model_toml {
-            Some(t) => Model::from_toml_str(t)
-                .map_err(|e| OptimizerError::Input(format!("model: {}: {}", e.field, e.message))),
-            None => Ok(Model::before_ankle()),
-        }
+        stored_model(self.model_toml.as_deref())
+            .map_err(|e| OptimizerError::Input(format!("model: {}: {}", e.field, e.message)))
     }
 
     /// The outcomes of items `range` (in order) on `backend`.
@@ -587,19 +599,15 @@ impl RunState {
     /// The model the campaign runs (the built-in one, or its `--model`; see
     /// [`RunConfig::model_toml`] for a checkpoint that names none).
     pub fn base_model(&self) -> Model {
-        match self.config.model_toml.as_deref() {
-            Some(t) => Model::from_toml_str(t).unwrap_or_default(),
-            None => Model::before_ankle(),
-        }
+        stored_model(self.config.model_toml.as_deref()).unwrap_or_default()
     }
 
     /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
     pub fn base_gains(&self) -> Gains {
-        let mut g = Gains::default();
-        for &(id, v) in self.config.base_gains.iter().flatten() {
-            g.set(id, v as f32);
-        }
-        g
+        self.config
+            .base_gains
+            .as_ref()
+            .map_or_else(Gains::default, gains_of)
     }
 
     /// Gain tables and, when model values are searched, models of unit-box points.
@@ -608,10 +616,8 @@ impl RunState {
         us: &[Vec<f64>],
     ) -> Result<(Vec<Gains>, Option<Vec<Model>>), OptimizerError> {
         let space = self.space();
-        let gains = us
-            .iter()
-            .map(|u| space.gains(&self.base_gains(), u))
-            .collect();
+        let base = self.base_gains();
+        let gains = us.iter().map(|u| space.gains(&base, u)).collect();
         let models = self.models_from(us.iter().map(|u| space.model_values(u)));
         Ok((gains, models))
     }

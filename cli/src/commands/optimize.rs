@@ -157,15 +157,13 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         (None, Some((_, c))) => c,
         (None, None) => default_campaign(),
     };
-    let model = match resumed.as_ref().and_then(|s| s.config.model_toml.as_ref()) {
-        Some(text) => engine::Model::from_toml_str(text).map_err(|e| {
+    let model = match &resumed {
+        Some(s) => optimizer::run::stored_model(s.config.model_toml.as_deref()).map_err(|e| {
             bad(format!(
                 "{CHECKPOINT}: the stored model: {}: {}",
                 e.field, e.message
             ))
         })?,
-        // A checkpoint of a build before the passive ankle, on its built-in model.
-        None if resumed.is_some() => engine::Model::before_ankle(),
         None => load_model(a.model.as_deref(), None)?,
     };
 
