@@ -1,51 +1,35 @@
 //! Records the git revision and dirtiness of the tree the optimiser is built from (for the
 //! `quadcpg` binary and the Python package alike), so that provenance names the build, not
-//! whatever checkout the binary later runs in.
+//! whatever checkout the binary later runs in. It watches only paths that exist: a missing one
+//! would make every build rerun it and recompile everything above the optimiser.
 
-use std::process::Command;
-
-fn git(args: &[&str]) -> Option<String> {
-    let o = Command::new("git")
-        .arg("-C")
-        .arg("..")
-        .args(args)
-        .output()
-        .ok()?;
-    o.status
-        .success()
-        .then(|| String::from_utf8_lossy(&o.stdout).to_string())
-}
+include!("build/git_info.rs");
 
 fn main() {
-    // Rebuild the record when HEAD moves or any source changes.
-    for p in [
-        "../.git/HEAD",
-        "../.git/index",
-        "../.git/refs",
-        "../.git/packed-refs",
-        "../engine/src",
-        "../kernels/src",
-        "../optimizer/src",
-        "../terrains/src",
-        "../cli/src",
-        "../python/src",
-        "../Cargo.toml",
+    let crate_dir = std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR");
+    let crate_dir = Path::new(&crate_dir);
+    let root = crate_dir.join("..");
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed=build/git_info.rs");
+    // An edit to any source the binaries are built from changes the dirtiness.
+    for dir in [
+        "engine/src",
+        "kernels/src",
+        "optimizer/src",
+        "terrains/src",
+        "cli/src",
+        "python/src",
+        "Cargo.toml",
     ] {
-        println!("cargo:rerun-if-changed={p}");
-    }
-    let rev = git(&["rev-parse", "HEAD"])
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty());
-    let (rev, dirty) = match rev {
-        Some(r) => {
-            let dirty =
-                git(&["status", "--porcelain", "--untracked-files=no"]).map_or("unknown", |s| {
-                    if s.trim().is_empty() { "false" } else { "true" }
-                });
-            (r, dirty)
+        let p = root.join(dir);
+        if p.exists() {
+            println!("cargo:rerun-if-changed={}", p.display());
         }
-        None => ("unknown".to_string(), "unknown"),
-    };
+    }
+    for p in git_watch_paths(crate_dir) {
+        println!("cargo:rerun-if-changed={}", p.display());
+    }
+    let (rev, dirty) = git_revision_and_dirty(crate_dir);
     println!("cargo:rustc-env=QUADCPG_BUILD_GIT_REVISION={rev}");
     println!("cargo:rustc-env=QUADCPG_BUILD_GIT_DIRTY={dirty}");
 }
