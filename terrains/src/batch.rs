@@ -1,5 +1,5 @@
-//! The terrains of a batch from one SPEC: one shared profile, or for a single
-//! `random:SEED:D` piece one profile per instance, instance i on `random:(SEED+i):D`. The command
+//! The terrains of a batch from one SPEC: one shared profile, or for a single seeded piece one
+//! profile per instance: instance i on `random:(SEED+i):D`, or on `rough:(SEED+i):A`. The command
 //! line's `--terrain` and the Python package's `terrain=` both read specs through it.
 
 use crate::pack::TerrainSet;
@@ -14,26 +14,30 @@ pub struct BatchTerrains {
     pub per_instance: bool,
 }
 
-/// `(SEED, DIFFICULTY text)` of a canonical `random:SEED:D` name of one piece.
-fn single_random(name: &str) -> Option<(u64, &str)> {
+/// `(KIND, SEED, the rest)` of a canonical `random:SEED:D` or `rough:SEED:A` name of one piece.
+fn single_seeded(name: &str) -> Option<(&str, u64, &str)> {
     if name.contains('+') {
         return None;
     }
-    let (seed, d) = name.strip_prefix("random:")?.split_once(':')?;
-    Some((seed.parse().ok()?, d))
+    let (kind, rest) = name.split_once(':')?;
+    if kind != "random" && kind != "rough" {
+        return None;
+    }
+    let (seed, d) = rest.split_once(':')?;
+    Some((kind, seed.parse().ok()?, d))
 }
 
 impl BatchTerrains {
     /// The terrains of `n` instances from `spec`; the error is one line (without the flag).
     pub fn from_spec(spec: &str, n: usize) -> Result<Self, String> {
         let first = Profile::from_spec(spec).map_err(|e| e.to_string())?;
-        let Some((seed, d)) = single_random(&first.name).filter(|_| n > 1) else {
+        let Some((kind, seed, d)) = single_seeded(&first.name).filter(|_| n > 1) else {
             return Ok(Self {
                 profiles: vec![first],
                 per_instance: false,
             });
         };
-        let d = d.to_string();
+        let (kind, d) = (kind.to_string(), d.to_string());
         let mut profiles = Vec::with_capacity(n);
         profiles.push(first);
         for i in 1..n {
@@ -42,7 +46,7 @@ impl BatchTerrains {
                     "{spec}: SEED {seed} + instance index {i} overflows a u64; use a smaller SEED"
                 )
             })?;
-            let p = Profile::from_spec(&format!("random:{s}:{d}"))
+            let p = Profile::from_spec(&format!("{kind}:{s}:{d}"))
                 .map_err(|e| format!("{spec}: instance {i}: {e}"))?;
             profiles.push(p);
         }

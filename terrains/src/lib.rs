@@ -3,7 +3,7 @@
 //! A terrain is a [`Profile`]: a polyline of [`Vertex`]es (x forward, z up, metres) with x
 //! non-decreasing; the ground is everything below it, and equal consecutive x is a vertical face.
 //! Profiles are built from SPEC strings ([`Profile::from_spec`]: `flat`, `slope:DEG`, `step:H`,
-//! `bumps:H`, `course`, `random:SEED[:DIFFICULTY]`, and `A+B+...` compositions), from seeds
+//! `drop:H`, `bumps:H`, `rough:SEED:A`, `course`, `random:SEED[:DIFFICULTY]`, and `A+B+...` compositions), from seeds
 //! ([`random_profile`]), from [`Piece`]s with a [`ProfileBuilder`], or from JSON
 //! ([`Profile::from_json`]). A batch of profiles is flattened for the engine and the GPU by
 //! [`TerrainSet::pack`]; [`profile_svg`] draws one.
@@ -25,14 +25,15 @@ pub use batch::BatchTerrains;
 pub use error::TerrainError;
 pub use pack::{TerrainHeader, TerrainSet, first_vertex_at_or_after, height_on};
 pub use profile::{
-    FEATURE_START_X, GOAL_MARGIN, PIECE_GAP, Piece, Profile, ProfileBuilder, RUN_IN_START_X,
-    RUN_OUT_END_X, Vertex,
+    FEATURE_START_X, GOAL_MARGIN, PIECE_GAP, Piece, Profile, ProfileBuilder, ROUGH_SPACING,
+    RUN_IN_START_X, RUN_OUT_END_X, Vertex,
 };
 pub use random::{
     DEFAULT_DIFFICULTY, RandomFamily, RandomFeature, bump_height_for, random_family, random_pieces,
     random_profile, slope_deg_for, step_height_for,
 };
 pub use spec::{
-    MAX_BUMP_HEIGHT, MAX_PIECES, MAX_SLOPE_DEG, MAX_STEP_HEIGHT, SPEC_HELP, course_pieces,
+    MAX_BUMP_HEIGHT, MAX_DROP_HEIGHT, MAX_PIECES, MAX_ROUGH_AMPLITUDE, MAX_SLOPE_DEG,
+    MAX_STEP_HEIGHT, SPEC_HELP, course_pieces,
 };
 pub use svg::{default_x_range, profile_svg};

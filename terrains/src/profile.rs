@@ -182,7 +182,26 @@ pub enum Piece {
         /// Flat between consecutive humps (m).
         gap: f32,
     },
+    /// A step down: a vertical face `height` deep; the ground goes on at the lower level.
+    Drop {
+        /// Depth of the face (m).
+        height: f32,
+    },
+    /// Rough ground after legged_gym's "random uniform" terrain: a height drawn uniformly in
+    /// `[0, amplitude]` every [`ROUGH_SPACING`] over `length`, joined by straight segments, at
+    /// the ground's level where it starts and ends. The same seed gives the same ground.
+    Rough {
+        /// Seed of the heights (Pcg64 `seed_from_u64`).
+        seed: u64,
+        /// Largest height above the ground's level (m).
+        amplitude: f32,
+        /// Horizontal length (m).
+        length: f32,
+    },
 }
+
+/// Horizontal spacing of [`Piece::Rough`]'s heights (m).
+pub const ROUGH_SPACING: f32 = 0.1;
 
 impl Piece {
     /// The spec's `step:H` block (0.3 m long).
@@ -203,6 +222,18 @@ impl Piece {
             count: 5,
             width: 0.2,
             gap: 0.15,
+        }
+    }
+    /// The spec's `drop:H` step down.
+    pub const fn drop(height: f32) -> Piece {
+        Piece::Drop { height }
+    }
+    /// The spec's `rough:SEED:A` ground (2 m long).
+    pub const fn rough(seed: u64, amplitude: f32) -> Piece {
+        Piece::Rough {
+            seed,
+            amplitude,
+            length: 2.0,
         }
     }
 }
@@ -295,6 +326,25 @@ impl ProfileBuilder {
                     start += w;
                     self.point(start, z0);
                 }
+            }
+            Piece::Drop { height } => {
+                self.point(x0, z0 - height.max(0.0) as f64);
+            }
+            Piece::Rough {
+                seed,
+                amplitude,
+                length,
+            } => {
+                use rand_core::{Rng, SeedableRng};
+                let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+                let a = amplitude.max(0.0) as f64;
+                let n = (len(length) / ROUGH_SPACING as f64).round().max(1.0) as u32;
+                let dx = len(length) / n as f64;
+                for k in 1..n {
+                    let u = (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64);
+                    self.point(x0 + dx * k as f64, z0 + a * u);
+                }
+                self.point(x0 + len(length), z0);
             }
         }
         self

@@ -1,4 +1,5 @@
-//! Parsing SPEC strings (`flat`, `slope:DEG`, `step:H`, `bumps:H`, `course`,
+//! Parsing SPEC strings (`flat`, `slope:DEG`, `step:H`, `drop:H`, `bumps:H`, `rough:SEED:A`,
+//! `course`,
 //! `random:SEED[:DIFFICULTY]`, and compositions `A+B+...`) into profiles.
 
 use std::str::FromStr;
@@ -13,11 +14,16 @@ pub const MAX_SLOPE_DEG: f32 = 30.0;
 pub const MAX_STEP_HEIGHT: f32 = 0.15;
 /// Largest H of `bumps:H` (m).
 pub const MAX_BUMP_HEIGHT: f32 = 0.1;
+/// Largest H of `drop:H` (m).
+pub const MAX_DROP_HEIGHT: f32 = 0.15;
+/// Largest A of `rough:SEED:A` (m).
+pub const MAX_ROUGH_AMPLITUDE: f32 = 0.1;
 /// Most pieces in one composition `A+B+...`.
 pub const MAX_PIECES: usize = 64;
 /// The valid SPEC forms, as error messages list them.
-pub const SPEC_HELP: &str = "flat, slope:DEG, step:H, bumps:H, course, random:SEED[:DIFFICULTY], \
-                             or pieces joined with '+' (e.g. slope:12+step:0.03)";
+pub const SPEC_HELP: &str = "flat, slope:DEG, step:H, drop:H, bumps:H, rough:SEED:A, course, \
+                             random:SEED[:DIFFICULTY], or pieces joined with '+' \
+                             (e.g. slope:12+step:0.03)";
 
 /// One '+'-separated part of a spec.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,6 +32,8 @@ enum Part {
     Slope(f32),
     Step(f32),
     Bumps(f32),
+    Drop(f32),
+    Rough(u64, f32),
     Course,
     Random(u64, f32),
 }
@@ -38,6 +46,8 @@ impl Part {
             Part::Slope(d) => format!("slope:{}", d + 0.0),
             Part::Step(h) => format!("step:{h}"),
             Part::Bumps(h) => format!("bumps:{h}"),
+            Part::Drop(h) => format!("drop:{h}"),
+            Part::Rough(seed, a) => format!("rough:{seed}:{a}"),
             Part::Course => "course".into(),
             Part::Random(seed, d) => random_name(seed, d),
         }
@@ -49,6 +59,8 @@ impl Part {
             Part::Slope(d) => vec![Piece::slope(d)],
             Part::Step(h) => vec![Piece::step(h)],
             Part::Bumps(h) => vec![Piece::bumps(h)],
+            Part::Drop(h) => vec![Piece::drop(h)],
+            Part::Rough(seed, a) => vec![Piece::rough(seed, a)],
             Part::Course => course_pieces(),
             Part::Random(seed, d) => random_pieces(seed, d),
         }
@@ -126,6 +138,31 @@ fn parse_part(text: &str) -> Result<Part, String> {
                 ));
             }
             Ok(Part::Bumps(h))
+        }
+        "drop" => {
+            let h = finite(one("drop:0.05")?)
+                .ok_or("H must be the depth of the step down in m, e.g. drop:0.05")?;
+            if !(h > 0.0 && h <= MAX_DROP_HEIGHT) {
+                return Err(format!(
+                    "drop height {h} m is outside (0, {MAX_DROP_HEIGHT}] m"
+                ));
+            }
+            Ok(Part::Drop(h))
+        }
+        "rough" => {
+            let [seed, a] = args.as_slice() else {
+                return Err("rough takes SEED and AMPLITUDE, e.g. rough:7:0.02".into());
+            };
+            let seed = seed.parse::<u64>().map_err(|_| {
+                format!("SEED {seed:?} must be a non-negative integer (u64), e.g. rough:7:0.02")
+            })?;
+            let a = finite(a).ok_or("AMPLITUDE must be a height in m, e.g. rough:7:0.02")?;
+            if !(a > 0.0 && a <= MAX_ROUGH_AMPLITUDE) {
+                return Err(format!(
+                    "rough amplitude {a} m is outside (0, {MAX_ROUGH_AMPLITUDE}] m"
+                ));
+            }
+            Ok(Part::Rough(seed, a))
         }
         "random" => {
             let (seed, d) = match args.as_slice() {

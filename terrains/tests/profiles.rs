@@ -1,7 +1,8 @@
 //! Claims about the built-in terrains, each checked against a number.
 
 use terrains::{
-    FEATURE_START_X, Piece, Profile, ProfileBuilder, RUN_IN_START_X, RUN_OUT_END_X, Vertex,
+    FEATURE_START_X, Piece, Profile, ProfileBuilder, ROUGH_SPACING, RUN_IN_START_X, RUN_OUT_END_X,
+    Vertex,
 };
 
 fn spec(s: &str) -> Profile {
@@ -209,4 +210,76 @@ fn json_round_trips_and_invalid_json_profiles_are_rejected() {
     );
     let e = Profile::from_json("{not json").unwrap_err().to_string();
     assert!(e.starts_with("terrain JSON: ") && !e.contains('\n'), "{e}");
+}
+
+#[test]
+fn drop_is_one_vertical_face_down_with_the_ground_going_on_below() {
+    let p = spec("drop:0.05");
+    assert_frame(&p);
+    let faces: Vec<_> = p.vertices.windows(2).filter(|w| w[0].x == w[1].x).collect();
+    assert_eq!(faces.len(), 1);
+    assert_eq!(faces[0][0], Vertex::new(1.0, 0.0));
+    assert_eq!(faces[0][1], Vertex::new(1.0, -0.05));
+    assert_eq!(p.end_height(), -0.05);
+    // The brink is a convex corner (where a shank can catch), the foot of the face is not.
+    assert_eq!(p.convex_corners(), vec![Vertex::new(1.0, 0.0)]);
+    assert_eq!(p.height_at(0.999), 0.0);
+    assert_eq!(p.height_at(1.001), -0.05);
+    assert_close(p.goal_x, 1.5, 1e-6);
+    // In a series the next piece starts at the lower level.
+    let s = spec("drop:0.05+step:0.03");
+    assert_close(s.height_at(1.75), -0.02, 1e-6);
+}
+
+#[test]
+fn rough_ground_draws_heights_in_zero_to_a_every_ten_centimetres_from_its_seed() {
+    let p = spec("rough:7:0.02");
+    assert_frame(&p);
+    assert_eq!(p.name, "rough:7:0.02");
+    let inner: Vec<_> = p
+        .vertices
+        .iter()
+        .filter(|v| v.x > FEATURE_START_X && v.x < FEATURE_START_X + 2.0)
+        .collect();
+    assert_eq!(inner.len(), 19, "2 m at 0.1 m spacing: 19 drawn heights");
+    for (k, v) in inner.iter().enumerate() {
+        assert_close(v.x, FEATURE_START_X + ROUGH_SPACING * (k + 1) as f32, 1e-5);
+        assert!(
+            (0.0..=0.02).contains(&v.z),
+            "height {} outside [0, 0.02]",
+            v.z
+        );
+    }
+    // Uniform in [0, A]: 19 draws spread over most of the range, mean near A/2.
+    let mean = inner.iter().map(|v| v.z).sum::<f32>() / inner.len() as f32;
+    assert!((0.006..0.014).contains(&mean), "mean height {mean}");
+    let (lo, hi) = inner
+        .iter()
+        .fold((1.0f32, 0.0f32), |(l, h), v| (l.min(v.z), h.max(v.z)));
+    assert!(lo < 0.005 && hi > 0.015, "range [{lo}, {hi}]");
+    // It ends at the ground's level, the goal half a metre on.
+    assert_eq!(p.height_at(3.0), 0.0);
+    assert_close(p.goal_x, 3.5, 1e-5);
+    // The same seed is the same ground bit for bit; another seed is other ground; a larger
+    // amplitude scales the same draws.
+    assert_eq!(spec("rough:7:0.02"), p);
+    assert_ne!(spec("rough:8:0.02").vertices, p.vertices);
+    let tall = spec("rough:7:0.04");
+    for (a, b) in tall.vertices.iter().zip(&p.vertices) {
+        assert_close(a.z, 2.0 * b.z, 1e-6);
+    }
+}
+
+#[test]
+fn rough_piece_of_another_length_keeps_its_spacing() {
+    let mut b = ProfileBuilder::new();
+    b.push(&Piece::Rough {
+        seed: 3,
+        amplitude: 0.01,
+        length: 0.5,
+    });
+    let p = b.finish("r", 0.5);
+    let inner = p.vertices.iter().filter(|v| v.x > 1.0 && v.x < 1.5).count();
+    assert_eq!(inner, 4);
+    assert_close(p.goal_x, 2.0, 1e-6);
 }

@@ -23,7 +23,7 @@ fn bad_specs_give_one_line_errors_not_panics() {
         ("flat:3", "flat takes no parameter"),
         (
             "hill:3",
-            "unknown terrain kind \"hill\"; expected one of flat, slope:DEG, step:H, bumps:H, course, random:SEED[:DIFFICULTY]",
+            "unknown terrain kind \"hill\"; expected one of flat, slope:DEG, step:H, drop:H, bumps:H, rough:SEED:A, course, random:SEED[:DIFFICULTY]",
         ),
         ("", "empty"),
         ("random:-1", "SEED \"-1\" must be a non-negative integer"),
@@ -31,6 +31,22 @@ fn bad_specs_give_one_line_errors_not_panics() {
         ("random:1:x", "DIFFICULTY must be a number in [0, 1]"),
         ("slope:12+", "piece 2 \"\": empty terrain"),
         ("slope:12+step:9", "piece 2 \"step:9\": obstacle height 9 m"),
+        ("drop:-0.02", "drop height -0.02 m is outside (0, 0.15] m"),
+        ("drop:0", "drop height 0 m is outside (0, 0.15] m"),
+        ("drop", "drop needs a parameter, e.g. drop:0.05"),
+        (
+            "rough:7",
+            "rough takes SEED and AMPLITUDE, e.g. rough:7:0.02",
+        ),
+        (
+            "rough:-7:0.02",
+            "SEED \"-7\" must be a non-negative integer",
+        ),
+        (
+            "rough:7:-0.01",
+            "rough amplitude -0.01 m is outside (0, 0.1] m",
+        ),
+        ("rough:7:x", "AMPLITUDE must be a height in m"),
     ];
     for (s, want) in cases {
         let e = Profile::from_spec(s).expect_err(s);
