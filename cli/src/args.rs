@@ -71,6 +71,10 @@ pub enum ExperimentName {
     /// Latin hypercube at ±--span/2; per value, the range over which flat walking (≥ 90% of
     /// starts) and the Fig. 12 course (≥ 60%) still hold.
     Sensitivity,
+    /// The robustness envelope: Table 1's and every --gains table's success against the
+    /// severity of each disturbance family (steps up and down, slopes, bumps, rough ground,
+    /// pushes, friction, payload), and each curve's 90% and 50% edges.
+    Envelope,
 }
 
 /// `experiment`.
@@ -79,19 +83,19 @@ pub struct ExperimentArgs {
     /// The experiment.
     #[arg(value_enum)]
     pub name: ExperimentName,
-    /// Starts per cell (CPG phase and start x spread from --seed, as in simulate).
-    #[arg(long, value_name = "N", default_value_t = 16,
-          value_parser = clap::value_parser!(u64).range(1..=4096))]
-    pub starts: u64,
+    /// Starts per cell (CPG phase and start x spread from --seed, as in simulate; default 16,
+    /// envelope 64).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=4096))]
+    pub starts: Option<u64>,
     /// Simulated time per start, s.
     #[arg(long, value_name = "S", default_value_t = 20.0, value_parser = positive_f32)]
     pub duration: f32,
     /// TOML model file.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Gain table, TOML or JSON.
-    #[arg(long, value_name = "FILE")]
-    pub gains: Option<PathBuf>,
+    /// Gain table, TOML or JSON; envelope: [LABEL=]FILE, repeatable, each beside Table 1.
+    #[arg(long, value_name = "FILE", action = clap::ArgAction::Append)]
+    pub gains: Vec<String>,
     /// Seed of the starts' spread.
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
@@ -126,6 +130,35 @@ pub struct ExperimentArgs {
     /// (default: tsr; tsr,vsr; tsr,vsr,tr; all).
     #[arg(long = "reflex-set", value_name = "LIST", action = clap::ArgAction::Append)]
     pub reflex_sets: Vec<String>,
+    /// envelope: a family to sweep (step, drop, slope-up, slope-down, bumps, rough,
+    /// push-forward, push-backward, friction, payload); repeat it for more (default: all).
+    #[arg(long = "family", value_name = "NAME", action = clap::ArgAction::Append)]
+    pub families: Vec<String>,
+    /// envelope: grid points per family, evenly over its default range.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=64))]
+    pub points: Option<u64>,
+    /// envelope: write one CSV row per table, family and point.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// envelope: write an SVG, one panel per family, one curve per table with its band.
+    #[arg(long, value_name = "FILE.svg")]
+    pub svg: Option<PathBuf>,
+}
+
+impl ExperimentArgs {
+    /// The starts per cell: --starts, or the experiment's default.
+    pub fn starts_or(&self, default: u64) -> u64 {
+        self.starts.unwrap_or(default)
+    }
+
+    /// The one gain table of an experiment that takes one (more is an error).
+    pub fn one_gains(&self) -> Result<Option<PathBuf>, String> {
+        match self.gains.as_slice() {
+            [] => Ok(None),
+            [g] => Ok(Some(PathBuf::from(g))),
+            _ => Err("--gains: only experiment envelope takes more than one table".to_string()),
+        }
+    }
 }
 
 /// `--backend`.
@@ -179,8 +212,10 @@ Instance 0 starts standing at trunk x = 0 with CPG phase 0. With --batch N > 1, 
 state seeded with --seed) gives, for each instance in order, two uniform numbers \
 u = (next() >> 11) / 2^53 in [0, 1): first the CPG phase (u), then the start-x offset \
 (-0.05 + 0.1·u m). Instance i therefore starts the same whatever N is. With --terrain \
-random:SEED[:D], instance i walks random:(SEED+i):D; any other terrain is shared by all \
-instances. --init-state replaces the mechanical state of every instance (their CPG phases \
+random:SEED[:D] (or rough:SEED:A), instance i walks random:(SEED+i):D (rough:(SEED+i):A); any \
+other terrain is shared by all instances. With --push DV and no time, instance i's push time is \
+drawn from [2, 3] s by its own SplitMix64 stream (seeded with --seed XOR a fixed salt), the same \
+whatever N is. --init-state replaces the mechanical state of every instance (their CPG phases \
 still differ).";
 
 /// `simulate`.
@@ -190,8 +225,8 @@ pub struct SimulateArgs {
     /// a template).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Terrain SPEC: flat, slope:DEG, step:H, bumps:H, course, random:SEED[:DIFFICULTY], or
-    /// pieces joined with '+'.
+    /// Terrain SPEC: flat, slope:DEG, step:H, drop:H, bumps:H, rough:SEED:A, course,
+    /// random:SEED[:DIFFICULTY], or pieces joined with '+'.
     #[arg(long, value_name = "SPEC", default_value = "flat")]
     pub terrain: String,
     /// Simulated time per instance, s.
@@ -226,12 +261,24 @@ pub struct SimulateArgs {
     /// Hold the trunk fixed in the air.
     #[arg(long)]
     pub fix_base: bool,
+    /// Push the trunk horizontally: Δv in m/s (negative: backward; the impulse over the whole
+    /// robot's mass), over 0.1 s from T s (left out: drawn per instance from [2, 3] s, as the walk
+    /// goes on).
+    #[arg(long, value_name = "DV[@T]", allow_hyphen_values = true)]
+    pub push: Option<String>,
+    /// The ground's friction coefficient μ, for every instance (default: the model's
+    /// contact.friction).
+    #[arg(long, value_name = "MU", allow_negative_numbers = true)]
+    pub friction: Option<f32>,
+    /// kg added at the trunk's centre of mass, its inertia grown with it (negative lightens it).
+    #[arg(long, value_name = "KG", allow_negative_numbers = true)]
+    pub payload: Option<f32>,
     /// CSV of instance 0, one row per step (time, q, qd, torques, N_Tr, feeds, forces, contacts).
     ///
     /// Columns: time, q_*, qd_* (coordinate order), delivered
     /// {leg}_hip_torque and _knee_torque, {leg}_ntr, _feed_e, _feed_f, the force sensor {leg}_fx,
     /// _fz (the ground's force on the lower link, world frame; fz > 0 supports), the contact bit
-    /// mask and {leg}_foot_contact.
+    /// mask, {leg}_foot_contact and push_force (N, the push's horizontal force on the trunk).
     #[arg(long, value_name = "FILE.csv")]
     pub trace: Option<PathBuf>,
     /// Record instance 0's telemetry as MCAP (zstd chunks, JSON-schema channels; open it in

@@ -303,6 +303,24 @@ pub fn steps_for(duration: f32, dt: f32) -> CliResult<u32> {
     Ok(steps as u32)
 }
 
+/// The disturbances of `--friction`, `--payload` and `--push DV[@T]`, parsed (checked against the
+/// model and the duration by [`engine::disturbance::DisturbanceSpec::check`]).
+pub fn parse_disturbances(
+    friction: Option<f32>,
+    payload: Option<f32>,
+    push: Option<&str>,
+) -> CliResult<engine::disturbance::DisturbanceSpec> {
+    let push = push
+        .map(engine::disturbance::PushSpec::parse)
+        .transpose()
+        .map_err(|m| crate::error::bad(format!("--push {m}")))?;
+    Ok(engine::disturbance::DisturbanceSpec {
+        friction,
+        payload,
+        push,
+    })
+}
+
 /// The episode setups of a batch: instance i standing at `starts[i]` on its terrain, with the
 /// shared parameters and gains; `init` replaces every instance's mechanical state.
 pub fn build_setups(

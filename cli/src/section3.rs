@@ -37,13 +37,13 @@ fn opt(v: Option<f32>) -> String {
 /// Runs `experiment entrainment | leg-length | cpg-period`.
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
     let model = load_model(a.model.as_deref(), None)?;
-    let gains = load_gains(a.gains.as_deref())?;
+    let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let name = match a.name {
         ExperimentName::Entrainment => "entrainment",
         ExperimentName::LegLength => "leg-length",
         ExperimentName::CpgPeriod => "cpg-period",
-        ExperimentName::Ablation | ExperimentName::Sensitivity => {
-            unreachable!("ablation and sensitivity have their own runners")
+        ExperimentName::Ablation | ExperimentName::Sensitivity | ExperimentName::Envelope => {
+            unreachable!("ablation, sensitivity and envelope have their own runners")
         }
     };
     // Flags these experiments cannot honour are refused (before anything is written), not ignored.
@@ -69,7 +69,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             dir.display()
         ))
     })?;
-    let starts = a.starts as usize;
+    let starts = a.starts_or(16) as usize;
     // Figs. 4, 5 and 6 run on the backend the user chose.
     check_backend(a.backend)?;
     let (mut backend, _) = start_backend(a.backend, a.threads)?;
@@ -156,7 +156,9 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             );
             serde_json::to_value(Out { experiment: name, rows, files: vec![], starts, duration_s: a.duration, reflexes: reflex_list(SECTION3_REFLEXES) })
         }
-        ExperimentName::Ablation | ExperimentName::Sensitivity => unreachable!(),
+        ExperimentName::Ablation | ExperimentName::Sensitivity | ExperimentName::Envelope => {
+            unreachable!()
+        }
     }
     .map_err(anyhow::Error::new)?;
     put("summary.md", &summary)?;

@@ -50,6 +50,7 @@ pub fn samples_of(
             c,
             &terrain,
             &setup.params,
+            &setup.disturbance,
             &setup.gains,
             &mut s,
             &mut n,
@@ -157,8 +158,9 @@ fn line(points: Vec<Value>, color: [f32; 4], thickness: f32) -> Value {
     })
 }
 
-/// The robot drawn in 3-D (the plane is x–z; left legs at y = +0.12, right at −0.12).
-fn robot_scene(c: &ModelConsts, s: &State, t_ns: u64) -> Value {
+/// The robot drawn in 3-D (the plane is x–z; left legs at y = +0.12, right at −0.12), and while a
+/// push acts, a red line from the trunk's centre along it (1 cm per newton).
+fn robot_scene(c: &ModelConsts, s: &State, push_force: f32, t_ns: u64) -> Value {
     let kin = engine::kinematics::kinematics(c, &s.q, &s.qd);
     let pitch = kin.pitch;
     // Counter-clockwise in x–z (nose up) is a rotation about −y.
@@ -188,8 +190,17 @@ fn robot_scene(c: &ModelConsts, s: &State, t_ns: u64) -> Value {
                 0.015,
             )
         })
-        .collect();
-    json!({"deletions": [], "entities": [entity("robot", t_ns, vec![trunk], legs)]})
+        .collect::<Vec<_>>();
+    let mut lines = legs;
+    if push_force != 0.0 {
+        let (x, z) = (kin.base.x, kin.base.y);
+        lines.push(line(
+            vec![p3(x, 0.0, z), p3(x + 0.01 * push_force, 0.0, z)],
+            [0.9, 0.1, 0.1, 1.0],
+            0.02,
+        ));
+    }
+    json!({"deletions": [], "entities": [entity("robot", t_ns, vec![trunk], lines)]})
 }
 
 /// The terrain's profile as a line, from 1 m behind the start to 1 m past the goal.
@@ -289,6 +300,19 @@ pub fn write_mcap(
             ],
         ),
     )?;
+    let push = channel(
+        &mut w,
+        "/push",
+        "quadcpg.Push",
+        object_schema(
+            "quadcpg.Push",
+            json!({
+                "t": {"type": "number"},
+                "force_n": {"type": "number", "description": "the push's horizontal force on the trunk, N (0 outside its window)"},
+                "active": {"type": "boolean"},
+            }),
+        ),
+    )?;
     let scene = channel(
         &mut w,
         "/scene",
@@ -373,7 +397,14 @@ pub fn write_mcap(
             t_ns,
             &json!({"t": t, "legs": legs_contact}),
         )?;
-        write(&mut w, scene, t_ns, &robot_scene(c, &s.state, t_ns))?;
+        let force = s.report.push_force;
+        write(
+            &mut w,
+            push,
+            t_ns,
+            &json!({"t": t, "force_n": force, "active": force != 0.0}),
+        )?;
+        write(&mut w, scene, t_ns, &robot_scene(c, &s.state, force, t_ns))?;
     }
     let t_end = samples
         .last()

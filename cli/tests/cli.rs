@@ -996,3 +996,128 @@ fn a_trace_on_the_gpu_backend_is_the_gpu_run() {
         assert!((a - b).abs() < 1e-2, "column {k}: gpu {a} cpu {b}");
     }
 }
+
+#[test]
+fn a_push_shows_in_the_trace_in_its_window_and_pushes_the_robot_forward() {
+    let dir = scratch("push");
+    let path = dir.join("t.csv");
+    let p = path.to_str().unwrap();
+    let o = quadcpg(&[
+        "simulate",
+        "--duration",
+        "3",
+        "--push",
+        "0.8@2",
+        "--trace",
+        p,
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["summary"]["push"]["dv"], 0.8);
+    assert_eq!(v["summary"]["push"]["at"], 2.0);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header.iter().position(|h| *h == "push_force").unwrap();
+    let pushed: Vec<f64> = lines[1..]
+        .iter()
+        .map(|r| r.split(',').nth(col).unwrap().parse::<f64>().unwrap())
+        .collect();
+    // Row k is after step k + 1 (steps taken before it: k): the window is steps 4000..4200.
+    let on: Vec<usize> = (0..pushed.len()).filter(|&k| pushed[k] != 0.0).collect();
+    assert_eq!(on.len(), 200, "0.1 s of pushing");
+    assert_eq!(on[0], 4000);
+    let mass = 5.2;
+    assert!(
+        (pushed[4000] - mass * 0.8 / 0.1).abs() < 0.05,
+        "{}",
+        pushed[4000]
+    );
+    // A push of zero is the run without one, bit for bit.
+    let plain = json_of(&["simulate", "--duration", "3", "--json"]);
+    let zero = json_of(&["simulate", "--duration", "3", "--push", "0@2", "--json"]);
+    assert_eq!(plain["instances"], zero["instances"]);
+}
+
+#[test]
+fn pushes_friction_and_payload_change_the_walk_per_instance_from_the_seed() {
+    let base = [
+        "simulate",
+        "--duration",
+        "4",
+        "--batch",
+        "3",
+        "--seed",
+        "5",
+        "--json",
+    ];
+    let plain = json_of(&base);
+    for extra in [
+        vec!["--push", "-0.6"],
+        vec!["--friction", "0.2"],
+        vec!["--payload", "1.5"],
+    ] {
+        let args: Vec<&str> = base.iter().copied().chain(extra.iter().copied()).collect();
+        let v = json_of(&args);
+        let d0 = plain["instances"][1]["distance_m"].as_f64().unwrap();
+        let d1 = v["instances"][1]["distance_m"].as_f64().unwrap();
+        assert!(
+            (d0 - d1).abs() > 1e-4,
+            "{extra:?} changed nothing: {d0} vs {d1}"
+        );
+    }
+    // A drawn push time is instance i's whatever the batch: instance 1 of 3 is instance 1 of 2.
+    let two = json_of(&[
+        "simulate",
+        "--duration",
+        "4",
+        "--batch",
+        "2",
+        "--seed",
+        "5",
+        "--push",
+        "-0.6",
+        "--json",
+    ]);
+    let three = json_of(&[
+        "simulate",
+        "--duration",
+        "4",
+        "--batch",
+        "3",
+        "--seed",
+        "5",
+        "--push",
+        "-0.6",
+        "--json",
+    ]);
+    assert_eq!(
+        two["instances"][1]["distance_m"],
+        three["instances"][1]["distance_m"]
+    );
+}
+
+#[test]
+fn bad_pushes_friction_and_payloads_exit_2_naming_the_flag() {
+    for (args, needles) in [
+        (vec!["--push", "abc"], vec!["--push", "DV[@T]"]),
+        (vec!["--push", "0.5@x"], vec!["--push", "after '@'"]),
+        (
+            vec!["--push", "0.5@9.95", "--duration", "10"],
+            vec!["--push", "outside the episode"],
+        ),
+        (
+            vec!["--push", "0.5", "--duration", "2"],
+            vec!["--push", "drawn from [2, 3] s"],
+        ),
+        (vec!["--friction", "0"], vec!["--friction", "positive"]),
+        (vec!["--friction", "-0.3"], vec!["--friction", "positive"]),
+        (vec!["--payload", "-4"], vec!["--payload", "no mass"]),
+    ] {
+        let mut a = vec!["simulate"];
+        a.extend(args.iter().copied());
+        let o = quadcpg(&a);
+        assert_bad_input(&o, &needles);
+    }
+}

@@ -20,12 +20,13 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const TOPICS: [&str; 7] = [
+const TOPICS: [&str; 8] = [
     "/body",
     "/joints",
     "/cpg",
     "/reflexes",
     "/contacts",
+    "/push",
     "/scene",
     "/metrics",
 ];
@@ -70,7 +71,14 @@ fn recording_round_trips_through_the_rust_reader_with_a_message_per_stride() {
             assert!(v["t"].as_f64().unwrap() > 0.0 && v["z"].as_f64().unwrap() > 0.1);
         }
     }
-    for t in ["/body", "/joints", "/cpg", "/reflexes", "/contacts"] {
+    for t in [
+        "/body",
+        "/joints",
+        "/cpg",
+        "/reflexes",
+        "/contacts",
+        "/push",
+    ] {
         assert_eq!(counts[t], 400, "{t}");
     }
     assert_eq!(counts["/scene"], 401, "400 robot updates and the terrain");

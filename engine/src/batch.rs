@@ -8,7 +8,7 @@ use crate::contact::{TerrainLanes, TerrainView};
 use crate::episode::{EpisodeResult, EpisodeSetup};
 use crate::gains::Gains;
 use crate::model::ModelConsts;
-use crate::state::{InstanceParams, Metrics, NeuralState, STATUS_FROZEN, State};
+use crate::state::{Disturbance, InstanceParams, Metrics, NeuralState, STATUS_FROZEN, State};
 use crate::step::{StepReport, step_lanes};
 use rayon::prelude::*;
 use terrains::TerrainSet;
@@ -18,6 +18,8 @@ use terrains::TerrainSet;
 pub struct Batch {
     /// Per-instance parameters.
     pub params: Vec<InstanceParams>,
+    /// Per-instance disturbances.
+    pub disturbances: Vec<Disturbance>,
     /// Per-instance gains.
     pub gains: Vec<Gains>,
     /// Mechanical states.
@@ -33,6 +35,7 @@ impl Batch {
     pub fn from_setups(setups: &[EpisodeSetup]) -> Self {
         Self {
             params: setups.iter().map(|s| s.params).collect(),
+            disturbances: setups.iter().map(|s| s.disturbance).collect(),
             gains: setups.iter().map(|s| s.gains).collect(),
             states: setups.iter().map(|s| s.state).collect(),
             neural: setups.iter().map(|s| s.neural).collect(),
@@ -67,6 +70,7 @@ impl Batch {
 pub fn step_batch(c: &ModelConsts, terrains: &TerrainSet, batch: &mut Batch, steps: u32) {
     let Batch {
         params,
+        disturbances,
         gains,
         states,
         neural,
@@ -77,29 +81,33 @@ pub fn step_batch(c: &ModelConsts, terrains: &TerrainSet, batch: &mut Batch, ste
         .zip(neural.par_iter_mut())
         .zip(metrics.par_iter_mut())
         .zip(params.par_iter())
+        .zip(disturbances.par_iter())
         .zip(gains.par_iter())
         .with_min_len(4)
-        .for_each(|((((state, neural), metrics), params), gains)| {
-            // The gain table and terrain in the step's form once per instance, not per step.
-            let view = TerrainView::of(terrains, params.terrain as usize);
-            let terrain = TerrainLanes::one(&view);
-            let gains = gains.lanes();
-            let mut report = StepReport::default();
-            for _ in 0..steps {
-                if state.status & STATUS_FROZEN != 0 {
-                    break;
+        .for_each(
+            |(((((state, neural), metrics), params), disturbance), gains)| {
+                // The gain table and terrain in the step's form once per instance, not per step.
+                let view = TerrainView::of(terrains, params.terrain as usize);
+                let terrain = TerrainLanes::one(&view);
+                let gains = gains.lanes();
+                let mut report = StepReport::default();
+                for _ in 0..steps {
+                    if state.status & STATUS_FROZEN != 0 {
+                        break;
+                    }
+                    step_lanes::<f32, false>(
+                        c,
+                        &terrain,
+                        params,
+                        disturbance,
+                        &gains,
+                        state,
+                        neural,
+                        metrics,
+                        None,
+                        &mut report,
+                    );
                 }
-                step_lanes::<f32, false>(
-                    c,
-                    &terrain,
-                    params,
-                    &gains,
-                    state,
-                    neural,
-                    metrics,
-                    None,
-                    &mut report,
-                );
-            }
-        });
+            },
+        );
 }

@@ -362,6 +362,7 @@ pub fn capsule_vs_corners(
 #[inline(always)]
 pub fn penalty_force<R: Real>(
     c: &ModelConsts,
+    friction: R,
     pen: PenetrationOf<R>,
     v: R::V2,
     slip: &mut R,
@@ -374,7 +375,7 @@ pub fn penalty_force<R: Real>(
     let vt = dot(v, t);
     let s = *slip + vt * R::splat(c.dt);
     let ft = -R::splat(c.tangential_stiffness) * s - R::splat(c.tangential_damping) * vt;
-    let limit = R::splat(c.friction) * fn_;
+    let limit = friction * fn_;
     let sliding = ft.abs().gt(limit);
     let ft = R::select(sliding, limit.copysign(ft), ft);
     *slip = R::select(sliding, -ft / R::splat(c.tangential_stiffness), s);
@@ -409,6 +410,7 @@ impl<R: Real> ContactForcesOf<R> {
 #[inline(always)]
 fn apply<R: Real>(
     c: &ModelConsts,
+    friction: R,
     kin: &KinematicsOf<R>,
     slot: usize,
     body: Body,
@@ -424,7 +426,7 @@ fn apply<R: Real>(
     }
     let v = point_velocity(kin, body, hit.point);
     let mut s = slip[slot];
-    let f = penalty_force(c, hit.pen, v, &mut s);
+    let f = penalty_force(c, friction, hit.pen, v, &mut s);
     slip[slot] = R::select(hit.hit, s, R::splat(0.0));
     add_point_force_where(kin, body, hit.point, f, hit.hit, tau);
     let f = select_v2(hit.hit, f, zero);
@@ -480,11 +482,13 @@ pub fn add_shank_couple<R: Real>(leg: usize, t: R, tau: &mut [R; NDOF]) {
 }
 
 /// The contact stage: finds every contact, computes its force, adds the generalised forces to
-/// `tau` and returns the per-slot forces for the sensors. `terrain` holds each lane's terrain;
-/// `hints`, if given, where each slot's terrain walk started last step (see [`ContactHints`]).
+/// `tau` and returns the per-slot forces for the sensors. `terrain` holds each lane's terrain and
+/// `friction` its ground's μ; `hints`, if given, where each slot's terrain walk started last step
+/// (see [`ContactHints`]).
 #[inline(always)]
 pub fn contact_forces<R: Real>(
     c: &ModelConsts,
+    friction: R,
     terrain: &TerrainLanes<R>,
     kin: &KinematicsOf<R>,
     slip: &mut [R; NCONTACTS],
@@ -498,6 +502,7 @@ pub fn contact_forces<R: Real>(
         let foot = circle_vs_profile_lanes(terrain, l.foot, c.foot_radius, h);
         let f = apply(
             c,
+            friction,
             kin,
             foot_slot(i),
             Body::Shank(i),
@@ -514,6 +519,7 @@ pub fn contact_forces<R: Real>(
         let knee = circle_vs_profile_lanes(terrain, l.knee, c.knee_radius, h);
         apply(
             c,
+            friction,
             kin,
             knee_slot(i),
             Body::Thigh(i),
@@ -528,6 +534,7 @@ pub fn contact_forces<R: Real>(
         let shank = capsule_vs_corners_lanes(terrain, l.knee, shank_end, c.shank_radius, h);
         apply(
             c,
+            friction,
             kin,
             shank_slot(i),
             Body::Shank(i),
@@ -542,6 +549,7 @@ pub fn contact_forces<R: Real>(
         let corner = circle_vs_profile_lanes(terrain, trunk_corner(c, kin, j), 0.0, h);
         apply(
             c,
+            friction,
             kin,
             trunk_slot(j),
             Body::Trunk,

@@ -33,20 +33,24 @@ pub struct MassMatrixOf<R: Real> {
 /// One instance's mass matrix.
 pub type MassMatrix = MassMatrixOf<f32>;
 
-/// Composite mass matrix and bias forces (Coriolis, centrifugal, gravity) at one state.
+/// Composite mass matrix and bias forces (Coriolis, centrifugal, gravity) at one state, with
+/// `payload` kg at the trunk's centre of mass (the trunk's inertia scaled by its new mass over its
+/// own: the load spread like the trunk). A zero payload is the model's trunk bit for bit.
 #[inline(always)]
 pub fn mass_matrix_and_bias<R: Real>(
     c: &ModelConsts,
+    payload: R,
     kin: &KinematicsOf<R>,
 ) -> (MassMatrixOf<R>, [R; NDOF]) {
     let k = R::splat;
     let mut mm = MassMatrixOf::<R>::default();
     let mut b = [k(0.0); NDOF];
     let g = c.gravity;
-    mm.bb[0][0] = k(c.trunk_mass);
-    mm.bb[1][1] = k(c.trunk_mass);
-    mm.bb[2][2] = k(c.trunk_inertia);
-    b[1] = k(c.trunk_mass * g);
+    let trunk_mass = k(c.trunk_mass) + payload;
+    mm.bb[0][0] = trunk_mass;
+    mm.bb[1][1] = trunk_mass;
+    mm.bb[2][2] = k(c.trunk_inertia) * (k(1.0) + payload / k(c.trunk_mass));
+    b[1] = trunk_mass * k(g);
     let w2b = kin.pitch_rate * kin.pitch_rate;
     let gravity = R::v2(k(0.0), k(g));
     let zero = R::v2(k(0.0), k(0.0));
@@ -247,7 +251,7 @@ pub fn nominal_posture(c: &ModelConsts) -> [f32; NDOF] {
 /// with `τ = Jᵀ·dir`.
 pub fn effective_mass(c: &ModelConsts, q: &[f32; NDOF], body: Body, p: Vec2, dir: Vec2) -> f32 {
     let kin = kinematics(c, q, &[0.0; NDOF]);
-    let (mm, _) = mass_matrix_and_bias(c, &kin);
+    let (mm, _) = mass_matrix_and_bias(c, 0.0, &kin);
     let mut tau = [0.0f32; NDOF];
     add_point_force(&kin, body, p, dir, &mut tau);
     let qdd = solve_accelerations(&mm, &tau, [0.0, 0.0], false);
@@ -297,7 +301,7 @@ pub fn hip_effective_inertia(c: &ModelConsts) -> f32 {
 fn joint_effective_inertia(c: &ModelConsts, j: usize) -> f32 {
     let q = nominal_posture(c);
     let kin = kinematics(c, &q, &[0.0; NDOF]);
-    let (mm, _) = mass_matrix_and_bias(c, &kin);
+    let (mm, _) = mass_matrix_and_bias(c, 0.0, &kin);
     let mut tau = [0.0f32; NDOF];
     tau[j] = 1.0;
     let qdd = solve_accelerations(&mm, &tau, [0.0, 0.0], false);

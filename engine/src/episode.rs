@@ -11,8 +11,8 @@ use crate::gains::Gains;
 use crate::model::{ModelConsts, NDOF, NLEGS, knee_index};
 use crate::starts::Start;
 use crate::state::{
-    InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
-    STATUS_FROZEN, STATUS_STOOD, State,
+    Disturbance, InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED,
+    STATUS_FELL, STATUS_FROZEN, STATUS_STOOD, State,
 };
 use crate::step::{StepReport, step};
 use serde::Serialize;
@@ -23,6 +23,8 @@ use terrains::TerrainSet;
 pub struct EpisodeSetup {
     /// Terrain index, controller, flags, reflexes.
     pub params: InstanceParams,
+    /// The world's disturbances: friction, payload, push ([`Disturbance::NONE`]: none).
+    pub disturbance: Disturbance,
     /// The gain table.
     pub gains: Gains,
     /// Initial mechanical state.
@@ -32,6 +34,14 @@ pub struct EpisodeSetup {
 }
 
 impl EpisodeSetup {
+    /// The same episode under `disturbance`.
+    pub fn disturbed(self, disturbance: Disturbance) -> Self {
+        Self {
+            disturbance,
+            ..self
+        }
+    }
+
     /// The metrics of this episode before its first step (distance counted from its start x):
     /// what every backend and every observer starts from.
     pub fn fresh_metrics(&self) -> Metrics {
@@ -52,6 +62,7 @@ impl EpisodeSetup {
         let ground = set.height_at(params.terrain as usize, x);
         Self {
             params,
+            disturbance: Disturbance::NONE,
             gains,
             state: standing_state(c, ground, x, gains.knee_stance),
             neural: trot_initial_neural(&gains, phase),
@@ -156,6 +167,7 @@ pub fn step_episode(
             c,
             &terrain,
             &setup.params,
+            &setup.disturbance,
             &setup.gains,
             &mut now.state,
             &mut now.neural,

@@ -129,6 +129,7 @@ pub fn entrainment_setup(model: &Model, gains: &Gains, k_tsr: f32) -> EpisodeSet
             flags: crate::state::FLAG_FIX_BASE,
             reflexes: crate::controller::REFLEX_TSR,
         },
+        disturbance: crate::state::Disturbance::NONE,
         gains: g,
         state,
         neural,

@@ -22,7 +22,9 @@ use crate::batch::Batch;
 use crate::contact::{ContactHints, TerrainLanes};
 use crate::gains::GainLanes;
 use crate::real::{Lanes, U32Lanes};
-use crate::state::{MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf};
+use crate::state::{
+    DisturbanceOf, MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf,
+};
 use crate::step::{StepReportOf, step_lanes};
 use crate::{ModelConsts, State};
 use bytemuck::Pod;
@@ -153,6 +155,7 @@ struct Chunk<'t, const N: usize> {
     neural: NeuralOf<Lanes<N>>,
     metrics: MetricsOf<Lanes<N>>,
     params: ParamsOf<U32Lanes<N>>,
+    disturbance: DisturbanceOf<Lanes<N>>,
     gains: GainLanes<Lanes<N>>,
     terrain: TerrainLanes<'t, Lanes<N>>,
     /// The batch index of each lane's instance; `usize::MAX` for a parked lane.
@@ -185,6 +188,7 @@ fn run_queue<'t, const N: usize>(
         neural: bytemuck::Zeroable::zeroed(),
         metrics: bytemuck::Zeroable::zeroed(),
         params: bytemuck::Zeroable::zeroed(),
+        disturbance: bytemuck::Zeroable::zeroed(),
         gains: bytemuck::Zeroable::zeroed(),
         terrain: TerrainLanes {
             vertices: &terrains.vertices,
@@ -209,6 +213,7 @@ fn run_queue<'t, const N: usize>(
             put_lane(&mut ch.neural, N, lane, &batch.neural[i]);
             put_lane(&mut ch.metrics, N, lane, &batch.metrics[i]);
             put_lane(&mut ch.params, N, lane, &batch.params[i]);
+            put_lane(&mut ch.disturbance, N, lane, &batch.disturbances[i]);
             put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
             let h = &terrains.headers[batch.params[i].terrain as usize];
             ch.terrain.vertex_first.0[lane] = h.vertex_offset;
@@ -237,6 +242,7 @@ fn run_queue<'t, const N: usize>(
             c,
             &ch.terrain,
             &ch.params,
+            &ch.disturbance,
             &ch.gains,
             &mut ch.state,
             &mut ch.neural,
@@ -268,6 +274,7 @@ fn run_queue<'t, const N: usize>(
 /// A contiguous range of a batch's instances, as the chunks read and write them.
 struct BatchSlice<'a> {
     params: &'a [crate::InstanceParams],
+    disturbances: &'a [crate::state::Disturbance],
     gains: &'a [crate::Gains],
     states: &'a mut [State],
     neural: &'a mut [crate::NeuralState],
@@ -325,6 +332,7 @@ pub fn step_batch_lanes(
     let size = task_size(batch.len(), width.lanes());
     let Batch {
         params,
+        disturbances,
         gains,
         states,
         neural,
@@ -335,25 +343,29 @@ pub fn step_batch_lanes(
         .zip(neural.par_chunks_mut(size))
         .zip(metrics.par_chunks_mut(size))
         .zip(params.par_chunks(size))
+        .zip(disturbances.par_chunks(size))
         .zip(gains.par_chunks(size))
-        .for_each(|((((states, neural), metrics), params), gains)| {
-            let slice = BatchSlice {
-                params,
-                gains,
-                states,
-                neural,
-                metrics,
-            };
-            match width {
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: `supported()` checked the CPU has AVX-512F (and so AVX2 and FMA) …
-                LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
-                #[cfg(target_arch = "x86_64")]
-                // SAFETY: … or AVX2.
-                LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
-                _ => run_queue_base(c, terrains, slice, steps),
-            }
-        });
+        .for_each(
+            |(((((states, neural), metrics), params), disturbances), gains)| {
+                let slice = BatchSlice {
+                    params,
+                    disturbances,
+                    gains,
+                    states,
+                    neural,
+                    metrics,
+                };
+                match width {
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: `supported()` checked the CPU has AVX-512F (and so AVX2 and FMA) …
+                    LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
+                    #[cfg(target_arch = "x86_64")]
+                    // SAFETY: … or AVX2.
+                    LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
+                    _ => run_queue_base(c, terrains, slice, steps),
+                }
+            },
+        );
 }
 
 #[cfg(test)]

@@ -21,7 +21,7 @@ macro_rules! pod_at_every_width {
         unsafe impl<const N: usize> bytemuck::Pod for $ty<Lanes<N>> {}
     )*};
 }
-pod_at_every_width!(StateOf, NeuralOf, MetricsOf);
+pod_at_every_width!(StateOf, NeuralOf, MetricsOf, DisturbanceOf);
 // SAFETY: as above, every field a `u32` or a `U32Lanes<N>`.
 unsafe impl bytemuck::Zeroable for ParamsOf<u32> {}
 unsafe impl bytemuck::Pod for ParamsOf<u32> {}
@@ -232,4 +232,31 @@ pub struct ParamsOf<U: LaneU32> {
     pub flags: U,
     /// Reflex bits (`REFLEX_*` in the controller).
     pub reflexes: U,
+}
+
+/// The world's disturbances of one instance.
+pub type Disturbance = DisturbanceOf<f32, u32>;
+
+/// What the world does to one instance (or to each lane of a chunk) beyond its terrain: the
+/// ground's friction, a payload on the trunk and a push. Per instance, so one batch mixes them.
+/// All zero (`Default`) is the model's own ground and robot, undisturbed, bit for bit.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DisturbanceOf<R: Real, U: LaneU32 = <R as Real>::U32> {
+    /// μ, the ground's Coulomb friction coefficient; 0: the model's `contact.friction`.
+    pub friction: R,
+    /// kg added at the trunk's centre of mass; the trunk's inertia grows in proportion, as if
+    /// the load were spread like the trunk. 0 when none.
+    pub payload: R,
+    /// m/s², the push's Δv over its duration (positive forward): while it lasts, the trunk is
+    /// pushed horizontally by the whole robot's mass (payload included) times this. 0: none.
+    pub push_accel: R,
+    /// Padding.
+    pub _pad: R,
+    /// The step (`State::steps`) at which the push starts.
+    pub push_first_step: U,
+    /// How many steps it lasts (0: no push).
+    pub push_steps: U,
+    /// Padding.
+    pub _pad_u: [U; 2],
 }

@@ -4,16 +4,20 @@
 //!
 //! 1. [`kinematics`] — joint positions and link rates;
 //! 2. [`contact_forces`] — penalty contact forces and sensors;
-//! 3. [`controller`] — commanded joint torques, neural update;
-//! 4. [`actuators`] — torque limits, Joule power;
-//! 5. [`passive`] — motor damping, knee end stops;
-//! 6. [`mass_matrix_and_bias`] and
+//! 3. [`push`] — the push on the trunk, while it lasts;
+//! 4. [`controller`] — commanded joint torques, neural update;
+//! 5. [`actuators`] — torque limits, Joule power;
+//! 6. [`passive`] — motor damping, knee end stops;
+//! 7. [`mass_matrix_and_bias`] (with the payload) and
 //!    [`solve_accelerations`] — forward dynamics;
-//! 7. [`integrate`] — semi-implicit (symplectic) Euler: `q̇ₙ₊₁ = q̇ₙ + dt·q̈ₙ`,
+//! 8. [`integrate`] — semi-implicit (symplectic) Euler: `q̇ₙ₊₁ = q̇ₙ + dt·q̈ₙ`,
 //!    `qₙ₊₁ = qₙ + dt·q̇ₙ₊₁`, with the motor damping implicit in q̇ₙ₊₁;
-//! 8. [`check_status`] — divergence (the new state is discarded and the instance frozen), falls,
+//! 9. [`check_status`] — divergence (the new state is discarded and the instance frozen), falls,
 //!    the goal line;
-//! 9. [`accumulate_metrics`] — the episode's metrics.
+//! 10. [`accumulate_metrics`] — the episode's metrics.
+//!
+//! The world's per-instance disturbances ([`crate::state::Disturbance`]: friction, payload,
+//! push) are the stages' inputs beside the model.
 
 use crate::actuator::{JointTorquesOf, actuators, passive};
 use crate::contact::{ContactForcesOf, ContactHints, TerrainLanes, TerrainView, contact_forces};
@@ -24,9 +28,9 @@ use crate::kinematics::kinematics;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
 use crate::real::{LaneMask, LaneU32, Real};
 use crate::state::{
-    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics, MetricsOf, NeuralOf,
-    NeuralState, ParamsOf, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN,
-    STATUS_STOOD, STATUS_STOPPED, State, StateOf, TRUNK_CONTACT_MASK, foot_slot,
+    Disturbance, DisturbanceOf, FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics,
+    MetricsOf, NeuralOf, NeuralState, ParamsOf, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
+    STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, State, StateOf, TRUNK_CONTACT_MASK, foot_slot,
 };
 
 /// What a step measured, for traces and tests (the step itself keeps only the state).
@@ -42,6 +46,8 @@ pub struct StepReportOf<R: Real> {
     pub joule_power: R,
     /// The accelerations q̈.
     pub qdd: [R; NDOF],
+    /// N, the push's horizontal force on the trunk in this step (0 outside its window).
+    pub push_force: R,
 }
 
 /// What one instance's step measured.
@@ -54,11 +60,13 @@ pub const TOUCHDOWN_DEBOUNCE: f32 = 0.15;
 
 /// Advances one instance by one step. A frozen instance (fell or diverged) is left untouched.
 /// This is [`step_lanes`] at width 1.
+#[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn step(
     c: &ModelConsts,
     terrain: &TerrainView,
     params: &InstanceParams,
+    disturbance: &Disturbance,
     gains: &Gains,
     state: &mut State,
     neural: &mut NeuralState,
@@ -69,6 +77,7 @@ pub fn step(
         c,
         &TerrainLanes::one(terrain),
         params,
+        disturbance,
         &gains.lanes(),
         state,
         neural,
@@ -102,6 +111,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     c: &ModelConsts,
     terrain: &TerrainLanes<R>,
     params: &ParamsOf<R::U32>,
+    disturbance: &DisturbanceOf<R>,
     gains: &GainLanes<R>,
     state: &mut StateOf<R>,
     neural: &mut NeuralOf<R>,
@@ -122,7 +132,9 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let kin = kinematics(c, &state.q, &state.qd);
     let mut tau = [R::splat(0.0); NDOF];
     let mut slip = state.slip;
-    let contact = contact_forces(c, terrain, &kin, &mut slip, &mut tau, hints);
+    let mu = friction(c, disturbance);
+    let contact = contact_forces(c, mu, terrain, &kin, &mut slip, &mut tau, hints);
+    let pushed = push(c, disturbance, state.steps, &mut tau);
     let mut new_neural = *neural;
     let (command, feeds) = controller(
         c,
@@ -137,6 +149,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let (torque, power) = actuators(c, &command);
     if TRACE {
         report.contact = contact;
+        report.push_force = pushed;
         report.feeds = feeds;
         report.torque = torque;
         report.joule_power = power;
@@ -146,7 +159,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         tau[knee_index(i)] += torque[i][1];
     }
     passive(c, &state.q, &state.qd, &mut tau);
-    let (mm, bias) = mass_matrix_and_bias(c, &kin);
+    let (mm, bias) = mass_matrix_and_bias(c, disturbance.payload, &kin);
     for (t, b) in tau.iter_mut().zip(bias.iter()) {
         *t -= *b;
     }
@@ -181,6 +194,36 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     state.contacts = R::U32::select(commit, contact.contacts, state.contacts);
     check_status(c, terrain.goal_x, params, state, metrics, commit);
     accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
+}
+
+/// The push stage: during the push's window of steps (`steps` counts the steps taken before this
+/// one), its horizontal force on the trunk's centre of mass, the whole robot's mass (payload
+/// included) times the push's Δv rate; its generalised force is on x alone. Outside the window,
+/// and without a push, `tau` is left as it is. Returns the force applied.
+#[inline(always)]
+pub fn push<R: Real>(
+    c: &ModelConsts,
+    d: &DisturbanceOf<R>,
+    steps: R::U32,
+    tau: &mut [R; NDOF],
+) -> R {
+    let on = steps.wrapping_sub(d.push_first_step).lt(d.push_steps);
+    if !on.any() {
+        return R::splat(0.0);
+    }
+    let force = (R::splat(c.total_mass) + d.payload) * d.push_accel;
+    tau[0] = R::select(on, tau[0] + force, tau[0]);
+    R::select(on, force, R::splat(0.0))
+}
+
+/// The ground's μ of each lane: its disturbance's, or the model's where that is 0.
+#[inline(always)]
+pub fn friction<R: Real>(c: &ModelConsts, d: &DisturbanceOf<R>) -> R {
+    R::select(
+        d.friction.gt(R::splat(0.0)),
+        d.friction,
+        R::splat(c.friction),
+    )
 }
 
 /// Semi-implicit Euler (see the module doc). In the lanes of `fix_base` the trunk does not move.

@@ -31,7 +31,9 @@ use engine::state::{
     shank_slot, trunk_slot,
 };
 use engine::step::{GAIT_SETTLE, TOUCHDOWN_DEBOUNCE};
-use engine::{ControllerKind, Gains, InstanceParams, Metrics, ModelConsts, NeuralState, State};
+use engine::{
+    ControllerKind, Disturbance, Gains, InstanceParams, Metrics, ModelConsts, NeuralState, State,
+};
 use terrains::{TerrainHeader, Vertex};
 
 /// Where a struct is bound: the WGSL layout rules differ.
@@ -352,6 +354,19 @@ pub fn struct_layouts() -> Vec<StructLayout> {
             InstanceParams,
             Space::Storage,
             [terrain, controller, flags, reflexes]
+        ),
+        struct_layout!(
+            Disturbance,
+            Space::Storage,
+            [
+                friction,
+                payload,
+                push_accel,
+                _pad,
+                push_first_step,
+                push_steps,
+                _pad_u,
+            ]
         ),
         struct_layout!(
             Gains,

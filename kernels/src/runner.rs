@@ -4,8 +4,8 @@ use std::sync::OnceLock;
 
 use engine::backend::check_setups;
 use engine::{
-    Backend, BackendError, EpisodeResult, EpisodeSetup, Gains, InstanceParams, Metrics,
-    ModelConsts, NeuralState, State,
+    Backend, BackendError, Disturbance, EpisodeResult, EpisodeSetup, Gains, InstanceParams,
+    Metrics, ModelConsts, NeuralState, State,
 };
 use terrains::{TerrainHeader, TerrainSet, Vertex};
 use wgpu::util::DeviceExt;
@@ -412,6 +412,7 @@ impl GpuBackend {
             }
         };
         let gains: Vec<Gains> = setups.iter().map(|s| s.gains).collect();
+        let disturbances: Vec<Disturbance> = setups.iter().map(|s| s.disturbance).collect();
         let states: Vec<State> = setups.iter().map(|s| s.state).collect();
         let neural: Vec<NeuralState> = setups.iter().map(|s| s.neural).collect();
         let metrics: Vec<Metrics> = setups.iter().map(EpisodeSetup::fresh_metrics).collect();
@@ -419,6 +420,8 @@ impl GpuBackend {
         let run_buf = self.uniform("run", &uniform_bytes(&RunParams::default()));
         let params_buf = self.storage("params", bytemuck::cast_slice(&params), false);
         let gains_buf = self.storage("gains", bytemuck::cast_slice(&gains), false);
+        let disturbances_buf =
+            self.storage("disturbances", bytemuck::cast_slice(&disturbances), false);
         let states_buf = self.storage("states", bytemuck::cast_slice(&states), true);
         let neural_buf = self.storage("neural", bytemuck::cast_slice(&neural), true);
         let metrics_buf = self.storage("metrics", bytemuck::cast_slice(&metrics), true);
@@ -429,6 +432,7 @@ impl GpuBackend {
                 "run" => (&run_buf, BindingKind::Uniform),
                 "params" => (&params_buf, BindingKind::ReadOnly),
                 "gains" => (&gains_buf, BindingKind::ReadOnly),
+                "disturbances" => (&disturbances_buf, BindingKind::ReadOnly),
                 "states" => (&states_buf, BindingKind::ReadWrite),
                 "neurals" => (&neural_buf, BindingKind::ReadWrite),
                 "metrics" => (&metrics_buf, BindingKind::ReadWrite),

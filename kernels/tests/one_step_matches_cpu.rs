@@ -45,6 +45,7 @@ fn one_step_from_random_states_matches_the_cpu_step() {
             &c,
             &view,
             &s.params,
+            &s.disturbance,
             &s.gains,
             &mut state,
             &mut neural,

@@ -25,6 +25,7 @@ fn the_bindings_are_read_from_the_shader_in_binding_order() {
             (6, "metrics", ReadWrite),
             (7, "terrain_headers", ReadOnly),
             (8, "terrain_points", ReadOnly),
+            (9, "disturbances", ReadOnly),
         ]
     );
 }

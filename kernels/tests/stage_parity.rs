@@ -3,7 +3,7 @@
 //! not only "q̇ differs" after a whole step.
 //!
 //! A test-only entry point (`PROBE` below, appended to the step shader) runs the stages of one
-//! step in the step's order: kinematics, contact_forces, controller, actuators, passive,
+//! step in the step's order: kinematics, contact_forces, push, controller, actuators, passive,
 //! mass_matrix_and_bias, solve_accelerations, integrate. It writes each stage's outputs into
 //! its own slots of a probe buffer, and each stage's inputs are the previous stages' outputs on
 //! the device. The Rust side runs the same sequence with the engine's stages. A stage is compared
@@ -24,7 +24,7 @@ use engine::dynamics::{mass_matrix_and_bias, solve_accelerations};
 use engine::kinematics::kinematics;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::state::NCONTACTS;
-use engine::step::integrate;
+use engine::step::{friction, integrate, push};
 
 const RTOL: f32 = 2e-4;
 const ATOL: f32 = 1e-5;
@@ -34,9 +34,10 @@ const WORDS: usize = 512;
 
 /// The stages, each with its slot range in the probe (filled by `cpu_probe` and `PROBE` in the
 /// same order).
-const STAGES: [&str; 8] = [
+const STAGES: [&str; 9] = [
     "kinematics",
     "contact_forces",
+    "push",
     "controller",
     "actuators",
     "passive",
@@ -46,7 +47,7 @@ const STAGES: [&str; 8] = [
 ];
 
 const PROBE: &str = r#"
-@group(0) @binding(9) var<storage, read_write> probe: array<f32>;
+@group(0) @binding(10) var<storage, read_write> probe: array<f32>;
 
 var<private> probe_at: u32;
 var<private> probe_base: u32;
@@ -76,6 +77,7 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     var neural = neurals[idx];
     let p = params[idx];
     g = gains[idx];
+    d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     var q = state.q;
     var qd = state.qd;
@@ -98,6 +100,10 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     put(f32(contact.contacts));
     end_stage(1u);
 
+    put(push(state.steps, &tau));
+    put(tau[0]);
+    end_stage(2u);
+
     var new_neural = neural;
     var command: array<vec2<f32>, NLEGS>;
     controller(p, &q, &qd, &kin, &contact, &new_neural, &command);
@@ -107,13 +113,13 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
         put(new_neural.v_f[i]); put(new_neural.flexor_timer[i]);
         put(new_neural.extensor_active[i]); put(new_neural.knee_phase[i]);
     }
-    end_stage(2u);
+    end_stage(3u);
 
     var torque: array<vec2<f32>, NLEGS>;
     let power = actuators(&command, &torque);
     for (var i = 0u; i < NLEGS; i++) { put2(torque[i]); }
     put(power);
-    end_stage(3u);
+    end_stage(4u);
 
     for (var i = 0u; i < NLEGS; i++) {
         tau[hip_index(i)] += torque[i].x;
@@ -121,7 +127,7 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     passive(&q, &qd, &tau);
     for (var j = 0u; j < NDOF; j++) { put(tau[j]); }
-    end_stage(4u);
+    end_stage(5u);
 
     var mm: MassMatrix;
     var bias: array<f32, NDOF>;
@@ -132,18 +138,18 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var r = 0u; r < 3u; r++) { put(mm.bl[i][r][0]); put(mm.bl[i][r][1]); }
         for (var r = 0u; r < 2u; r++) { put(mm.ll[i][r][0]); put(mm.ll[i][r][1]); }
     }
-    end_stage(5u);
+    end_stage(6u);
 
     for (var j = 0u; j < NDOF; j++) { tau[j] -= bias[j]; }
     let fix_base = (p.flags & FLAG_FIX_BASE) != 0u;
     var qdd: array<f32, NDOF>;
     solve_accelerations(&mm, &tau, vec2<f32>(c.dt * c.hip_damping, c.dt * c.knee_damping), fix_base, &qdd);
     for (var j = 0u; j < NDOF; j++) { put(qdd[j]); }
-    end_stage(6u);
+    end_stage(7u);
 
     integrate(&q, &qd, &qdd, fix_base);
     for (var j = 0u; j < NDOF; j++) { put(q[j]); put(qd[j]); }
-    end_stage(7u);
+    end_stage(8u);
 }
 "#;
 
@@ -152,9 +158,9 @@ fn cpu_probe(
     c: &engine::ModelConsts,
     set: &terrains::TerrainSet,
     s: &engine::EpisodeSetup,
-) -> (Vec<f32>, [usize; 8]) {
+) -> (Vec<f32>, [usize; 9]) {
     let mut out = Vec::with_capacity(WORDS);
-    let mut ends = [0; 8];
+    let mut ends = [0; 9];
     fn put2(out: &mut Vec<f32>, v: impl Into<[f32; 2]>) {
         out.extend(v.into());
     }
@@ -177,7 +183,15 @@ fn cpu_probe(
 
     let mut tau = [0.0f32; NDOF];
     let mut slip = s.state.slip;
-    let contact = contact_forces(c, &terrain, &kin, &mut slip, &mut tau, None);
+    let contact = contact_forces(
+        c,
+        friction(c, &s.disturbance),
+        &terrain,
+        &kin,
+        &mut slip,
+        &mut tau,
+        None,
+    );
     out.extend(tau);
     for j in 0..NCONTACTS {
         out.push(slip[j]);
@@ -185,6 +199,10 @@ fn cpu_probe(
     }
     out.push(contact.contacts as f32);
     ends[1] = out.len();
+
+    out.push(push(c, &s.disturbance, s.state.steps, &mut tau));
+    out.push(tau[0]);
+    ends[2] = out.len();
 
     let mut neural = s.neural;
     let gains = s.gains.lanes();
@@ -201,14 +219,14 @@ fn cpu_probe(
             neural.knee_phase[i],
         ]);
     }
-    ends[2] = out.len();
+    ends[3] = out.len();
 
     let (torque, power) = actuators(c, &command);
     for t in &torque {
         out.extend(*t);
     }
     out.push(power);
-    ends[3] = out.len();
+    ends[4] = out.len();
 
     for i in 0..NLEGS {
         tau[hip_index(i)] += torque[i][0];
@@ -216,9 +234,9 @@ fn cpu_probe(
     }
     passive(c, &q, &qd, &mut tau);
     out.extend(tau);
-    ends[4] = out.len();
+    ends[5] = out.len();
 
-    let (mm, bias) = mass_matrix_and_bias(c, &kin);
+    let (mm, bias) = mass_matrix_and_bias(c, s.disturbance.payload, &kin);
     out.extend(bias);
     for r in 0..3 {
         out.extend(mm.bb[r]);
@@ -231,7 +249,7 @@ fn cpu_probe(
             out.extend(mm.ll[i][r]);
         }
     }
-    ends[5] = out.len();
+    ends[6] = out.len();
 
     for j in 0..NDOF {
         tau[j] -= bias[j];
@@ -244,13 +262,13 @@ fn cpu_probe(
         fix_base,
     );
     out.extend(qdd);
-    ends[6] = out.len();
+    ends[7] = out.len();
 
     let (nq, nqd) = integrate(c, &q, &qd, &qdd, fix_base);
     for j in 0..NDOF {
         out.extend([nq[j], nqd[j]]);
     }
-    ends[7] = out.len();
+    ends[8] = out.len();
     (out, ends)
 }
 
@@ -342,6 +360,8 @@ fn a_fault_in_one_stage_is_named_as_that_stage() {
         let open = at + src[at..].find('{').unwrap() + 1;
         probe_source(&format!("{}\n{line}\n{}", &src[..open], &src[open..]))
     };
+    let push = fault("push", "(*tau)[0] += 0.01;");
+    assert_eq!(first_failing_stage(&push).map(|f| f.0), Some("push"));
     let passive = fault("passive", "(*tau)[3] += 0.01;");
     assert_eq!(first_failing_stage(&passive).map(|f| f.0), Some("passive"));
     let mass = fault("add_body", "(*b)[0] += 0.01;");

@@ -18,6 +18,7 @@ pub mod campaign;
 pub mod chart;
 pub mod checkpoint;
 pub mod cmaes;
+pub mod envelope;
 pub mod error;
 pub mod evaluate;
 pub mod heldout;

@@ -46,6 +46,7 @@ pub fn run_watching(
             c,
             &terrain,
             &s.params,
+            &s.disturbance,
             &s.gains,
             &mut s.state,
             &mut s.neural,
@@ -56,18 +57,40 @@ pub fn run_watching(
     (s, m)
 }
 
+/// The total horizontal momentum of the robot, kg·m/s: row x of the mass matrix (payload
+/// included) times q̇, in f64.
+pub fn horizontal_momentum(
+    c: &ModelConsts,
+    payload: f32,
+    q: &[f32; engine::NDOF],
+    qd: &[f32; engine::NDOF],
+) -> f64 {
+    let kin = engine::kinematics::kinematics(c, q, qd);
+    let (mm, _) = engine::dynamics::mass_matrix_and_bias(c, payload, &kin);
+    let mut p = 0.0f64;
+    for (m, v) in mm.bb[0].iter().zip(qd) {
+        p += f64::from(*m) * f64::from(*v);
+    }
+    for i in 0..engine::NLEGS {
+        p += f64::from(mm.bl[i][0][0]) * f64::from(qd[engine::model::hip_index(i)]);
+        p += f64::from(mm.bl[i][0][1]) * f64::from(qd[engine::model::knee_index(i)]);
+    }
+    p
+}
+
 /// A setup with an explicit state, neural state at rest, default gains.
 pub fn setup_with_state(
     params: InstanceParams,
     q: [f32; engine::NDOF],
     qd: [f32; engine::NDOF],
 ) -> EpisodeSetup {
-    let mut state =
-        engine::standing_state(&ModelConsts::from_model(&Model::default()), 0.0, 0.0, 0.0);
+    let c = ModelConsts::from_model(&Model::default());
+    let mut state = engine::standing_state(&c, 0.0, 0.0, 0.0);
     state.q = q;
     state.qd = qd;
     EpisodeSetup {
         params,
+        disturbance: engine::Disturbance::NONE,
         gains: Gains::default(),
         state,
         neural: engine::NeuralState::default(),

@@ -65,6 +65,7 @@ fn contact_tau(
     let mut tau = [0.0f32; NDOF];
     let out = contact_forces(
         &c,
+        c.friction,
         &TerrainLanes::one(&view),
         &kin,
         &mut slip,

@@ -319,7 +319,7 @@ fn mass_matrix_kinetic_energy_equals_sum_over_bodies() {
     for seed in 10..20 {
         let (q, qd) = random_flight_state(seed);
         let kin = kinematics(&c, &q, &qd);
-        let (mm, _) = mass_matrix_and_bias(&c, &kin);
+        let (mm, _) = mass_matrix_and_bias(&c, 0.0, &kin);
         let dense = dense_mass_matrix(&mm);
         let mut quad = 0.0f64;
         for r in 0..NDOF {

@@ -64,6 +64,22 @@ fn mixed_batch(n: usize) -> (ModelConsts, TerrainSet, Vec<EpisodeSetup>) {
             if i % 17 == 9 {
                 s.state.status = STATUS_FELL;
             }
+            // The world's disturbances, mixed in one batch: friction, payload and pushes of
+            // either sign at times that fall inside the runs.
+            if i % 3 == 1 {
+                s.disturbance = s.disturbance.with_friction(0.3 + 0.1 * (i % 6) as f32);
+            }
+            if i % 5 == 3 {
+                s.disturbance = s.disturbance.with_payload(0.4 * (i % 4) as f32 - 0.2);
+            }
+            if i % 4 == 2 {
+                let push = engine::Push {
+                    dv: if i % 8 == 2 { 0.7 } else { -0.5 },
+                    start: 0.01 * (i % 9) as f32,
+                    duration: 0.05,
+                };
+                s.disturbance = s.disturbance.with_push(c.dt, push);
+            }
             s
         })
         .collect();

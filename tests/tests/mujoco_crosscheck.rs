@@ -36,7 +36,7 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
             qd[knee_index(i)] = rng.uniform(-4.0, 4.0);
         }
         let kin = kinematics(&c, &q, &qd);
-        let (mm, bias) = mass_matrix_and_bias(&c, &kin);
+        let (mm, bias) = mass_matrix_and_bias(&c, 0.0, &kin);
         let dense = dense_mass_matrix(&mm);
         cases.push(serde_json::json!({"q": q, "qd": qd, "M": dense, "bias": bias}));
     }

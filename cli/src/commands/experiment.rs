@@ -91,7 +91,22 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             }
         }
     }
+    if a.name != ExperimentName::Envelope {
+        for (flag, given) in [
+            ("--family", !a.families.is_empty()),
+            ("--points", a.points.is_some()),
+            ("--csv", a.csv.is_some()),
+            ("--svg", a.svg.is_some()),
+        ] {
+            if given {
+                return Err(crate::error::bad(format!(
+                    "{flag}: only experiment envelope takes it"
+                )));
+            }
+        }
+    }
     match a.name {
+        ExperimentName::Envelope => super::envelope::run(a),
         ExperimentName::Ablation => ablation(a),
         ExperimentName::Sensitivity => super::sensitivity::run(a),
         ExperimentName::Entrainment | ExperimentName::LegLength | ExperimentName::CpgPeriod => {
@@ -103,9 +118,9 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
 fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     check_backend(a.backend)?;
     let model = load_model(a.model.as_deref(), None)?;
-    let gains = load_gains(a.gains.as_deref())?;
+    let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
-    let starts = instance_starts(a.seed, a.starts as usize);
+    let starts = instance_starts(a.seed, a.starts_or(16) as usize);
     let terrains: Vec<String> = if a.terrains.is_empty() {
         ABLATION_TERRAINS.iter().map(|t| t.to_string()).collect()
     } else {

@@ -180,7 +180,7 @@ struct Out {
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
     check_backend(a.backend)?;
     let model = load_model(a.model.as_deref(), None)?;
-    let gains = load_gains(a.gains.as_deref())?;
+    let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
     let span = a.span.unwrap_or(0.3);
     if !(span > 0.0 && span < 1.0) {
@@ -214,7 +214,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             dir.display()
         )));
     }
-    let starts = instance_starts(a.seed, a.starts as usize);
+    let starts = instance_starts(a.seed, a.starts_or(16) as usize);
     let profiles: Vec<Profile> = SENSITIVITY_TERRAINS
         .iter()
         .map(|s| Profile::from_spec(s).expect("built-in terrain specs are valid"))

@@ -13,7 +13,7 @@ use crate::args::SimulateArgs;
 use crate::error::CliResult;
 use crate::inputs::{
     build_setups, build_terrains, check_backend, load_gains, load_init_state, load_model,
-    parse_reflex_flag, start_backend, steps_for,
+    parse_disturbances, parse_reflex_flag, start_backend, steps_for,
 };
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
 use crate::plot::plots;
@@ -78,6 +78,9 @@ struct SummaryOut<'a> {
     terrain_per_instance: bool,
     seed: u64,
     fix_base: bool,
+    /// The ground's friction, the payload and the push given (null: the model's own, none).
+    #[serde(flatten)]
+    disturbances: engine::disturbance::DisturbanceSpec,
     model: Option<String>,
     gains: Option<String>,
     init_state: Option<String>,
@@ -108,6 +111,10 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     let terrains = build_terrains("--terrain", &a.terrain, n)?;
     let dt = model.sim.dt;
     let steps = steps_for(a.duration, dt)?;
+    let disturbances = parse_disturbances(a.friction, a.payload, a.push.as_deref())?;
+    disturbances
+        .check(&model, a.duration, ["--friction", "--payload", "--push"])
+        .map_err(|e| crate::error::bad(format!("{}: {}", e.field, e.message)))?;
     if let Some(path) = &a.trace {
         check_output_path("--trace", path)?;
     }
@@ -130,7 +137,13 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         reflexes,
     };
     let starts = instance_starts(a.seed, n);
-    let setups = build_setups(&c, &terrains, &set, base, gains, &starts, init.as_ref());
+    let mut setups = build_setups(&c, &terrains, &set, base, gains, &starts, init.as_ref());
+    for (s, d) in setups
+        .iter_mut()
+        .zip(disturbances.for_instances(c.dt, a.seed, n))
+    {
+        s.disturbance = d;
+    }
 
     let (mut backend, threads) = start_backend(a.backend, a.threads)?;
     let t0 = Instant::now();
@@ -253,6 +266,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             terrain_per_instance: terrains.per_instance,
             seed: a.seed,
             fix_base: a.fix_base,
+            disturbances,
             model: a.model.as_ref().map(|p| p.display().to_string()),
             gains: a.gains.as_ref().map(|p| p.display().to_string()),
             init_state: a.init_state.as_ref().map(|p| p.display().to_string()),
@@ -281,12 +295,13 @@ fn trace_header() -> String {
     }
     cols.push("contacts".into());
     cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
+    cols.push("push_force".into());
     cols.join(",")
 }
 
 /// The trace CSV of instance 0: one row per step taken: time, q, qd, delivered hip and knee
 /// torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the contact bit mask and the
-/// feet's contact bits.
+/// feet's contact bits, the push's force on the trunk (N).
 fn trace_csv(samples: &[Sample]) -> String {
     let mut csv = trace_header();
     csv.push('\n');
@@ -321,6 +336,7 @@ fn trace_csv(samples: &[Sample]) -> String {
             let bit = r.contact.contacts >> engine::state::foot_slot(i) & 1;
             let _ = write!(row, ",{bit}");
         }
+        let _ = write!(row, ",{}", r.push_force);
         row.push('\n');
         csv.push_str(&row);
     }
@@ -418,8 +434,9 @@ mod tests {
         let cols: Vec<&str> = h.split(',').collect();
         let unique: std::collections::HashSet<_> = cols.iter().collect();
         assert_eq!(unique.len(), cols.len());
-        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits.
-        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4);
+        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push.
+        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1);
+        assert_eq!(cols.last(), Some(&"push_force"));
         assert_eq!(cols[1], "q_x");
         assert_eq!(cols[12], "qd_x");
     }

@@ -16,9 +16,12 @@
 @group(0) @binding(6) var<storage, read_write> metrics: array<Metrics>;
 @group(0) @binding(7) var<storage, read> terrain_headers: array<TerrainHeader>;
 @group(0) @binding(8) var<storage, read> terrain_points: array<Vertex>;
+@group(0) @binding(9) var<storage, read> disturbances: array<Disturbance>;
 
 /// This invocation's gain table (the engine's `g: &Gains`).
 var<private> g: Gains;
+/// This invocation's disturbances: friction, payload, push (the engine's `disturbance`).
+var<private> d: Disturbance;
 /// This invocation's terrain (the engine's `TerrainView`).
 var<private> terrain: TerrainHeader;
 

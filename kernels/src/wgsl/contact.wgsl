@@ -155,7 +155,7 @@ fn penalty_force(
     let vt = dot(v, t);
     var s = (*slip)[slot] + vt * c.dt;
     var ft = -c.tangential_stiffness * s - c.tangential_damping * vt;
-    let limit = c.friction * f_n;
+    let limit = friction() * f_n;
     if abs(ft) > limit {
         // copysign(limit, ft): ft is not zero here.
         ft = select(limit, -limit, ft < 0.0);

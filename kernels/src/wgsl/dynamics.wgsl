@@ -59,10 +59,12 @@ fn mass_matrix_and_bias(
     *mm = MassMatrix();
     *b = array<f32, NDOF>();
     let grav = c.gravity;
-    (*mm).bb[0][0] = c.trunk_mass;
-    (*mm).bb[1][1] = c.trunk_mass;
-    (*mm).bb[2][2] = c.trunk_inertia;
-    (*b)[1] = c.trunk_mass * grav;
+    // The payload at the trunk's centre of mass, its inertia scaled with it.
+    let trunk_mass = c.trunk_mass + d.payload;
+    (*mm).bb[0][0] = trunk_mass;
+    (*mm).bb[1][1] = trunk_mass;
+    (*mm).bb[2][2] = c.trunk_inertia * (1.0 + d.payload / c.trunk_mass);
+    (*b)[1] = trunk_mass * grav;
     let base = (*kin).base;
     let w2b = (*kin).pitch_rate * (*kin).pitch_rate;
     for (var i = 0u; i < NLEGS; i++) {

@@ -95,6 +95,23 @@ fn accumulate_metrics(state: ptr<function, State>, prev_contacts: u32, m: ptr<fu
     }
 }
 
+/// The push stage: during the push's window of steps (`steps` counts the steps taken before this
+/// one), its horizontal force on the trunk's centre of mass, the whole robot's mass (payload
+/// included) times the push's Δv rate (on x alone). Returns the force applied.
+fn push(steps: u32, tau: ptr<function, array<f32, NDOF>>) -> f32 {
+    if steps - d.push_first_step < d.push_steps {
+        let force = (c.total_mass + d.payload) * d.push_accel;
+        (*tau)[0] += force;
+        return force;
+    }
+    return 0.0;
+}
+
+/// The ground's μ: the instance's disturbance's, or the model's where that is 0.
+fn friction() -> f32 {
+    return select(c.friction, d.friction, d.friction > 0.0);
+}
+
 /// Advances one instance by one step. A frozen instance (fell or diverged) is left untouched.
 fn step(
     p: InstanceParams,
@@ -116,6 +133,7 @@ fn step(
     var slip = (*state).slip;
     var contact = ContactForces();
     contact_forces(&kin, &slip, &tau, &contact);
+    push((*state).steps, &tau);
     var new_neural = *neural;
     var command: array<vec2<f32>, NLEGS>;
     controller(p, &q, &qd, &kin, &contact, &new_neural, &command);
@@ -169,6 +187,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var m = metrics[idx];
     let p = params[idx];
     g = gains[idx];
+    d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     loop_cut = false;
     var s = 0u;

@@ -62,6 +62,29 @@ pub fn terrain_set(n_random: u64) -> TerrainSet {
     TerrainSet::pack(&profiles)
 }
 
+/// Random disturbances: a third none, the rest a random friction and payload and, half of them,
+/// a push whose window holds step 0 (the step a random set-up takes first).
+pub fn random_disturbance(c: &ModelConsts, d: &mut Draw) -> engine::Disturbance {
+    let none = engine::Disturbance::NONE;
+    if d.below(3) == 0 {
+        return none;
+    }
+    let mut out = none
+        .with_friction(d.uniform(0.3, 1.2))
+        .with_payload(d.uniform(-0.3, 1.5));
+    if d.below(2) == 0 {
+        out = out.with_push(
+            c.dt,
+            engine::Push {
+                dv: d.uniform(-1.2, 1.2),
+                start: 0.0,
+                duration: 0.1,
+            },
+        );
+    }
+    out
+}
+
 /// A random valid state on `terrain` of `set`: trunk anywhere on the first 3 m, random pitch,
 /// joints and rates, and the trunk height chosen so that the lowest foot is within ±`reach` m of
 /// the ground (so that contacts, and often several, are in play), with random slips and a
@@ -123,8 +146,13 @@ pub fn random_setup(c: &ModelConsts, set: &TerrainSet, d: &mut Draw, reach: f32)
             REFLEX_ALL
         },
     };
+    // The disturbances from a generator of their own, so that the states above are the ones
+    // every test drew before disturbances existed.
+    let mut dd = Draw::new(u64::from(q[0].to_bits()) << 20 ^ u64::from(terrain));
+    let disturbance = random_disturbance(c, &mut dd);
     EpisodeSetup {
         params,
+        disturbance,
         gains,
         state: State {
             q,

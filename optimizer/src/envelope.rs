@@ -1,0 +1,897 @@
+//! The robustness envelope: each gain table's success against the severity of each disturbance,
+//! and the severity at which it breaks. One batch holds every table, family, grid point and start,
+//! so a backend steps them together; every point's starts are the same for every table.
+
+use std::fmt::Write as _;
+
+use engine::disturbance::{DisturbanceSpec, PUSH_DURATION, PushSpec};
+use engine::episode::EpisodeSetup;
+use engine::state::{FLAG_STOP_WHEN_DECIDED, STATUS_FELL, STATUS_STOOD};
+use engine::terrains::BatchTerrains;
+use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
+use serde::Serialize;
+
+use crate::chart::{Axis, polyline, text};
+use crate::objective::wilson95;
+
+/// A family of disturbances, swept from mild to severe.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Family {
+    /// `step:H`, a block across the path (cm).
+    Step,
+    /// `drop:H`, a step down (cm).
+    Drop,
+    /// `slope:+DEG` (deg).
+    SlopeUp,
+    /// `slope:-DEG` (deg).
+    SlopeDown,
+    /// `bumps:H` (cm).
+    Bumps,
+    /// `rough:SEED:A`, a fresh ground per start (cm).
+    Rough,
+    /// A forward push on flat ground (Δv, m/s).
+    PushForward,
+    /// A backward push on flat ground (Δv, m/s).
+    PushBackward,
+    /// Flat ground of friction μ, from 1 down.
+    Friction,
+    /// A payload on flat ground (% of the trunk's mass).
+    Payload,
+}
+
+impl Family {
+    /// Every family, in the order the envelope reports them.
+    pub const ALL: [Family; 10] = [
+        Family::Step,
+        Family::Drop,
+        Family::SlopeUp,
+        Family::SlopeDown,
+        Family::Bumps,
+        Family::Rough,
+        Family::PushForward,
+        Family::PushBackward,
+        Family::Friction,
+        Family::Payload,
+    ];
+
+    /// The name `--family` takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Family::Step => "step",
+            Family::Drop => "drop",
+            Family::SlopeUp => "slope-up",
+            Family::SlopeDown => "slope-down",
+            Family::Bumps => "bumps",
+            Family::Rough => "rough",
+            Family::PushForward => "push-forward",
+            Family::PushBackward => "push-backward",
+            Family::Friction => "friction",
+            Family::Payload => "payload",
+        }
+    }
+
+    /// The family of a name, or a one-line message listing them.
+    pub fn parse(name: &str) -> Result<Family, String> {
+        let n = name.trim().to_ascii_lowercase();
+        Family::ALL
+            .into_iter()
+            .find(|f| f.name() == n)
+            .ok_or_else(|| {
+                let all: Vec<_> = Family::ALL.iter().map(|f| f.name()).collect();
+                format!(
+                    "unknown family {name:?}; expected one of {}",
+                    all.join(", ")
+                )
+            })
+    }
+
+    /// The unit of its severity.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Family::Step | Family::Drop | Family::Bumps | Family::Rough => "cm",
+            Family::SlopeUp | Family::SlopeDown => "deg",
+            Family::PushForward | Family::PushBackward => "m/s",
+            Family::Friction => "mu",
+            Family::Payload => "% trunk",
+        }
+    }
+
+    /// The default grid's mildest and most severe values (friction falls from 1.0 to 0.3).
+    pub fn default_range(self) -> [f64; 2] {
+        match self {
+            Family::Step | Family::Drop => [1.0, 10.0],
+            Family::SlopeUp | Family::SlopeDown => [2.0, 30.0],
+            Family::Bumps => [1.0, 6.0],
+            Family::Rough => [0.5, 4.0],
+            Family::PushForward | Family::PushBackward => [0.0, 1.2],
+            Family::Friction => [1.0, 0.3],
+            Family::Payload => [0.0, 60.0],
+        }
+    }
+
+    /// The paper's own figure for this family, where it has one (3 cm obstacle, ±12° slopes,
+    /// 3 cm bumps).
+    pub fn paper_mark(self) -> Option<f64> {
+        match self {
+            Family::Step | Family::Bumps => Some(3.0),
+            Family::SlopeUp | Family::SlopeDown => Some(12.0),
+            _ => None,
+        }
+    }
+
+    /// The smallest severity a grid may hold (a terrain feature needs a positive size).
+    fn least(self) -> f64 {
+        match self {
+            Family::Step | Family::Drop | Family::Bumps | Family::Rough => 1e-3,
+            Family::SlopeUp | Family::SlopeDown => 0.0,
+            Family::PushForward | Family::PushBackward => 0.0,
+            Family::Friction => 1e-3,
+            Family::Payload => 0.0,
+        }
+    }
+
+    /// The largest severity a grid may hold (the terrain specs' own bounds, 2 m/s, μ 2, +200%).
+    fn most(self) -> f64 {
+        match self {
+            Family::Step | Family::Drop => 15.0,
+            Family::Bumps | Family::Rough => 10.0,
+            Family::SlopeUp | Family::SlopeDown => 30.0,
+            Family::PushForward | Family::PushBackward => 2.0,
+            Family::Friction => 2.0,
+            Family::Payload => 200.0,
+        }
+    }
+
+    /// The terrain SPEC of its point at severity `v` (`rough` is seeded per start by the batch:
+    /// start i walks `rough:(SEED+i):A`).
+    pub fn terrain(self, v: f64, seed: u64) -> String {
+        let m = v / 100.0;
+        match self {
+            Family::Step => format!("step:{m}"),
+            Family::Drop => format!("drop:{m}"),
+            Family::SlopeUp => format!("slope:{v}"),
+            Family::SlopeDown => format!("slope:{}", -v),
+            Family::Bumps => format!("bumps:{m}"),
+            Family::Rough => format!("rough:{seed}:{m}"),
+            _ => "flat".to_string(),
+        }
+    }
+
+    /// The disturbances of its point at severity `v` on the model of trunk mass `trunk_kg`.
+    pub fn disturbance(self, v: f64, trunk_kg: f32) -> DisturbanceSpec {
+        let push = |dv: f64| PushSpec {
+            dv: dv as f32,
+            at: None,
+            duration: PUSH_DURATION,
+        };
+        match self {
+            Family::PushForward => DisturbanceSpec {
+                push: Some(push(v)),
+                ..Default::default()
+            },
+            Family::PushBackward => DisturbanceSpec {
+                push: Some(push(-v)),
+                ..Default::default()
+            },
+            Family::Friction => DisturbanceSpec {
+                friction: Some(v as f32),
+                ..Default::default()
+            },
+            Family::Payload => DisturbanceSpec {
+                payload: Some((v / 100.0) as f32 * trunk_kg),
+                ..Default::default()
+            },
+            _ => DisturbanceSpec::default(),
+        }
+    }
+}
+
+/// One family's grid: its name and the severities, mild to severe.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Grid {
+    /// The family.
+    pub family: Family,
+    /// The severities, in the family's unit.
+    pub values: Vec<f64>,
+}
+
+impl Grid {
+    /// `points` values evenly over the family's default range (one point: its mildest).
+    pub fn default_of(family: Family, points: usize) -> Result<Self, String> {
+        let [lo, hi] = family.default_range();
+        Self::even(family, lo, hi, points)
+    }
+
+    /// `points` values evenly from `lo` to `hi`.
+    pub fn even(family: Family, lo: f64, hi: f64, points: usize) -> Result<Self, String> {
+        if points == 0 {
+            return Err(format!(
+                "{}: an empty grid; expected at least 1 point",
+                family.name()
+            ));
+        }
+        let values = (0..points)
+            .map(|k| {
+                if points == 1 {
+                    lo
+                } else {
+                    lo + (hi - lo) * k as f64 / (points - 1) as f64
+                }
+            })
+            .map(|v| (v * 1e6).round() / 1e6)
+            .collect();
+        let g = Self { family, values };
+        g.check()?;
+        Ok(g)
+    }
+
+    /// Checks every value is finite and within what the family can build.
+    pub fn check(&self) -> Result<(), String> {
+        let f = self.family;
+        if self.values.is_empty() {
+            return Err(format!(
+                "{}: an empty grid; expected at least 1 point",
+                f.name()
+            ));
+        }
+        for v in &self.values {
+            if !(v.is_finite() && *v >= f.least() && *v <= f.most()) {
+                return Err(format!(
+                    "{}: severity {v} {} is outside [{}, {}]",
+                    f.name(),
+                    f.unit(),
+                    f.least(),
+                    f.most()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A gain table with its label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Table {
+    /// What the reports call it.
+    pub label: String,
+    /// The gains.
+    pub gains: Gains,
+}
+
+/// What an envelope sweeps.
+#[derive(Clone, Debug)]
+pub struct EnvelopeSpec {
+    /// The tables, Table 1 first.
+    pub tables: Vec<Table>,
+    /// The families' grids.
+    pub grids: Vec<Grid>,
+    /// Starts per point.
+    pub starts: usize,
+    /// s per episode.
+    pub duration: f32,
+    /// Seed of the starts, the push times and the rough grounds.
+    pub seed: u64,
+}
+
+/// One point of one table's curve.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Point {
+    /// The severity, in the family's unit.
+    pub value: f64,
+    /// Its terrain SPEC (start 0's, for rough ground).
+    pub terrain: String,
+    /// Starts run.
+    pub starts: usize,
+    /// Starts that crossed and stood `sim.success_hold` s later.
+    pub successes: usize,
+    /// `successes / starts`.
+    pub success_rate: f64,
+    /// Wilson 95% interval of the success rate.
+    pub ci95: [f64; 2],
+    /// Fraction that fell.
+    pub fell_rate: f64,
+    /// Fraction neither successful nor fallen (stopped short, or crossed and fell after).
+    pub stalled_rate: f64,
+    /// Mean time to the goal line of those that crossed, s.
+    pub mean_time_s: Option<f64>,
+}
+
+/// Where a curve crosses a success threshold: the interpolated severity and the interval its
+/// neighbours allow (the crossings of the Wilson bounds' curves), or which end of the grid it is
+/// beyond.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Edge {
+    /// The success rate it is the edge of.
+    pub threshold: f64,
+    /// The interpolated severity (the grid's end when `beyond` says so).
+    pub value: f64,
+    /// The severities where the curves of the Wilson lower and upper bounds cross.
+    pub interval: [f64; 2],
+    /// `"mildest"` when even the mildest point is below the threshold, `"most-severe"` when the
+    /// most severe point still holds it; absent when the curve crosses inside the grid.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub beyond: Option<&'static str>,
+}
+
+/// One table's curve over one family.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Curve {
+    /// The table's label.
+    pub table: String,
+    /// The family.
+    pub family: Family,
+    /// The family's unit.
+    pub unit: &'static str,
+    /// The points, mild to severe.
+    pub points: Vec<Point>,
+    /// The last severity with success ≥ 90%.
+    pub edge90: Edge,
+    /// The last severity with success ≥ 50%.
+    pub edge50: Edge,
+}
+
+/// The envelope: every table's curves.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Envelope {
+    /// Per table and family, in the spec's order (tables outer).
+    pub curves: Vec<Curve>,
+    /// Starts per point.
+    pub starts: usize,
+    /// s per episode.
+    pub duration_s: f32,
+    /// The seed.
+    pub seed: u64,
+    /// Episodes run.
+    pub episodes: usize,
+}
+
+/// The edge at `threshold` of the curve `ys` over `xs` (mild to severe): the first point below
+/// the threshold, interpolated linearly against the point before it.
+fn crossing(xs: &[f64], ys: &[f64], threshold: f64) -> (f64, Option<&'static str>) {
+    match ys.iter().position(|&y| y < threshold) {
+        None => (*xs.last().unwrap_or(&0.0), Some("most-severe")),
+        Some(0) => (xs[0], Some("mildest")),
+        Some(k) => {
+            let (x0, x1, y0, y1) = (xs[k - 1], xs[k], ys[k - 1], ys[k]);
+            let t = if y0 > y1 {
+                (y0 - threshold) / (y0 - y1)
+            } else {
+                0.0
+            };
+            (x0 + t * (x1 - x0), None)
+        }
+    }
+}
+
+/// The edge of `points` at `threshold`.
+pub fn edge(points: &[Point], threshold: f64) -> Edge {
+    let xs: Vec<f64> = points.iter().map(|p| p.value).collect();
+    let rate: Vec<f64> = points.iter().map(|p| p.success_rate).collect();
+    let lo: Vec<f64> = points.iter().map(|p| p.ci95[0]).collect();
+    let hi: Vec<f64> = points.iter().map(|p| p.ci95[1]).collect();
+    let (value, beyond) = crossing(&xs, &rate, threshold);
+    let (a, _) = crossing(&xs, &lo, threshold);
+    let (b, _) = crossing(&xs, &hi, threshold);
+    Edge {
+        threshold,
+        value,
+        interval: [a, b],
+        beyond,
+    }
+}
+
+/// Why an envelope could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvelopeError {
+    /// A bad grid, spec or disturbance; the message names it.
+    #[error("{0}")]
+    BadInput(String),
+    /// The backend failed.
+    #[error(transparent)]
+    Backend(#[from] engine::BackendError),
+}
+
+impl EnvelopeSpec {
+    /// Checks the spec against `model` before anything runs: non-empty tables and grids, the
+    /// grids' values, every point's terrain and disturbance.
+    pub fn check(&self, model: &Model) -> Result<(), EnvelopeError> {
+        let bad = |m: String| Err(EnvelopeError::BadInput(m));
+        if self.tables.is_empty() {
+            return bad("no gain table; expected at least Table 1".into());
+        }
+        if self.grids.is_empty() {
+            return bad("no family; expected at least one".into());
+        }
+        if self.starts == 0 {
+            return bad("0 starts per point; expected at least 1".into());
+        }
+        for g in &self.grids {
+            g.check().map_err(EnvelopeError::BadInput)?;
+            for &v in &g.values {
+                engine::terrains::Profile::from_spec(&g.family.terrain(v, self.seed))
+                    .map_err(|e| EnvelopeError::BadInput(format!("{}: {e}", g.family.name())))?;
+                g.family
+                    .disturbance(v, model.trunk.mass)
+                    .check(model, self.duration, ["friction", "payload", "push"])
+                    .map_err(|e| {
+                        EnvelopeError::BadInput(format!(
+                            "{} at {v} {}: {}: {}",
+                            g.family.name(),
+                            g.family.unit(),
+                            e.field,
+                            e.message
+                        ))
+                    })?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Runs every table over every grid on `backend`, the model `model`, reflexes `reflexes`.
+    pub fn run(
+        &self,
+        model: &Model,
+        reflexes: u32,
+        backend: &mut dyn Backend,
+    ) -> Result<Envelope, EnvelopeError> {
+        self.check(model)?;
+        let c = ModelConsts::from_model(model);
+        let starts = engine::starts::instance_starts(self.seed, self.starts);
+        // Every (family, point)'s terrains, packed in one set; each table's batch indexes it.
+        let mut profiles = Vec::new();
+        let mut first_profile = Vec::new();
+        let mut per_start = Vec::new();
+        for g in &self.grids {
+            for &v in &g.values {
+                let spec = g.family.terrain(v, self.seed);
+                let t = BatchTerrains::from_spec(&spec, self.starts)
+                    .map_err(|m| EnvelopeError::BadInput(format!("{}: {m}", g.family.name())))?;
+                first_profile.push(profiles.len());
+                per_start.push(t.per_instance);
+                profiles.extend(t.profiles);
+            }
+        }
+        let set = engine::terrains::TerrainSet::pack(&profiles);
+        let base = InstanceParams {
+            terrain: 0,
+            controller: ControllerKind::Cpg as u32,
+            flags: FLAG_STOP_WHEN_DECIDED,
+            reflexes,
+        };
+        let mut setups: Vec<EpisodeSetup> = Vec::new();
+        for table in &self.tables {
+            let mut point = 0;
+            for g in &self.grids {
+                for &v in &g.values {
+                    let (first, each) = (first_profile[point], per_start[point]);
+                    let mut s = engine::episode::standing_setups(
+                        &c,
+                        &set,
+                        base,
+                        table.gains,
+                        &starts,
+                        |i| (first + if each { i } else { 0 }) as u32,
+                    );
+                    let d = g.family.disturbance(v, model.trunk.mass);
+                    for (s, d) in s
+                        .iter_mut()
+                        .zip(d.for_instances(c.dt, self.seed, self.starts))
+                    {
+                        s.disturbance = d;
+                    }
+                    setups.extend(s);
+                    point += 1;
+                }
+            }
+        }
+        let steps = engine::model::steps_in(f64::from(self.duration), f64::from(c.dt)) as u32;
+        let results = backend.run(&c, &set, &setups, steps)?;
+        let mut curves = Vec::new();
+        let mut at = 0;
+        for table in &self.tables {
+            for g in &self.grids {
+                let mut points = Vec::with_capacity(g.values.len());
+                for &v in &g.values {
+                    let rs = &results[at..at + self.starts];
+                    at += self.starts;
+                    points.push(point_of(v, g.family.terrain(v, self.seed), rs));
+                }
+                curves.push(Curve {
+                    table: table.label.clone(),
+                    family: g.family,
+                    unit: g.family.unit(),
+                    edge90: edge(&points, 0.9),
+                    edge50: edge(&points, 0.5),
+                    points,
+                });
+            }
+        }
+        Ok(Envelope {
+            curves,
+            starts: self.starts,
+            duration_s: self.duration,
+            seed: self.seed,
+            episodes: setups.len(),
+        })
+    }
+}
+
+/// One point's statistics from its starts' results.
+fn point_of(value: f64, terrain: String, rs: &[engine::EpisodeResult]) -> Point {
+    let n = rs.len();
+    let successes = rs
+        .iter()
+        .filter(|r| r.state.status & STATUS_STOOD != 0)
+        .count();
+    let fell = rs
+        .iter()
+        .filter(|r| r.state.status & STATUS_FELL != 0 && r.state.status & STATUS_STOOD == 0)
+        .count();
+    let times: Vec<f64> = rs
+        .iter()
+        .filter(|r| r.metrics.t_cross >= 0.0)
+        .map(|r| f64::from(r.metrics.t_cross))
+        .collect();
+    let nf = n.max(1) as f64;
+    Point {
+        value,
+        terrain,
+        starts: n,
+        successes,
+        success_rate: successes as f64 / nf,
+        ci95: wilson95(successes as u64, n as u64),
+        fell_rate: fell as f64 / nf,
+        stalled_rate: (n - successes - fell) as f64 / nf,
+        mean_time_s: (!times.is_empty()).then(|| times.iter().sum::<f64>() / times.len() as f64),
+    }
+}
+
+impl Envelope {
+    /// The curves of one family, in table order.
+    pub fn family(&self, f: Family) -> impl Iterator<Item = &Curve> {
+        self.curves.iter().filter(move |c| c.family == f)
+    }
+
+    /// The families, in order of first appearance.
+    pub fn families(&self) -> Vec<Family> {
+        let mut out: Vec<Family> = Vec::new();
+        for c in &self.curves {
+            if !out.contains(&c.family) {
+                out.push(c.family);
+            }
+        }
+        out
+    }
+
+    /// One CSV row per table, family and point.
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "table,family,unit,value,terrain,starts,successes,success_rate,ci95_low,ci95_high,fell_rate,stalled_rate,mean_time_s\n",
+        );
+        for c in &self.curves {
+            for p in &c.points {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    csv_field(&c.table),
+                    c.family.name(),
+                    c.unit,
+                    p.value,
+                    p.terrain,
+                    p.starts,
+                    p.successes,
+                    p.success_rate,
+                    p.ci95[0],
+                    p.ci95[1],
+                    p.fell_rate,
+                    p.stalled_rate,
+                    p.mean_time_s.map_or(String::new(), |t| format!("{t}"))
+                );
+            }
+        }
+        s
+    }
+
+    /// The table of edges: per family, each table's 90% and 50% edges.
+    pub fn edges_table(&self) -> String {
+        let mut s = String::from(
+            "| family | unit | table | 90% edge | interval | 50% edge | interval |\n| --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+        for c in &self.curves {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {:.2}–{:.2} | {} | {:.2}–{:.2} |",
+                c.family.name(),
+                c.unit,
+                c.table,
+                edge_text(&c.edge90),
+                c.edge90.interval[0],
+                c.edge90.interval[1],
+                edge_text(&c.edge50),
+                c.edge50.interval[0],
+                c.edge50.interval[1],
+            );
+        }
+        s
+    }
+
+    /// The terminal table: per family and point, each table's success rate.
+    pub fn terminal(&self) -> String {
+        let mut s = String::new();
+        let tables: Vec<&str> = {
+            let mut t: Vec<&str> = Vec::new();
+            for c in &self.curves {
+                if !t.contains(&c.table.as_str()) {
+                    t.push(&c.table);
+                }
+            }
+            t
+        };
+        let _ = writeln!(
+            s,
+            "robustness envelope: {} starts per point, {} s, seed {}, {} episodes",
+            self.starts, self.duration_s, self.seed, self.episodes
+        );
+        for f in self.families() {
+            let curves: Vec<&Curve> = self.family(f).collect();
+            let _ = write!(s, "\n{:<14} {:>8}", f.name(), f.unit());
+            for t in &tables {
+                let _ = write!(s, " {:>16}", truncate(t, 16));
+            }
+            s.push('\n');
+            for (k, p) in curves[0].points.iter().enumerate() {
+                let _ = write!(s, "{:<14} {:>8}", "", format!("{}", p.value));
+                for c in &curves {
+                    let q = &c.points[k];
+                    let _ = write!(
+                        s,
+                        " {:>16}",
+                        format!(
+                            "{:.0}% [{:.0},{:.0}]",
+                            100.0 * q.success_rate,
+                            100.0 * q.ci95[0],
+                            100.0 * q.ci95[1]
+                        )
+                    );
+                }
+                s.push('\n');
+            }
+            for (name, pick) in [("90% edge", 0), ("50% edge", 1)] {
+                let _ = write!(s, "{:<14} {:>8}", "", name);
+                for c in &curves {
+                    let e = if pick == 0 { &c.edge90 } else { &c.edge50 };
+                    let _ = write!(s, " {:>16}", edge_text(e));
+                }
+                s.push('\n');
+            }
+        }
+        s
+    }
+
+    /// An SVG with one panel per family: success against severity, one curve per table with its
+    /// Wilson band, the paper's figure marked where it has one. Each curve is a `data-series`
+    /// polyline (`{table}/{family}`) carrying its axis mapping.
+    pub fn svg(&self) -> String {
+        const COLORS: [&str; 6] = [
+            "#2c3e50", "#c0392b", "#27ae60", "#8e44ad", "#d35400", "#16a085",
+        ];
+        let families = self.families();
+        let cols = 5usize.min(families.len().max(1));
+        let rows = families.len().div_ceil(cols).max(1);
+        let (pw, ph) = (260.0, 200.0);
+        let (w, h) = (cols as f64 * pw + 40.0, rows as f64 * ph + 90.0);
+        let mut svg = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+        );
+        text(
+            &mut svg,
+            20.0,
+            22.0,
+            &format!(
+                "Robustness envelope: success (crossed, standing {} s on) against severity; {} starts per point, Wilson 95% bands",
+                2, self.starts
+            ),
+            13,
+        );
+        let mut tables: Vec<&str> = Vec::new();
+        for c in &self.curves {
+            if !tables.contains(&c.table.as_str()) {
+                tables.push(&c.table);
+            }
+        }
+        for (k, t) in tables.iter().enumerate() {
+            let x = 20.0 + 180.0 * k as f64;
+            let color = COLORS[k % COLORS.len()];
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{x}\" y1=\"40\" x2=\"{}\" y2=\"40\" stroke=\"{color}\" stroke-width=\"2\"/>",
+                x + 20.0
+            );
+            text(&mut svg, x + 25.0, 44.0, &escape(t), 11);
+        }
+        for (i, f) in families.iter().enumerate() {
+            let (col, row) = (i % cols, i / cols);
+            let (x0, y0) = (30.0 + col as f64 * pw, 60.0 + row as f64 * ph);
+            let (left, top, right, bottom) = (x0 + 30.0, y0 + 20.0, x0 + pw - 15.0, y0 + ph - 35.0);
+            let curves: Vec<&Curve> = self.family(*f).collect();
+            let xs: Vec<f64> = curves[0].points.iter().map(|p| p.value).collect();
+            let (xlo, xhi) = xs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let axis = Axis::new((left, right), (top, bottom), (xlo, xhi), (0.0, 1.0));
+            let _ = writeln!(
+                svg,
+                "<rect x=\"{left}\" y=\"{top}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
+                right - left,
+                bottom - top
+            );
+            text(
+                &mut svg,
+                left,
+                top - 6.0,
+                &format!("{} ({})", f.name(), escape(f.unit())),
+                12,
+            );
+            for yv in [0.0, 0.5, 0.9, 1.0] {
+                let y = axis.y(yv);
+                text(&mut svg, x0, y + 4.0, &format!("{:.0}%", 100.0 * yv), 9);
+                if yv == 0.5 || yv == 0.9 {
+                    let _ = writeln!(
+                        svg,
+                        "<line x1=\"{left}\" y1=\"{y:.2}\" x2=\"{right}\" y2=\"{y:.2}\" stroke=\"#ddd\"/>"
+                    );
+                }
+            }
+            for v in [xlo, 0.5 * (xlo + xhi), xhi] {
+                text(
+                    &mut svg,
+                    axis.x(v) - 8.0,
+                    bottom + 14.0,
+                    &format!("{}", (v * 100.0).round() / 100.0),
+                    9,
+                );
+            }
+            if let Some(m) = f.paper_mark() {
+                let x = axis.x(m);
+                let _ = writeln!(
+                    svg,
+                    "<line data-paper=\"{m}\" x1=\"{x:.2}\" y1=\"{top}\" x2=\"{x:.2}\" y2=\"{bottom}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>"
+                );
+                text(&mut svg, x + 2.0, bottom - 4.0, "paper", 9);
+            }
+            for (k, c) in curves.iter().enumerate() {
+                let color = COLORS[k % COLORS.len()];
+                let mut band = String::new();
+                for p in &c.points {
+                    let _ = write!(band, "{:.2},{:.2} ", axis.x(p.value), axis.y(p.ci95[1]));
+                }
+                for p in c.points.iter().rev() {
+                    let _ = write!(band, "{:.2},{:.2} ", axis.x(p.value), axis.y(p.ci95[0]));
+                }
+                let _ = writeln!(
+                    svg,
+                    "<polygon points=\"{band}\" fill=\"{color}\" fill-opacity=\"0.15\" stroke=\"none\"/>"
+                );
+                let ys: Vec<f64> = c.points.iter().map(|p| p.success_rate).collect();
+                polyline(
+                    &mut svg,
+                    &escape(&format!("{}/{}", c.table, f.name())),
+                    axis,
+                    &xs,
+                    &ys,
+                    color,
+                );
+            }
+        }
+        svg.push_str("</svg>\n");
+        svg
+    }
+}
+
+fn edge_text(e: &Edge) -> String {
+    match e.beyond {
+        Some("most-severe") => format!("≥ {}", e.value),
+        Some(_) => format!("< {}", e.value),
+        None => format!("{:.2}", e.value),
+    }
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pt(value: f64, successes: usize, n: usize) -> Point {
+        Point {
+            value,
+            terrain: String::new(),
+            starts: n,
+            successes,
+            success_rate: successes as f64 / n as f64,
+            ci95: wilson95(successes as u64, n as u64),
+            fell_rate: 0.0,
+            stalled_rate: 0.0,
+            mean_time_s: None,
+        }
+    }
+
+    #[test]
+    fn the_edge_interpolates_between_the_last_point_above_and_the_first_below() {
+        let points = [
+            pt(1.0, 64, 64),
+            pt(2.0, 60, 64),
+            pt(3.0, 32, 64),
+            pt(4.0, 0, 64),
+        ];
+        let e = edge(&points, 0.9);
+        // 60/64 = 0.9375 at 2, 0.5 at 3: 0.9 is crossed 0.0375/0.4375 of the way.
+        assert!((e.value - (2.0 + 0.0375 / 0.4375)).abs() < 1e-12, "{e:?}");
+        assert_eq!(e.beyond, None);
+        let e50 = edge(&points, 0.5);
+        // 0.5 at 3 is not below 0.5: the crossing is between 3 and 4, at 3.
+        assert!((e50.value - 3.0).abs() < 1e-12);
+        // The Wilson curves bracket it.
+        assert!(
+            e.interval[0] <= e.value && e.value <= e.interval[1],
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn an_edge_beyond_the_grid_says_which_end() {
+        let all = [pt(1.0, 64, 64), pt(2.0, 64, 64)];
+        let e = edge(&all, 0.9);
+        assert_eq!((e.value, e.beyond), (2.0, Some("most-severe")));
+        let none = [pt(1.0, 10, 64), pt(2.0, 0, 64)];
+        let e = edge(&none, 0.5);
+        assert_eq!((e.value, e.beyond), (1.0, Some("mildest")));
+    }
+
+    #[test]
+    fn grids_refuse_empty_and_out_of_range_and_families_parse_by_name() {
+        assert!(
+            Grid::even(Family::Step, 1.0, 10.0, 0)
+                .unwrap_err()
+                .contains("empty grid")
+        );
+        assert!(
+            Grid::even(Family::Step, -1.0, 10.0, 3)
+                .unwrap_err()
+                .contains("outside")
+        );
+        assert!(Grid::even(Family::Friction, 0.0, 1.0, 3).is_err());
+        let g = Grid::default_of(Family::Friction, 8).unwrap();
+        assert_eq!(g.values.first(), Some(&1.0));
+        assert_eq!(g.values.last(), Some(&0.3));
+        for f in Family::ALL {
+            assert_eq!(Family::parse(f.name()), Ok(f));
+            Grid::default_of(f, 6).unwrap();
+        }
+        assert!(
+            Family::parse("hill")
+                .unwrap_err()
+                .contains("expected one of step, drop")
+        );
+    }
+}
