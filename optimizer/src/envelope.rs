@@ -281,6 +281,8 @@ pub struct Point {
     pub value: f64,
     /// Its terrain SPEC (start 0's, for rough ground).
     pub terrain: String,
+    /// Its friction, payload (kg) and push, as `simulate --friction --payload --push` take them.
+    pub disturbance: DisturbanceSpec,
     /// Starts run.
     pub starts: usize,
     /// Starts that crossed and stood `sim.success_hold` s later.
@@ -495,7 +497,8 @@ impl EnvelopeSpec {
                 for &v in &g.values {
                     let rs = &results[at..at + self.starts];
                     at += self.starts;
-                    points.push(point_of(v, g.family.terrain(v, self.seed), rs));
+                    let d = g.family.disturbance(v, model.trunk.mass);
+                    points.push(point_of(v, g.family.terrain(v, self.seed), d, rs));
                 }
                 curves.push(Curve {
                     table: table.label.clone(),
@@ -518,7 +521,12 @@ impl EnvelopeSpec {
 }
 
 /// One point's statistics from its starts' results.
-fn point_of(value: f64, terrain: String, rs: &[engine::EpisodeResult]) -> Point {
+fn point_of(
+    value: f64,
+    terrain: String,
+    disturbance: DisturbanceSpec,
+    rs: &[engine::EpisodeResult],
+) -> Point {
     let n = rs.len();
     let successes = rs
         .iter()
@@ -537,6 +545,7 @@ fn point_of(value: f64, terrain: String, rs: &[engine::EpisodeResult]) -> Point 
     Point {
         value,
         terrain,
+        disturbance,
         starts: n,
         successes,
         success_rate: successes as f64 / nf,
@@ -826,6 +835,7 @@ mod tests {
         Point {
             value,
             terrain: String::new(),
+            disturbance: DisturbanceSpec::default(),
             starts: n,
             successes,
             success_rate: successes as f64 / n as f64,
