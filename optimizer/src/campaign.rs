@@ -204,6 +204,12 @@ pub struct ScenarioConfig {
     pub randomize_model: BTreeMap<String, f64>,
     /// Model variants per scenario set, with `randomize_model`.
     pub model_variants: u32,
+    /// The ground's μ drawn per scenario in `[low, high]` (absent: the model's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub friction: Option<[f64; 2]>,
+    /// A payload per scenario as a fraction of the trunk's mass in `[low, high]` (absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub payload: Option<[f64; 2]>,
 }
 
 fn family(kind: FamilyKind, difficulty: [f64; 2]) -> Family {
@@ -235,6 +241,8 @@ impl Default for ScenarioConfig {
             ],
             randomize_model: BTreeMap::new(),
             model_variants: 4,
+            friction: None,
+            payload: None,
         }
     }
 }
@@ -248,6 +256,8 @@ impl ScenarioConfig {
             start_x_m: self.start_x_m,
             randomize_model: self.randomize_model.clone(),
             model_variants: self.model_variants,
+            friction: self.friction,
+            payload: self.payload,
         }
     }
 }

@@ -247,14 +247,15 @@ impl Group {
                 reflexes,
             };
             let sc = &scenarios[s];
-            setups.push(EpisodeSetup::standing(
+            let setup = EpisodeSetup::standing(
                 &consts,
                 &set,
                 params,
                 candidates[c],
                 sc.start_x_m as f32,
                 sc.phase as f32,
-            ));
+            );
+            setups.push(setup.disturbed(sc.disturbance(&consts)));
         }
         Self {
             consts,

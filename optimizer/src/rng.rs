@@ -47,6 +47,9 @@ pub enum Purpose {
     Restart = 9,
     /// Domain randomisation: the model variants of a scenario set.
     ModelVariant = 10,
+    /// The world's disturbances of a scenario: friction, payload, a push's sign and time, a
+    /// rough ground's seed.
+    Disturbance = 11,
 }
 
 /// One round of SplitMix64's output function on `x + golden gamma`.

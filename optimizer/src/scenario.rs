@@ -39,6 +39,28 @@ pub enum FamilyKind {
     /// Two features, each drawn from slope up, slope down, step and bumps, at `d`, with 0.5 m of
     /// flat between them: a mixed pair.
     Pair,
+    /// A step down of `0.005 + 0.075 d` m.
+    Drop,
+    /// Rough ground (`rough:SEED:A`, 2 m) of amplitude `0.005 + 0.035 d` m, a seed per scenario.
+    Rough,
+    /// Flat ground and a push of Δv `0.05 + 1.15 d` m/s, forward or backward (half each), at a
+    /// time drawn from [2, 3] s.
+    Push,
+}
+
+/// Depth of a [`FamilyKind::Drop`] at difficulty `d` (m): 0.5 cm to 8 cm.
+pub fn drop_height_for(d: f32) -> f32 {
+    0.005 + 0.075 * d
+}
+
+/// Amplitude of [`FamilyKind::Rough`] ground at difficulty `d` (m): 0.5 cm to 4 cm.
+pub fn rough_amplitude_for(d: f32) -> f32 {
+    0.005 + 0.035 * d
+}
+
+/// Δv of a [`FamilyKind::Push`] at difficulty `d` (m/s): 0.05 to 1.2.
+pub fn push_dv_for(d: f32) -> f32 {
+    0.05 + 1.15 * d
 }
 
 /// The features a [`FamilyKind::Pair`] draws from.
@@ -60,6 +82,9 @@ impl FamilyKind {
             Self::Bumps => "bumps",
             Self::Course => "course",
             Self::Pair => "pair",
+            Self::Drop => "drop",
+            Self::Rough => "rough",
+            Self::Push => "push",
         }
     }
 }
@@ -137,6 +162,14 @@ pub struct Distribution {
     /// Model variants per scenario set (with `randomize_model`).
     #[serde(default = "default_variants")]
     pub model_variants: u32,
+    /// The ground's friction μ, drawn per scenario uniformly in `[low, high]` (absent: the
+    /// model's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<[f64; 2]>,
+    /// A payload at the trunk's centre as a fraction of the trunk's mass, drawn per scenario
+    /// uniformly in `[low, high]` (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<[f64; 2]>,
 }
 
 fn default_variants() -> u32 {
@@ -218,6 +251,18 @@ impl Distribution {
             0.9,
             "m",
         )?;
+        if let Some(mu) = self.friction {
+            check_range(&format!("{prefix}.friction"), mu, 0.01, 2.0, "friction μ")?;
+        }
+        if let Some(p) = self.payload {
+            check_range(
+                &format!("{prefix}.payload"),
+                p,
+                -0.5,
+                2.0,
+                "fraction of the trunk's mass",
+            )?;
+        }
         if !(1..=64).contains(&self.model_variants) {
             return Err(FieldError::new(
                 &format!("{prefix}.model_variants"),
@@ -333,6 +378,21 @@ impl Distribution {
                     .min(1.0 - 1e-7);
                 let start_x_m =
                     stream(Purpose::StartX).uniform(self.start_x_m[0], self.start_x_m[1]);
+                // The world's disturbances, from a stream of their own: the draws above are
+                // those of every campaign before they existed.
+                let mut world = stream(Purpose::Disturbance);
+                let friction = self.friction.map(|[lo, hi]| world.uniform(lo, hi));
+                let payload = self.payload.map(|[lo, hi]| world.uniform(lo, hi));
+                let push = (fam.kind == FamilyKind::Push).then(|| {
+                    let sign = if world.unit() < 0.5 { 1.0 } else { -1.0 };
+                    let [t0, t1] = engine::disturbance::PUSH_DRAWN_FROM;
+                    engine::Push {
+                        dv: sign * push_dv_for(difficulty as f32),
+                        start: world.uniform(f64::from(t0), f64::from(t1)) as f32,
+                        duration: engine::disturbance::PUSH_DURATION,
+                    }
+                });
+                let rough_seed = (fam.kind == FamilyKind::Rough).then(|| world.next_u64());
                 let model_scale = if self.randomize_model.is_empty() {
                     Vec::new()
                 } else {
@@ -355,6 +415,10 @@ impl Distribution {
                     phase,
                     start_x_m,
                     pair,
+                    friction,
+                    payload,
+                    push,
+                    rough_seed,
                 });
                 index += 1;
             }
@@ -390,6 +454,18 @@ pub struct Scenario {
     /// Domain randomisation: each randomised model value's scale factor in this scenario.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub model_scale: Vec<(ModelValueId, f64)>,
+    /// The ground's μ (absent: the model's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
+    /// The payload as a fraction of the trunk's mass (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub payload: Option<f64>,
+    /// The push of a [`FamilyKind::Push`] scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub push: Option<engine::Push>,
+    /// The ground's seed of a [`FamilyKind::Rough`] scenario.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rough_seed: Option<u64>,
 }
 
 impl Scenario {
@@ -406,6 +482,21 @@ impl Scenario {
 }
 
 impl Scenario {
+    /// The world's disturbances of this scenario (friction, payload, push) on the model `c`.
+    pub fn disturbance(&self, c: &engine::ModelConsts) -> engine::Disturbance {
+        let mut d = engine::Disturbance::NONE;
+        if let Some(mu) = self.friction {
+            d = d.with_friction(mu as f32);
+        }
+        if let Some(p) = self.payload {
+            d = d.with_payload(p as f32 * c.trunk_mass);
+        }
+        if let Some(push) = self.push {
+            d = d.with_push(c.dt, push);
+        }
+        d
+    }
+
     /// The feature's pieces (after the positioning flat).
     fn pieces(&self) -> Vec<Piece> {
         self.pieces_of(self.kind)
@@ -422,7 +513,12 @@ impl Scenario {
             gap: self.bump_gap_m as f32,
         };
         match kind {
-            FamilyKind::Flat => vec![Piece::Flat { length: 0.5 }],
+            FamilyKind::Flat | FamilyKind::Push => vec![Piece::Flat { length: 0.5 }],
+            FamilyKind::Drop => vec![Piece::drop(drop_height_for(d))],
+            FamilyKind::Rough => vec![Piece::rough(
+                self.rough_seed.unwrap_or(0),
+                rough_amplitude_for(d),
+            )],
             FamilyKind::Pair => {
                 let [a, b] = self.pair.unwrap_or([FamilyKind::Step, FamilyKind::Bumps]);
                 let mut v = self.pieces_of(a);
@@ -461,6 +557,12 @@ impl Scenario {
                 self.bump_gap_m
             ),
             FamilyKind::Course => format!("course at difficulty {d:.2}"),
+            FamilyKind::Drop => format!("drop {:.1} cm", 100.0 * drop_height_for(d)),
+            FamilyKind::Rough => format!("rough ground {:.1} cm", 100.0 * rough_amplitude_for(d)),
+            FamilyKind::Push => match self.push {
+                Some(p) => format!("a push of {:+.2} m/s at {:.2} s on flat", p.dv, p.start),
+                None => "flat".to_string(),
+            },
             FamilyKind::Pair => {
                 let [a, b] = self.pair.unwrap_or([FamilyKind::Step, FamilyKind::Bumps]);
                 format!("{} then {} at difficulty {d:.2}", a.name(), b.name())
@@ -526,7 +628,74 @@ mod tests {
             start_x_m: [-0.05, 0.05],
             randomize_model: BTreeMap::new(),
             model_variants: 4,
+            friction: None,
+            payload: None,
         }
+    }
+
+    #[test]
+    fn the_new_families_and_disturbances_leave_the_old_draws_as_they_were() {
+        let old = dist().sample(7, Split::Search, 3, 40);
+        let mut d = dist();
+        d.friction = Some([0.4, 0.9]);
+        d.payload = Some([0.0, 0.4]);
+        let new = d.sample(7, Split::Search, 3, 40);
+        let c = engine::ModelConsts::from_model(&engine::Model::default());
+        for (a, b) in old.iter().zip(&new) {
+            assert_eq!(a.profile(), b.profile());
+            assert_eq!((a.phase, a.start_x_m), (b.phase, b.start_x_m));
+            let mu = b.friction.unwrap();
+            let p = b.payload.unwrap();
+            assert!((0.4..0.9).contains(&mu) && (0.0..0.4).contains(&p));
+            let dist = b.disturbance(&c);
+            assert_eq!(dist.friction, mu as f32);
+            assert_eq!(dist.payload, p as f32 * c.trunk_mass);
+            assert_eq!(a.disturbance(&c), engine::Disturbance::NONE);
+        }
+        // Drop, rough and push scenarios: their features at their difficulty, pushes of both
+        // signs inside [2, 3] s, a seed per rough ground.
+        let d = Distribution {
+            families: vec![
+                fam(FamilyKind::Drop, 1.0),
+                fam(FamilyKind::Rough, 1.0),
+                fam(FamilyKind::Push, 2.0),
+            ],
+            ..dist()
+        };
+        let s = d.sample(9, Split::Search, 0, 40);
+        let mut signs = [0, 0];
+        let mut seeds = Vec::new();
+        for x in &s {
+            let p = x.profile();
+            p.validate().unwrap();
+            let dd = x.difficulty as f32;
+            match x.kind {
+                FamilyKind::Drop => {
+                    assert!((p.end_height() + drop_height_for(dd)).abs() < 1e-6);
+                }
+                FamilyKind::Rough => {
+                    let top = p.vertices.iter().map(|v| v.z).fold(0.0f32, f32::max);
+                    assert!(top <= rough_amplitude_for(dd) + 1e-6 && top > 0.0);
+                    seeds.push(x.rough_seed.unwrap());
+                }
+                FamilyKind::Push => {
+                    let push = x.push.unwrap();
+                    assert!((push.dv.abs() - push_dv_for(dd)).abs() < 1e-6);
+                    assert!((2.0..=3.0).contains(&push.start));
+                    signs[(push.dv > 0.0) as usize] += 1;
+                    assert!(x.disturbance(&c).push_steps > 0);
+                }
+                _ => unreachable!(),
+            }
+        }
+        assert!(signs[0] > 0 && signs[1] > 0, "pushes both ways: {signs:?}");
+        seeds.sort_unstable();
+        seeds.dedup();
+        assert_eq!(seeds.len(), 10, "a ground per rough scenario");
+        // And they go into a campaign file and back.
+        let text = toml::to_string(&d).unwrap();
+        let back: Distribution = toml::from_str(&text).unwrap();
+        assert_eq!(back, d);
     }
 
     #[test]

@@ -233,7 +233,7 @@ struct Batch {
 #[pymethods]
 impl Batch {
     #[new]
-    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto"))]
+    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", push=None, friction=None, payload=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         terrain: &str,
@@ -246,6 +246,9 @@ impl Batch {
         fix_base: bool,
         threads: Option<usize>,
         simd: &str,
+        push: Option<&str>,
+        friction: Option<f32>,
+        payload: Option<f32>,
     ) -> PyResult<Self> {
         if batch == 0 {
             return Err(bad("batch: expected at least 1 instance"));
@@ -277,9 +280,30 @@ impl Batch {
             flags: if fix_base { FLAG_FIX_BASE } else { 0 },
             reflexes,
         };
-        let setups = engine::episode::standing_setups(&consts, &set, params, gains, &starts, |i| {
-            terrains.index_of(i) as u32
-        });
+        let mut setups =
+            engine::episode::standing_setups(&consts, &set, params, gains, &starts, |i| {
+                terrains.index_of(i) as u32
+            });
+        let push = push
+            .map(engine::disturbance::PushSpec::parse)
+            .transpose()
+            .map_err(|m| bad(format!("push {m}")))?;
+        let disturbances = engine::disturbance::DisturbanceSpec {
+            friction,
+            payload,
+            push,
+        };
+        // A push must fit the run: a drawn time needs 3.1 s, the longest a Batch is told of here.
+        let horizon = push.map_or(f32::INFINITY, |p| p.at.unwrap_or(3.0) + p.duration);
+        disturbances
+            .check(&model, horizon, ["friction", "payload", "push"])
+            .map_err(|e| bad(field_message(&e)))?;
+        for (s, d) in setups
+            .iter_mut()
+            .zip(disturbances.for_instances(consts.dt, seed, batch))
+        {
+            s.disturbance = d;
+        }
         Ok(Self {
             consts,
             dt: model.sim.dt,
@@ -455,7 +479,7 @@ fn rows<'py>(py: Python<'py>, it: impl Iterator<Item = Vec<f32>>) -> Bound<'py, 
 /// [`Batch::episodes`] with the final `q`, `qd`, `status` and `terrain`; with
 /// `trace=[i, ...]` also `trace`, their trajectories (see [`Batch::step`]).
 #[pyfunction]
-#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None))]
+#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None, push=None, friction=None, payload=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -471,9 +495,22 @@ fn simulate<'py>(
     threads: Option<usize>,
     simd: &str,
     trace: Option<Vec<usize>>,
+    push: Option<&str>,
+    friction: Option<f32>,
+    payload: Option<f32>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    if let Some(p) = push.map(engine::disturbance::PushSpec::parse).transpose().ok().flatten() {
+        let model = load_model(model)?.unwrap_or_default();
+        let spec = engine::disturbance::DisturbanceSpec {
+            push: Some(p),
+            ..Default::default()
+        };
+        spec.check(&model, duration as f32, ["friction", "payload", "push"])
+            .map_err(|e| bad(field_message(&e)))?;
+    }
     let mut b = Batch::new(
-        terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd,
+        terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd, push,
+        friction, payload,
     )?;
     let steps = engine::step::steps_in(duration, f64::from(b.dt));
     if steps.is_nan() || steps < 1.0 {
@@ -501,6 +538,72 @@ fn simulate<'py>(
         d.set_item("trace", t)?;
     }
     Ok(d)
+}
+
+/// The robustness envelope: Table 1's and each of `tables`' (a dict of label to gain table, a
+/// dict or a file) success against the severity of each family, and each curve's 90% and 50%
+/// edges: the result of `quadcpg experiment envelope --json` (less backend and timing), as a
+/// dict.
+#[pyfunction]
+#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+fn envelope<'py>(
+    py: Python<'py>,
+    tables: Option<&Bound<'py, PyDict>>,
+    model: Option<&Bound<'py, PyAny>>,
+    families: Option<Vec<String>>,
+    points: usize,
+    starts: usize,
+    duration: f32,
+    seed: u64,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    use optimizer::envelope::{EnvelopeSpec, Family, Grid, Table};
+    let model = load_model(model)?.unwrap_or_default();
+    let mut list = vec![Table {
+        label: "Table 1".into(),
+        gains: Gains::default(),
+    }];
+    if let Some(t) = tables {
+        for (k, v) in t.iter() {
+            let label: String = k.extract().map_err(|_| bad("tables: labels must be strings"))?;
+            if list.iter().any(|t| t.label == label) {
+                return Err(bad(format!("tables: the label {label:?} is taken")));
+            }
+            let (gains, _) = load_gains(Some(&v))?;
+            list.push(Table { label, gains });
+        }
+    }
+    let families: Vec<Family> = match families {
+        None => Family::ALL.to_vec(),
+        Some(f) => f
+            .iter()
+            .map(|n| Family::parse(n).map_err(|m| bad(format!("families: {m}"))))
+            .collect::<PyResult<_>>()?,
+    };
+    let grids = families
+        .iter()
+        .map(|&f| Grid::default_of(f, points).map_err(|m| bad(format!("points {points}: {m}"))))
+        .collect::<PyResult<Vec<_>>>()?;
+    let spec = EnvelopeSpec {
+        tables: list,
+        grids,
+        starts,
+        duration,
+        seed,
+    };
+    spec.check(&model)
+        .map_err(|e| bad(format!("experiment envelope: {e}")))?;
+    let mut backend = cpu_backend(threads, simd)?;
+    let out = py
+        .detach(|| spec.run(&model, engine::controller::REFLEX_ALL, &mut backend))
+        .map_err(|e| match e {
+            optimizer::envelope::EnvelopeError::BadInput(m) => bad(m),
+            e => PyRuntimeError::new_err(e.to_string()),
+        })?;
+    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
 }
 
 /// A gain table's held-out success rate beside Table 1's: the result of `quadcpg evaluate
@@ -1106,6 +1209,7 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Campaign>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(envelope, m)?)?;
     m.add_function(wrap_pyfunction!(episodes, m)?)?;
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;

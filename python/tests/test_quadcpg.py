@@ -107,6 +107,12 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
         (lambda: quadcpg.simulate(gains=3), "gains: expected None, a dict or a path"),
         (lambda: quadcpg.Batch(batch=2).step(1, record=[2]), "record: instance 2"),
         (lambda: quadcpg.evaluate(campaign_toml="[scenarios]\nduration_s = -1.0\n"), "campaign_toml: scenarios.duration_s"),
+        (lambda: quadcpg.simulate(friction=0.0), "friction"),
+        (lambda: quadcpg.simulate(push="abc"), "push"),
+        (lambda: quadcpg.simulate(push="0.5", duration=2.0), "drawn from [2, 3] s"),
+        (lambda: quadcpg.simulate(payload=-9.0), "payload"),
+        (lambda: quadcpg.envelope(families=["hill"]), "unknown family"),
+        (lambda: quadcpg.envelope(points=0), "empty grid"),
     ],
 )
 def test_bad_input_raises_value_error_with_one_line(call, message):
@@ -257,3 +263,28 @@ def test_the_engine_releases_the_gil_while_it_runs():
     t.join()
     assert took[0] > 0.2, f"the run is long enough to see a stall ({took[0]:.3f} s)"
     assert gap < took[0] / 4, f"the main thread stalled {gap:.3f} s of a {took[0]:.3f} s run"
+
+
+def test_envelope_gives_the_command_lines_curves(quadcpg_bin, tmp_path):
+    g = tmp_path / "reach.toml"
+    g.write_text("knee_swing_offset = 0.7\n")
+    args = dict(families=["step", "push-backward"], points=3, starts=6, duration=8.0, seed=2)
+    py = quadcpg.envelope(tables={"reach": str(g)}, threads=2, **args)
+    cli = json.loads(
+        run_cli(quadcpg_bin, "experiment", "envelope", "--family", "step", "--family",
+                "push-backward", "--points", 3, "--starts", 6, "--duration", 8, "--seed", 2,
+                "--gains", f"reach={g}", "--backend", "cpu", "--threads", 2, "--json").stdout
+    )
+    for key in ["curves", "starts", "duration_s", "seed", "episodes"]:
+        assert py[key] == cli[key], key
+    assert [c["table"] for c in py["curves"]] == ["Table 1", "Table 1", "reach", "reach"]
+    rates = [p["success_rate"] for c in py["curves"] for p in c["points"]]
+    assert len(set(rates)) > 1, "the severities change the outcomes"
+
+
+def test_a_push_and_friction_in_a_batch_are_the_command_lines():
+    plain = quadcpg.simulate(batch=3, duration=4.0, seed=5)
+    pushed = quadcpg.simulate(batch=3, duration=4.0, seed=5, push="-0.6")
+    assert not np.array_equal(plain["distance_m"], pushed["distance_m"])
+    zero = quadcpg.simulate(batch=3, duration=4.0, seed=5, push="0@2")
+    np.testing.assert_array_equal(plain["q"], zero["q"])

@@ -3,6 +3,8 @@
 - ``Batch`` / ``simulate``: step a batch of instances; state, metrics and trajectories as numpy
   arrays (the same starts, set-ups and results as ``quadcpg simulate``).
 - ``evaluate``: a gain table's held-out success rate beside Table 1's (``quadcpg evaluate``).
+- ``envelope``: each table's success against the severity of each disturbance, and its edges
+  (``quadcpg experiment envelope``).
 - ``episodes``: per-episode outcomes of gain tables on a campaign's scenario distribution, as
   numpy arrays (for one's own optimiser).
 - ``Campaign``: a gain-optimisation campaign in ask/tell form, writing the same run directory as
@@ -26,6 +28,7 @@ from ._quadcpg import (
     Outcomes,
     Worker,
     WorkBatch,
+    envelope,
     episodes,
     evaluate,
     simulate,
@@ -45,6 +48,7 @@ __all__ = [
     "Outcomes",
     "Worker",
     "WorkBatch",
+    "envelope",
     "episodes",
     "evaluate",
     "run_campaign",

@@ -34,7 +34,12 @@ class Batch:
         fix_base: bool = False,
         threads: Optional[int] = None,
         simd: str = "auto",
-    ) -> None: ...
+        push: Optional[str] = None,
+        friction: Optional[float] = None,
+        payload: Optional[float] = None,
+    ) -> None:
+        """``push`` is ``simulate --push DV[@T]`` (Δv in m/s, T drawn per instance from [2, 3] s
+        when left out), ``friction`` the ground's μ, ``payload`` kg at the trunk's centre."""
     def __len__(self) -> int: ...
     @property
     def dt(self) -> float: ...
@@ -71,9 +76,26 @@ def simulate(
     threads: Optional[int] = None,
     simd: str = "auto",
     trace: Optional[Sequence[int]] = None,
+    push: Optional[str] = None,
+    friction: Optional[float] = None,
+    payload: Optional[float] = None,
 ) -> dict[str, Any]:
     """A batch run for ``duration`` s: ``Batch.episodes()`` plus q, qd, status, terrain, steps,
     dt_s, and ``trace`` when asked."""
+
+def envelope(
+    tables: Optional[dict[str, GainsArg]] = None,
+    model: ModelArg = None,
+    families: Optional[Sequence[str]] = None,
+    points: int = 6,
+    starts: int = 64,
+    duration: float = 20.0,
+    seed: int = 0,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """``quadcpg experiment envelope --json`` (its ``curves``, ``starts``, ``duration_s``,
+    ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``."""
 
 def evaluate(
     gains: GainsArg = None,
