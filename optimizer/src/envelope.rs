@@ -310,6 +310,9 @@ pub struct Edge {
     pub value: f64,
     /// The severities where the curves of the Wilson lower and upper bounds cross.
     pub interval: [f64; 2],
+    /// The grid's points around the crossing: the last at or above the threshold and the first
+    /// below it (the grid's end twice when `beyond` says so). The edge's resolution.
+    pub bracket: [f64; 2],
     /// `"mildest"` when even the mildest point is below the threshold, `"most-severe"` when the
     /// most severe point still holds it; absent when the curve crosses inside the grid.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -375,10 +378,15 @@ pub fn edge(points: &[Point], threshold: f64) -> Edge {
     let (value, beyond) = crossing(&xs, &rate, threshold);
     let (a, _) = crossing(&xs, &lo, threshold);
     let (b, _) = crossing(&xs, &hi, threshold);
+    let bracket = match rate.iter().position(|&y| y < threshold) {
+        Some(k) if k > 0 => [xs[k - 1], xs[k]],
+        _ => [value, value],
+    };
     Edge {
         threshold,
         value,
         interval: [a, b],
+        bracket,
         beyond,
     }
 }
@@ -858,6 +866,7 @@ mod tests {
         // 60/64 = 0.9375 at 2, 0.5 at 3: 0.9 is crossed 0.0375/0.4375 of the way.
         assert!((e.value - (2.0 + 0.0375 / 0.4375)).abs() < 1e-12, "{e:?}");
         assert_eq!(e.beyond, None);
+        assert_eq!(e.bracket, [2.0, 3.0]);
         let e50 = edge(&points, 0.5);
         // 0.5 at 3 is not below 0.5: the crossing is between 3 and 4, at 3.
         assert!((e50.value - 3.0).abs() < 1e-12);

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# The robustness envelope of Table 1 and the default campaign's tuned table
+# (docs/default-campaign-best.toml): docs/envelope.md (edges, and each point's success, fell and
+# stalled rates), docs/envelope.svg and docs/envelope.csv, 128 starts per point (seed 0), 8 points
+# per family, 20 s episodes. About 70 s on 2 cores with a release build.
+# Usage: scripts/envelope.sh [path/to/quadcpg]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin=${1:-target/release/quadcpg}
+[ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
+cmd=(experiment envelope --gains tuned=docs/default-campaign-best.toml --starts 128 --points 8
+     --duration 20 --seed 0 --backend cpu --svg docs/envelope.svg --csv docs/envelope.csv --json)
+"$bin" "${cmd[@]}" > /tmp/quadcpg-envelope.json
+rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
+machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/envelope.md <<'PY'
+import json, os
+v = json.load(open("/tmp/quadcpg-envelope.json"))
+print(f"<!-- written by scripts/envelope.sh: {os.environ['CMD']}; commit {os.environ['REV']}; "
+      f"{os.environ['MACHINE']}; {v['adapter']}; {v['wall_s']:.0f} s -->")
+print("# The robustness envelope\n")
+print(f"Success (crossed, and still standing 2 s later) of {v['starts']} starts per point, "
+      f"{v['duration_s']:.0f} s episodes, seed {v['seed']}, all reflexes; {v['episodes']} episodes. "
+      "An edge is the severity at which the success rate falls below 90% (50%), interpolated "
+      "between the grid's points; [its interval] is where the curves of the points' Wilson 95% "
+      "bounds cross, and (a–b) the grid points around it, the edge's resolution. "
+      "`≥ x`: the curve holds to the grid's end.\n")
+print("![envelope](envelope.svg)\n")
+print("## Edges\n")
+tables = []
+for c in v["curves"]:
+    if c["table"] not in tables:
+        tables.append(c["table"])
+fams = []
+for c in v["curves"]:
+    if c["family"] not in fams:
+        fams.append(c["family"])
+by = {(c["table"], c["family"]): c for c in v["curves"]}
+def edge(e):
+    b = e.get("beyond")
+    if b == "most-severe":
+        return f"≥ {e['value']:g}"
+    if b == "mildest":
+        return f"< {e['value']:g}"
+    return (f"{e['value']:.2f} [{e['interval'][0]:.2f}, {e['interval'][1]:.2f}] "
+            f"({e['bracket'][0]:.3g}–{e['bracket'][1]:.3g})")
+print("| family | unit | " + " | ".join(f"{t}: 90% | {t}: 50%" for t in tables) + " |")
+print("|---|---|" + "---|---|" * len(tables))
+for f in fams:
+    unit = by[(tables[0], f)]["unit"]
+    cells = [f"{edge(by[(t, f)]['edge90'])} | {edge(by[(t, f)]['edge50'])}" for t in tables]
+    print(f"| {f} | {unit} | " + " | ".join(cells) + " |")
+print("\n## Every point: success / fell / stalled, %\n")
+for f in fams:
+    pts = by[(tables[0], f)]["points"]
+    print(f"### {f} ({by[(tables[0], f)]['unit']})\n")
+    print("| table | " + " | ".join(f"{p['value']:.3g}" for p in pts) + " |")
+    print("|---|" + "---|" * len(pts))
+    for t in tables:
+        row = [f"{100*p['success_rate']:.0f} / {100*p['fell_rate']:.0f} / {100*p['stalled_rate']:.0f}"
+               for p in by[(t, f)]["points"]]
+        print(f"| {t} | " + " | ".join(row) + " |")
+    print()
+PY
+# The README's table of edges, between its markers.
+python3 - <<'PY'
+import re
+md = open("docs/envelope.md").read()
+table = md.split("## Edges\n\n", 1)[1].split("\n\n", 1)[0]
+head = md.splitlines()[0]
+r = open("README.md").read()
+begin = "<!-- envelope:begin (written by scripts/envelope.sh; do not edit) -->"
+end = "<!-- envelope:end -->"
+a, rest = r.split(begin, 1)
+_, b = rest.split(end, 1)
+open("README.md", "w").write(a + begin + "\n" + head + "\n\n" + table + "\n\n" + end + b)
+PY
+echo "wrote docs/envelope.md, docs/envelope.svg, docs/envelope.csv and README.md's table of edges"
