@@ -26,9 +26,12 @@ trap restore EXIT
 check() {
   local label=$1
   for cmd in "${commands[@]}"; do
+    local start end out
+    start=$(date +%s%N)
     # shellcheck disable=SC2086
     cargo $cmd >/dev/null 2>&1 || { echo "noop-build-check: 'cargo $cmd' failed" >&2; cargo $cmd; exit 1; }
-    local start end out
+    end=$(date +%s%N)
+    printf 'noop-build-check (%s): first cargo %s took %d s\n' "$label" "$cmd" $(((end - start) / 1000000000))
     start=$(date +%s%N)
     # shellcheck disable=SC2086
     out=$(cargo $cmd 2>&1)

@@ -598,3 +598,44 @@ fn a_campaign_stores_the_gains_it_starts_from_and_its_candidates_keep_the_unsear
     s.config.base_gains = None;
     assert_eq!(s.base_gains(), engine::Gains::default());
 }
+
+#[test]
+fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_end() {
+    // Drops, rough ground and pushes, friction and payload drawn per scenario: stopped after
+    // each batch in turn, resumed from the checkpoint text alone, it ends as the whole run.
+    let text = TINY
+        .replace(
+            "kind = \"step\"\ndifficulty = [0.1, 0.3]",
+            "kind = \"push\"\n\n[[scenarios.families]]\nkind = \"rough\"",
+        )
+        .replace("kind = \"slope_up\"", "kind = \"drop\"")
+        .replace(
+            "duration_s = 1.0",
+            "duration_s = 3.2\nfriction = [0.4, 0.9]\npayload = [0.0, 0.3]",
+        );
+    let c = Campaign::from_toml(&text).unwrap();
+    let state = || RunState::new(c.clone(), None, provenance(&c)).unwrap();
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut whole = state();
+    let mut runner = Runner::new(&mut backend, &model);
+    whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    assert_eq!(whole.solver.stage, Stage::Done);
+    for k in [1, 4] {
+        let mut part = state();
+        let mut runner = Runner::new(&mut backend, &model);
+        let mut done = 0;
+        while done < k {
+            if part.advance(&mut runner).unwrap().is_some() {
+                done += 1;
+            }
+        }
+        let text = to_text(&part);
+        drop(part);
+        let mut resumed = from_text(&text).unwrap();
+        let mut runner = Runner::new(&mut backend, &model);
+        resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+        assert_eq!(history_csv(&resumed), history_csv(&whole));
+        assert_eq!(resumed, whole, "the whole state, stop at batch {k}");
+    }
+}
