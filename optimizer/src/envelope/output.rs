@@ -1,0 +1,277 @@
+//! What an envelope reports: the terminal table, the CSV, the table of edges and the SVG.
+
+use std::fmt::Write as _;
+
+use super::{Curve, Edge, Envelope, Family};
+use crate::chart::{Axis, polyline, text};
+
+impl Envelope {
+    /// The curves of one family, in table order.
+    pub fn family(&self, f: Family) -> impl Iterator<Item = &Curve> {
+        self.curves.iter().filter(move |c| c.family == f)
+    }
+
+    /// The families, in order of first appearance.
+    pub fn families(&self) -> Vec<Family> {
+        let mut out: Vec<Family> = Vec::new();
+        for c in &self.curves {
+            if !out.contains(&c.family) {
+                out.push(c.family);
+            }
+        }
+        out
+    }
+
+    /// One CSV row per table, family and point.
+    pub fn csv(&self) -> String {
+        let mut s = String::from(
+            "table,family,unit,value,terrain,starts,successes,success_rate,ci95_low,ci95_high,fell_rate,stalled_rate,mean_time_s\n",
+        );
+        for c in &self.curves {
+            for p in &c.points {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                    csv_field(&c.table),
+                    c.family.name(),
+                    c.unit,
+                    p.value,
+                    p.terrain,
+                    p.starts,
+                    p.successes,
+                    p.success_rate,
+                    p.ci95[0],
+                    p.ci95[1],
+                    p.fell_rate,
+                    p.stalled_rate,
+                    p.mean_time_s.map_or(String::new(), |t| format!("{t}"))
+                );
+            }
+        }
+        s
+    }
+
+    /// The table of edges: per family, each table's 90% and 50% edges.
+    pub fn edges_table(&self) -> String {
+        let mut s = String::from(
+            "| family | unit | table | 90% edge | interval | 50% edge | interval |\n| --- | --- | --- | --- | --- | --- | --- |\n",
+        );
+        for c in &self.curves {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {:.2}–{:.2} | {} | {:.2}–{:.2} |",
+                c.family.name(),
+                c.unit,
+                c.table,
+                edge_text(&c.edge90),
+                c.edge90.interval[0],
+                c.edge90.interval[1],
+                edge_text(&c.edge50),
+                c.edge50.interval[0],
+                c.edge50.interval[1],
+            );
+        }
+        s
+    }
+
+    /// The terminal table: per family and point, each table's success rate.
+    pub fn terminal(&self) -> String {
+        let mut s = String::new();
+        let tables: Vec<&str> = {
+            let mut t: Vec<&str> = Vec::new();
+            for c in &self.curves {
+                if !t.contains(&c.table.as_str()) {
+                    t.push(&c.table);
+                }
+            }
+            t
+        };
+        let _ = writeln!(
+            s,
+            "robustness envelope: {} starts per point, {} s, seed {}, {} episodes",
+            self.starts, self.duration_s, self.seed, self.episodes
+        );
+        for f in self.families() {
+            let curves: Vec<&Curve> = self.family(f).collect();
+            let _ = write!(s, "\n{:<14} {:>8}", f.name(), f.unit());
+            for t in &tables {
+                let _ = write!(s, " {:>16}", truncate(t, 16));
+            }
+            s.push('\n');
+            for (k, p) in curves[0].points.iter().enumerate() {
+                let _ = write!(s, "{:<14} {:>8}", "", format!("{}", p.value));
+                for c in &curves {
+                    let q = &c.points[k];
+                    let _ = write!(
+                        s,
+                        " {:>16}",
+                        format!(
+                            "{:.0}% [{:.0},{:.0}]",
+                            100.0 * q.success_rate,
+                            100.0 * q.ci95[0],
+                            100.0 * q.ci95[1]
+                        )
+                    );
+                }
+                s.push('\n');
+            }
+            for (name, pick) in [("90% edge", 0), ("50% edge", 1)] {
+                let _ = write!(s, "{:<14} {:>8}", "", name);
+                for c in &curves {
+                    let e = if pick == 0 { &c.edge90 } else { &c.edge50 };
+                    let _ = write!(s, " {:>16}", edge_text(e));
+                }
+                s.push('\n');
+            }
+        }
+        s
+    }
+
+    /// An SVG with one panel per family: success against severity, one curve per table with its
+    /// Wilson band, the paper's figure marked where it has one. Each curve is a `data-series`
+    /// polyline (`{table}/{family}`) carrying its axis mapping.
+    pub fn svg(&self) -> String {
+        const COLORS: [&str; 6] = [
+            "#2c3e50", "#c0392b", "#27ae60", "#8e44ad", "#d35400", "#16a085",
+        ];
+        let families = self.families();
+        let cols = 5usize.min(families.len().max(1));
+        let rows = families.len().div_ceil(cols).max(1);
+        let (pw, ph) = (260.0, 200.0);
+        let (w, h) = (cols as f64 * pw + 40.0, rows as f64 * ph + 90.0);
+        let mut svg = format!(
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+        );
+        text(
+            &mut svg,
+            20.0,
+            22.0,
+            &format!(
+                "Robustness envelope: success (crossed, standing {} s on) against severity; {} starts per point, Wilson 95% bands",
+                2, self.starts
+            ),
+            13,
+        );
+        let mut tables: Vec<&str> = Vec::new();
+        for c in &self.curves {
+            if !tables.contains(&c.table.as_str()) {
+                tables.push(&c.table);
+            }
+        }
+        for (k, t) in tables.iter().enumerate() {
+            let x = 20.0 + 180.0 * k as f64;
+            let color = COLORS[k % COLORS.len()];
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{x}\" y1=\"40\" x2=\"{}\" y2=\"40\" stroke=\"{color}\" stroke-width=\"2\"/>",
+                x + 20.0
+            );
+            text(&mut svg, x + 25.0, 44.0, &escape(t), 11);
+        }
+        for (i, f) in families.iter().enumerate() {
+            let (col, row) = (i % cols, i / cols);
+            let (x0, y0) = (30.0 + col as f64 * pw, 60.0 + row as f64 * ph);
+            let (left, top, right, bottom) = (x0 + 30.0, y0 + 20.0, x0 + pw - 15.0, y0 + ph - 35.0);
+            let curves: Vec<&Curve> = self.family(*f).collect();
+            let xs: Vec<f64> = curves[0].points.iter().map(|p| p.value).collect();
+            let (xlo, xhi) = xs
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                    (a.min(v), b.max(v))
+                });
+            let axis = Axis::new((left, right), (top, bottom), (xlo, xhi), (0.0, 1.0));
+            let _ = writeln!(
+                svg,
+                "<rect x=\"{left}\" y=\"{top}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#888\"/>",
+                right - left,
+                bottom - top
+            );
+            text(
+                &mut svg,
+                left,
+                top - 6.0,
+                &format!("{} ({})", f.name(), escape(f.unit())),
+                12,
+            );
+            for yv in [0.0, 0.5, 0.9, 1.0] {
+                let y = axis.y(yv);
+                text(&mut svg, x0, y + 4.0, &format!("{:.0}%", 100.0 * yv), 9);
+                if yv == 0.5 || yv == 0.9 {
+                    let _ = writeln!(
+                        svg,
+                        "<line x1=\"{left}\" y1=\"{y:.2}\" x2=\"{right}\" y2=\"{y:.2}\" stroke=\"#ddd\"/>"
+                    );
+                }
+            }
+            for v in [xlo, 0.5 * (xlo + xhi), xhi] {
+                text(
+                    &mut svg,
+                    axis.x(v) - 8.0,
+                    bottom + 14.0,
+                    &format!("{}", (v * 100.0).round() / 100.0),
+                    9,
+                );
+            }
+            if let Some(m) = f.paper_mark() {
+                let x = axis.x(m);
+                let _ = writeln!(
+                    svg,
+                    "<line data-paper=\"{m}\" x1=\"{x:.2}\" y1=\"{top}\" x2=\"{x:.2}\" y2=\"{bottom}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>"
+                );
+                text(&mut svg, x + 2.0, bottom - 4.0, "paper", 9);
+            }
+            for (k, c) in curves.iter().enumerate() {
+                let color = COLORS[k % COLORS.len()];
+                let mut band = String::new();
+                for p in &c.points {
+                    let _ = write!(band, "{:.2},{:.2} ", axis.x(p.value), axis.y(p.ci95[1]));
+                }
+                for p in c.points.iter().rev() {
+                    let _ = write!(band, "{:.2},{:.2} ", axis.x(p.value), axis.y(p.ci95[0]));
+                }
+                let _ = writeln!(
+                    svg,
+                    "<polygon points=\"{band}\" fill=\"{color}\" fill-opacity=\"0.15\" stroke=\"none\"/>"
+                );
+                let ys: Vec<f64> = c.points.iter().map(|p| p.success_rate).collect();
+                polyline(
+                    &mut svg,
+                    &escape(&format!("{}/{}", c.table, f.name())),
+                    axis,
+                    &xs,
+                    &ys,
+                    color,
+                );
+            }
+        }
+        svg.push_str("</svg>\n");
+        svg
+    }
+}
+
+fn edge_text(e: &Edge) -> String {
+    match e.beyond {
+        Some("most-severe") => format!("≥ {}", e.value),
+        Some(_) => format!("< {}", e.value),
+        None => format!("{:.2}", e.value),
+    }
+}
+
+fn truncate(s: &str, n: usize) -> String {
+    s.chars().take(n).collect()
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
