@@ -54,9 +54,20 @@ pub fn animation_svg(
     let mut trunk = Vec::with_capacity(n);
     let mut legs: Vec<Vec<String>> = (0..NLEGS).map(|_| Vec::with_capacity(n)).collect();
     let mut views = Vec::with_capacity(n);
-    for &r in &rows {
+    // The push, while it acts: a red line from the trunk's centre along it (2 mm per newton).
+    let mut push = Vec::with_capacity(n);
+    let mut pushed_frames = Vec::new();
+    for (k, &r) in rows.iter().enumerate() {
         let st = &samples[r].state;
         let kin = kinematics(c, &st.q, &st.qd);
+        let f = samples[r].report.push_force;
+        let mut p = String::new();
+        pt(&mut p, kin.base.x, kin.base.y);
+        pt(&mut p, kin.base.x + 0.002 * f, kin.base.y);
+        push.push(p.trim_end().to_string());
+        if f != 0.0 {
+            pushed_frames.push(k.to_string());
+        }
         let mut p = String::new();
         for j in [0, 2, 3, 1] {
             let v = trunk_corner(c, &kin, j);
@@ -154,6 +165,15 @@ pub fn animation_svg(
     );
     for i in [0, 2] {
         leg_line(&mut s, i, &legs[i], &anim);
+    }
+    if !pushed_frames.is_empty() {
+        let _ = writeln!(
+            s,
+            "<polyline id=\"push\" data-push-frames=\"{}\" points=\"{}\" fill=\"none\" stroke=\"#d62828\" stroke-width=\"0.01\" stroke-linecap=\"round\">{}</polyline>",
+            pushed_frames.join(" "),
+            push.first().cloned().unwrap_or_default(),
+            anim("points", &push)
+        );
     }
     s.push_str("</svg>\n");
     s

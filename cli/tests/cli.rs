@@ -1121,3 +1121,51 @@ fn bad_pushes_friction_and_payloads_exit_2_naming_the_flag() {
         assert_bad_input(&o, &needles);
     }
 }
+
+#[test]
+fn an_animation_draws_the_push_while_it_acts_and_not_otherwise() {
+    let dir = scratch("animate-push");
+    let svg = dir.join("a.svg");
+    let o = quadcpg(&[
+        "simulate",
+        "--duration",
+        "3",
+        "--push",
+        "-0.8@2",
+        "--animate",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&svg).unwrap();
+    let at = text.find("data-push-frames=\"").expect("a push line") + 18;
+    let frames: Vec<usize> = text[at..text[at..].find('"').unwrap() + at]
+        .split(' ')
+        .map(|k| k.parse().unwrap())
+        .collect();
+    // Keyframes every 0.04 s: the push from 2.0 s for 0.1 s is on in frames 50, 51, 52.
+    assert_eq!(frames, [50, 51, 52]);
+    let lines = animated_values(&text, "push");
+    for (k, pts) in lines.iter().enumerate() {
+        let len = pts[1].0 - pts[0].0;
+        if frames.contains(&k) {
+            assert!(len < -0.05, "frame {k}: a backward push points back: {len}");
+        } else {
+            assert_eq!(len, 0.0, "frame {k}: no push, no line");
+        }
+    }
+    // Without a push there is no push line at all.
+    let plain = dir.join("b.svg");
+    let o = quadcpg(&[
+        "simulate",
+        "--duration",
+        "1",
+        "--animate",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    assert!(
+        !std::fs::read_to_string(&plain)
+            .unwrap()
+            .contains("id=\"push\"")
+    );
+}
