@@ -106,30 +106,41 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
     assert_eq!(whole.solver.generations.len(), 2);
     assert_eq!(whole.archive.tested.len(), 3);
 
-    for k in [1, 3, 5] {
+    assert_resumes_to(&whole, fresh, &[1, 3, 5], &mut backend, &model);
+    assert!(report_md(&whole).contains("Held-out test"));
+}
+
+/// Stops a fresh run after each of `ks` batches, keeps only its checkpoint text ("kill"),
+/// resumes from it and checks the end is `whole`'s: best.toml, history.csv and the whole state.
+fn assert_resumes_to(
+    whole: &RunState,
+    fresh: impl Fn() -> RunState,
+    ks: &[u32],
+    backend: &mut CpuBackend,
+    model: &Model,
+) {
+    for &k in ks {
         let mut part = fresh();
-        let mut runner = Runner::new(&mut backend, &model);
+        let mut runner = Runner::new(backend, model);
         let mut done = 0;
         while done < k {
             if part.advance(&mut runner).unwrap().is_some() {
                 done += 1;
             }
         }
-        // "Kill": only the checkpoint text survives.
         let text = to_text(&part);
         drop(part);
         let mut resumed = from_text(&text).unwrap();
-        let mut runner = Runner::new(&mut backend, &model);
+        let mut runner = Runner::new(backend, model);
         resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
         assert_eq!(
             without_timestamps(&best_toml(&resumed)),
-            without_timestamps(&best_toml(&whole)),
+            without_timestamps(&best_toml(whole)),
             "best.toml after a stop at batch {k}"
         );
-        assert_eq!(history_csv(&resumed), history_csv(&whole));
-        assert_eq!(resumed, whole, "the whole state, stop at batch {k}");
+        assert_eq!(history_csv(&resumed), history_csv(whole));
+        assert_eq!(&resumed, whole, "the whole state, stop at batch {k}");
     }
-    assert!(report_md(&whole).contains("Held-out test"));
 }
 
 #[test]
@@ -621,21 +632,5 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     let mut runner = Runner::new(&mut backend, &model);
     whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     assert_eq!(whole.solver.stage, Stage::Done);
-    for k in [1, 4] {
-        let mut part = state();
-        let mut runner = Runner::new(&mut backend, &model);
-        let mut done = 0;
-        while done < k {
-            if part.advance(&mut runner).unwrap().is_some() {
-                done += 1;
-            }
-        }
-        let text = to_text(&part);
-        drop(part);
-        let mut resumed = from_text(&text).unwrap();
-        let mut runner = Runner::new(&mut backend, &model);
-        resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
-        assert_eq!(history_csv(&resumed), history_csv(&whole));
-        assert_eq!(resumed, whole, "the whole state, stop at batch {k}");
-    }
+    assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
 }
