@@ -134,6 +134,10 @@ pub struct ExperimentArgs {
     /// push-forward, push-backward, friction, payload); repeat it for more (default: all).
     #[arg(long = "family", value_name = "NAME", action = clap::ArgAction::Append)]
     pub families: Vec<String>,
+    /// envelope: a knee touching the ground is a fall, as the trunk is (what frontier campaigns
+    /// score: kneeling onto a block is not walking over it).
+    #[arg(long)]
+    pub knee_falls: bool,
     /// envelope: grid points per family, evenly over its default range.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=64))]
     pub points: Option<u64>,
@@ -261,6 +265,9 @@ pub struct SimulateArgs {
     /// Hold the trunk fixed in the air.
     #[arg(long)]
     pub fix_base: bool,
+    /// A knee touching the ground is a fall, as the trunk is (what frontier campaigns score).
+    #[arg(long)]
+    pub knee_falls: bool,
     /// Push the trunk horizontally: Δv in m/s (negative: backward; the impulse over the whole
     /// robot's mass), over 0.1 s from T s (left out: drawn per instance from [2, 3] s, as the walk
     /// goes on).
@@ -327,10 +334,12 @@ pub struct CpgArgs {
     #[arg(long, value_name = "X", allow_negative_numbers = true, value_parser = finite_f32)]
     pub w_fe: Option<f32>,
     /// Integrated time, s (the limit cycle is measured over the second half).
-    #[arg(long, value_name = "S", default_value_t = 20.0, value_parser = positive_f32)]
+    #[arg(long, value_name = "S", default_value_t = engine::controller::CPG_CHECK_DURATION,
+          value_parser = positive_f32)]
     pub duration: f32,
     /// Euler step, s.
-    #[arg(long, value_name = "S", default_value_t = 1e-4, value_parser = positive_f32)]
+    #[arg(long, value_name = "S", default_value_t = engine::controller::CPG_CHECK_DT,
+          value_parser = positive_f32)]
     pub dt: f32,
     /// Print one JSON object on stdout.
     #[arg(long)]
@@ -425,7 +434,9 @@ atomically), history.csv, objective.svg/.csv, best.toml, best.json (the bare tab
 --gains), best.provenance.json, best.csv, report.md, and best.model.toml when model values were \
 searched. A DIR that is not empty is refused unless --resume is given; --resume continues from \
 checkpoint.json and ends as an uninterrupted run would (on the CPU backend). \
-`quadcpg optimize --print-default` prints the default campaign as a template.";
+`quadcpg optimize --print-default` prints the default campaign as a template; `--list-presets` \
+names the embedded campaigns (`frontier`, the default, and `paper`, the paper's terrains), and \
+`--preset NAME` runs one.";
 
 /// `optimize`.
 #[derive(Args, Debug)]
@@ -434,7 +445,7 @@ pub struct OptimizeArgs {
     #[arg(value_name = "CAMPAIGN.toml")]
     pub campaign: Option<PathBuf>,
     /// Run directory (created if missing; must be empty unless --resume).
-    #[arg(long, value_name = "DIR", required_unless_present = "print_default")]
+    #[arg(long, value_name = "DIR", required_unless_present_any = ["print_default", "list_presets"])]
     pub out: Option<PathBuf>,
     /// Continue the campaign whose checkpoint.json is in DIR.
     #[arg(long)]
@@ -442,7 +453,14 @@ pub struct OptimizeArgs {
     /// Stop (resumably) after N batches of this invocation.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub stop_after: Option<u64>,
-    /// Print the embedded default campaign (a template) and exit.
+    /// Run the embedded campaign NAME instead of a file (`--list-presets` names them; the
+    /// default is the first, `frontier`).
+    #[arg(long, value_name = "NAME", conflicts_with = "campaign")]
+    pub preset: Option<String>,
+    /// List the embedded campaigns with a line on each, and exit.
+    #[arg(long, conflicts_with_all = ["campaign", "resume", "preset", "print_default"])]
+    pub list_presets: bool,
+    /// Print the embedded default campaign (or --preset NAME's) as a template, and exit.
     #[arg(long, conflicts_with_all = ["campaign", "resume"])]
     pub print_default: bool,
     /// TOML model file (default: the built-in Patrush-I analogue).

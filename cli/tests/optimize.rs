@@ -542,3 +542,126 @@ fn evaluate_reports_both_tables_and_min_success_exits_3() {
     let o = run(&["--min-success", "1.5"]);
     assert_bad_input(&o, &["--min-success"]);
 }
+
+#[test]
+fn presets_are_listed_printed_and_run_and_an_unknown_one_is_refused() {
+    let o = quadcpg(&["optimize", "--list-presets"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let names: Vec<String> = stdout(&o)
+        .lines()
+        .map(|l| l.split_whitespace().next().unwrap_or("").to_string())
+        .collect();
+    assert_eq!(names[0], "frontier", "the default is listed first");
+    assert!(names.contains(&"paper".to_string()), "{names:?}");
+    let paper = include_str!("../../optimizer/src/presets/paper.toml");
+    let frontier = include_str!("../../optimizer/src/presets/frontier.toml");
+    let o = quadcpg(&["optimize", "--preset", "paper", "--print-default"]);
+    assert_eq!(stdout(&o), paper);
+    assert_eq!(stdout(&quadcpg(&["optimize", "--print-default"])), frontier);
+    // One batch of the paper preset: its resolved campaign is the paper file's.
+    let dir = scratch("preset");
+    let run = dir.join("run");
+    let o = quadcpg(&[
+        "optimize",
+        "--preset",
+        "paper",
+        "--out",
+        &s(&run),
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let written = optimizer::Campaign::from_toml(&read(&run.join("campaign.toml"))).unwrap();
+    assert_eq!(written, optimizer::Campaign::from_toml(paper).unwrap());
+    let o = quadcpg(&["optimize", "--preset", "papr", "--out", &s(&dir.join("x"))]);
+    assert_bad_input(&o, &["--preset", "\"papr\"", "frontier", "paper"]);
+    assert!(!dir.join("x").exists(), "nothing written");
+    let file = write(&dir, "c.toml", paper);
+    let o = quadcpg(&[
+        "optimize",
+        &file,
+        "--preset",
+        "paper",
+        "--out",
+        &s(&dir.join("y")),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "a file and a preset: {}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_campaign_that_asks_for_its_envelope_reports_experiment_envelopes_points_first() {
+    let dir = scratch("envelope-report");
+    let text = tiny(11, 4.0) + "\n[report.envelope]\nstarts = 3\npoints = 2\nduration_s = 4.0\n";
+    let campaign = write(&dir, "c.toml", &text);
+    let run = dir.join("run");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&run),
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out: Value = serde_json::from_str(&stdout(&o)).expect("--json");
+    let curves = out["envelope"]["curves"].as_array().expect("the envelope");
+    assert_eq!(curves.len(), 20, "two tables x ten families");
+    let report = read(&run.join("report.md"));
+    let (env, test) = (
+        report.find("## Envelope").expect("an envelope section"),
+        report.find("## Held-out test").unwrap(),
+    );
+    assert!(env < test, "the report opens with the envelope");
+    assert!(read(&run.join("envelope.csv")).starts_with("table,family,unit,value"));
+    assert!(read(&run.join("envelope.svg")).starts_with("<svg"));
+    // Its points are `experiment envelope`'s on the same seed, starts and duration.
+    let exp = serde_json::from_str::<Value>(&stdout(&quadcpg(&[
+        "experiment",
+        "envelope",
+        "--starts",
+        "3",
+        "--points",
+        "2",
+        "--duration",
+        "4",
+        "--seed",
+        "11",
+        "--gains",
+        &format!("tuned={}", s(&run.join("best.toml"))),
+        "--backend",
+        "cpu",
+        "--json",
+    ])))
+    .expect("experiment --json");
+    let exp_curves = exp["curves"].as_array().expect("curves");
+    assert_eq!(exp_curves.len(), 20);
+    let key = |c: &Value| {
+        let table = c["table"].as_str().unwrap().replace("Table 1", "table1");
+        (table, c["family"].as_str().unwrap().to_string())
+    };
+    for c in curves {
+        let e = exp_curves
+            .iter()
+            .find(|e| key(e) == key(c))
+            .expect("the same curve");
+        assert_eq!(c["points"], e["points"], "{:?}", key(c));
+    }
+    // A resume of the finished campaign does not run the envelope again.
+    let before = read(&run.join("checkpoint.json"));
+    let o = quadcpg(&["optimize", &campaign, "--out", &s(&run), "--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let after = read(&run.join("checkpoint.json"));
+    let episodes = |t: &str| {
+        serde_json::from_str::<Value>(t).unwrap()["state"]["envelope"]["episodes"].clone()
+    };
+    assert_eq!(episodes(&before), episodes(&after));
+    assert!(episodes(&after).as_u64().unwrap() > 0);
+}

@@ -477,6 +477,21 @@ pub fn free_oscillator(g: &Gains, duration: f32, dt: f32) -> FreeOscillation {
     }
 }
 
+/// s integrated by `quadcpg cpg`, and by [`cpg_oscillates`], before the limit cycle is judged.
+pub const CPG_CHECK_DURATION: f32 = 20.0;
+/// s, the Euler step of `quadcpg cpg` and [`cpg_oscillates`].
+pub const CPG_CHECK_DT: f32 = 1e-4;
+
+/// Whether gain table `g` gives a CPG that walks at all: one free oscillator and the coupled
+/// trot network both settle on a limit cycle (what `quadcpg cpg` reports, at its default
+/// duration and step). A campaign scores a candidate that fails this as failing every episode,
+/// without simulating it: a silent oscillator leaves the hips without a rhythm.
+pub fn cpg_oscillates(g: &Gains) -> bool {
+    let dt = CPG_CHECK_DT.min(0.1 * g.tau.min(g.tau_prime));
+    free_oscillator(g, CPG_CHECK_DURATION, dt).oscillates
+        && free_network_period(g, CPG_CHECK_DURATION, dt).is_some()
+}
+
 /// The period of an oscillator pair's `u_e − u_f` from its upward zero crossings over the second
 /// half of a run of `steps` steps, for [`free_oscillator`] and [`free_network_period`].
 struct CycleMeter {

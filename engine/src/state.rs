@@ -48,6 +48,8 @@ pub const fn trunk_slot(corner: usize) -> usize {
 }
 /// Contact bits of the four trunk corners.
 pub const TRUNK_CONTACT_MASK: u32 = 0xF000;
+/// Contact bits of the four knees.
+pub const KNEE_CONTACT_MASK: u32 = 0x00F0;
 
 /// `State::status` bit: the trunk touched the ground or pitched past the limit.
 pub const STATUS_FELL: u32 = 1;
@@ -149,8 +151,8 @@ pub struct MetricsOf<R: Real, U: LaneU32 = <R as Real>::U32> {
     pub alive_time: R,
     /// m, the largest trunk x reached.
     pub x_max: R,
-    /// Padding.
-    pub _pad: R,
+    /// s with a knee on the ground (any knee; a brush against an edge lasts a millisecond or two).
+    pub knee_time: R,
     /// Touchdowns per leg.
     pub touchdowns: [U; NLEGS],
     /// s, time of each leg's first touchdown.
@@ -174,7 +176,7 @@ impl Metrics {
             joule: 0.0,
             alive_time: 0.0,
             x_max: x_start,
-            _pad: 0.0,
+            knee_time: 0.0,
             touchdowns: [0; NLEGS],
             first_touchdown: [-1.0; NLEGS],
             last_touchdown: [-1.0; NLEGS],
@@ -215,6 +217,15 @@ pub const FLAG_FIX_BASE: u32 = 1;
 /// campaign, `evaluate` and the experiments set it, so that a batch spends no steps on walking
 /// past the goal; `simulate` does not, so that its traces and gait metrics run the whole duration.
 pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
+/// `InstanceParams::flags` bit: a robot that has had a knee on the ground for more than
+/// [`KNEE_FALL_TIME`] s has fallen, as one whose trunk touches has. A robot that walks on its
+/// feet at most brushes a knee against an edge (Table 1: 1 ms on a 1 cm block, none on the
+/// paper's terrains); one that kneels onto a high block, or crawls, has not walked over it (a
+/// kneeling table: 2.3 s on an 8 cm block). Frontier campaigns set it (`scenarios.knee_is_fall`).
+pub const FLAG_KNEE_FALLS: u32 = 4;
+/// s of knee contact (`MetricsOf::knee_time`) beyond which `FLAG_KNEE_FALLS` marks a fall: a
+/// sixth of a gait cycle, a knee resting on the ground rather than brushing an edge.
+pub const KNEE_FALL_TIME: f32 = 0.1;
 
 /// What distinguishes one instance from another besides its state and gains.
 pub type InstanceParams = ParamsOf<u32>;

@@ -28,9 +28,10 @@ use crate::kinematics::kinematics;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
 use crate::real::{LaneMask, LaneU32, Real};
 use crate::state::{
-    Disturbance, DisturbanceOf, FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, InstanceParams, Metrics,
-    MetricsOf, NeuralOf, NeuralState, ParamsOf, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
-    STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, State, StateOf, TRUNK_CONTACT_MASK, foot_slot,
+    Disturbance, DisturbanceOf, FLAG_FIX_BASE, FLAG_KNEE_FALLS, FLAG_STOP_WHEN_DECIDED,
+    InstanceParams, KNEE_CONTACT_MASK, KNEE_FALL_TIME, Metrics, MetricsOf, NeuralOf, NeuralState,
+    ParamsOf, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD,
+    STATUS_STOPPED, State, StateOf, TRUNK_CONTACT_MASK, foot_slot,
 };
 
 /// What a step measured, for traces and tests (the step itself keeps only the state).
@@ -273,7 +274,8 @@ fn neural_is_finite<R: Real>(n: &NeuralOf<R>) -> R::Mask {
     ok
 }
 
-/// Falls (trunk contact, or pitch beyond the limit), the goal line (`goal_x` per lane), and
+/// Falls (trunk contact, a knee's beyond `KNEE_FALL_TIME` under `FLAG_KNEE_FALLS`, or pitch
+/// beyond the limit), the goal line (`goal_x` per lane), and
 /// success: still standing `success_hold` s after the goal line (then, under
 /// `FLAG_STOP_WHEN_DECIDED`, the episode stops). Only the lanes of `live` are judged.
 #[inline(always)]
@@ -285,8 +287,11 @@ pub fn check_status<R: Real>(
     m: &mut MetricsOf<R>,
     live: R::Mask,
 ) {
+    let knee_down =
+        has::<R>(params.flags, FLAG_KNEE_FALLS) & m.knee_time.gt(R::splat(KNEE_FALL_TIME));
     let fell = live
         & (has::<R>(state.contacts, TRUNK_CONTACT_MASK)
+            | knee_down
             | state.q[2].abs().gt(R::splat(c.pitch_limit)));
     let crosses = live & !fell & !has::<R>(state.status, STATUS_CROSSED) & state.q[0].ge(goal_x);
     let decided = state.status & R::U32::splat(STATUS_CROSSED | STATUS_STOOD | STATUS_FELL);
@@ -324,6 +329,8 @@ pub fn accumulate_metrics<R: Real>(
     m.joule = R::select(live, m.joule + joule_power * dt, m.joule);
     m.distance = R::select(live, state.q[0] - m.x_start, m.distance);
     m.x_max = R::select(live, m.x_max.max(state.q[0]), m.x_max);
+    let knee = live & has::<R>(state.contacts, KNEE_CONTACT_MASK);
+    m.knee_time = R::select(knee, m.knee_time + dt, m.knee_time);
     let settled = live & state.time.ge(R::splat(GAIT_SETTLE));
     if !settled.any() {
         return;

@@ -26,9 +26,9 @@ use engine::controller::{
 use engine::kinematics::Body;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::state::{
-    FLAG_FIX_BASE, FLAG_STOP_WHEN_DECIDED, NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL,
-    STATUS_FROZEN, STATUS_STOOD, STATUS_STOPPED, TRUNK_CONTACT_MASK, foot_slot, knee_slot,
-    shank_slot, trunk_slot,
+    FLAG_FIX_BASE, FLAG_KNEE_FALLS, FLAG_STOP_WHEN_DECIDED, KNEE_CONTACT_MASK, KNEE_FALL_TIME,
+    NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD,
+    STATUS_STOPPED, TRUNK_CONTACT_MASK, foot_slot, knee_slot, shank_slot, trunk_slot,
 };
 use engine::step::{GAIT_SETTLE, TOUCHDOWN_DEBOUNCE};
 use engine::{
@@ -342,7 +342,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 joule,
                 alive_time,
                 x_max,
-                _pad,
+                knee_time,
                 touchdowns,
                 first_touchdown,
                 last_touchdown,
@@ -468,6 +468,8 @@ pub fn shared_constants() -> String {
     u(&mut s, "FLAG_FIX_BASE", FLAG_FIX_BASE);
     u(&mut s, "FLAG_STOP_WHEN_DECIDED", FLAG_STOP_WHEN_DECIDED);
     u(&mut s, "TRUNK_CONTACT_MASK", TRUNK_CONTACT_MASK);
+    u(&mut s, "KNEE_CONTACT_MASK", KNEE_CONTACT_MASK);
+    u(&mut s, "FLAG_KNEE_FALLS", FLAG_KNEE_FALLS);
     u(&mut s, "REFLEX_TSR", REFLEX_TSR);
     u(&mut s, "REFLEX_VSR", REFLEX_VSR);
     u(&mut s, "REFLEX_TR", REFLEX_TR);
@@ -487,6 +489,7 @@ pub fn shared_constants() -> String {
     f(&mut s, "TOUCHDOWN_DEBOUNCE", TOUCHDOWN_DEBOUNCE);
     f(&mut s, "GAIT_SETTLE", GAIT_SETTLE);
     f(&mut s, "FOOT_FLAT_MIN_NORMAL_Z", FOOT_FLAT_MIN_NORMAL_Z);
+    f(&mut s, "KNEE_FALL_TIME", KNEE_FALL_TIME);
     let nb: Vec<String> = TROT_NEIGHBOURS
         .iter()
         .map(|[a, b]| format!("vec2<u32>({a}u, {b}u)"))

@@ -242,3 +242,57 @@ fn fig_4_entrainment_on_the_gpu_is_the_cpus() {
         );
     }
 }
+
+#[test]
+fn under_flag_knee_falls_a_knee_landing_is_a_fall_on_the_gpu_at_the_cpus_time() {
+    use engine::model::{NDOF, NLEGS, hip_index, knee_index};
+    use engine::state::FLAG_KNEE_FALLS;
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    let c = model_consts();
+    let set = TerrainSet::pack(&[Profile::from_spec("flat").unwrap()]);
+    // Passive, knees folded far back, dropped from a few centimetres: the knees land first.
+    let setups: Vec<EpisodeSetup> = [0, FLAG_KNEE_FALLS]
+        .iter()
+        .map(|&flags| {
+            let params = InstanceParams {
+                terrain: 0,
+                controller: ControllerKind::None as u32,
+                flags,
+                reflexes: 0,
+            };
+            let mut s = EpisodeSetup::standing(&c, &set, params, Gains::default(), 0.0, 0.0);
+            s.state.q = [0.0; NDOF];
+            s.state.q[1] = 0.2;
+            for i in 0..NLEGS {
+                s.state.q[hip_index(i)] = 0.6;
+                s.state.q[knee_index(i)] = 1.9;
+            }
+            s.state.qd = [0.0; NDOF];
+            s
+        })
+        .collect();
+    let steps = 1000;
+    let g = gpu.run(&c, &set, &setups, steps).unwrap();
+    let r = CpuBackend::new().run(&c, &set, &setups, steps).unwrap();
+    assert_ne!(
+        r[1].state.status & STATUS_FELL,
+        0,
+        "the flag: a knee landing is a fall"
+    );
+    assert!(
+        r[0].state.status & STATUS_FELL == 0 || r[0].metrics.t_fall > r[1].metrics.t_fall,
+        "without it the knees are no fall"
+    );
+    for (a, b) in g.iter().zip(&r) {
+        assert_eq!(a.state.status & STATUS_FELL, b.state.status & STATUS_FELL);
+    }
+    let dt = (g[1].metrics.t_fall - r[1].metrics.t_fall).abs();
+    assert!(
+        dt <= 2.0 * c.dt,
+        "fall at {} s on the GPU, {} s on the CPU",
+        g[1].metrics.t_fall,
+        r[1].metrics.t_fall
+    );
+}

@@ -7,13 +7,14 @@ use std::collections::BTreeMap;
 use engine::controller::parse_reflexes;
 use serde::{Deserialize, Serialize};
 
+use crate::curriculum::CurriculumConfig;
 use crate::error::FieldError;
 use crate::objective::{LossKind, Objective};
 use crate::scenario::{Distribution, Family, FamilyKind, fnv1a_hex};
 use crate::space::SearchSpace;
 
-/// The embedded default campaign (what `quadcpg optimize` runs with no file).
-pub const DEFAULT_CAMPAIGN: &str = include_str!("default_campaign.toml");
+/// The embedded default campaign (what `quadcpg optimize` runs with no file): the first preset.
+pub const DEFAULT_CAMPAIGN: &str = crate::presets::PRESETS[0].text;
 
 /// Where CMA-ES starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -210,9 +211,14 @@ pub struct ScenarioConfig {
     /// A payload per scenario as a fraction of the trunk's mass in `[low, high]` (absent: none).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload: Option<[f64; 2]>,
+    /// A knee touching the ground is a fall, as the trunk is (`engine::state::FLAG_KNEE_FALLS`):
+    /// kneeling onto a block, or crawling, does not count as walking over it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub knee_is_fall: bool,
 }
 
-fn family(kind: FamilyKind, difficulty: [f64; 2]) -> Family {
+/// A family of `kind` over `difficulty` with the default layout (features 0–0.3 m after x = 1).
+pub(crate) fn family(kind: FamilyKind, difficulty: [f64; 2]) -> Family {
     Family {
         kind,
         weight: 1.0,
@@ -243,11 +249,21 @@ impl Default for ScenarioConfig {
             model_variants: 4,
             friction: None,
             payload: None,
+            knee_is_fall: false,
         }
     }
 }
 
 impl ScenarioConfig {
+    /// The instance flags its episodes carry beside `FLAG_STOP_WHEN_DECIDED`.
+    pub fn flags(&self) -> u32 {
+        if self.knee_is_fall {
+            engine::state::FLAG_KNEE_FALLS
+        } else {
+            0
+        }
+    }
+
     /// The distribution part.
     pub fn distribution(&self) -> Distribution {
         Distribution {
@@ -291,6 +307,32 @@ pub struct ReportConfig {
     pub test_episodes: usize,
     /// Run the random-search baseline at the same budget.
     pub random_search: bool,
+    /// The envelope (`quadcpg experiment envelope`) of the tuned table against Table 1 once the
+    /// campaign is done, at the top of the report (absent: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<EnvelopeConfig>,
+}
+
+/// `[report.envelope]`: how the report's envelope sweeps every family.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvelopeConfig {
+    /// Starts per point.
+    pub starts: usize,
+    /// Points per family, over its default range.
+    pub points: usize,
+    /// s per episode.
+    pub duration_s: f64,
+}
+
+impl Default for EnvelopeConfig {
+    fn default() -> Self {
+        Self {
+            starts: 64,
+            points: 6,
+            duration_s: 20.0,
+        }
+    }
 }
 
 impl Default for ReportConfig {
@@ -298,6 +340,7 @@ impl Default for ReportConfig {
         Self {
             test_episodes: 2000,
             random_search: false,
+            envelope: None,
         }
     }
 }
@@ -326,6 +369,9 @@ pub struct Campaign {
     pub selection: SelectionConfig,
     /// The report.
     pub report: ReportConfig,
+    /// The search's curriculum over each family's difficulty (off unless given).
+    #[serde(skip_serializing_if = "CurriculumConfig::is_default")]
+    pub curriculum: CurriculumConfig,
 }
 
 impl Default for Campaign {
@@ -341,6 +387,7 @@ impl Default for Campaign {
             scenarios: ScenarioConfig::default(),
             selection: SelectionConfig::default(),
             report: ReportConfig::default(),
+            curriculum: CurriculumConfig::default(),
         }
     }
 }
@@ -594,6 +641,7 @@ impl Campaign {
             ));
         }
         sc.distribution().validate("scenarios")?;
+        self.curriculum.validate()?;
         let sel = &self.selection;
         if sel.candidates == 0 || sel.candidates > 64 {
             return Err(FieldError::new(
@@ -606,6 +654,27 @@ impl Campaign {
                 "selection.scenarios",
                 format!("{}: expected 1 to 100000", sel.scenarios),
             ));
+        }
+        if let Some(e) = &self.report.envelope {
+            if !(1..=4096).contains(&e.starts) {
+                return Err(FieldError::new(
+                    "report.envelope.starts",
+                    format!("{}: expected 1 to 4096 starts per point", e.starts),
+                ));
+            }
+            if !(2..=64).contains(&e.points) {
+                return Err(FieldError::new(
+                    "report.envelope.points",
+                    format!("{}: expected 2 to 64 points per family", e.points),
+                ));
+            }
+            positive("report.envelope.duration_s", e.duration_s, "s")?;
+            if e.duration_s > 600.0 {
+                return Err(FieldError::new(
+                    "report.envelope.duration_s",
+                    format!("{}: expected at most 600 s", e.duration_s),
+                ));
+            }
         }
         if self.report.test_episodes > 1_000_000 {
             return Err(FieldError::new(
@@ -670,12 +739,16 @@ impl Campaign {
     /// The hash that identifies every scenario set of the campaign: its master seed, scenario
     /// distribution, set sizes and duration.
     pub fn scenario_hash(&self) -> String {
-        let key = serde_json::json!({
+        let mut key = serde_json::json!({
             "seed": self.seed,
             "scenarios": self.scenarios,
             "selection_scenarios": self.selection.scenarios,
             "test_episodes": self.report.test_episodes,
         });
+        // The curriculum moves the search's sets; a campaign without one hashes as before it.
+        if !self.curriculum.is_default() {
+            key["curriculum"] = serde_json::json!(self.curriculum);
+        }
         fnv1a_hex(key.to_string().as_bytes())
     }
 
@@ -692,14 +765,6 @@ impl Campaign {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_embedded_default_parses_to_the_defaults() {
-        let c = Campaign::from_toml(DEFAULT_CAMPAIGN).unwrap();
-        assert_eq!(c, Campaign::default());
-        let again = Campaign::from_toml(&c.to_toml()).unwrap();
-        assert_eq!(again, c, "the resolved campaign reads back to itself");
-    }
 
     #[test]
     fn a_budget_in_evaluations_resolves_to_episodes() {

@@ -28,9 +28,15 @@ pub struct Runner<'a> {
     /// Episodes not run because their model (a candidate's searched values with a scenario's
     /// randomisation) does not validate; each is scored as [`Outcome::infeasible`].
     pub infeasible: u64,
+    /// Episodes not run because their candidate's CPG does not oscillate; each is scored as
+    /// [`Outcome::silent`].
+    pub silent: u64,
     /// The model (what candidates without a model of their own, and domain randomisation,
     /// start from).
     pub model: Model,
+    /// Instance flags set on every episode beside `FLAG_STOP_WHEN_DECIDED` (the campaign's
+    /// `FLAG_KNEE_FALLS`, say).
+    pub flags: u32,
 }
 
 impl<'a> Runner<'a> {
@@ -42,7 +48,9 @@ impl<'a> Runner<'a> {
             dt: f64::from(model.sim.dt),
             episodes: 0,
             infeasible: 0,
+            silent: 0,
             model: model.clone(),
+            flags: 0,
         }
     }
 
@@ -114,18 +122,27 @@ impl<'a> Runner<'a> {
                 candidates.len()
             )));
         }
+        let mut out: Vec<Option<Outcome>> = vec![None; pairs.len()];
+        // A candidate whose CPG does not oscillate is not simulated (judged once per candidate).
+        let mut oscillates: Vec<Option<bool>> = vec![None; candidates.len()];
         // Groups of pairs that share a model: the candidate's (or the runner's) and the
         // scenario's randomisation, in first-seen order.
         type Key<'s> = (Option<usize>, &'s [(engine::ModelValueId, f64)]);
         let mut groups: Vec<(Key, Vec<usize>)> = Vec::new();
         for (k, &(c, s)) in pairs.iter().enumerate() {
+            if !*oscillates[c]
+                .get_or_insert_with(|| engine::controller::cpg_oscillates(&candidates[c]))
+            {
+                out[k] = Some(Outcome::silent());
+                self.silent += 1;
+                continue;
+            }
             let key = (models.map(|_| c), scenarios[s].model_scale.as_slice());
             match groups.iter_mut().find(|(g, _)| *g == key) {
                 Some((_, v)) => v.push(k),
                 None => groups.push((key, vec![k])),
             }
         }
-        let mut out: Vec<Option<Outcome>> = vec![None; pairs.len()];
         let mut prepared: Vec<Group> = Vec::with_capacity(groups.len());
         for ((cand, scale), ks) in groups {
             let consts = if cand.is_none() && scale.is_empty() {
@@ -151,7 +168,13 @@ impl<'a> Runner<'a> {
             };
             let group: Vec<(usize, usize)> = ks.iter().map(|&k| pairs[k]).collect();
             prepared.push(Group::new(
-                consts, candidates, scenarios, &group, ks, reflexes,
+                consts,
+                candidates,
+                scenarios,
+                &group,
+                ks,
+                reflexes,
+                FLAG_STOP_WHEN_DECIDED | self.flags,
             ));
         }
         // Every group's episodes in one call (the CPU backend runs the groups side by side), cut
@@ -227,6 +250,7 @@ impl Group {
         pairs: &[(usize, usize)],
         ks: Vec<usize>,
         reflexes: u32,
+        flags: u32,
     ) -> Self {
         let mut used: Vec<usize> = pairs.iter().map(|&(_, s)| s).collect();
         used.sort_unstable();
@@ -243,7 +267,7 @@ impl Group {
                 controller: ControllerKind::Cpg as u32,
                 // An episode stops once decided: it fell, or it stood `sim.success_hold` s
                 // past the goal line.
-                flags: FLAG_STOP_WHEN_DECIDED,
+                flags,
                 reflexes,
             };
             let sc = &scenarios[s];
@@ -290,6 +314,7 @@ impl Group {
             speed_mps: f64::from(e.speed_mps),
             cost_of_transport: e.cost_of_transport.map(f64::from),
             infeasible: false,
+            silent: false,
         }
     }
 }

@@ -127,6 +127,7 @@ pub fn heldout(
         .sample(r.seed, Split::Heldout, 0, r.episodes);
     let (name, adapter) = (backend.name(), backend.adapter());
     let mut runner = Runner::new(backend, r.model);
+    runner.flags = campaign.scenarios.flags();
     let tables: Vec<Gains> = if r.table1 {
         vec![r.gains, Gains::default()]
     } else {

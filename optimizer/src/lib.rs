@@ -8,9 +8,11 @@
 //! - [`objective`]: success rate first, ties broken by the CVaR of time to cross or cost of
 //!   transport; Wilson intervals.
 //! - [`cmaes`]: CMA-ES ask/tell with serialisable state, mirrored bounds, IPOP restarts.
+//! - [`curriculum`]: legged_gym-style difficulty levels per family for the search.
 //! - [`refine`]: a convex quadratic surrogate minimised in box ∩ trust region by clarabel.
 //! - [`run`]: a campaign as a state machine, one batch per step; [`checkpoint`] writes it
 //!   atomically; [`report`] renders the outputs; [`campaign`] reads campaign files.
+//! - [`presets`]: the embedded campaigns, the frontier default first.
 //! - [`evaluate`]: candidates × scenarios as one batch on any [`engine::Backend`].
 #![warn(missing_docs)]
 
@@ -18,12 +20,14 @@ pub mod campaign;
 pub mod chart;
 pub mod checkpoint;
 pub mod cmaes;
+pub mod curriculum;
 pub mod envelope;
 pub mod error;
 pub mod evaluate;
 pub mod heldout;
 pub mod linalg;
 pub mod objective;
+pub mod presets;
 pub mod provenance;
 pub mod refine;
 pub mod report;

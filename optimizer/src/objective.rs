@@ -56,6 +56,10 @@ pub struct Outcome {
     /// randomisation) does not validate; see [`Outcome::infeasible`].
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub infeasible: bool,
+    /// The episode did not run: its candidate's CPG does not oscillate
+    /// ([`engine::controller::cpg_oscillates`]); see [`Outcome::silent`].
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub silent: bool,
 }
 
 impl Outcome {
@@ -72,6 +76,17 @@ impl Outcome {
             speed_mps: 0.0,
             cost_of_transport: None,
             infeasible: true,
+            silent: false,
+        }
+    }
+
+    /// The outcome of an episode whose candidate's CPG does not oscillate: scored as a failure
+    /// that never moved, without simulating it (a hip without a rhythm does not walk).
+    pub fn silent() -> Self {
+        Self {
+            infeasible: false,
+            silent: true,
+            ..Self::infeasible()
         }
     }
 }
@@ -234,6 +249,7 @@ mod tests {
             speed_mps: 0.4,
             cost_of_transport: Some(1.0),
             infeasible: false,
+            silent: false,
         }
     }
 
@@ -247,6 +263,7 @@ mod tests {
             speed_mps: 0.1,
             cost_of_transport: None,
             infeasible: false,
+            silent: false,
         }
     }
 

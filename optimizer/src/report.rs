@@ -335,6 +335,22 @@ pub fn report_md(s: &RunState) -> String {
     }
     let _ = writeln!(t, "Objective: {}.\n", c.objective_line());
     let _ = writeln!(t, "Budget: {}.\n", budget_line(s));
+    if let Some(e) = &s.archive.envelope {
+        let _ = writeln!(
+            t,
+            "## Envelope: how far each table reaches\n\n`quadcpg experiment envelope` on the tuned \
+             table and Table 1 (each on its own model): {} starts per point, seed {}, {} s \
+             episodes, {} episodes. An edge is the severity where the success rate falls below \
+             90% (50%), interpolated between grid points, with the interval of the Wilson \
+             bounds' curves; `>` means the most severe point still holds it. Every point is in \
+             `envelope.csv`; the curves are `envelope.svg`.\n\n{}\n![envelope](envelope.svg)\n",
+            e.starts,
+            e.seed,
+            e.duration_s,
+            e.episodes,
+            e.edges_table()
+        );
+    }
     if !s.archive.tested.is_empty() {
         let _ = writeln!(
             t,

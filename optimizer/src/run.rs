@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::campaign::{Campaign, StartPoint};
 use crate::cmaes::{Bounds, CmaOptions, Ipop};
+use crate::curriculum::Curriculum;
 use crate::error::OptimizerError;
 use crate::evaluate::Runner;
 use crate::linalg::{distance, norm};
@@ -233,6 +234,9 @@ pub struct GenerationNote {
     /// Spearman rank correlation between the candidates' scores on the two interleaved halves of
     /// the generation's scenario set (0 when either half ranks every candidate equal).
     pub rank_correlation: f64,
+    /// The curriculum's level of each family that the generation drew from (empty without one).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub levels: Vec<u32>,
 }
 
 /// The Spearman rank correlation of two equally long samples (average ranks for ties); 0 when
@@ -337,6 +341,9 @@ pub struct SolverState {
     pub cma_per_candidate: usize,
     /// Per CMA-ES generation: episodes per candidate and the halves' rank correlation.
     pub generations: Vec<GenerationNote>,
+    /// The curriculum's levels (None: the campaign has none, or was written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub curriculum: Option<Curriculum>,
     /// The trust region, once refinement started.
     pub trust: Option<TrustRegion>,
     /// Refinement iterations run.
@@ -372,6 +379,9 @@ pub struct Archive {
     pub events: Vec<Event>,
     /// Episodes simulated.
     pub episodes: u64,
+    /// The envelope of the tuned table against Table 1, once run (`[report.envelope]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub envelope: Option<crate::envelope::Envelope>,
 }
 
 /// What one `advance` did (for progress display).
@@ -450,6 +460,9 @@ pub struct WorkBatch {
     pub duration_s: f64,
     /// Reflex bits.
     pub reflexes: u32,
+    /// A knee on the ground is a fall (`scenarios.knee_is_fall`).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub knee_is_fall: bool,
     /// What [`RunState::tell`] needs.
     pub plan: Plan,
 }
@@ -469,6 +482,15 @@ impl WorkBatch {
     pub fn item(&self, k: usize) -> (usize, usize) {
         let s = self.scenarios.len().max(1);
         (k / s, k % s)
+    }
+
+    /// The instance flags its episodes carry beside `FLAG_STOP_WHEN_DECIDED`.
+    pub fn flags(&self) -> u32 {
+        if self.knee_is_fall {
+            engine::state::FLAG_KNEE_FALLS
+        } else {
+            0
+        }
     }
 
     /// The base model of the batch.
@@ -498,6 +520,7 @@ impl WorkBatch {
             .map(|v| v.iter().map(|v| assign_model_values(&base, v)).collect());
         let pairs: Vec<(usize, usize)> = range.map(|k| self.item(k)).collect();
         let mut runner = Runner::new(backend, &base);
+        runner.flags = self.flags();
         runner.outcomes_of_pairs(
             &self.gains,
             models.as_deref(),
@@ -568,6 +591,9 @@ impl RunState {
                 cma_evaluations: 0,
                 cma_episodes: 0,
                 generations: Vec::new(),
+                curriculum: campaign.curriculum.enabled.then(|| {
+                    Curriculum::new(&campaign.curriculum, campaign.scenarios.families.len())
+                }),
                 trust: None,
                 refine_batches: 0,
                 refine_evaluations: 0,
@@ -591,6 +617,7 @@ impl RunState {
                 tested: Vec::new(),
                 events: Vec::new(),
                 episodes: 0,
+                envelope: None,
             },
             pending: None,
         })
@@ -726,6 +753,17 @@ impl RunState {
         )
     }
 
+    /// A CMA-ES generation's set: from the curriculum's bands when the campaign has one.
+    fn cma_set(&self, batch: u64, n: usize) -> Vec<Scenario> {
+        let c = &self.config.campaign;
+        match &self.solver.curriculum {
+            Some(cur) => cur
+                .distribution(&c.curriculum, &c.scenarios.distribution())
+                .sample(c.seed, Split::Search, batch, n),
+            None => self.search_set(batch, n),
+        }
+    }
+
     /// The noise treatment: the next generation's episodes per candidate, from this one's and the
     /// rank correlation between its halves.
     fn adapt_per_candidate(&self, per: usize, rho: f64) -> usize {
@@ -849,6 +887,17 @@ impl RunState {
                 ),
             );
         }
+        let silent = outcomes.iter().filter(|o| o.silent).count();
+        if silent > 0 {
+            self.event(
+                work.batch,
+                format!(
+                    "{silent} of {} episodes were not run: their candidate's CPG does not \
+                     oscillate (quadcpg cpg): scored as failures",
+                    outcomes.len()
+                ),
+            );
+        }
         let progress = Progress {
             stage: work.stage,
             batch: work.batch,
@@ -897,6 +946,7 @@ impl RunState {
             scenarios,
             duration_s: self.config.campaign.scenarios.duration_s,
             reflexes: self.config.campaign.reflex_bits(),
+            knee_is_fall: self.config.campaign.scenarios.knee_is_fall,
             plan,
         }
     }
@@ -929,7 +979,7 @@ impl RunState {
         }
         let pop = self.solver.ipop.ask();
         let (gains, values) = self.tables_and_values(&pop)?;
-        let scenarios = self.search_set(self.solver.cma_batches, per as usize);
+        let scenarios = self.cma_set(self.solver.cma_batches, per as usize);
         let plan = Plan::Cma {
             points: pop,
             sigma: self.solver.ipop.cma.sigma,
@@ -958,11 +1008,26 @@ impl RunState {
         let a: Vec<f64> = outcomes.iter().map(|o| half(o, 0)).collect();
         let b: Vec<f64> = outcomes.iter().map(|o| half(o, 1)).collect();
         let rho = rank_correlation(&a, &b);
+        let levels = self
+            .solver
+            .curriculum
+            .as_ref()
+            .map_or_else(Vec::new, |c| c.levels.clone());
         self.solver.generations.push(GenerationNote {
             batch,
             per_candidate: per,
             rank_correlation: rho,
+            levels,
         });
+        if let Some(mut cur) = self.solver.curriculum.take() {
+            let c = &self.config.campaign;
+            let names: Vec<&str> = c.scenarios.families.iter().map(|f| f.kind.name()).collect();
+            let moved = cur.tell(&c.curriculum, &names, &work.scenarios, outcomes);
+            self.solver.curriculum = Some(cur);
+            for m in moved {
+                self.event(batch, m);
+            }
+        }
         self.solver.cma_per_candidate = self.adapt_per_candidate(per, rho);
         for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
             self.solver.cma_evaluations += 1;

@@ -1,6 +1,7 @@
 //! A campaign's run directory, the one place that writes it: `campaign.toml` and the first
 //! `checkpoint.json` when it starts, the checkpoint and `history.csv` after every batch, and the
-//! outputs (`report.md`, `objective.svg`/`.csv`, `best.*`) at the end. `quadcpg optimize`, the
+//! outputs (`report.md`, `objective.svg`/`.csv`, `best.*`, and `envelope.csv`/`.svg` when the
+//! campaign asks for its envelope) at the end. `quadcpg optimize`, the
 //! Python package's `Campaign` and its Ray driver all write through it, so their run directories
 //! are the same files.
 //!
@@ -213,6 +214,65 @@ impl RunDir {
         Ok(())
     }
 
+    /// Runs the report's envelope of a finished campaign that asks for one (`[report.envelope]`)
+    /// and has none yet: Table 1 and the tuned table, each on its own model, over every family of
+    /// `quadcpg experiment envelope`. Stores it in the state (so that a resume does not run it
+    /// again), checkpoints, and writes `envelope.csv` and `envelope.svg`.
+    pub fn envelope(
+        &self,
+        state: &mut RunState,
+        backend: &mut dyn engine::Backend,
+    ) -> Result<(), OptimizerError> {
+        let Some(cfg) = state.config.campaign.report.envelope.clone() else {
+            return Ok(());
+        };
+        if state.solver.stage != Stage::Done || state.archive.envelope.is_some() {
+            return Ok(());
+        }
+        let Some(tuned) = state.best_gains() else {
+            return Ok(());
+        };
+        let base = state.base_model();
+        let tuned_model = state.best_model().unwrap_or_else(|| base.clone());
+        let grids = crate::envelope::Family::ALL
+            .iter()
+            .map(|&f| crate::envelope::Grid::default_of(f, cfg.points))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|m| bad(format!("report.envelope.points: {m}")))?;
+        let mut whole: Option<crate::envelope::Envelope> = None;
+        for (label, gains, model) in [
+            ("table1", state.base_gains(), &base),
+            ("tuned", tuned, &tuned_model),
+        ] {
+            let spec = crate::envelope::EnvelopeSpec {
+                tables: vec![crate::envelope::Table {
+                    label: label.into(),
+                    gains,
+                }],
+                grids: grids.clone(),
+                starts: cfg.starts,
+                duration: cfg.duration_s as f32,
+                seed: state.config.campaign.seed,
+                knee_is_fall: state.config.campaign.scenarios.knee_is_fall,
+            };
+            let e = spec
+                .run(model, state.config.campaign.reflex_bits(), backend)
+                .map_err(|e| bad(format!("report.envelope: {e}")))?;
+            match &mut whole {
+                None => whole = Some(e),
+                Some(w) => {
+                    w.curves.extend(e.curves);
+                    w.episodes += e.episodes;
+                }
+            }
+        }
+        let e = whole.expect("two tables ran");
+        self.write("envelope.csv", &e.csv())?;
+        self.write("envelope.svg", &e.svg())?;
+        state.archive.envelope = Some(e);
+        self.checkpoint(state)
+    }
+
     /// The campaign's one driver loop: batch after batch on `runner` ([`RunState::advance`]),
     /// each followed by [`Self::after_batch`] and `observe`, which stops the run early by
     /// returning false; then [`Self::finish`]. Returns the batches run.
@@ -233,6 +293,7 @@ impl RunDir {
                 break;
             }
         }
+        self.envelope(state, &mut *runner.backend)?;
         self.finish(state)?;
         Ok(batches)
     }

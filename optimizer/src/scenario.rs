@@ -1,6 +1,7 @@
 //! The scenario distribution: terrain families, each with a difficulty range (legged_gym style:
-//! every terrain parameter is the `terrains` crate's linear function of a difficulty in
-//! [0, 1]), the layout (where the feature starts, bump spacing), the initial CPG phase and the
+//! every terrain parameter is the `terrains` crate's linear function of a difficulty; [0, 1] spans
+//! the paper's range and beyond 1, up to [`MAX_DIFFICULTY`], the same line extends past it), the
+//! layout (where the feature starts, bump spacing), the initial CPG phase and the
 //! start x.
 //!
 //! A scenario set is drawn for a `(split, generation)`: every candidate of a generation meets
@@ -47,6 +48,10 @@ pub enum FamilyKind {
     /// time drawn from [2, 3] s.
     Push,
 }
+
+/// The hardest difficulty a family may draw: 1 is the paper-sized end of each family's line, 2
+/// doubles its reach past the easy end (a 9.5 cm step, 28° slopes), for frontier campaigns.
+pub const MAX_DIFFICULTY: f64 = 2.0;
 
 /// Depth of a [`FamilyKind::Drop`] at difficulty `d` (m): 0.5 cm to 8 cm.
 pub fn drop_height_for(d: f32) -> f32 {
@@ -117,7 +122,7 @@ pub struct Family {
     /// Relative frequency (> 0).
     #[serde(default = "default_weight")]
     pub weight: f64,
-    /// Difficulty range `[low, high]` within [0, 1].
+    /// Difficulty range `[low, high]` within [0, [`MAX_DIFFICULTY`]].
     #[serde(default = "default_difficulty")]
     pub difficulty: [f64; 2],
     /// m of flat ground between x = 1.0 and the feature, drawn uniformly in this range.
@@ -219,7 +224,7 @@ impl Distribution {
                 &format!("{p}.difficulty"),
                 f.difficulty,
                 0.0,
-                1.0,
+                MAX_DIFFICULTY,
                 "difficulty",
             )?;
             check_range(&format!("{p}.position_m"), f.position_m, 0.0, 5.0, "m")?;
@@ -434,7 +439,7 @@ pub struct Scenario {
     pub family: usize,
     /// The family's kind.
     pub kind: FamilyKind,
-    /// Difficulty in [0, 1].
+    /// Difficulty in [0, [`MAX_DIFFICULTY`]].
     pub difficulty: f64,
     /// m of flat between x = 1.0 and the feature.
     pub position_m: f64,
@@ -759,5 +764,34 @@ mod tests {
             d.validate("scenarios").unwrap_err().field,
             "scenarios.families[0].weight"
         );
+        let mut d = dist();
+        d.families[0].difficulty = [0.0, MAX_DIFFICULTY + 0.1];
+        let e = d.validate("scenarios").unwrap_err();
+        assert_eq!(e.field, "scenarios.families[0].difficulty");
+        assert!(e.message.contains("[0, 2]"), "{}", e.message);
+    }
+
+    #[test]
+    fn difficulties_past_one_extend_each_family_past_the_paper() {
+        let mut d = dist();
+        d.families = vec![Family {
+            kind: FamilyKind::Step,
+            weight: 1.0,
+            difficulty: [1.6, 1.7],
+            position_m: [0.0, 0.0],
+            slope_run_m: 1.0,
+            bump_gap_m: [0.1, 0.1],
+            bump_count: 4,
+        }];
+        d.validate("scenarios").unwrap();
+        for s in d.sample(3, Split::Search, 0, 4) {
+            assert!((1.6..=1.7).contains(&s.difficulty));
+            let h = step_height_for(s.difficulty as f32);
+            assert!((0.077..=0.082).contains(&h), "{h}");
+            let top = (0..400)
+                .map(|i| s.profile().height_at(i as f32 * 0.01))
+                .fold(0.0f32, f32::max);
+            assert!((top - h).abs() < 1e-6, "the block is {top} m high, not {h}");
+        }
     }
 }

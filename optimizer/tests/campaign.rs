@@ -634,3 +634,123 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     assert_eq!(whole.solver.stage, Stage::Done);
     assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
 }
+
+#[test]
+fn a_candidate_whose_cpg_does_not_oscillate_fails_every_episode_without_being_simulated() {
+    use engine::Gains;
+    use engine::controller::{REFLEX_ALL, cpg_oscillates, free_oscillator};
+    use optimizer::objective::Outcome;
+    use optimizer::rng::Split;
+
+    // Without self-inhibition (β = 0) a Matsuoka pair settles on a fixed point: `quadcpg cpg`
+    // says it does not oscillate.
+    let silent = Gains {
+        beta: 0.0,
+        ..Gains::default()
+    };
+    assert!(!free_oscillator(&silent, 20.0, 1e-4).oscillates);
+    assert!(!cpg_oscillates(&silent) && cpg_oscillates(&Gains::default()));
+    let c =
+        Campaign::from_toml("[[scenarios.families]]\nkind = \"step\"\ndifficulty = [0.2, 0.4]\n")
+            .unwrap();
+    let set = c.scenarios.distribution().sample(3, Split::Search, 0, 3);
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut backend, &model);
+    let all = runner
+        .outcomes(&[Gains::default(), silent], &set, 3.0, REFLEX_ALL)
+        .unwrap();
+    assert!(all[1].iter().all(|o| *o == Outcome::silent()));
+    assert_eq!((runner.episodes, runner.silent), (3, 3), "only Table 1 ran");
+    for (s, o) in set.iter().zip(&all[0]) {
+        assert_eq!(*o, alone_on_its_variant(s, &model, &Gains::default(), 3.0));
+    }
+    assert!(all[0].iter().any(|o| o.progress > 0.0));
+
+    // A campaign whose CMA-ES draws silent CPGs says so and goes on.
+    let text = TINY.replace(
+        "k_er = [0.0, 10.0]",
+        "k_er = [0.0, 10.0]\nbeta = [0.0, 0.2]",
+    );
+    let c = Campaign::from_toml(&text).unwrap();
+    let p = provenance(&c);
+    let mut state = RunState::new(c, None, p).unwrap();
+    let mut b = CpuBackend::with_threads(2).unwrap();
+    let mut runner = Runner::new(&mut b, &model);
+    state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    assert!(
+        state
+            .archive
+            .events
+            .iter()
+            .any(|e| e.message.contains("does not oscillate")),
+        "{:?}",
+        state.archive.events
+    );
+}
+
+#[test]
+fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly() {
+    // Easy steps and impossible ones in one family: the curriculum promotes the step family while
+    // the population crosses its band, and demotes it when the band is too high.
+    let text = TINY
+        .replace("[budget]\nevaluations = 11", "[budget]\nevaluations = 20")
+        .replace("difficulty = [0.1, 0.3]", "difficulty = [0.0, 2.0]")
+        .replace("duration_s = 1.0", "duration_s = 8.0")
+        .replace("per_generation = 3", "per_generation = 4")
+        + "\n[curriculum]\nenabled = true\nlevels = 4\npromote = 0.5\ndemote = 0.25\n";
+    let c = Campaign::from_toml(&text).unwrap();
+    assert!(c.to_toml().contains("[curriculum]"));
+    assert_ne!(
+        c.scenario_hash(),
+        Campaign::from_toml(&text.replace("enabled = true", "enabled = false"))
+            .unwrap()
+            .scenario_hash()
+    );
+    let state = || RunState::new(c.clone(), None, provenance(&c)).unwrap();
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut whole = state();
+    // Each CMA-ES generation's step scenarios lie in the band of the family's current level
+    // (0.5 wide); the held-out test's span the whole range.
+    let mut test_span = (f64::INFINITY, 0.0f64);
+    while let Some(work) = whole.ask().unwrap() {
+        let steps = work.scenarios.iter().filter(|s| s.family == 0);
+        if work.stage == Stage::Cma {
+            let level = whole.solver.curriculum.as_ref().unwrap().levels[0];
+            let [lo, hi] = [f64::from(level) * 0.5, f64::from(level + 1) * 0.5];
+            for s in steps {
+                assert!(
+                    (lo..=hi).contains(&s.difficulty),
+                    "{} at level {level}",
+                    s.difficulty
+                );
+            }
+        } else if work.stage == Stage::Test {
+            for s in steps {
+                test_span = (test_span.0.min(s.difficulty), test_span.1.max(s.difficulty));
+            }
+        }
+        let outcomes = work.run(&mut backend, 0..work.len()).unwrap();
+        whole.tell(outcomes).unwrap();
+    }
+    assert!(
+        test_span.1 - test_span.0 > 0.5,
+        "wider than a band: {test_span:?}"
+    );
+    let notes = &whole.solver.generations;
+    assert_eq!(
+        notes[0].levels,
+        vec![0, 0],
+        "both families start at level 0"
+    );
+    let moved = whole
+        .archive
+        .events
+        .iter()
+        .filter(|e| e.message.starts_with("curriculum: step level"))
+        .count();
+    assert!(moved > 0, "{:?}", whole.archive.events);
+    assert!(notes.iter().any(|n| n.levels[0] > 0));
+    assert_resumes_to(&whole, state, &[1, 3], &mut backend, &model);
+}

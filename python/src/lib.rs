@@ -545,7 +545,7 @@ fn simulate<'py>(
 /// edges: the result of `quadcpg experiment envelope --json` (less backend and timing), as a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=false))]
 #[allow(clippy::too_many_arguments)]
 fn envelope<'py>(
     py: Python<'py>,
@@ -558,6 +558,7 @@ fn envelope<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::envelope::{EnvelopeSpec, Family, Grid, Table};
     let model = load_model(model)?.unwrap_or_default();
@@ -592,6 +593,7 @@ fn envelope<'py>(
         starts,
         duration,
         seed,
+        knee_is_fall: knee_falls,
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;
@@ -1108,6 +1110,14 @@ impl Campaign {
         let p = self.state.tell(outcomes).map_err(from_optimizer)?;
         self.dir.after_batch(&self.state).map_err(from_optimizer)?;
         if self.state.solver.stage == Stage::Done {
+            if self.state.config.campaign.report.envelope.is_some() {
+                // The report's envelope runs here, on this process's CPU (as the command line's
+                // does on its backend: the CPU results are the same on any thread count).
+                let mut cpu = cpu_backend(None, "auto")?;
+                self.dir
+                    .envelope(&mut self.state, &mut cpu)
+                    .map_err(from_optimizer)?;
+            }
             self.dir.finish(&mut self.state).map_err(from_optimizer)?;
         }
         Ok((p.stage.name().to_string(), p.batch, p.episodes))
@@ -1214,6 +1224,11 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;
     m.add("DEFAULT_CAMPAIGN", DEFAULT_CAMPAIGN)?;
+    let presets: std::collections::BTreeMap<&str, &str> = optimizer::presets::PRESETS
+        .iter()
+        .map(|p| (p.name, p.text))
+        .collect();
+    m.add("PRESETS", presets)?;
     m.add("VERSION", optimizer::provenance::VERSION)?;
     let (revision, dirty) = optimizer::provenance::build_git_info();
     m.add("GIT_REVISION", revision)?;

@@ -24,6 +24,16 @@ def test_the_package_is_built_from_this_tree(quadcpg_bin):
     assert len(quadcpg.COORDINATES) == 11 and quadcpg.COORDINATES[0] == "x"
 
 
+def test_the_presets_are_the_command_lines(quadcpg_bin):
+    names = run_cli(quadcpg_bin, "optimize", "--list-presets").stdout.split("\n")
+    names = [line.split()[0] for line in names if line.strip()]
+    assert sorted(names) == sorted(quadcpg.PRESETS) and names[0] == "frontier"
+    assert quadcpg.PRESETS["frontier"] == quadcpg.DEFAULT_CAMPAIGN
+    for name, text in quadcpg.PRESETS.items():
+        out = run_cli(quadcpg_bin, "optimize", "--preset", name, "--print-default").stdout
+        assert out == text, name
+
+
 def test_simulate_gives_the_command_lines_episodes_bit_for_bit(quadcpg_bin):
     args = dict(terrain="random:3:0.5", batch=12, duration=6.0, seed=4)
     py = quadcpg.simulate(**args)

@@ -338,3 +338,64 @@ fn bad_disturbances_are_refused_naming_the_field() {
     let e = check_payload(&stiff, "--payload", 0.5).unwrap_err();
     assert!(e.message.contains("contact.stiffness"), "{}", e.message);
 }
+
+#[test]
+fn under_flag_knee_falls_a_knee_resting_on_the_ground_beyond_knee_fall_time_is_a_fall() {
+    use engine::state::{FLAG_KNEE_FALLS, KNEE_CONTACT_MASK, KNEE_FALL_TIME, STATUS_FELL};
+    let c = consts();
+    let set = terrain("flat");
+    // Passive, knees folded far back, dropped from a few centimetres: it comes to rest on its
+    // knees.
+    let mut q = [0.0f32; NDOF];
+    q[1] = 0.2;
+    for i in 0..NLEGS {
+        q[hip_index(i)] = 0.6;
+        q[knee_index(i)] = 1.9;
+    }
+    // Per step: whether a knee touched, and whether the instance has fallen.
+    let run = |flags: u32| {
+        let s = setup_with_state(params(ControllerKind::None, flags), q, [0.0; NDOF]);
+        let mut steps = Vec::new();
+        let (_, m) = run_watching(&c, &set, &s, 2000, |st, _| {
+            steps.push((
+                st.contacts & KNEE_CONTACT_MASK != 0,
+                st.status & STATUS_FELL != 0,
+            ));
+        });
+        (steps, m)
+    };
+    let (free, m) = run(0);
+    let knee_steps = free.iter().filter(|(k, _)| *k).count();
+    assert!(
+        (m.knee_time - knee_steps as f32 * c.dt).abs() < 1e-4,
+        "knee_time {} is the knee-contact steps' time",
+        m.knee_time
+    );
+    assert!(
+        m.knee_time > 2.0 * KNEE_FALL_TIME,
+        "it rests on its knees: {} s",
+        m.knee_time
+    );
+    // Without the flag the knees are no fall, at least until the flag's fall would come.
+    let mut on = 0usize;
+    let due = free
+        .iter()
+        .position(|(k, _)| {
+            let before = on;
+            on += usize::from(*k);
+            before as f32 * c.dt > KNEE_FALL_TIME
+        })
+        .expect("the knee time passes KNEE_FALL_TIME");
+    assert!(!free[due].1, "no flag, no fall at step {due}");
+    let (flagged, _) = run(FLAG_KNEE_FALLS);
+    let fell = flagged
+        .iter()
+        .position(|(_, f)| *f)
+        .expect("a fall under the flag");
+    assert!(fell.abs_diff(due) <= 2, "fell at step {fell}, due at {due}");
+    assert_eq!(
+        &flagged[..fell],
+        &free[..fell],
+        "the flag changes nothing before the fall"
+    );
+}

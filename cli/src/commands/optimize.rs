@@ -57,6 +57,7 @@ struct OptimizeOut<'a> {
     objective: String,
     best_gains: Option<serde_json::Value>,
     held_out: &'a [optimizer::run::Tested],
+    envelope: Option<&'a optimizer::envelope::Envelope>,
     provenance: &'a Provenance,
 }
 
@@ -122,16 +123,27 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
 
 /// Runs `optimize`.
 pub fn run(a: &OptimizeArgs) -> CliResult<()> {
+    if a.list_presets {
+        return print_stdout(&optimizer::presets::listing());
+    }
+    let preset = match &a.preset {
+        Some(name) => Some(optimizer::presets::preset(name).map_err(|e| bad(e.to_string()))?),
+        None => None,
+    };
     if a.print_default {
-        return print_stdout(DEFAULT_CAMPAIGN);
+        return print_stdout(preset.map_or(DEFAULT_CAMPAIGN, |p| p.text));
     }
     let dir: PathBuf = a
         .out
         .clone()
         .ok_or_else(|| bad("--out DIR is required (the run directory)"))?;
-    let given = match &a.campaign {
-        Some(p) => Some((p.clone(), load_campaign(p)?)),
-        None => None,
+    let given = match (&a.campaign, preset) {
+        (Some(p), _) => Some((p.clone(), load_campaign(p)?)),
+        (None, Some(p)) => Some((
+            PathBuf::from(format!("--preset {}", p.name)),
+            Campaign::from_toml(p.text).expect("every embedded campaign is valid"),
+        )),
+        (None, None) => None,
     };
     let model_toml = match &a.model {
         Some(p) => Some(load_model(Some(p), None)?.to_toml_string()),
@@ -275,6 +287,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             objective: state.config.campaign.objective_line(),
             best_gains: best,
             held_out: &state.archive.tested,
+            envelope: state.archive.envelope.as_ref(),
             provenance: &state.config.provenance,
         });
     }
@@ -285,6 +298,13 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             state.config.campaign.name,
             budget_line(&state)
         ));
+        if let Some(e) = &state.archive.envelope {
+            text.push_str(&format!(
+                "envelope ({} starts per point; envelope.csv, envelope.svg):\n{}",
+                e.starts,
+                e.edges_summary()
+            ));
+        }
         for r in &state.archive.tested {
             text.push_str(&format!(
                 "  {:<14} {:>4}/{:<4} success = {:5.1}%  Wilson 95% [{:.3}, {:.3}]  fell {:5.1}%  {:.3} m/s\n",

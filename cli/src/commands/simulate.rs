@@ -133,7 +133,12 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     let base = InstanceParams {
         terrain: 0,
         controller: a.controller.kind() as u32,
-        flags: if a.fix_base { FLAG_FIX_BASE } else { 0 },
+        flags: if a.fix_base { FLAG_FIX_BASE } else { 0 }
+            | if a.knee_falls {
+                engine::state::FLAG_KNEE_FALLS
+            } else {
+                0
+            },
         reflexes,
     };
     let starts = instance_starts(a.seed, n);

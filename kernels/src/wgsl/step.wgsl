@@ -48,10 +48,13 @@ fn neural_is_finite(n: ptr<function, NeuralState>) -> bool {
     return ok;
 }
 
-/// Falls (trunk contact, or pitch beyond the limit), the goal line, and success: still standing
-/// `success_hold` s after the goal line (then, under `FLAG_STOP_WHEN_DECIDED`, the episode stops).
+/// Falls (trunk contact, a knee's beyond `KNEE_FALL_TIME` under `FLAG_KNEE_FALLS`, or pitch beyond
+/// the limit), the goal line, and success: still standing `success_hold` s after the goal line (then, under
+/// `FLAG_STOP_WHEN_DECIDED`, the episode stops).
 fn check_status(p: InstanceParams, state: ptr<function, State>, m: ptr<function, Metrics>) {
-    let fell = ((*state).contacts & TRUNK_CONTACT_MASK) != 0u || abs((*state).q[2]) > c.pitch_limit;
+    let knee_down = (p.flags & FLAG_KNEE_FALLS) != 0u && (*m).knee_time > KNEE_FALL_TIME;
+    let fell = ((*state).contacts & TRUNK_CONTACT_MASK) != 0u || knee_down
+        || abs((*state).q[2]) > c.pitch_limit;
     if fell {
         (*state).status |= STATUS_FELL;
         (*m).t_fall = (*state).time;
@@ -73,6 +76,9 @@ fn accumulate_metrics(state: ptr<function, State>, prev_contacts: u32, m: ptr<fu
     (*m).joule += joule_power * c.dt;
     (*m).distance = (*state).q[0] - (*m).x_start;
     (*m).x_max = max((*m).x_max, (*state).q[0]);
+    if ((*state).contacts & KNEE_CONTACT_MASK) != 0u {
+        (*m).knee_time += c.dt;
+    }
     let time = (*state).time;
     if time < GAIT_SETTLE {
         return;

@@ -7,14 +7,14 @@ use engine::episode::EpisodeSetup;
 use engine::state::{FLAG_STOP_WHEN_DECIDED, STATUS_FELL, STATUS_STOOD};
 use engine::terrains::BatchTerrains;
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::objective::wilson95;
 
 mod output;
 
 /// A family of disturbances, swept from mild to severe.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Family {
     /// `step:H`, a block across the path (cm).
@@ -271,10 +271,12 @@ pub struct EnvelopeSpec {
     pub duration: f32,
     /// Seed of the starts, the push times and the rough grounds.
     pub seed: u64,
+    /// A knee on the ground is a fall (`engine::state::FLAG_KNEE_FALLS`).
+    pub knee_is_fall: bool,
 }
 
 /// One point of one table's curve.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Point {
     /// The severity, in the family's unit.
     pub value: f64,
@@ -301,7 +303,7 @@ pub struct Point {
 /// Where a curve crosses a success threshold: the interpolated severity and the interval its
 /// neighbours allow (the crossings of the Wilson bounds' curves), or which end of the grid it is
 /// beyond.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Edge {
     /// The success rate it is the edge of.
     pub threshold: f64,
@@ -315,18 +317,18 @@ pub struct Edge {
     /// `"mildest"` when even the mildest point is below the threshold, `"most-severe"` when the
     /// most severe point still holds it; absent when the curve crosses inside the grid.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub beyond: Option<&'static str>,
+    pub beyond: Option<String>,
 }
 
 /// One table's curve over one family.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Curve {
     /// The table's label.
     pub table: String,
     /// The family.
     pub family: Family,
     /// The family's unit.
-    pub unit: &'static str,
+    pub unit: String,
     /// The points, mild to severe.
     pub points: Vec<Point>,
     /// The last severity with success ≥ 90%.
@@ -336,7 +338,7 @@ pub struct Curve {
 }
 
 /// The envelope: every table's curves.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Envelope {
     /// Per table and family, in the spec's order (tables outer).
     pub curves: Vec<Curve>,
@@ -386,7 +388,7 @@ pub fn edge(points: &[Point], threshold: f64) -> Edge {
         value,
         interval: [a, b],
         bracket,
-        beyond,
+        beyond: beyond.map(str::to_string),
     }
 }
 
@@ -465,7 +467,12 @@ impl EnvelopeSpec {
         let base = InstanceParams {
             terrain: 0,
             controller: ControllerKind::Cpg as u32,
-            flags: FLAG_STOP_WHEN_DECIDED,
+            flags: FLAG_STOP_WHEN_DECIDED
+                | if self.knee_is_fall {
+                    engine::state::FLAG_KNEE_FALLS
+                } else {
+                    0
+                },
             reflexes,
         };
         let mut setups: Vec<EpisodeSetup> = Vec::new();
@@ -510,7 +517,7 @@ impl EnvelopeSpec {
                 curves.push(Curve {
                     table: table.label.clone(),
                     family: g.family,
-                    unit: g.family.unit(),
+                    unit: g.family.unit().to_string(),
                     edge90: edge(&points, 0.9),
                     edge50: edge(&points, 0.5),
                     points,
@@ -609,10 +616,10 @@ mod tests {
     fn an_edge_beyond_the_grid_says_which_end() {
         let all = [pt(1.0, 64, 64), pt(2.0, 64, 64)];
         let e = edge(&all, 0.9);
-        assert_eq!((e.value, e.beyond), (2.0, Some("most-severe")));
+        assert_eq!((e.value, e.beyond.as_deref()), (2.0, Some("most-severe")));
         let none = [pt(1.0, 10, 64), pt(2.0, 0, 64)];
         let e = edge(&none, 0.5);
-        assert_eq!((e.value, e.beyond), (1.0, Some("mildest")));
+        assert_eq!((e.value, e.beyond.as_deref()), (1.0, Some("mildest")));
     }
 
     #[test]

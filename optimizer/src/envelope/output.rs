@@ -22,6 +22,41 @@ impl Envelope {
         out
     }
 
+    /// The 90% edges side by side, one line per family (a campaign's terminal summary).
+    pub fn edges_summary(&self) -> String {
+        let tables: Vec<&str> = {
+            let mut t: Vec<&str> = Vec::new();
+            for c in &self.curves {
+                if !t.contains(&c.table.as_str()) {
+                    t.push(&c.table);
+                }
+            }
+            t
+        };
+        let mut s = format!("  {:<16} {:<6}", "90% edge", "unit");
+        for t in &tables {
+            let _ = write!(s, " {:>10}", truncate(t, 10));
+        }
+        s.push('\n');
+        for f in self.families() {
+            let mut line = String::new();
+            let mut unit = "";
+            for t in &tables {
+                let c = self.family(f).find(|c| c.table == *t);
+                if let Some(c) = c {
+                    unit = &c.unit;
+                }
+                let _ = write!(
+                    line,
+                    " {:>10}",
+                    c.map_or("-".into(), |c| edge_text(&c.edge90))
+                );
+            }
+            let _ = writeln!(s, "  {:<16} {:<6}{line}", f.name(), unit);
+        }
+        s
+    }
+
     /// One CSV row per table, family and point.
     pub fn csv(&self) -> String {
         let mut s = String::from(
@@ -250,7 +285,7 @@ impl Envelope {
 }
 
 fn edge_text(e: &Edge) -> String {
-    match e.beyond {
+    match e.beyond.as_deref() {
         Some("most-severe") => format!("≥ {}", e.value),
         Some(_) => format!("< {}", e.value),
         None => format!("{:.2}", e.value),

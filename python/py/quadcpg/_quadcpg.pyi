@@ -13,6 +13,8 @@ ModelArg = Union[None, PathLike, dict[str, Any]]
 COORDINATES: list[str]
 REFLEX_ALL: int
 DEFAULT_CAMPAIGN: str
+#: The embedded campaigns by name (`quadcpg optimize --preset NAME`; the default is "frontier").
+PRESETS: dict[str, str]
 VERSION: str
 GIT_REVISION: str
 GIT_DIRTY: Optional[bool]
@@ -93,9 +95,11 @@ def envelope(
     seed: int = 0,
     threads: Optional[int] = None,
     simd: str = "auto",
+    knee_falls: bool = False,
 ) -> dict[str, Any]:
     """``quadcpg experiment envelope --json`` (its ``curves``, ``starts``, ``duration_s``,
-    ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``."""
+    ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
+    ``knee_falls`` is ``--knee-falls``."""
 
 def evaluate(
     gains: GainsArg = None,

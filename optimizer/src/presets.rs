@@ -1,0 +1,94 @@
+//! The embedded campaigns (`quadcpg optimize --preset NAME`): the default frontier campaign, the
+//! paper's, and a longer frontier run that the README's envelope figures come from.
+
+use crate::error::FieldError;
+
+/// One embedded campaign file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Preset {
+    /// Its name on the command line.
+    pub name: &'static str,
+    /// One line: what it is for.
+    pub summary: &'static str,
+    /// The campaign file, every field commented.
+    pub text: &'static str,
+}
+
+/// Every embedded campaign; the first is the default of `quadcpg optimize`.
+pub const PRESETS: &[Preset] = &[
+    Preset {
+        name: "frontier",
+        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 4 min on 2 cores)",
+        text: include_str!("presets/frontier.toml"),
+    },
+    Preset {
+        name: "frontier-long",
+        summary: "the frontier with 4x the search, a larger selection and a finer envelope: the README's figures (about 15 min)",
+        text: include_str!("presets/frontier_long.toml"),
+    },
+    Preset {
+        name: "paper",
+        summary: "the paper's terrains up to Table 1's reach, 7 reflex and output gains (the default before the frontier; about 40 s)",
+        text: include_str!("presets/paper.toml"),
+    },
+];
+
+/// The name of the default preset.
+pub const DEFAULT_PRESET: &str = "frontier";
+
+/// The preset called `name`; the error lists every name.
+pub fn preset(name: &str) -> Result<&'static Preset, FieldError> {
+    PRESETS.iter().find(|p| p.name == name).ok_or_else(|| {
+        FieldError::new(
+            "--preset",
+            format!(
+                "{name:?}: no such embedded campaign; expected one of {}",
+                names().join(", ")
+            ),
+        )
+    })
+}
+
+/// Every preset's name, the default first.
+pub fn names() -> Vec<&'static str> {
+    PRESETS.iter().map(|p| p.name).collect()
+}
+
+/// The presets as lines of `name  summary` (for `--list-presets`).
+pub fn listing() -> String {
+    let w = PRESETS.iter().map(|p| p.name.len()).max().unwrap_or(0);
+    PRESETS
+        .iter()
+        .map(|p| format!("{:w$}  {}\n", p.name, p.summary))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::Campaign;
+
+    #[test]
+    fn every_preset_loads_and_reads_back_to_itself() {
+        for p in PRESETS {
+            let c = Campaign::from_toml(p.text).unwrap_or_else(|e| panic!("{}: {e}", p.name));
+            assert_eq!(Campaign::from_toml(&c.to_toml()).unwrap(), c, "{}", p.name);
+        }
+        assert_eq!(PRESETS[0].name, DEFAULT_PRESET);
+    }
+
+    #[test]
+    fn the_paper_preset_is_every_fields_default() {
+        let c = Campaign::from_toml(preset("paper").unwrap().text).unwrap();
+        assert_eq!(c, Campaign::default());
+    }
+
+    #[test]
+    fn an_unknown_preset_is_refused_with_the_names() {
+        let e = preset("frontier_long").unwrap_err();
+        assert_eq!(e.field, "--preset");
+        for n in names() {
+            assert!(e.message.contains(n), "{}", e.message);
+        }
+    }
+}
