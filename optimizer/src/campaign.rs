@@ -807,5 +807,23 @@ mod tests {
             field("[[scenarios.families]]\nkind = \"lava\"\n"),
             "scenarios.families[0].kind"
         );
+        assert_eq!(
+            field("[report.envelope]\nstarts = 0\n"),
+            "report.envelope.starts"
+        );
+        assert_eq!(
+            field("[report.envelope]\nduration_s = -1.0\n"),
+            "report.envelope.duration_s"
+        );
+        assert_eq!(field("[curriculum]\nlevels = 0\n"), "curriculum.levels");
+        assert_eq!(field("[curriculum]\nlevel = 3\n"), "curriculum.level");
+        assert_eq!(
+            field("[[scenarios.families]]\nkind = \"step\"\ndifficulty = [0.0, 2.5]\n"),
+            "scenarios.families[0].difficulty"
+        );
+        assert_eq!(
+            field("[scenarios]\nknee_is_fall = 1\n"),
+            "scenarios.knee_is_fall"
+        );
     }
 }

@@ -150,8 +150,8 @@ impl Curriculum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rng::Split;
     use crate::campaign::family as fam;
+    use crate::rng::Split;
     use crate::scenario::FamilyKind;
 
     fn dist() -> Distribution {
