@@ -18,12 +18,12 @@ pub struct Preset {
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "frontier",
-        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 4 min on 2 cores)",
+        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 2.5 min on 2 cores)",
         text: include_str!("presets/frontier.toml"),
     },
     Preset {
         name: "frontier-long",
-        summary: "the frontier with 4x the search, a larger selection and a finer envelope: the README's figures (about 15 min)",
+        summary: "the frontier with 4x the search, a larger selection and a finer envelope: docs/frontier.md (about 9 min)",
         text: include_str!("presets/frontier_long.toml"),
     },
     Preset {
