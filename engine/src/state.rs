@@ -223,6 +223,11 @@ pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
 /// paper's terrains); one that kneels onto a high block, or crawls, has not walked over it (a
 /// kneeling table: 2.3 s on an 8 cm block). Frontier campaigns set it (`scenarios.knee_is_fall`).
 pub const FLAG_KNEE_FALLS: u32 = 4;
+
+/// The flags a run carries for "a knee on the ground is a fall" set or not.
+pub const fn knee_fall_flag(on: bool) -> u32 {
+    if on { FLAG_KNEE_FALLS } else { 0 }
+}
 /// s of knee contact (`MetricsOf::knee_time`) beyond which `FLAG_KNEE_FALLS` marks a fall: a
 /// sixth of a gait cycle, a knee resting on the ground rather than brushing an edge.
 pub const KNEE_FALL_TIME: f32 = 0.1;

@@ -257,11 +257,7 @@ impl Default for ScenarioConfig {
 impl ScenarioConfig {
     /// The instance flags its episodes carry beside `FLAG_STOP_WHEN_DECIDED`.
     pub fn flags(&self) -> u32 {
-        if self.knee_is_fall {
-            engine::state::FLAG_KNEE_FALLS
-        } else {
-            0
-        }
+        engine::state::knee_fall_flag(self.knee_is_fall)
     }
 
     /// The distribution part.

@@ -134,11 +134,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         terrain: 0,
         controller: a.controller.kind() as u32,
         flags: if a.fix_base { FLAG_FIX_BASE } else { 0 }
-            | if a.knee_falls {
-                engine::state::FLAG_KNEE_FALLS
-            } else {
-                0
-            },
+            | engine::state::knee_fall_flag(a.knee_falls),
         reflexes,
     };
     let starts = instance_starts(a.seed, n);

@@ -467,12 +467,7 @@ impl EnvelopeSpec {
         let base = InstanceParams {
             terrain: 0,
             controller: ControllerKind::Cpg as u32,
-            flags: FLAG_STOP_WHEN_DECIDED
-                | if self.knee_is_fall {
-                    engine::state::FLAG_KNEE_FALLS
-                } else {
-                    0
-                },
+            flags: FLAG_STOP_WHEN_DECIDED | engine::state::knee_fall_flag(self.knee_is_fall),
             reflexes,
         };
         let mut setups: Vec<EpisodeSetup> = Vec::new();
