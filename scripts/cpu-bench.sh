@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# CPU throughput in one sitting: the lane-batched CPU path beside the scalar path (`bench
-# --compare`: the same batch, both timed, results checked bitwise equal), on 2 threads and on 1,
+# CPU throughput in one sitting: the lane-batched CPU path (`--simd auto`) beside the scalar path
+# (`bench --compare`: the same batch, both timed, results checked bitwise equal), on 2 threads and
+# on 1; every lane path by name beside `auto` on 2 threads (what `auto` picked, and how close);
 # on flat ground and on random terrain; the GPU backend on whatever adapter there is (lavapipe
 # here); and MuJoCo's peer model, so that every ratio in the table is measured in the same sitting.
 #
@@ -26,6 +27,14 @@ for rep in $(seq "$REPS"); do
     for terrain in flat random:7:0.6; do
       "$BIN" bench --backend cpu --batch "$BATCH" --steps "$STEPS" --threads "$threads" \
         --terrain "$terrain" --compare --json >"$OUT/cpu-$threads-${terrain%%:*}-$rep.json"
+      if [ "$threads" = 2 ]; then
+        # Every lane path by name, beside `auto` (the run above), to show what `auto` picked.
+        for simd in avx512 avx2 sse2; do
+          "$BIN" bench --backend cpu --batch "$BATCH" --steps "$STEPS" --threads 2 \
+            --terrain "$terrain" --simd "$simd" --json >"$OUT/path-$simd-${terrain%%:*}-$rep.json" 2>/dev/null \
+            || rm -f "$OUT/path-$simd-${terrain%%:*}-$rep.json"
+        done
+      fi
       if [ -n "${BASELINE_BIN:-}" ]; then
         "$BASELINE_BIN" bench --backend cpu --batch "$BATCH" --steps "$STEPS" --threads "$threads" \
           --terrain "$terrain" --json >"$OUT/base-$threads-${terrain%%:*}-$rep.json"
@@ -78,6 +87,35 @@ for threads in (2, 1):
               f"{span(vs, 1) if vs else ''} |")
 print()
 print("adapter:", runs("cpu-2-flat-*.json")[0]["adapter"])
+pick = runs("cpu-2-flat-*.json")[0].get("simd_pick", {})
+if pick.get("timings"):
+    print("--simd auto picked", pick["picked"], "by", pick["by"], "(calibration, one thread: " +
+          ", ".join(f"{t['simd']} {t['instance_steps_per_s'] / 1e6:.2f}" for t in pick["timings"]) + " M instance-steps/s)")
+print()
+print("Every lane path on 2 threads, beside `auto`, same sitting (M instance-steps/s, median of the runs):\n")
+print("| path | flat | random | auto / this path, flat | random |")
+print("| --- | --- | --- | --- | --- |")
+import statistics
+def med(xs):
+    return statistics.median(xs) if xs else None
+auto = {t: med([r["instance_steps_per_s"] for r in runs(f"cpu-2-{t}-*.json")]) for t in ("flat", "random")}
+best = {}
+for simd in ("auto", "avx512", "avx2", "sse2"):
+    cells, ratios = [], []
+    for t in ("flat", "random"):
+        rs = runs(f"cpu-2-{t}-*.json") if simd == "auto" else runs(f"path-{simd}-{t}-*.json")
+        xs = [r["instance_steps_per_s"] for r in rs]
+        cells.append(span(xs))
+        m = med(xs)
+        if m and simd != "auto":
+            best[t] = max(best.get(t, 0), m)
+        ratios.append(f"{auto[t] / m:.2f}" if m and auto[t] and simd != "auto" else "")
+    if cells[0] != "n/a":
+        print(f"| {simd} | {cells[0]} | {cells[1]} | {ratios[0]} | {ratios[1]} |")
+for t in ("flat", "random"):
+    if best.get(t) and auto[t]:
+        print(f"\n{t}: auto is {100 * auto[t] / best[t]:.1f}% of the fastest named path", end="")
+print()
 g = [r for r in runs("gpu-*.json") if r]
 if g:
     print(f"GPU backend ({g[0]['adapter']}), 16,384 instances: {span([r['instance_steps_per_s'] for r in g])} M instance-steps/s")

@@ -250,7 +250,7 @@ pub fn start_backend(
             }
         }
     }
-    let (backend, threads) = start_cpu(threads, engine::LaneWidth::detect())?;
+    let (backend, threads) = start_cpu(threads, auto_simd()?)?;
     Ok((Box::new(backend), threads))
 }
 
@@ -265,12 +265,21 @@ pub fn start_cpu(threads: Option<u64>, lanes: engine::LaneWidth) -> CliResult<(C
     Ok((backend.with_lanes(lanes), threads))
 }
 
+/// `--simd auto`'s path: `QUADCPG_SIMD`'s where it is set (an error where it names no path this
+/// CPU runs), else the one this machine runs fastest, timed once per process.
+pub fn auto_simd() -> CliResult<engine::LaneWidth> {
+    if let Some(w) = engine::simd_pick::simd_from_env().map_err(bad)? {
+        return Ok(w);
+    }
+    Ok(engine::LaneWidth::auto())
+}
+
 /// Parses `--simd`: `auto`, `none` (the scalar path), or `sse2`, `avx2`, `avx512` that this CPU
 /// runs.
 pub fn parse_simd(text: &str) -> CliResult<engine::LaneWidth> {
     let t = text.trim();
     if t == "auto" {
-        return Ok(engine::LaneWidth::detect());
+        return auto_simd();
     }
     let width = engine::LaneWidth::from_name(t).ok_or_else(|| {
         bad(format!(

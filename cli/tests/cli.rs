@@ -548,6 +548,79 @@ fn bench_simd_and_compare_bad_input_exits_2_naming_the_flag() {
 }
 
 #[test]
+fn simd_auto_picks_the_fastest_timed_path_and_quadcpg_simd_overrides_it() {
+    let v = json_of(&[
+        "bench",
+        "--batch",
+        "8",
+        "--steps",
+        "20",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let pick = &v["simd_pick"];
+    assert_eq!(pick["by"], "measurement", "{v}");
+    let timings = pick["timings"].as_array().unwrap();
+    assert!(!timings.is_empty(), "{v}");
+    let fastest = timings
+        .iter()
+        .max_by(|a, b| {
+            let r = |t: &Value| t["instance_steps_per_s"].as_f64().unwrap();
+            r(a).total_cmp(&r(b))
+        })
+        .unwrap();
+    assert_eq!(pick["picked"], fastest["simd"], "{v}");
+    assert_eq!(v["simd"], pick["picked"]);
+    // The environment names the path without timing; --simd names it over the environment.
+    let env = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+            .args(args)
+            .env("QUADCPG_SIMD", "sse2")
+            .output()
+            .unwrap()
+    };
+    let o = env(&[
+        "bench",
+        "--batch",
+        "4",
+        "--steps",
+        "10",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["simd"], "sse2");
+    assert_eq!(v["simd_pick"]["by"], "QUADCPG_SIMD");
+    assert!(v["simd_pick"]["timings"].as_array().unwrap().is_empty());
+    let o = env(&[
+        "bench",
+        "--batch",
+        "4",
+        "--steps",
+        "10",
+        "--backend",
+        "cpu",
+        "--simd",
+        "none",
+        "--json",
+    ]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["simd"], "none");
+    assert_eq!(v["simd_pick"]["by"], "--simd");
+    let o = Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+        .args(["bench", "--batch", "4", "--steps", "10", "--backend", "cpu"])
+        .env("QUADCPG_SIMD", "neon")
+        .output()
+        .unwrap();
+    assert_bad_input(
+        &o,
+        &["QUADCPG_SIMD=neon", "auto, none, sse2, avx2 or avx512"],
+    );
+}
+
+#[test]
 fn section3_experiments_refuse_flags_they_cannot_honour_and_write_nothing() {
     let dir = std::env::temp_dir().join(format!("quadcpg-s3-refuse-{}", std::process::id()));
     let out = dir.to_str().unwrap();

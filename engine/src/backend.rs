@@ -106,7 +106,7 @@ pub fn check_setups(terrains: &TerrainSet, setups: &[EpisodeSetup]) -> Result<()
 }
 
 /// The rayon CPU backend. By default it steps instances side by side in SIMD lanes, 16 per chunk,
-/// with the best instruction set of the CPU ([`LaneWidth::detect`]); [`CpuBackend::with_lanes`]
+/// on the instruction set this machine runs fastest ([`LaneWidth::auto`]); [`CpuBackend::with_lanes`]
 /// picks another, [`LaneWidth::Scalar`] the one-instance-at-a-time reference path. Every path
 /// gives bitwise the same results.
 pub struct CpuBackend {
@@ -119,17 +119,17 @@ impl CpuBackend {
     pub fn new() -> Self {
         Self {
             pool: None,
-            width: LaneWidth::detect(),
+            width: LaneWidth::auto(),
         }
     }
 
     /// The same backend on path `width` (one this CPU cannot run, see [`LaneWidth::supported`],
-    /// falls back to the detected one).
+    /// falls back to [`LaneWidth::auto`]).
     pub fn with_lanes(mut self, width: LaneWidth) -> Self {
         self.width = if width.supported() {
             width
         } else {
-            LaneWidth::detect()
+            LaneWidth::auto()
         };
         self
     }
@@ -149,7 +149,7 @@ impl CpuBackend {
             })?;
         Ok(Self {
             pool: Some(pool),
-            width: LaneWidth::detect(),
+            width: LaneWidth::auto(),
         })
     }
 

@@ -9,10 +9,10 @@
 //!   when one of its lanes falls, diverges, stops, or has taken its steps, the lane's instance is
 //!   written back and the next waiting instance is loaded into that lane, so a batch in which half
 //!   the robots fall early still runs at full lane occupancy until its queue runs dry.
-//! - **Runtime dispatch.** A chunk is [`CHUNK_LANES`] = 16 instances; the instruction set is
-//!   picked from the CPU at run time ([`LaneWidth::detect`]): the chunk's code is compiled three
-//!   times, for AVX-512, AVX2 and the SSE2 baseline that every x86-64 has, so one binary runs
-//!   everywhere with the vector units its CPU has.
+//! - **Runtime dispatch.** A chunk is [`CHUNK_LANES`] = 16 instances. The chunk's code is
+//!   compiled three times, for AVX-512, AVX2 and the SSE2 baseline that every x86-64 has, so one
+//!   binary runs everywhere with the vector units its CPU has; by default the one this machine
+//!   runs fastest, by timing ([`LaneWidth::auto`], [`crate::simd_pick`]).
 //!
 //! Moving an instance into a lane is a transposition of words: each per-instance struct
 //! (`StateOf<f32>`, …) and its chunk form (`StateOf<Lanes<N>>`, …) have the same fields in the
@@ -309,6 +309,50 @@ fn task_size(n: usize, lanes: usize) -> usize {
     (n / (threads * 2)).clamp(lanes * 2, lanes * 64).max(1)
 }
 
+/// Runs one queue over the whole of `slice` on this thread, on the path of `width` (supported).
+fn run_queue_on(
+    c: &ModelConsts,
+    terrains: &TerrainSet,
+    slice: BatchSlice<'_>,
+    steps: u32,
+    width: LaneWidth,
+) {
+    match width {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: the caller checked `supported()`: the CPU has AVX-512F (and so AVX2 and FMA) …
+        LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: … or AVX2.
+        LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
+        _ => run_queue_base(c, terrains, slice, steps),
+    }
+}
+
+/// [`step_batch_lanes`] on the calling thread alone, as one queue (for timing a path, see
+/// [`crate::simd_pick`]). `width` must be a supported lane path (else the SSE2 one runs).
+pub fn step_batch_lanes_here(
+    c: &ModelConsts,
+    terrains: &TerrainSet,
+    batch: &mut Batch,
+    steps: u32,
+    width: LaneWidth,
+) {
+    let width = if width.supported() && width != LaneWidth::Scalar {
+        width
+    } else {
+        LaneWidth::Sse2
+    };
+    let slice = BatchSlice {
+        params: &batch.params,
+        disturbances: &batch.disturbances,
+        gains: &batch.gains,
+        states: &mut batch.states,
+        neural: &mut batch.neural,
+        metrics: &mut batch.metrics,
+    };
+    run_queue_on(c, terrains, slice, steps, width);
+}
+
 /// Steps every instance of `batch` by `steps` steps (frozen instances stay as they are) on the
 /// lane-batched path of `width`, in parallel on the current rayon pool. Bitwise the same result
 /// as [`crate::step_batch`]. `width` must be [`LaneWidth::supported`] (an unsupported one runs
@@ -355,15 +399,7 @@ pub fn step_batch_lanes(
                     neural,
                     metrics,
                 };
-                match width {
-                    #[cfg(target_arch = "x86_64")]
-                    // SAFETY: `supported()` checked the CPU has AVX-512F (and so AVX2 and FMA) …
-                    LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
-                    #[cfg(target_arch = "x86_64")]
-                    // SAFETY: … or AVX2.
-                    LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
-                    _ => run_queue_base(c, terrains, slice, steps),
-                }
+                run_queue_on(c, terrains, slice, steps, width);
             },
         );
 }
@@ -433,7 +469,7 @@ mod tests {
     #[test]
     fn the_cpu_backend_steps_lanes_by_default() {
         let b = crate::CpuBackend::new();
-        assert_eq!(b.lanes(), LaneWidth::detect());
+        assert_eq!(b.lanes(), LaneWidth::auto());
         assert_ne!(b.lanes(), LaneWidth::Scalar);
         assert_eq!(b.lanes().lanes(), CHUNK_LANES);
         let s = crate::CpuBackend::new().with_lanes(LaneWidth::Scalar);

@@ -29,6 +29,7 @@ pub mod mjcf;
 pub mod model;
 pub mod model_values;
 pub mod real;
+pub mod simd_pick;
 pub mod starts;
 pub mod state;
 pub mod step;

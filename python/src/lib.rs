@@ -173,7 +173,10 @@ fn load_campaign(path: Option<PathBuf>, text: Option<String>) -> PyResult<Campai
 fn lane_width(simd: &str) -> PyResult<LaneWidth> {
     let t = simd.trim();
     if t == "auto" {
-        return Ok(LaneWidth::detect());
+        if let Some(w) = engine::simd_pick::simd_from_env().map_err(bad)? {
+            return Ok(w);
+        }
+        return Ok(LaneWidth::auto());
     }
     let w = LaneWidth::from_name(t).ok_or_else(|| {
         bad(format!(

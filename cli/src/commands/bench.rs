@@ -43,9 +43,68 @@ struct BenchOut<'a> {
     simd: Option<&'static str>,
     terrain: &'a str,
     seed: u64,
+    /// How the CPU path was chosen: `--simd` (named), `QUADCPG_SIMD`, or `measurement` (with
+    /// each lane path's timing).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    simd_pick: Option<SimdPick>,
     /// With `--compare`: the scalar path timed on the same batch in the same sitting.
     #[serde(skip_serializing_if = "Option::is_none")]
     compare: Option<Compare>,
+}
+
+/// `--simd auto`'s choice (see `engine::simd_pick`).
+#[derive(Serialize)]
+struct SimdPick {
+    by: &'static str,
+    picked: &'static str,
+    /// s, the calibration's wall time (0 when not measured here).
+    calibration_s: f64,
+    /// Each lane path's fastest round, one thread (empty unless picked by measurement).
+    timings: Vec<PathTimingOut>,
+}
+
+#[derive(Serialize)]
+struct PathTimingOut {
+    simd: &'static str,
+    best_s: f64,
+    instance_steps_per_s: f64,
+}
+
+impl SimdPick {
+    /// What `--simd TEXT` chose: the named path, or `auto`'s pick and how it was made.
+    fn of(text: &str, width: engine::LaneWidth) -> Self {
+        if text.trim() != "auto" {
+            return Self {
+                by: "--simd",
+                picked: width.name(),
+                calibration_s: 0.0,
+                timings: Vec::new(),
+            };
+        }
+        if matches!(engine::simd_pick::simd_from_env(), Ok(Some(_))) {
+            return Self {
+                by: engine::simd_pick::SIMD_ENV,
+                picked: width.name(),
+                calibration_s: 0.0,
+                timings: Vec::new(),
+            };
+        }
+        let cal = engine::simd_pick::calibration();
+        Self {
+            by: cal.by.name(),
+            picked: cal.picked.name(),
+            calibration_s: cal.wall_s,
+            timings: cal
+                .timings
+                .iter()
+                .map(|t| PathTimingOut {
+                    simd: t.simd.name(),
+                    best_s: t.best_s,
+                    instance_steps_per_s: t.instance_steps_per_s,
+                })
+                .collect(),
+        }
+    }
 }
 
 /// The scalar path beside the lanes (`bench --compare`).
@@ -163,6 +222,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         threads,
         lanes: cpu_path.map(|p| p.lanes()),
         simd: cpu_path.map(|p| p.name()),
+        simd_pick: cpu_path.map(|p| SimdPick::of(&a.simd, p)),
         terrain: terrains.name(),
         seed: a.seed,
         compare,
@@ -180,6 +240,19 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         out.wall_s,
         out.instance_steps_per_s
     );
+    if let Some(pick) = out.simd_pick.as_ref().filter(|p| !p.timings.is_empty()) {
+        let each: Vec<String> = pick
+            .timings
+            .iter()
+            .map(|t| format!("{} {:.3e}", t.simd, t.instance_steps_per_s))
+            .collect();
+        text.push_str(&format!(
+            "--simd auto picked {} by measurement ({:.0} ms, one thread: {} instance-steps/s)\n",
+            pick.picked,
+            pick.calibration_s * 1e3,
+            each.join(", ")
+        ));
+    }
     if let Some(cmp) = &out.compare {
         text.push_str(&format!(
             "scalar path, same batch, same sitting: {:.3} s = {:.3e} instance-steps/s; lanes/scalar = {:.2}; results {}\n",
