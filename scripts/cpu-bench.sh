@@ -48,7 +48,7 @@ for rep in $(seq "$REPS"); do
   fi
 done
 
-python3 - "$OUT" "$REPS" <<'EOF'
+BATCH=$BATCH STEPS=$STEPS python3 - "$OUT" "$REPS" <<'EOF'
 import glob, json, os, re, sys
 out, reps = sys.argv[1], int(sys.argv[2])
 def runs(pattern):
@@ -66,6 +66,10 @@ for p in sorted(glob.glob(os.path.join(out, "mujoco-*.txt"))):
         if m:
             v = float(m.group(2))
             mj.setdefault(int(m.group(1)), []).append(v * 1e6 if v < 1e3 else v)
+import datetime, platform
+cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+print(f"`scripts/cpu-bench.sh` (REPS={reps} BATCH={os.environ.get('BATCH', '4096')} STEPS={os.environ.get('STEPS', '2000')}), "
+      f"{datetime.date.today()}, {cpu}, {os.cpu_count()} cores\n")
 print(f"{reps} runs each, batch and steps as given, one sitting (M instance-steps/s):\n")
 base_any = bool(glob.glob(os.path.join(out, "base-*.json")))
 print("| threads | terrain | " + ("baseline build | " if base_any else "") + "scalar path | lanes | lanes / scalar | results | MuJoCo peer | lanes / MuJoCo |")

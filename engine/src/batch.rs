@@ -86,28 +86,56 @@ pub fn step_batch(c: &ModelConsts, terrains: &TerrainSet, batch: &mut Batch, ste
         .with_min_len(4)
         .for_each(
             |(((((state, neural), metrics), params), disturbance), gains)| {
-                // The gain table and terrain in the step's form once per instance, not per step.
-                let view = TerrainView::of(terrains, params.terrain as usize);
-                let terrain = TerrainLanes::one(&view);
-                let gains = gains.lanes();
-                let mut report = StepReport::default();
-                for _ in 0..steps {
-                    if state.status & STATUS_FROZEN != 0 {
-                        break;
-                    }
-                    step_lanes::<f32, false>(
-                        c,
-                        &terrain,
-                        params,
-                        disturbance,
-                        &gains,
-                        state,
-                        neural,
-                        metrics,
-                        None,
-                        &mut report,
-                    );
-                }
+                step_one(
+                    c,
+                    terrains,
+                    params,
+                    disturbance,
+                    gains,
+                    state,
+                    neural,
+                    metrics,
+                    steps,
+                );
             },
         );
+}
+
+/// Steps one instance by up to `steps` steps on the scalar path, stopping once it is frozen:
+/// what [`step_batch`] does for each instance.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn step_one(
+    c: &ModelConsts,
+    terrains: &TerrainSet,
+    params: &InstanceParams,
+    disturbance: &Disturbance,
+    gains: &Gains,
+    state: &mut State,
+    neural: &mut NeuralState,
+    metrics: &mut Metrics,
+    steps: u32,
+) {
+    // The gain table and terrain in the step's form once per instance, not per step.
+    let view = TerrainView::of(terrains, params.terrain as usize);
+    let terrain = TerrainLanes::one(&view);
+    let gains = gains.lanes();
+    let mut report = StepReport::default();
+    for _ in 0..steps {
+        if state.status & STATUS_FROZEN != 0 {
+            break;
+        }
+        step_lanes::<f32, false>(
+            c,
+            &terrain,
+            params,
+            disturbance,
+            &gains,
+            state,
+            neural,
+            metrics,
+            None,
+            &mut report,
+        );
+    }
 }

@@ -31,6 +31,12 @@ use bytemuck::Pod;
 use rayon::prelude::*;
 use terrains::TerrainSet;
 
+/// Live lanes at or below which a chunk whose queue is dry finishes its instances on the scalar
+/// path: a chunk step costs about what 7 scalar steps do (here: 16 lanes at 3.5 M instance-steps/s
+/// a thread, the scalar path at 1.5), so a chunk with 6 or fewer live lanes is the slower.
+/// Campaign batches end this way: a few long episodes outlast the ones that fell early.
+pub const SCALAR_TAIL_LANES: usize = 6;
+
 /// Instances per chunk of the lane-batched path. 16 on every instruction set: measured on
 /// this machine (1 thread, flat, `bench --compare`), 16 lanes beat the register width on AVX2
 /// (5.5–6.0 against 3.7–4.6 M instance-steps/s with 8) and on SSE2 (3.6 against 3.2–3.3 with 4),
@@ -174,7 +180,7 @@ struct Chunk<'t, const N: usize> {
 fn run_queue<'t, const N: usize>(
     c: &ModelConsts,
     terrains: &'t TerrainSet,
-    batch: BatchSlice<'_>,
+    mut batch: BatchSlice<'_>,
     steps: u32,
 ) {
     let n = batch.states.len();
@@ -250,7 +256,7 @@ fn run_queue<'t, const N: usize>(
             Some(&mut ch.hints),
             &mut ch.report,
         );
-        let mut busy = false;
+        let mut live = 0;
         for lane in 0..N {
             let i = ch.slot[lane];
             if i == usize::MAX {
@@ -263,12 +269,49 @@ fn run_queue<'t, const N: usize>(
                 take_lane(&ch.metrics, N, lane, &mut batch.metrics[i]);
                 load(&mut ch, lane, &mut next, &batch);
             }
-            busy |= ch.slot[lane] != usize::MAX;
+            live += usize::from(ch.slot[lane] != usize::MAX);
         }
-        if !busy {
+        if live == 0 {
+            break;
+        }
+        if next >= n && live <= SCALAR_TAIL_LANES.min(N - 1) {
+            // The queue is dry and most lanes are parked: a chunk step costs what a full one does,
+            // so the last few instances finish faster one at a time (bitwise the same).
+            for lane in 0..N {
+                let i = ch.slot[lane];
+                if i == usize::MAX {
+                    continue;
+                }
+                take_lane(&ch.state, N, lane, &mut batch.states[i]);
+                take_lane(&ch.neural, N, lane, &mut batch.neural[i]);
+                take_lane(&ch.metrics, N, lane, &mut batch.metrics[i]);
+                finish_scalar(c, terrains, &mut batch, i, ch.left[lane]);
+            }
             break;
         }
     }
+}
+
+/// Runs instance `i` of `batch` for up to `steps` more steps on the scalar path (what
+/// [`crate::step_batch`] does for each instance: bitwise what its lane would have given).
+fn finish_scalar(
+    c: &ModelConsts,
+    terrains: &TerrainSet,
+    batch: &mut BatchSlice<'_>,
+    i: usize,
+    steps: u32,
+) {
+    crate::batch::step_one(
+        c,
+        terrains,
+        &batch.params[i],
+        &batch.disturbances[i],
+        &batch.gains[i],
+        &mut batch.states[i],
+        &mut batch.neural[i],
+        &mut batch.metrics[i],
+        steps,
+    );
 }
 
 /// A contiguous range of a batch's instances, as the chunks read and write them.
@@ -464,6 +507,48 @@ mod tests {
         put_lane(&mut pc, 4, 3, &p);
         assert_eq!(pc.reflexes.0, [0, 0, 0, REFLEX_ALL]);
         assert_eq!(pc.terrain.0[3], 7);
+    }
+
+    #[test]
+    fn a_chunk_with_few_live_lanes_finishes_them_on_the_scalar_path_bitwise() {
+        let c = ModelConsts::from_model(&crate::Model::default());
+        let set = TerrainSet::pack(&[
+            terrains::Profile::flat(),
+            terrains::Profile::from_spec("step:0.03").unwrap(),
+        ]);
+        let params = crate::InstanceParams {
+            terrain: 0,
+            controller: crate::ControllerKind::Cpg as u32,
+            flags: 0,
+            reflexes: REFLEX_ALL,
+        };
+        let n = 40;
+        let starts = crate::starts::instance_starts(3, n);
+        let setups = crate::episode::standing_setups(
+            &c,
+            &set,
+            params,
+            crate::Gains::default(),
+            &starts,
+            |i| (i % 2) as u32,
+        );
+        let mut lanes = Batch::from_setups(&setups);
+        // All but 4 start frozen: within a few chunk steps the queue is dry with 4 live lanes.
+        for (i, s) in lanes.states.iter_mut().enumerate() {
+            if i % 13 != 0 {
+                s.status = crate::state::STATUS_FELL;
+            }
+        }
+        let mut scalar = lanes.clone();
+        for width in [LaneWidth::Sse2, LaneWidth::detect()] {
+            let mut b = lanes.clone();
+            step_batch_lanes_here(&c, &set, &mut b, 3000, width);
+            crate::step_batch(&c, &set, &mut scalar, 3000);
+            assert_eq!(b.results(), scalar.results(), "{width:?}");
+            scalar = lanes.clone();
+            let moved = b.states.iter().filter(|s| s.steps == 3000).count();
+            assert_eq!(moved, 4, "the live instances ran every step");
+        }
     }
 
     #[test]

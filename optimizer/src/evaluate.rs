@@ -37,6 +37,11 @@ pub struct Runner<'a> {
     /// Instance flags set on every episode beside `FLAG_STOP_WHEN_DECIDED` (the campaign's
     /// `FLAG_KNEE_FALLS`, say).
     pub flags: u32,
+    /// Steps taken by the episodes run so far (each stops when it falls or is decided).
+    pub instance_steps: u64,
+    /// s spent in the backend stepping them (the rest of a campaign's time is set-up, the
+    /// solver, the checks and the files).
+    pub stepping_s: f64,
 }
 
 impl<'a> Runner<'a> {
@@ -51,6 +56,8 @@ impl<'a> Runner<'a> {
             silent: 0,
             model: model.clone(),
             flags: 0,
+            instance_steps: 0,
+            stepping_s: 0.0,
         }
     }
 
@@ -197,7 +204,14 @@ impl<'a> Runner<'a> {
             })
             .collect();
         let steps = self.steps(duration_s);
+        let t0 = std::time::Instant::now();
         let results = self.backend.run_batches(&runs, steps)?;
+        self.stepping_s += t0.elapsed().as_secs_f64();
+        self.instance_steps += results
+            .iter()
+            .flatten()
+            .map(|r| u64::from(r.state.steps))
+            .sum::<u64>();
         if results.len() != runs.len() {
             return Err(OptimizerError::Internal(format!(
                 "the {} backend returned {} batches for {}",

@@ -501,6 +501,15 @@ impl WorkBatch {
         backend: &mut dyn engine::Backend,
         range: std::ops::Range<usize>,
     ) -> Result<Vec<Outcome>, OptimizerError> {
+        self.run_counted(backend, range).map(|(o, _)| o)
+    }
+
+    /// [`Self::run`], with the steps its episodes took and the seconds spent stepping them.
+    pub fn run_counted(
+        &self,
+        backend: &mut dyn engine::Backend,
+        range: std::ops::Range<usize>,
+    ) -> Result<(Vec<Outcome>, (u64, f64)), OptimizerError> {
         if range.start > range.end || range.end > self.len() {
             return Err(OptimizerError::Input(format!(
                 "items {}..{} of a batch of {}",
@@ -517,14 +526,15 @@ impl WorkBatch {
         let pairs: Vec<(usize, usize)> = range.map(|k| self.item(k)).collect();
         let mut runner = Runner::new(backend, &base);
         runner.flags = self.flags();
-        runner.outcomes_of_pairs(
+        let outcomes = runner.outcomes_of_pairs(
             &self.gains,
             models.as_deref(),
             &self.scenarios,
             &pairs,
             self.duration_s,
             self.reflexes,
-        )
+        )?;
+        Ok((outcomes, (runner.instance_steps, runner.stepping_s)))
     }
 }
 
@@ -820,8 +830,11 @@ impl RunState {
         let Some(work) = self.ask()? else {
             return Ok(None);
         };
-        let outcomes = work.run(&mut *runner.backend, 0..work.len())?;
+        let (outcomes, (steps, stepping_s)) =
+            work.run_counted(&mut *runner.backend, 0..work.len())?;
         runner.episodes += outcomes.len() as u64;
+        runner.instance_steps += steps;
+        runner.stepping_s += stepping_s;
         self.tell(outcomes).map(Some)
     }
 

@@ -58,7 +58,36 @@ struct OptimizeOut<'a> {
     best_gains: Option<serde_json::Value>,
     held_out: &'a [optimizer::run::Tested],
     envelope: Option<&'a optimizer::envelope::Envelope>,
+    throughput: Throughput,
     provenance: &'a Provenance,
+}
+
+/// This invocation's episodes through the backend (search, selection and held-out test; not
+/// the report's envelope) and the time spent stepping them.
+#[derive(Serialize)]
+struct Throughput {
+    episodes: u64,
+    episodes_per_s: f64,
+    instance_steps: u64,
+    stepping_s: f64,
+    /// Stepping time over wall time.
+    stepping_share: f64,
+    /// Instance-steps per second of stepping time, to set beside `quadcpg bench`.
+    instance_steps_per_s: f64,
+}
+
+impl Throughput {
+    fn line(&self) -> String {
+        format!(
+            "throughput: {} episodes, {:.1} per s of wall time; {:.3e} instance-steps in {:.1} s of stepping ({:.0}% of the wall time) = {:.3e} instance-steps/s\n",
+            self.episodes,
+            self.episodes_per_s,
+            self.instance_steps as f64,
+            self.stepping_s,
+            100.0 * self.stepping_share,
+            self.instance_steps_per_s
+        )
+    }
 }
 
 fn fmt_eta(secs: f64) -> String {
@@ -222,7 +251,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             budget_line(&state)
         ));
     }
-    let batches = {
+    let (batches, run_episodes, instance_steps, stepping_s) = {
         let mut runner = Runner::new(backend.as_mut(), &model);
         let mut batches = 0u64;
         run_dir
@@ -247,13 +276,27 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                 }
                 a.stop_after.is_none_or(|n| batches < n)
             })
-            .map_err(from_optimizer)?
+            .map_err(from_optimizer)?;
+        (
+            batches,
+            runner.episodes,
+            runner.instance_steps,
+            runner.stepping_s,
+        )
     };
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
     let stopped_early = state.solver.stage != Stage::Done;
     let wall_s = started.elapsed().as_secs_f64();
+    let throughput = Throughput {
+        episodes: run_episodes,
+        episodes_per_s: run_episodes as f64 / wall_s.max(1e-9),
+        instance_steps,
+        stepping_s,
+        stepping_share: stepping_s / wall_s.max(1e-9),
+        instance_steps_per_s: instance_steps as f64 / stepping_s.max(1e-9),
+    };
     if stopped_early {
         note(&format!(
             "optimize: stopped after {batches} batches at stage {}; continue with quadcpg optimize --out {} --resume",
@@ -288,6 +331,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             best_gains: best,
             held_out: &state.archive.tested,
             envelope: state.archive.envelope.as_ref(),
+            throughput,
             provenance: &state.config.provenance,
         });
     }
@@ -318,6 +362,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                 r.score.mean_speed_mps
             ));
         }
+        text.push_str(&throughput.line());
         text.push_str(&format!(
             "tuned table: {}\nreport: {}\n",
             dir.join("best.toml").display(),
@@ -330,6 +375,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             state.solver.stage.name(),
             dir.join(CHECKPOINT).display()
         ));
+        text.push_str(&throughput.line());
     }
     print_stdout(&text)
 }

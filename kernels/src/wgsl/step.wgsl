@@ -44,6 +44,7 @@ fn neural_is_finite(n: ptr<function, NeuralState>) -> bool {
         ok = ok && is_finite_bits((*n).u_e[i]) && is_finite_bits((*n).u_f[i]);
         ok = ok && is_finite_bits((*n).v_e[i]) && is_finite_bits((*n).v_f[i]);
         ok = ok && is_finite_bits((*n).flexor_timer[i]) && is_finite_bits((*n).extensor_active[i]);
+        ok = ok && is_finite_bits((*n).knee_phase[i]);
     }
     return ok;
 }
