@@ -29,6 +29,8 @@ use crate::step::{StepReportOf, step_lanes};
 use crate::{ModelConsts, State};
 use bytemuck::Pod;
 use rayon::prelude::*;
+use std::marker::PhantomData;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use terrains::TerrainSet;
 
 /// Live lanes at or below which a chunk whose queue is dry finishes its instances on the scalar
@@ -180,14 +182,13 @@ struct Chunk<'t, const N: usize> {
 fn run_queue<'t, const N: usize>(
     c: &ModelConsts,
     terrains: &'t TerrainSet,
-    mut batch: BatchSlice<'_>,
+    batch: &SharedBatch<'_>,
     steps: u32,
 ) {
-    let n = batch.states.len();
-    if n == 0 || steps == 0 {
+    if batch.len == 0 || steps == 0 {
         return;
     }
-    let mut parked_state: State = batch.states[0];
+    let mut parked_state: State = batch.params_state0;
     parked_state.status = STATUS_STOPPED;
     let mut ch = Chunk::<'t, N> {
         state: bytemuck::Zeroable::zeroed(),
@@ -210,14 +211,13 @@ fn run_queue<'t, const N: usize>(
         hints: ContactHints::none(),
         report: Default::default(),
     };
-    let mut next = 0usize;
-    let load = |ch: &mut Chunk<'t, N>, lane: usize, next: &mut usize, batch: &BatchSlice| {
-        if *next < n {
-            let i = *next;
-            *next += 1;
-            put_lane(&mut ch.state, N, lane, &batch.states[i]);
-            put_lane(&mut ch.neural, N, lane, &batch.neural[i]);
-            put_lane(&mut ch.metrics, N, lane, &batch.metrics[i]);
+    let mut dry = false;
+    let load = |ch: &mut Chunk<'t, N>, lane: usize, dry: &mut bool| {
+        if let Some(i) = (!*dry).then(|| batch.claim()).flatten() {
+            let (state, neural, metrics) = batch.get(i);
+            put_lane(&mut ch.state, N, lane, &state);
+            put_lane(&mut ch.neural, N, lane, &neural);
+            put_lane(&mut ch.metrics, N, lane, &metrics);
             put_lane(&mut ch.params, N, lane, &batch.params[i]);
             put_lane(&mut ch.disturbance, N, lane, &batch.disturbances[i]);
             put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
@@ -233,6 +233,7 @@ fn run_queue<'t, const N: usize>(
                 slot.0[lane] = u32::MAX;
             }
         } else {
+            *dry = true;
             // A parked lane: a stopped copy of an instance, on an empty terrain.
             put_lane(&mut ch.state, N, lane, &parked_state);
             ch.terrain.vertex_end.0[lane] = ch.terrain.vertex_first.0[lane];
@@ -241,7 +242,7 @@ fn run_queue<'t, const N: usize>(
         }
     };
     for lane in 0..N {
-        load(&mut ch, lane, &mut next, &batch);
+        load(&mut ch, lane, &mut dry);
     }
     loop {
         step_lanes::<Lanes<N>, false>(
@@ -264,17 +265,15 @@ fn run_queue<'t, const N: usize>(
             }
             ch.left[lane] -= 1;
             if ch.left[lane] == 0 || ch.state.status.0[lane] & STATUS_FROZEN != 0 {
-                take_lane(&ch.state, N, lane, &mut batch.states[i]);
-                take_lane(&ch.neural, N, lane, &mut batch.neural[i]);
-                take_lane(&ch.metrics, N, lane, &mut batch.metrics[i]);
-                load(&mut ch, lane, &mut next, &batch);
+                batch.put(i, take_all(&ch, lane));
+                load(&mut ch, lane, &mut dry);
             }
             live += usize::from(ch.slot[lane] != usize::MAX);
         }
         if live == 0 {
             break;
         }
-        if next >= n && live <= SCALAR_TAIL_LANES.min(N - 1) {
+        if dry && live <= SCALAR_TAIL_LANES.min(N - 1) {
             // The queue is dry and most lanes are parked: a chunk step costs what a full one does,
             // so the last few instances finish faster one at a time (bitwise the same).
             for lane in 0..N {
@@ -282,23 +281,36 @@ fn run_queue<'t, const N: usize>(
                 if i == usize::MAX {
                     continue;
                 }
-                take_lane(&ch.state, N, lane, &mut batch.states[i]);
-                take_lane(&ch.neural, N, lane, &mut batch.neural[i]);
-                take_lane(&ch.metrics, N, lane, &mut batch.metrics[i]);
-                finish_scalar(c, terrains, &mut batch, i, ch.left[lane]);
+                let mut one = take_all(&ch, lane);
+                finish_scalar(c, terrains, batch, i, &mut one, ch.left[lane]);
+                batch.put(i, one);
             }
             break;
         }
     }
 }
 
-/// Runs instance `i` of `batch` for up to `steps` more steps on the scalar path (what
-/// [`crate::step_batch`] does for each instance: bitwise what its lane would have given).
+/// Lane `lane`'s instance: its state, neural state and metrics.
+#[inline(always)]
+fn take_all<const N: usize>(ch: &Chunk<'_, N>, lane: usize) -> Instance {
+    let mut one: Instance = bytemuck::Zeroable::zeroed();
+    take_lane(&ch.state, N, lane, &mut one.0);
+    take_lane(&ch.neural, N, lane, &mut one.1);
+    take_lane(&ch.metrics, N, lane, &mut one.2);
+    one
+}
+
+/// What a chunk moves in and out of a lane.
+type Instance = (State, crate::NeuralState, crate::Metrics);
+
+/// Runs instance `i` of `batch` (its data in `one`) for up to `steps` more steps on the scalar
+/// path (what [`crate::step_batch`] does for each instance: bitwise what its lane would give).
 fn finish_scalar(
     c: &ModelConsts,
     terrains: &TerrainSet,
-    batch: &mut BatchSlice<'_>,
+    batch: &SharedBatch<'_>,
     i: usize,
+    one: &mut Instance,
     steps: u32,
 ) {
     crate::batch::step_one(
@@ -307,26 +319,94 @@ fn finish_scalar(
         &batch.params[i],
         &batch.disturbances[i],
         &batch.gains[i],
-        &mut batch.states[i],
-        &mut batch.neural[i],
-        &mut batch.metrics[i],
+        &mut one.0,
+        &mut one.1,
+        &mut one.2,
         steps,
     );
 }
 
-/// A contiguous range of a batch's instances, as the chunks read and write them.
-struct BatchSlice<'a> {
+/// A batch as a queue that the chunks of several threads take instances from: each instance is
+/// claimed once (an atomic cursor), loaded into a lane, and written back when done. So the
+/// threads' chunks stay full until the whole batch's queue runs dry, rather than each running
+/// dry on its own share.
+struct SharedBatch<'a> {
     params: &'a [crate::InstanceParams],
     disturbances: &'a [crate::state::Disturbance],
     gains: &'a [crate::Gains],
-    states: &'a mut [State],
-    neural: &'a mut [crate::NeuralState],
-    metrics: &'a mut [crate::Metrics],
+    states: *mut State,
+    neural: *mut crate::NeuralState,
+    metrics: *mut crate::Metrics,
+    len: usize,
+    /// Instance 0's state, the template of a parked lane.
+    params_state0: State,
+    next: AtomicUsize,
+    _batch: PhantomData<&'a mut Batch>,
+}
+
+// SAFETY: the raw pointers are into the `&'a mut Batch`'s vectors, borrowed for `'a`, and each
+// index is reached by one thread only: the one whose `claim` returned it.
+unsafe impl Sync for SharedBatch<'_> {}
+
+impl<'a> SharedBatch<'a> {
+    fn new(batch: &'a mut Batch) -> Self {
+        let len = batch.len();
+        assert!(
+            batch.params.len() == len
+                && batch.disturbances.len() == len
+                && batch.gains.len() == len
+                && batch.neural.len() == len
+                && batch.metrics.len() == len,
+            "a batch's arrays have one entry per instance"
+        );
+        Self {
+            params_state0: batch.states.first().copied().unwrap_or_default(),
+            params: &batch.params,
+            disturbances: &batch.disturbances,
+            gains: &batch.gains,
+            states: batch.states.as_mut_ptr(),
+            neural: batch.neural.as_mut_ptr(),
+            metrics: batch.metrics.as_mut_ptr(),
+            len,
+            next: AtomicUsize::new(0),
+            _batch: PhantomData,
+        }
+    }
+
+    /// The next unclaimed instance, if any; each index is returned once.
+    fn claim(&self) -> Option<usize> {
+        let i = self.next.fetch_add(1, Ordering::Relaxed);
+        (i < self.len).then_some(i)
+    }
+
+    /// Instance `i`'s data. `i` must be one this thread claimed.
+    fn get(&self, i: usize) -> Instance {
+        assert!(i < self.len);
+        // SAFETY: in bounds; only the claiming thread touches index i.
+        unsafe {
+            (
+                *self.states.add(i),
+                *self.neural.add(i),
+                *self.metrics.add(i),
+            )
+        }
+    }
+
+    /// Writes instance `i`'s data back. `i` must be one this thread claimed.
+    fn put(&self, i: usize, (state, neural, metrics): Instance) {
+        assert!(i < self.len);
+        // SAFETY: as in `get`.
+        unsafe {
+            *self.states.add(i) = state;
+            *self.neural.add(i) = neural;
+            *self.metrics.add(i) = metrics;
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx512bw,avx2,fma")]
-fn run_queue_avx512(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+fn run_queue_avx512(c: &ModelConsts, terrains: &TerrainSet, batch: &SharedBatch<'_>, steps: u32) {
     // FMA is enabled for the compiler's instruction choice only: Rust never contracts a·b + c,
     // so the arithmetic stays the scalar path's, operation for operation.
     run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
@@ -334,44 +414,34 @@ fn run_queue_avx512(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn run_queue_avx2(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+fn run_queue_avx2(c: &ModelConsts, terrains: &TerrainSet, batch: &SharedBatch<'_>, steps: u32) {
     run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
-fn run_queue_base(c: &ModelConsts, terrains: &TerrainSet, batch: BatchSlice<'_>, steps: u32) {
+fn run_queue_base(c: &ModelConsts, terrains: &TerrainSet, batch: &SharedBatch<'_>, steps: u32) {
     run_queue::<CHUNK_LANES>(c, terrains, batch, steps);
 }
 
-/// Instances per rayon task: enough for a chunk's queue to keep its lanes full (at least two
-/// chunks' worth), few enough that every thread gets two tasks to balance with. Measured on the
-/// default campaign (2 threads, batches of 240–2000 episodes that end unevenly): a task per
-/// thread 28.8 s, two 29.1–30.3 s, four 33.5–33.8 s, eight 34.0–35.6 s; on `bench` (4096, flat
-/// and random terrain) two per thread was as fast as any.
-fn task_size(n: usize, lanes: usize) -> usize {
-    let threads = rayon::current_num_threads().max(1);
-    (n / (threads * 2)).clamp(lanes * 2, lanes * 64).max(1)
-}
-
-/// Runs one queue over the whole of `slice` on this thread, on the path of `width` (supported).
+/// Runs one chunk's queue over `batch` on this thread, on the path of `width` (supported).
 fn run_queue_on(
     c: &ModelConsts,
     terrains: &TerrainSet,
-    slice: BatchSlice<'_>,
+    batch: &SharedBatch<'_>,
     steps: u32,
     width: LaneWidth,
 ) {
     match width {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: the caller checked `supported()`: the CPU has AVX-512F (and so AVX2 and FMA) …
-        LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, slice, steps) },
+        LaneWidth::Avx512 => unsafe { run_queue_avx512(c, terrains, batch, steps) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: … or AVX2.
-        LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, slice, steps) },
-        _ => run_queue_base(c, terrains, slice, steps),
+        LaneWidth::Avx2 => unsafe { run_queue_avx2(c, terrains, batch, steps) },
+        _ => run_queue_base(c, terrains, batch, steps),
     }
 }
 
-/// [`step_batch_lanes`] on the calling thread alone, as one queue (for timing a path, see
+/// [`step_batch_lanes`] on the calling thread alone, as one chunk's queue (for timing a path, see
 /// [`crate::simd_pick`]). `width` must be a supported lane path (else the SSE2 one runs).
 pub fn step_batch_lanes_here(
     c: &ModelConsts,
@@ -385,15 +455,16 @@ pub fn step_batch_lanes_here(
     } else {
         LaneWidth::Sse2
     };
-    let slice = BatchSlice {
-        params: &batch.params,
-        disturbances: &batch.disturbances,
-        gains: &batch.gains,
-        states: &mut batch.states,
-        neural: &mut batch.neural,
-        metrics: &mut batch.metrics,
-    };
-    run_queue_on(c, terrains, slice, steps, width);
+    run_queue_on(c, terrains, &SharedBatch::new(batch), steps, width);
+}
+
+/// Chunks that take instances from one batch's queue: one per thread of the current pool, but
+/// no more than keep two chunks' worth of instances each (a chunk with fewer runs half empty).
+/// Before, each rayon task had a fixed share of the batch and its own queue, and a thread whose
+/// shares ended early waited on the others' long episodes.
+fn queue_workers(n: usize, lanes: usize) -> usize {
+    let threads = rayon::current_num_threads().max(1);
+    threads.min(n.div_ceil(2 * lanes)).max(1)
 }
 
 /// Steps every instance of `batch` by `steps` steps (frozen instances stay as they are) on the
@@ -416,35 +487,11 @@ pub fn step_batch_lanes(
         crate::step_batch(c, terrains, batch, steps);
         return;
     }
-    let size = task_size(batch.len(), width.lanes());
-    let Batch {
-        params,
-        disturbances,
-        gains,
-        states,
-        neural,
-        metrics,
-    } = batch;
-    states
-        .par_chunks_mut(size)
-        .zip(neural.par_chunks_mut(size))
-        .zip(metrics.par_chunks_mut(size))
-        .zip(params.par_chunks(size))
-        .zip(disturbances.par_chunks(size))
-        .zip(gains.par_chunks(size))
-        .for_each(
-            |(((((states, neural), metrics), params), disturbances), gains)| {
-                let slice = BatchSlice {
-                    params,
-                    disturbances,
-                    gains,
-                    states,
-                    neural,
-                    metrics,
-                };
-                run_queue_on(c, terrains, slice, steps, width);
-            },
-        );
+    let workers = queue_workers(batch.len(), width.lanes());
+    let shared = SharedBatch::new(batch);
+    (0..workers)
+        .into_par_iter()
+        .for_each(|_| run_queue_on(c, terrains, &shared, steps, width));
 }
 
 #[cfg(test)]
@@ -570,8 +617,11 @@ mod tests {
     }
 
     #[test]
-    fn task_sizes_are_whole_chunks_or_more() {
-        assert!(task_size(1, 16) >= 32);
-        assert!(task_size(100_000, 16) <= 16 * 64);
+    fn a_batch_gets_a_chunk_per_thread_while_it_fills_two_chunks_each() {
+        let threads = rayon::current_num_threads();
+        assert_eq!(queue_workers(1, 16), 1);
+        assert_eq!(queue_workers(32, 16), 1);
+        assert_eq!(queue_workers(33, 16), 2.min(threads));
+        assert_eq!(queue_workers(100_000, 16), threads);
     }
 }
