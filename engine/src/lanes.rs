@@ -1,5 +1,5 @@
 //! The lane-batched CPU step: instances side by side in SIMD lanes (AoSoA chunks of N), each
-//! chunk stepped by [`step_lanes`] over [`Lanes<N>`], with rayon over chunks.
+//! chunk stepped by [`step_lanes`] over [`Lanes<N>`], one chunk per rayon thread.
 //!
 //! - **One reference.** The chunk runs the same generic stages as the scalar path (which is that
 //!   code at `f32`), so every instance's result is bitwise the one [`crate::step_batch`] gives,
@@ -8,7 +8,9 @@
 //! - **No lane is wasted on a finished instance.** A chunk works through a queue of instances:
 //!   when one of its lanes falls, diverges, stops, or has taken its steps, the lane's instance is
 //!   written back and the next waiting instance is loaded into that lane, so a batch in which half
-//!   the robots fall early still runs at full lane occupancy until its queue runs dry.
+//!   the robots fall early still runs at full lane occupancy until its queue runs dry. The queue
+//!   is the whole batch's, shared by one chunk per thread; once it is dry, a chunk down to
+//!   [`SCALAR_TAIL_LANES`] live lanes finishes them one at a time on the scalar path.
 //! - **Runtime dispatch.** A chunk is [`CHUNK_LANES`] = 16 instances. The chunk's code is
 //!   compiled three times, for AVX-512, AVX2 and the SSE2 baseline that every x86-64 has, so one
 //!   binary runs everywhere with the vector units its CPU has; by default the one this machine
@@ -460,8 +462,7 @@ pub fn step_batch_lanes_here(
 
 /// Chunks that take instances from one batch's queue: one per thread of the current pool, but
 /// no more than keep two chunks' worth of instances each (a chunk with fewer runs half empty).
-/// Before, each rayon task had a fixed share of the batch and its own queue, and a thread whose
-/// shares ended early waited on the others' long episodes.
+/// Sharing one queue, no thread waits on another's share of long episodes.
 fn queue_workers(n: usize, lanes: usize) -> usize {
     let threads = rayon::current_num_threads().max(1);
     threads.min(n.div_ceil(2 * lanes)).max(1)
