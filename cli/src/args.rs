@@ -404,9 +404,10 @@ pub struct BenchArgs {
     /// CPU threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
-    /// How the CPU backend steps: auto (16 instances side by side with the best vector unit of
-    /// this CPU), none (one at a time: the scalar reference path), or sse2, avx2, avx512 (16
-    /// lanes compiled for that instruction set). Needs --backend cpu.
+    /// How the CPU backend steps: auto (16 instances side by side on the instruction set this
+    /// machine runs fastest, timed once per process; QUADCPG_SIMD=NAME names it instead), none
+    /// (one at a time: the scalar reference path), or sse2, avx2, avx512 (16 lanes compiled for
+    /// that instruction set). Needs --backend cpu.
     #[arg(long, value_name = "ISA", default_value = "auto")]
     pub simd: String,
     /// Also time the scalar path on the same batch in the same sitting, check that both give
