@@ -563,14 +563,19 @@ fn simd_auto_picks_the_fastest_timed_path_and_quadcpg_simd_overrides_it() {
     assert_eq!(pick["by"], "measurement", "{v}");
     let timings = pick["timings"].as_array().unwrap();
     assert!(!timings.is_empty(), "{v}");
+    // The widest path (listed last) unless another's fastest round takes under 0.75 of its.
+    let best = |t: &Value| t["best_s"].as_f64().unwrap();
+    let widest = timings.last().unwrap();
     let fastest = timings
         .iter()
-        .max_by(|a, b| {
-            let r = |t: &Value| t["instance_steps_per_s"].as_f64().unwrap();
-            r(a).total_cmp(&r(b))
-        })
+        .min_by(|a, b| best(a).total_cmp(&best(b)))
         .unwrap();
-    assert_eq!(pick["picked"], fastest["simd"], "{v}");
+    let want = if best(fastest) < 0.75 * best(widest) {
+        fastest
+    } else {
+        widest
+    };
+    assert_eq!(pick["picked"], want["simd"], "{v}");
     assert_eq!(v["simd"], pick["picked"]);
     // The environment names the path without timing; --simd names it over the environment.
     let env = |args: &[&str]| {

@@ -4,8 +4,9 @@
 //! machines AVX-512 runs the step 1.4–1.65× slower than AVX2 (frequency licences, a split 512-bit
 //! unit), on others it is as fast or faster. So on its first use in a process, [`LaneWidth::auto`]
 //! steps one small batch on every lane path this CPU supports, interleaved over a few rounds, on
-//! the calling thread, and keeps the fastest. Every path gives bitwise the same results, so the
-//! pick changes speed only. `QUADCPG_SIMD` (a [`LaneWidth::from_name`] name) skips the timing.
+//! the calling thread (timed by the thread's CPU time, so a loaded machine does not skew it),
+//! and keeps the widest unless another is clearly faster ([`pick`]). Every path gives bitwise
+//! the same results, so the pick changes speed only. `QUADCPG_SIMD` (a [`LaneWidth::from_name`] name) skips the timing.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -24,6 +25,12 @@ pub const PICK_BATCH: usize = 64;
 pub const PICK_STEPS: u32 = 150;
 /// Rounds; each path keeps its fastest.
 pub const PICK_ROUNDS: usize = 5;
+/// How much faster (in its fastest round) a narrower path must be to be picked over the widest
+/// this CPU has: its time under 0.75 of the widest's. On a shared 2-core machine the paths'
+/// timings wander by 10–20% between processes, and processes that resume each other's campaigns
+/// should name the same path; where AVX-512 loses (the cloud Xeon of issue 26: AVX2 1.4–1.65×
+/// faster) the margin is passed.
+pub const PICK_MARGIN: f64 = 0.75;
 /// Steps run before the timing, so that the robots are walking rather than settling.
 pub const PICK_WARMUP_STEPS: u32 = 300;
 
@@ -122,9 +129,9 @@ pub fn measure() -> Calibration {
     for _ in 0..PICK_ROUNDS {
         for (k, &w) in paths.iter().enumerate() {
             let mut b = start.clone();
-            let t = Instant::now();
+            let t = thread_cpu_s();
             step_batch_lanes_here(&c, &set, &mut b, PICK_STEPS, w);
-            best[k] = best[k].min(t.elapsed().as_secs_f64());
+            best[k] = best[k].min((thread_cpu_s() - t).max(1e-9));
             std::hint::black_box(&b);
         }
     }
@@ -138,16 +145,43 @@ pub fn measure() -> Calibration {
             instance_steps_per_s: work / best_s.max(1e-12),
         })
         .collect();
-    let picked = timings
-        .iter()
-        .min_by(|a, b| a.best_s.total_cmp(&b.best_s))
-        .map_or(LaneWidth::Sse2, |t| t.simd);
+    let picked = pick(&timings);
     Calibration {
         picked,
         by: PickedBy::Measurement,
         timings,
         wall_s: t0.elapsed().as_secs_f64(),
     }
+}
+
+/// The widest supported path, unless another's fastest round beats its fastest by
+/// [`PICK_MARGIN`]; then the fastest.
+pub fn pick(timings: &[PathTiming]) -> LaneWidth {
+    let widest = timings.iter().max_by_key(|t| t.simd as u8);
+    let fastest = timings.iter().min_by(|a, b| a.best_s.total_cmp(&b.best_s));
+    match (widest, fastest) {
+        (Some(w), Some(f)) if f.best_s >= PICK_MARGIN * w.best_s => w.simd,
+        (_, Some(f)) => f.simd,
+        _ => LaneWidth::Sse2,
+    }
+}
+
+/// s of CPU time the calling thread has used: a timing that a descheduled thread does not
+/// inflate (wall time elsewhere).
+fn thread_cpu_s() -> f64 {
+    #[cfg(unix)]
+    {
+        let mut t = libc::timespec {
+            tv_sec: 0,
+            tv_nsec: 0,
+        };
+        // SAFETY: a valid clock id and a valid out-pointer.
+        if unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) } == 0 {
+            return t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9;
+        }
+    }
+    static START: OnceLock<Instant> = OnceLock::new();
+    START.get_or_init(Instant::now).elapsed().as_secs_f64()
 }
 
 /// This process's calibration: made on first use (`QUADCPG_SIMD` if it names a path this CPU
@@ -177,6 +211,22 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_widest_path_stays_unless_another_is_clearly_faster() {
+        let t = |simd, best_s| PathTiming {
+            simd,
+            best_s,
+            instance_steps_per_s: 1.0 / best_s,
+        };
+        let (s, a2, a5) = (LaneWidth::Sse2, LaneWidth::Avx2, LaneWidth::Avx512);
+        assert_eq!(pick(&[t(s, 3.0), t(a2, 2.0), t(a5, 1.9)]), a5);
+        // 20% faster is noise; 40% faster (the cloud Xeon of issue 26) is not.
+        assert_eq!(pick(&[t(s, 3.0), t(a2, 1.6), t(a5, 2.0)]), a5);
+        assert_eq!(pick(&[t(s, 3.0), t(a2, 1.4), t(a5, 2.0)]), a2);
+        assert_eq!(pick(&[t(s, 1.0), t(a2, 2.0)]), s);
+        assert_eq!(pick(&[]), s);
+    }
+
+    #[test]
     fn measurement_times_every_supported_path_and_picks_the_fastest() {
         let cal = measure();
         let supported = LANE_PATHS.iter().filter(|w| w.supported()).count();
@@ -186,12 +236,7 @@ mod tests {
                 .iter()
                 .all(|t| t.best_s > 0.0 && t.simd.supported())
         );
-        let fastest = cal
-            .timings
-            .iter()
-            .min_by(|a, b| a.best_s.total_cmp(&b.best_s))
-            .unwrap();
-        assert_eq!(cal.picked, fastest.simd);
+        assert_eq!(cal.picked, pick(&cal.timings));
         assert_eq!(cal.by, PickedBy::Measurement);
         // The batch really walks: a timing of a batch of frozen robots would measure nothing.
         let c = ModelConsts::from_model(&Model::default());
