@@ -277,22 +277,10 @@ pub fn auto_simd() -> CliResult<engine::LaneWidth> {
 /// Parses `--simd`: `auto`, `none` (the scalar path), or `sse2`, `avx2`, `avx512` that this CPU
 /// runs.
 pub fn parse_simd(text: &str) -> CliResult<engine::LaneWidth> {
-    let t = text.trim();
-    if t == "auto" {
-        return auto_simd();
+    match engine::simd_pick::parse_simd("--simd ", text).map_err(bad)? {
+        Some(w) => Ok(w),
+        None => auto_simd(),
     }
-    let width = engine::LaneWidth::from_name(t).ok_or_else(|| {
-        bad(format!(
-            "--simd {t}: expected auto, none, sse2, avx2 or avx512"
-        ))
-    })?;
-    if !width.supported() {
-        return Err(bad(format!(
-            "--simd {t}: this CPU does not have it (the best it has is {})",
-            engine::LaneWidth::detect().name()
-        )));
-    }
-    Ok(width)
 }
 
 /// round(duration / dt) steps, at least one, fitting a u32.

@@ -81,25 +81,31 @@ pub struct Calibration {
 /// The lane paths `auto` chooses among (the scalar path is the reference, never the fastest).
 pub const LANE_PATHS: [LaneWidth; 3] = [LaneWidth::Sse2, LaneWidth::Avx2, LaneWidth::Avx512];
 
-/// `QUADCPG_SIMD`'s path: `Ok(None)` when it is unset or empty, an error line when it names no
-/// path or one this CPU cannot run.
-pub fn simd_from_env() -> Result<Option<LaneWidth>, String> {
-    let Ok(text) = std::env::var(SIMD_ENV) else {
-        return Ok(None);
-    };
+/// A named path (`none`, `sse2`, `avx2`, `avx512`) this CPU runs; `None` for `auto`. An error
+/// line, led by `what` (the flag or variable that gave it), otherwise.
+pub fn parse_simd(what: &str, text: &str) -> Result<Option<LaneWidth>, String> {
     let t = text.trim();
-    if t.is_empty() || t == "auto" {
+    if t == "auto" {
         return Ok(None);
     }
     let w = LaneWidth::from_name(t)
-        .ok_or_else(|| format!("{SIMD_ENV}={t}: expected auto, none, sse2, avx2 or avx512"))?;
+        .ok_or_else(|| format!("{what}{t}: expected auto, none, sse2, avx2 or avx512"))?;
     if !w.supported() {
         return Err(format!(
-            "{SIMD_ENV}={t}: this CPU does not have it (the best it has is {})",
+            "{what}{t}: this CPU does not have it (the best it has is {})",
             LaneWidth::detect().name()
         ));
     }
     Ok(Some(w))
+}
+
+/// `QUADCPG_SIMD`'s path: `Ok(None)` when it is unset, empty or `auto`, an error line when it
+/// names no path or one this CPU cannot run.
+pub fn simd_from_env() -> Result<Option<LaneWidth>, String> {
+    match std::env::var(SIMD_ENV) {
+        Ok(text) if !text.trim().is_empty() => parse_simd(&format!("{SIMD_ENV}="), &text),
+        _ => Ok(None),
+    }
 }
 
 /// The timing batch: the default robot with Table 1 walking on flat ground, after

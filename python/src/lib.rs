@@ -171,25 +171,13 @@ fn load_campaign(path: Option<PathBuf>, text: Option<String>) -> PyResult<Campai
 }
 
 fn lane_width(simd: &str) -> PyResult<LaneWidth> {
-    let t = simd.trim();
-    if t == "auto" {
-        if let Some(w) = engine::simd_pick::simd_from_env().map_err(bad)? {
-            return Ok(w);
-        }
-        return Ok(LaneWidth::auto());
+    if let Some(w) = engine::simd_pick::parse_simd("simd ", simd).map_err(bad)? {
+        return Ok(w);
     }
-    let w = LaneWidth::from_name(t).ok_or_else(|| {
-        bad(format!(
-            "simd {t}: expected auto, none, sse2, avx2 or avx512"
-        ))
-    })?;
-    if !w.supported() {
-        return Err(bad(format!(
-            "simd {t}: this CPU does not have it (the best it has is {})",
-            LaneWidth::detect().name()
-        )));
+    if let Some(w) = engine::simd_pick::simd_from_env().map_err(bad)? {
+        return Ok(w);
     }
-    Ok(w)
+    Ok(LaneWidth::auto())
 }
 
 fn cpu_backend(threads: Option<usize>, simd: &str) -> PyResult<CpuBackend> {
