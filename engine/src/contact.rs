@@ -217,6 +217,12 @@ fn walk_start<R: Real>(
 /// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline: the
 /// penetration along the signed distance to the nearest segment, if any. Every lane walks its own
 /// segments; a lane whose walk has ended takes no part in the rest.
+///
+/// The distance's sign (inside the ground or not) is whether the centre lies below the profile's
+/// height at its x, from the sloped or level segment `x_a <= x < x_b` that covers it. The side
+/// of the nearest segment decides only where no segment covers x (past the polyline's ends): at a
+/// block's top corner, the vertical face and the top tie in `f32`, and the face's side would read
+/// a centre high above the corner as deep inside.
 #[inline(always)]
 pub fn circle_vs_profile_lanes<R: Real>(
     t: &TerrainLanes<R>,
@@ -234,6 +240,9 @@ pub fn circle_vs_profile_lanes<R: Real>(
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
     let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));
+    let (cx, cz) = (center.x(), center.y());
+    let mut covered = R::Mask::splat(false);
+    let mut below = R::Mask::splat(false);
     // Each segment's end is the next one's start: one gather of each vertex per walk.
     let (mut ax, mut az) = vertex_at::<R>(t.vertices, j);
     loop {
@@ -243,23 +252,28 @@ pub fn circle_vs_profile_lanes<R: Real>(
         }
         let (bx, bz) = vertex_at::<R>(t.vertices, j + one);
         let a = R::v2(ax, az);
-        (ax, az) = (bx, bz);
         let ab = R::v2(bx, bz) - a;
         let len2 = dot(ab, ab);
         let tt = (dot(center - a, ab) / len2).clamp(R::splat(0.0), R::splat(1.0));
         let closest = a + ab * tt;
         let d2 = length_squared(center - closest);
         let better = live & len2.gt(R::splat(0.0)) & d2.lt(best_d2);
+        // Below the segment's line, `cz < az + (bz − az)·(cx − ax)/(bx − ax)`, times `bx − ax > 0`.
+        let covers = live & ax.le(cx) & cx.lt(bx);
+        let under = ((cz - az) * (bx - ax)).lt((bz - az) * (cx - ax));
+        below = (covers & under) | (!covers & below);
+        covered = covered | covers;
         best_d2 = R::select(better, d2, best_d2);
         best_closest = select_v2(better, closest, best_closest);
         best_seg = select_v2(better, ab, best_seg);
+        (ax, az) = (bx, bz);
         j = R::U32::select(live, j + one, j);
     }
     let found = best_d2.lt(R::splat(f32::INFINITY));
     let seg_normal = normalize(perp(best_seg));
     let d = R::select(found, best_d2.sqrt(), R::splat(1.0));
     let offset = center - best_closest;
-    let inside = dot(offset, seg_normal).lt(R::splat(0.0));
+    let inside = (covered & below) | (!covered & dot(offset, seg_normal).lt(R::splat(0.0)));
     let r = R::splat(radius);
     let depth = R::select(inside, r + d, r - d);
     let normal = select_v2(

@@ -179,9 +179,8 @@ pub struct Contact {
 ///
 /// The paper gives no values. The defaults (1.0 N·m/rad, 0.06 N·m·s/rad, a 6 cm sole from 2 cm
 /// behind to 4 cm in front of the contact point) are the middle of the region where the paper's
-/// terrains hold (README, "The passive ankle"): with them, all reflexes cross the 3 cm step and the
-/// Fig. 12 course in 92–96% of 256 starts, against 87% and 78% with the round foot alone. All four
-/// at zero (`heel + toe = 0`) give the round foot alone, bit for bit: the model every result
+/// terrains hold (README, "The passive ankle"; `docs/ablation.md` has the rates with and without
+/// it). All four at zero (`heel + toe = 0`) give the round foot alone, bit for bit: the model every result
 /// before the ankle was measured on.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -378,8 +377,9 @@ impl ModelError {
 /// The bound `(k/m)·dt² + 2·(c/m)·dt` must stay under: half of semi-implicit Euler's limit of 4.
 pub const STABILITY_LIMIT: f32 = 2.0;
 
-/// Flattens a TOML/serde deserialisation error into one line that names the field.
-pub(crate) fn one_line(s: &str) -> String {
+/// Joins a message's lines (trimmed, empty ones dropped) with spaces, so it prints as one line
+/// (a TOML/serde error that names its field, say).
+pub fn one_line(s: &str) -> String {
     s.lines()
         .map(str::trim)
         .filter(|l| !l.is_empty())

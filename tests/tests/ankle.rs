@@ -12,8 +12,9 @@ use engine::state::{FLAG_STOP_WHEN_DECIDED, NCONTACTS, foot_slot};
 use engine::terrains::TerrainSet;
 use engine::{
     Backend, ControllerKind, CpuBackend, Episode, Gains, InstanceParams, Model, ModelConsts, NDOF,
-    Summary, TerrainView,
+    TerrainView,
 };
+use optimizer::objective::wilson95;
 use quadcpg_tests::terrain;
 
 /// The model with the ankle taken out (heel = toe = 0: the round foot alone).
@@ -194,8 +195,9 @@ fn a_foot_against_a_steps_face_gets_no_ankle_couple() {
     assert!(with[0] < -1.0, "the face pushes back: {with:?}");
 }
 
-/// Success rate of `starts` starts (seed 101) with all reflexes on `spec`, 20 s each.
-fn success_rate(m: &Model, spec: &str, starts: usize) -> f32 {
+/// Successes of `starts` starts (seed 101) with all reflexes on `spec`, 20 s each, and their
+/// Wilson 95% interval.
+fn successes(m: &Model, spec: &str, starts: usize) -> (usize, [f64; 2]) {
     let c = ModelConsts::from_model(m);
     let set = terrain(spec);
     let params = InstanceParams {
@@ -215,22 +217,32 @@ fn success_rate(m: &Model, spec: &str, starts: usize) -> f32 {
     let steps = (20.0 / c.dt).round() as u32;
     let results = CpuBackend::new().run(&c, &set, &setups, steps).unwrap();
     let episodes: Vec<Episode> = results.iter().map(|r| r.episode(&c)).collect();
-    Summary::of(&episodes).success_rate
+    let k = episodes.iter().filter(|e| e.success).count();
+    (k, wilson95(k as u64, starts as u64))
 }
 
 #[test]
-fn the_passive_ankle_carries_table_1_over_the_step_and_the_course() {
-    // Table 1 unchanged, all reflexes, 64 starts: with the ankle the 3 cm step and the Fig. 12
-    // course hold at the issue's 90% / 80%; the round foot alone falls short on the course (256
-    // starts in the README: step 87% → 93%, course 78% → 91–92%).
+fn the_passive_ankle_carries_table_1_over_the_step_the_course_and_up_12_degrees() {
+    // Table 1 unchanged, all reflexes, 256 starts: with the ankle the 3 cm step and the Fig. 12
+    // course hold well above the issue's 90% / 80% (their Wilson intervals' lower ends), and on
+    // +12° the ankle holds where the round foot slips back (disjoint intervals; 256 starts of
+    // seeds 101 and 202 in the README: 256 vs 239–240).
     let m = Model::default();
-    let step = success_rate(&m, "step:0.03", 64);
-    let course = success_rate(&m, "course", 64);
-    let course_round = success_rate(&round_foot(&m), "course", 64);
-    assert!(step >= 0.9, "3 cm step with the ankle: {step}");
-    assert!(course >= 0.85, "course with the ankle: {course}");
+    let (step, step_ci) = successes(&m, "step:0.03", 256);
+    let (course, course_ci) = successes(&m, "course", 256);
     assert!(
-        course >= course_round + 0.08,
-        "the ankle is what carries the course: {course} vs the round foot's {course_round}"
+        step_ci[0] >= 0.93,
+        "3 cm step with the ankle: {step}/256 {step_ci:?}"
+    );
+    assert!(
+        course_ci[0] >= 0.9,
+        "course with the ankle: {course}/256 {course_ci:?}"
+    );
+    let (up, up_ci) = successes(&m, "slope:12", 256);
+    let (up_round, up_round_ci) = successes(&round_foot(&m), "slope:12", 256);
+    assert!(
+        up_ci[0] > up_round_ci[1],
+        "the ankle is what holds +12°: {up}/256 {up_ci:?} vs the round foot's {up_round}/256 \
+         {up_round_ci:?}"
     );
 }

@@ -231,3 +231,110 @@ fn no_ground_beyond_the_polylines_ends() {
     assert!(circle_vs_profile(&v, Vec2::new(1.05, 0.02), 0.03).is_none());
     assert!(circle_vs_profile(&v, Vec2::new(-0.05, 0.02), 0.03).is_none());
 }
+
+/// The signed distance from `p` to the polyline `v` in f64, negative below it: the nearest
+/// segment's distance, signed by the height of the segment that covers `p.x` (an independent
+/// reference for `circle_vs_profile`).
+fn signed_distance_f64(v: &[engine::terrains::Vertex], p: (f64, f64)) -> f64 {
+    let mut best = f64::INFINITY;
+    let mut below = None;
+    for w in v.windows(2) {
+        let (ax, az, bx, bz) = (w[0].x as f64, w[0].z as f64, w[1].x as f64, w[1].z as f64);
+        let (ex, ez) = (bx - ax, bz - az);
+        let len2 = ex * ex + ez * ez;
+        if len2 == 0.0 {
+            continue;
+        }
+        let t = (((p.0 - ax) * ex + (p.1 - az) * ez) / len2).clamp(0.0, 1.0);
+        let (dx, dz) = (p.0 - ax - ex * t, p.1 - az - ez * t);
+        best = best.min((dx * dx + dz * dz).sqrt());
+        if ax <= p.0 && p.0 < bx {
+            below = Some(p.1 < az + ez * (p.0 - ax) / ex);
+        }
+    }
+    if below.expect("p.x inside the polyline") {
+        -best
+    } else {
+        best
+    }
+}
+
+/// Flat ground with a 3.2 cm block from x = 1.0 to 1.3 m, then the points `rest`.
+fn profile(rest: &[(f32, f32)]) -> Vec<engine::terrains::Vertex> {
+    let block = [
+        (0.0, 0.0),
+        (1.0, 0.0),
+        (1.0, 0.032),
+        (1.3, 0.032),
+        (1.3, 0.0),
+    ];
+    block
+        .iter()
+        .chain(rest)
+        .map(|&(x, z)| engine::terrains::Vertex::new(x, z))
+        .collect()
+}
+
+#[test]
+fn a_foot_high_above_a_blocks_top_corner_is_not_inside_the_block() {
+    use engine::contact::circle_vs_profile;
+    use glam::Vec2;
+    // A 3.2 cm block with its left face at x = 1.0. Just right of the face, the nearest points on
+    // the face (its top end) and on the top tie in f32.
+    let v = profile(&[(2.0, 0.0)]);
+    for dx in [-4e-6f32, 0.0, 4e-6, 1e-4] {
+        let center = Vec2::new(1.0 + dx, 0.032 + 0.15);
+        assert!(
+            circle_vs_profile(&v, center, 0.02).is_none(),
+            "15 cm above the corner (dx = {dx}): {:?}",
+            circle_vs_profile(&v, center, 0.02)
+        );
+    }
+    // 1 cm into the top, just right of the face: 1 cm deep, pushed up.
+    let pen = circle_vs_profile(&v, Vec2::new(1.0 + 4e-6, 0.032 + 0.01), 0.02).expect("on top");
+    assert!((pen.depth - 0.01).abs() < 1e-5, "{pen:?}");
+    assert!(pen.normal.y > 0.999, "{pen:?}");
+}
+
+#[test]
+fn circle_vs_profile_depth_is_radius_minus_the_f64_signed_distance_near_corners() {
+    use engine::contact::circle_vs_profile;
+    use glam::Vec2;
+    use quadcpg_tests::TestRng;
+    // A block, a ramp up and down, and a step down: convex and concave corners of every kind.
+    let v = profile(&[
+        (1.6, 0.05),
+        (1.9, 0.0),
+        (2.2, 0.0),
+        (2.2, -0.03),
+        (3.0, -0.03),
+    ]);
+    let corners = [1.0f32, 1.3, 1.6, 1.9, 2.2];
+    let radius = 0.02f32;
+    let mut rng = TestRng(26);
+    let (mut hits, mut inside) = (0, 0);
+    for i in 0..20_000 {
+        let cx = corners[i % corners.len()];
+        // Mostly within a few µm of a corner's x, where the f32 ties happen.
+        let spread = if i % 2 == 0 { 1e-5 } else { 0.05 };
+        let p = Vec2::new(cx + rng.uniform(-spread, spread), rng.uniform(-0.08, 0.25));
+        let sd = signed_distance_f64(&v, (p.x as f64, p.y as f64));
+        let expected = radius as f64 - sd;
+        // The walk sees the segments within a radius of the centre's x, so the depth is exact
+        // while the centre is within a radius of the ground; deeper, it is deeper than a radius.
+        match circle_vs_profile(&v, p, radius) {
+            Some(pen) if sd >= -radius as f64 => {
+                hits += 1;
+                inside += (sd < 0.0) as usize;
+                assert!(
+                    (pen.depth as f64 - expected).abs() < 2e-5,
+                    "at {p:?}: depth {} vs {expected}",
+                    pen.depth
+                );
+            }
+            Some(pen) => assert!(pen.depth > radius, "at {p:?}: depth {} below", pen.depth),
+            None => assert!(expected < 2e-5, "at {p:?}: no contact vs depth {expected}"),
+        }
+    }
+    assert!(hits > 2000 && inside > 500, "{hits} hits, {inside} inside");
+}

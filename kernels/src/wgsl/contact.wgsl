@@ -46,6 +46,8 @@ fn first_vertex_at_or_after(first: u32, count: u32, x: f32) -> u32 {
 
 /// A circle (centre, radius; radius 0 for a point) against the profile polyline
 /// `points[first..first + n]`: the penetration along the signed distance to the nearest segment.
+/// Inside is the centre below the height of the segment `a.x <= x < b.x` that covers its x; the
+/// nearest segment's side decides only where none covers it.
 fn circle_vs_profile(first: u32, n: u32, center: vec2<f32>, radius: f32) -> Penetration {
     if n < 2u {
         return no_penetration();
@@ -61,6 +63,8 @@ fn circle_vs_profile(first: u32, n: u32, center: vec2<f32>, radius: f32) -> Pene
     var best_d2 = 0.0;
     var best_closest = vec2<f32>(0.0, 0.0);
     var best_seg = vec2<f32>(1.0, 0.0);
+    var covered = false;
+    var below = false;
     var done = false;
     while j + 1u < n {
         let a = point_at(first + j);
@@ -68,7 +72,8 @@ fn circle_vs_profile(first: u32, n: u32, center: vec2<f32>, radius: f32) -> Pene
             done = true;
             break;
         }
-        let ab = point_at(first + j + 1u) - a;
+        let b = point_at(first + j + 1u);
+        let ab = b - a;
         let len2 = dot(ab, ab);
         if len2 > 0.0 {
             let t = clamp(dot(center - a, ab) / len2, 0.0, 1.0);
@@ -81,6 +86,11 @@ fn circle_vs_profile(first: u32, n: u32, center: vec2<f32>, radius: f32) -> Pene
                 best_closest = closest;
                 best_seg = ab;
             }
+        }
+        // Below the segment's line, times b.x − a.x > 0 (the engine's product form).
+        if a.x <= center.x && center.x < b.x {
+            covered = true;
+            below = (center.y - a.y) * (b.x - a.x) < (b.y - a.y) * (center.x - a.x);
         }
         j += 1u;
     }
@@ -95,7 +105,10 @@ fn circle_vs_profile(first: u32, n: u32, center: vec2<f32>, radius: f32) -> Pene
     let seg_normal = sn * (1.0 / sqrt(dot(sn, sn)));
     let d = sqrt(best_d2);
     let offset = center - best_closest;
-    let inside = dot(offset, seg_normal) < 0.0;
+    var inside = dot(offset, seg_normal) < 0.0;
+    if covered {
+        inside = below;
+    }
     let depth = select(radius - d, radius + d, inside);
     if depth <= 0.0 {
         return no_penetration();
