@@ -26,6 +26,12 @@ pub fn bad(message: impl Into<String>) -> CliError {
     CliError::BadInput(message.into())
 }
 
+impl From<engine::inputs::BadInput> for CliError {
+    fn from(e: engine::inputs::BadInput) -> Self {
+        CliError::BadInput(e.0)
+    }
+}
+
 impl From<anyhow::Error> for CliError {
     fn from(e: anyhow::Error) -> Self {
         CliError::Internal(e)
@@ -54,14 +60,7 @@ impl fmt::Display for CliError {
     }
 }
 
-/// Joins a message's lines (trimmed, empty ones dropped) with spaces, so it prints as one line.
-pub fn one_line(s: &str) -> String {
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
+pub use engine::inputs::one_line;
 
 #[cfg(test)]
 mod tests {

@@ -78,16 +78,6 @@ pub fn write_output(flag: &str, path: &Path, contents: &[u8]) -> CliResult<()> {
     })
 }
 
-/// Reads a text input file given with `flag`.
-pub fn read_input(flag: &str, path: &Path) -> CliResult<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        bad(format!(
-            "{flag} {}: cannot read the file: {e}",
-            path.display()
-        ))
-    })
-}
-
 /// An optional number for human output: `-` when absent.
 pub fn opt(v: Option<f32>, decimals: usize) -> String {
     match v {

@@ -458,6 +458,24 @@ fn cpg_with_table_1_oscillates_and_with_strong_mutual_inhibition_does_not() {
         v["network_period_s"].as_f64().unwrap() > v["period_s"].as_f64().unwrap(),
         "the trot links slow the network: {v}"
     );
+    // The oscillator's equations are invariant under scaling both time constants together:
+    // twice τ and τ' give twice the period.
+    let (tau, tau_prime) = (
+        v["gains"]["tau"].as_f64().unwrap(),
+        v["gains"]["tau_prime"].as_f64().unwrap(),
+    );
+    let slow = json_of(&[
+        "cpg",
+        "--tau",
+        &(2.0 * tau).to_string(),
+        "--tau-prime",
+        &(2.0 * tau_prime).to_string(),
+        "--duration",
+        "20",
+        "--json",
+    ]);
+    let ratio = slow["period_s"].as_f64().unwrap() / v["period_s"].as_f64().unwrap();
+    assert!((ratio - 2.0).abs() < 0.02, "period ratio {ratio}: {slow}");
     let v = json_of(&["cpg", "--w-fe", "-3", "--json"]);
     assert_eq!(v["oscillates"], false, "|w_fe| > 1 + beta: {v}");
     assert_eq!(v["period_s"], Value::Null);
@@ -482,8 +500,17 @@ fn bench_reports_its_throughput() {
     assert_eq!(v["steps"], 50);
     assert_eq!(v["backend"], "cpu");
     assert!(v["adapter"].is_string());
-    assert!(v["wall_s"].as_f64().unwrap() > 0.0);
-    assert!(v["instance_steps_per_s"].as_f64().unwrap() > 0.0);
+    // Eight robots walking on flat ground for 50 steps: none freezes, so every step is taken,
+    // and the rate is the steps over the wall time.
+    assert_eq!(v["frozen"], 0);
+    assert_eq!(v["instance_steps"], 8 * 50);
+    let wall = v["wall_s"].as_f64().unwrap();
+    assert!(wall > 0.0);
+    let rate = v["instance_steps_per_s"].as_f64().unwrap();
+    assert!(
+        (rate * wall - 400.0).abs() < 1e-6 * 400.0,
+        "{rate} × {wall} s"
+    );
 }
 
 #[test]

@@ -11,15 +11,7 @@
 use crate::gains::{GainId, Gains};
 use crate::model::Model;
 use crate::model_values::ModelValueId;
-
-/// Where an unstated value lives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum UnstatedValue {
-    /// A number of the model.
-    Model(ModelValueId),
-    /// A gain of the table.
-    Gain(GainId),
-}
+use crate::param::ParamId;
 
 /// One unstated value: its name, and where it lives.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -27,24 +19,18 @@ pub struct Unstated {
     /// Dotted name: a model field path (`contact.friction`) or `gains.NAME`.
     pub name: &'static str,
     /// The model value or gain it is.
-    pub value: UnstatedValue,
+    pub value: ParamId,
 }
 
 impl Unstated {
     /// The value in a model and gain table.
     pub fn get(&self, m: &Model, g: &Gains) -> f32 {
-        match self.value {
-            UnstatedValue::Model(id) => id.get(m),
-            UnstatedValue::Gain(id) => g.get(id),
-        }
+        self.value.get(m, g)
     }
 
     /// Sets the value (a leg mass moves the trunk's by the opposite amount).
     pub fn set(&self, m: &mut Model, g: &mut Gains, v: f32) {
-        match self.value {
-            UnstatedValue::Model(id) => id.set(m, v),
-            UnstatedValue::Gain(id) => g.set(id, v),
-        }
+        self.value.set(m, g, v)
     }
 }
 
@@ -58,7 +44,7 @@ macro_rules! model_value {
     ($name:literal) => {
         Unstated {
             name: $name,
-            value: UnstatedValue::Model(ModelValueId::of($name)),
+            value: ParamId::Model(ModelValueId::of($name)),
         }
     };
 }
@@ -67,7 +53,7 @@ macro_rules! gain_value {
     ($field:ident) => {
         Unstated {
             name: concat!("gains.", stringify!($field)),
-            value: UnstatedValue::Gain(GainId::$field),
+            value: ParamId::Gain(GainId::$field),
         }
     };
 }

@@ -400,6 +400,19 @@ fn positive(field: &str, v: f64, what: &str) -> Result<(), FieldError> {
 }
 
 impl Campaign {
+    /// The campaign file `path` given as `what`, read and validated; an error names the file
+    /// and the field.
+    pub fn load(what: &str, path: &std::path::Path) -> Result<Self, engine::inputs::BadInput> {
+        let text = engine::inputs::read_file(what, path)?;
+        Self::from_toml(&text)
+            .map_err(|e| engine::inputs::BadInput(format!("{}: {e}", path.display())))
+    }
+
+    /// Campaign TOML text given as `what`, validated; an error names `what` and the field.
+    pub fn from_text(what: &str, text: &str) -> Result<Self, engine::inputs::BadInput> {
+        Self::from_toml(text).map_err(|e| engine::inputs::BadInput(format!("{what}: {e}")))
+    }
+
     /// Parses and validates campaign TOML.
     pub fn from_toml(text: &str) -> Result<Self, FieldError> {
         let de = toml::Deserializer::parse(text).map_err(|e| {

@@ -37,11 +37,4 @@ pub enum OptimizerError {
     Internal(String),
 }
 
-/// Joins a message's lines with spaces.
-pub fn one_line(s: &str) -> String {
-    s.lines()
-        .map(str::trim)
-        .filter(|l| !l.is_empty())
-        .collect::<Vec<_>>()
-        .join(" ")
-}
+pub use engine::inputs::one_line;

@@ -35,6 +35,7 @@ pub mod rng;
 pub mod run;
 pub mod rundir;
 pub mod scenario;
+pub mod sensitivity;
 pub mod space;
 
 pub use campaign::{Campaign, DEFAULT_CAMPAIGN};

@@ -23,6 +23,21 @@ pub enum Split {
     Heldout = 4,
 }
 
+impl Split {
+    /// The split of a name given as `what`: `search`, `validation`, `test` or `heldout`.
+    pub fn parse(what: &str, name: &str) -> Result<Split, engine::inputs::BadInput> {
+        match name {
+            "search" => Ok(Split::Search),
+            "validation" => Ok(Split::Validation),
+            "test" => Ok(Split::Test),
+            "heldout" => Ok(Split::Heldout),
+            other => Err(engine::inputs::BadInput(format!(
+                "{what} {other:?}: expected search, validation, test or heldout"
+            ))),
+        }
+    }
+}
+
 /// What a stream is used for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[repr(u64)]
@@ -52,13 +67,7 @@ pub enum Purpose {
     Disturbance = 11,
 }
 
-/// One round of SplitMix64's output function on `x + golden gamma`.
-pub fn mix(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use engine::starts::mix;
 
 /// The 64-bit seed of stream `(master, split, purpose, generation, index)`.
 pub fn stream_seed(master: u64, split: u64, purpose: Purpose, generation: u64, index: u64) -> u64 {

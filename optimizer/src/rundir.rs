@@ -234,11 +234,13 @@ impl RunDir {
         };
         let base = state.base_model();
         let tuned_model = state.best_model().unwrap_or_else(|| base.clone());
-        let grids = crate::envelope::Family::ALL
-            .iter()
-            .map(|&f| crate::envelope::Grid::default_of(f, cfg.points))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|m| bad(format!("report.envelope.points: {m}")))?;
+        let grids = crate::envelope::Grid::defaults_for::<&str>(
+            &[],
+            cfg.points,
+            "report.envelope.families",
+            "report.envelope.points",
+        )
+        .map_err(|e| bad(e.0))?;
         let mut whole: Option<crate::envelope::Envelope> = None;
         for (label, gains, model) in [
             ("table1", state.base_gains(), &base),

@@ -15,66 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
 
-/// The prefix of a searched model value.
-pub const MODEL_PREFIX: &str = "model.";
-
-/// What a searched parameter is: a gain of the table or a number of the model.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum ParamId {
-    /// A gain.
-    Gain(GainId),
-    /// A model value (`model.<path>` in a campaign).
-    Model(ModelValueId),
-}
-
-impl ParamId {
-    /// The parameter of a campaign's name: a gain's name, or `model.<path>`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name.strip_prefix(MODEL_PREFIX) {
-            Some(path) => ModelValueId::parse(path).map(Self::Model),
-            None => GainId::parse(name).map(Self::Gain),
-        }
-    }
-
-    /// Its name in a campaign (`k_tsr`, `model.hip_motor.damping`).
-    pub fn name(&self) -> String {
-        match self {
-            Self::Gain(g) => g.name().to_string(),
-            Self::Model(m) => format!("{MODEL_PREFIX}{}", m.path()),
-        }
-    }
-
-    /// The model value, if it is one.
-    pub fn model(&self) -> Option<ModelValueId> {
-        match self {
-            Self::Model(m) => Some(*m),
-            Self::Gain(_) => None,
-        }
-    }
-}
-
-impl std::fmt::Display for ParamId {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.name())
-    }
-}
-
-impl Serialize for ParamId {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(&self.name())
-    }
-}
-
-impl<'de> Deserialize<'de> for ParamId {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        Self::parse(&name).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "{name:?} is neither a gain nor {MODEL_PREFIX}<a number of the model>"
-            ))
-        })
-    }
-}
+pub use engine::param::{MODEL_PREFIX, ParamId};
 
 /// Searched model values with what they are set to: a candidate's model, relative to the
 /// campaign's base model. Written as `[["model.<path>", value], ...]` (the checkpoint's form).

@@ -13,14 +13,14 @@
 
 use std::path::PathBuf;
 
-use engine::controller::{REFLEX_ALL, parse_reflexes};
+use engine::controller::REFLEX_ALL;
+use engine::inputs::{self as input, BadInput};
 use engine::model::COORDINATE_NAMES;
 use engine::starts::instance_starts;
 use engine::state::{FLAG_FIX_BASE, STATUS_FROZEN};
-use engine::terrains::{BatchTerrains, TerrainSet};
+use engine::terrains::TerrainSet;
 use engine::{
-    Backend, ControllerKind, CpuBackend, Episode, Gains, InstanceParams, LaneWidth, Model,
-    ModelConsts, NDOF,
+    Backend, CpuBackend, Episode, Gains, InstanceParams, LaneWidth, Model, ModelConsts, NDOF,
 };
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
@@ -57,27 +57,9 @@ fn from_optimizer(e: OptimizerError) -> PyErr {
     }
 }
 
-fn one_line(s: &str) -> String {
-    optimizer::error::one_line(s)
-}
-
-/// `field: message`, or the message alone when the error names no field.
-fn field_message(e: &engine::ModelError) -> String {
-    let field = e.field.trim();
-    if field.is_empty() || field == "." {
-        one_line(&e.message)
-    } else {
-        format!("{field}: {}", one_line(&e.message))
-    }
-}
-
-fn read(what: &str, path: &std::path::Path) -> PyResult<String> {
-    std::fs::read_to_string(path).map_err(|e| {
-        bad(format!(
-            "{what} {}: cannot read the file: {e}",
-            path.display()
-        ))
-    })
+/// Bad input as `ValueError`.
+fn bad_input(e: BadInput) -> PyErr {
+    PyValueError::new_err(e.0)
 }
 
 /// A dict as JSON text (through Python's own json module).
@@ -111,21 +93,15 @@ fn source(what: &str, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Source> {
 
 /// The gain table of `gains=`: Table 1, a TOML/JSON file (as `--gains`), or a dict.
 fn load_gains(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Gains, String)> {
-    match source("gains", obj)? {
-        Source::None => Ok((Gains::default(), "Table 1".into())),
-        Source::Dict(json) => Gains::parse(&json, true)
-            .map(|g| (g, "gains".into()))
-            .map_err(|e| bad(format!("gains: {}", field_message(&e)))),
-        Source::File(p) => {
-            let text = read("gains", &p)?;
-            let json = p
-                .extension()
-                .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-            Gains::parse(&text, json)
-                .map(|g| (g, p.display().to_string()))
-                .map_err(|e| bad(format!("{}: {}", p.display(), field_message(&e))))
-        }
-    }
+    let gains = match source("gains", obj)? {
+        Source::None => return Ok((Gains::default(), "Table 1".into())),
+        Source::Dict(json) => (input::gains_from_json("gains", &json), "gains".into()),
+        Source::File(p) => (
+            input::load_gains("gains", Some(&p)),
+            p.display().to_string(),
+        ),
+    };
+    Ok((gains.0.map_err(bad_input)?, gains.1))
 }
 
 /// The model of `model=`: the built-in one, a TOML file (as `--model`), or a dict of the TOML's
@@ -133,22 +109,10 @@ fn load_gains(obj: Option<&Bound<'_, PyAny>>) -> PyResult<(Gains, String)> {
 fn load_model(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Model>> {
     match source("model", obj)? {
         Source::None => Ok(None),
-        Source::Dict(json) => {
-            let value: toml::Value = serde_json::from_str(&json)
-                .map_err(|e| bad(format!("model: {}", one_line(&e.to_string()))))?;
-            let text = toml::to_string(&value)
-                .map_err(|e| bad(format!("model: {}", one_line(&e.to_string()))))?;
-            Model::from_toml_str(&text)
-                .map(Some)
-                .map_err(|e| bad(format!("model: {}", field_message(&e))))
-        }
-        Source::File(p) => {
-            let text = read("model", &p)?;
-            Model::from_toml_str(&text)
-                .map(Some)
-                .map_err(|e| bad(format!("{}: {}", p.display(), field_message(&e))))
-        }
+        Source::Dict(json) => input::model_from_json("model", &json).map(Some),
+        Source::File(p) => input::load_model("model", Some(&p), None).map(Some),
     }
+    .map_err(bad_input)
 }
 
 /// The campaign of `campaign=` (a TOML file) or `campaign_toml=` (its text); the default one
@@ -158,49 +122,27 @@ fn load_campaign(path: Option<PathBuf>, text: Option<String>) -> PyResult<Campai
         (Some(_), Some(_)) => Err(bad(
             "campaign: give a file (campaign=) or its text (campaign_toml=), not both",
         )),
-        (Some(p), None) => {
-            let t = read("campaign", &p)?;
-            CampaignFile::from_toml(&t).map_err(|e| bad(format!("{}: {e}", p.display())))
-        }
-        (None, Some(t)) => {
-            CampaignFile::from_toml(&t).map_err(|e| bad(format!("campaign_toml: {e}")))
-        }
+        (Some(p), None) => CampaignFile::load("campaign", &p).map_err(bad_input),
+        (None, Some(t)) => CampaignFile::from_text("campaign_toml", &t).map_err(bad_input),
         (None, None) => CampaignFile::from_toml(DEFAULT_CAMPAIGN)
             .map_err(|e| PyRuntimeError::new_err(e.to_string())),
     }
 }
 
 fn lane_width(simd: &str) -> PyResult<LaneWidth> {
-    if let Some(w) = engine::simd_pick::parse_simd("simd ", simd).map_err(bad)? {
-        return Ok(w);
-    }
-    if let Some(w) = engine::simd_pick::simd_from_env().map_err(bad)? {
-        return Ok(w);
-    }
-    Ok(LaneWidth::auto())
+    input::lane_width("simd", simd).map_err(bad_input)
 }
 
 fn cpu_backend(threads: Option<usize>, simd: &str) -> PyResult<CpuBackend> {
     let width = lane_width(simd)?;
     let b = match threads {
-        Some(0) => return Err(bad("threads: expected at least 1")),
         Some(n) => {
+            input::at_least_one("threads", n, "").map_err(bad_input)?;
             CpuBackend::with_threads(n).map_err(|e| PyRuntimeError::new_err(e.to_string()))?
         }
         None => CpuBackend::new(),
     };
     Ok(b.with_lanes(width))
-}
-
-fn controller_kind(name: &str) -> PyResult<ControllerKind> {
-    match name {
-        "cpg" => Ok(ControllerKind::Cpg),
-        "stand" => Ok(ControllerKind::Stand),
-        "none" => Ok(ControllerKind::None),
-        other => Err(bad(format!(
-            "controller {other:?}: expected cpg, stand or none"
-        ))),
-    }
 }
 
 /// A batch of instances on one model, stepped in place.
@@ -241,23 +183,16 @@ impl Batch {
         friction: Option<f32>,
         payload: Option<f32>,
     ) -> PyResult<Self> {
-        if batch == 0 {
-            return Err(bad("batch: expected at least 1 instance"));
-        }
+        input::at_least_one("batch", batch, "instance").map_err(bad_input)?;
         let model = load_model(model)?.unwrap_or_default();
         let (gains, _) = load_gains(gains)?;
-        let reflexes =
-            parse_reflexes(reflexes).map_err(|m| bad(format!("reflexes {reflexes:?}: {m}")))?;
-        let kind = controller_kind(controller)?;
-        let terrains =
-            BatchTerrains::from_spec(terrain, batch).map_err(|e| bad(format!("terrain: {e}")))?;
+        let reflexes = input::reflexes("reflexes", reflexes).map_err(bad_input)?;
+        let kind = input::controller("controller", controller).map_err(bad_input)?;
+        let terrains = input::terrains("terrain", terrain, batch).map_err(bad_input)?;
         let width = lane_width(simd)?;
         let mut pool = rayon::ThreadPoolBuilder::new();
         if let Some(n) = threads {
-            if n == 0 {
-                return Err(bad("threads: expected at least 1"));
-            }
-            pool = pool.num_threads(n);
+            pool = pool.num_threads(input::at_least_one("threads", n, "").map_err(bad_input)?);
         }
         let pool = pool
             .build()
@@ -275,20 +210,14 @@ impl Batch {
             engine::episode::standing_setups(&consts, &set, params, gains, &starts, |i| {
                 terrains.index_of(i) as u32
             });
-        let push = push
-            .map(engine::disturbance::PushSpec::parse)
-            .transpose()
-            .map_err(|m| bad(format!("push {m}")))?;
-        let disturbances = engine::disturbance::DisturbanceSpec {
-            friction,
-            payload,
-            push,
-        };
+        let disturbances =
+            input::disturbances(friction, payload, push, "push").map_err(bad_input)?;
+        let push = disturbances.push;
         // A push must fit the run: a drawn time needs 3.1 s, the longest a Batch is told of here.
         let horizon = push.map_or(f32::INFINITY, |p| p.at.unwrap_or(3.0) + p.duration);
         disturbances
             .check(&model, horizon, ["friction", "payload", "push"])
-            .map_err(|e| bad(field_message(&e)))?;
+            .map_err(|e| bad(input::field_message(&e)))?;
         for (s, d) in setups
             .iter_mut()
             .zip(disturbances.for_instances(consts.dt, seed, batch))
@@ -490,40 +419,32 @@ fn simulate<'py>(
     friction: Option<f32>,
     payload: Option<f32>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    if let Some(p) = push.map(engine::disturbance::PushSpec::parse).transpose().ok().flatten() {
+    if let Some(p) = push
+        .map(engine::disturbance::PushSpec::parse)
+        .transpose()
+        .ok()
+        .flatten()
+    {
         let model = load_model(model)?.unwrap_or_default();
         let spec = engine::disturbance::DisturbanceSpec {
             push: Some(p),
             ..Default::default()
         };
         spec.check(&model, duration as f32, ["friction", "payload", "push"])
-            .map_err(|e| bad(field_message(&e)))?;
+            .map_err(|e| bad(input::field_message(&e)))?;
     }
     let mut b = Batch::new(
         terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd, push,
         friction, payload,
     )?;
-    let steps = engine::step::steps_in(duration, f64::from(b.dt));
-    if steps.is_nan() || steps < 1.0 {
-        return Err(bad(format!(
-            "duration {duration}: shorter than one time step (dt = {} s)",
-            b.dt
-        )));
-    }
-    if steps > f64::from(u32::MAX) {
-        return Err(bad(format!(
-            "duration {duration}: {steps} steps of dt = {} s is more than {} steps",
-            b.dt,
-            u32::MAX
-        )));
-    }
-    let traced = b.step(py, steps as u32, trace)?;
+    let steps = input::steps_for("duration", duration, b.dt).map_err(bad_input)?;
+    let traced = b.step(py, steps, trace)?;
     let d = b.episodes(py)?;
     d.set_item("q", b.q(py))?;
     d.set_item("qd", b.qd(py))?;
     d.set_item("status", b.status(py))?;
     d.set_item("terrain", b.terrain())?;
-    d.set_item("steps", steps as u32)?;
+    d.set_item("steps", steps)?;
     d.set_item("dt_s", b.dt)?;
     if let Some(t) = traced {
         d.set_item("trace", t)?;
@@ -551,7 +472,7 @@ fn envelope<'py>(
     simd: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use optimizer::envelope::{EnvelopeSpec, Family, Grid, Table};
+    use optimizer::envelope::{EnvelopeSpec, Grid, Table};
     let model = load_model(model)?.unwrap_or_default();
     let mut list = vec![Table {
         label: "Table 1".into(),
@@ -559,7 +480,9 @@ fn envelope<'py>(
     }];
     if let Some(t) = tables {
         for (k, v) in t.iter() {
-            let label: String = k.extract().map_err(|_| bad("tables: labels must be strings"))?;
+            let label: String = k
+                .extract()
+                .map_err(|_| bad("tables: labels must be strings"))?;
             if list.iter().any(|t| t.label == label) {
                 return Err(bad(format!("tables: the label {label:?} is taken")));
             }
@@ -567,17 +490,8 @@ fn envelope<'py>(
             list.push(Table { label, gains });
         }
     }
-    let families: Vec<Family> = match families {
-        None => Family::ALL.to_vec(),
-        Some(f) => f
-            .iter()
-            .map(|n| Family::parse(n).map_err(|m| bad(format!("families: {m}"))))
-            .collect::<PyResult<_>>()?,
-    };
-    let grids = families
-        .iter()
-        .map(|&f| Grid::default_of(f, points).map_err(|m| bad(format!("points {points}: {m}"))))
-        .collect::<PyResult<Vec<_>>>()?;
+    let grids = Grid::defaults_for(&families.unwrap_or_default(), points, "families", "points")
+        .map_err(bad_input)?;
     let spec = EnvelopeSpec {
         tables: list,
         grids,
@@ -595,6 +509,46 @@ fn envelope<'py>(
             optimizer::envelope::EnvelopeError::BadInput(m) => bad(m),
             e => PyRuntimeError::new_err(e.to_string()),
         })?;
+    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// The sensitivity of walking to the model values the paper does not state: each of `values` (a
+/// comma list; every one when None) scaled alone over ±`span`, and all at once in `lhs` Latin
+/// hypercube samples, on `starts` starts of flat ground and the course. The result of `quadcpg
+/// experiment sensitivity --json` (less its files), as a dict.
+#[pyfunction]
+#[pyo3(signature = (gains=None, model=None, values=None, span=0.3, lhs=32, starts=16, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+fn sensitivity<'py>(
+    py: Python<'py>,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    values: Option<&str>,
+    span: f32,
+    lhs: usize,
+    starts: usize,
+    duration: f32,
+    seed: u64,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    use optimizer::sensitivity::SensitivitySpec;
+    let (gains, _) = load_gains(gains)?;
+    let model = load_model(model)?.unwrap_or_default();
+    let steps = input::steps_for("duration", duration, model.sim.dt).map_err(bad_input)?;
+    let spec = SensitivitySpec {
+        values: SensitivitySpec::values_from_list("values", values).map_err(bad_input)?,
+        span: SensitivitySpec::check_span("span", span).map_err(bad_input)?,
+        lhs,
+        starts: input::at_least_one("starts", starts, "").map_err(bad_input)?,
+        duration,
+        seed,
+    };
+    let mut backend = cpu_backend(threads, simd)?;
+    let out = py
+        .detach(|| spec.run(&model, &gains, steps, &mut backend))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
     py.import("json")?.call_method1("loads", (text,))
 }
@@ -620,9 +574,7 @@ fn evaluate<'py>(
     let (gains, label) = load_gains(gains)?;
     let model = load_model(model)?.unwrap_or_default();
     let campaign = load_campaign(campaign, campaign_toml)?;
-    if episodes == 0 {
-        return Err(bad("episodes: expected at least 1"));
-    }
+    input::at_least_one("episodes", episodes, "").map_err(bad_input)?;
     let mut backend = cpu_backend(threads, simd)?;
     let request = HeldoutRequest {
         gains,
@@ -678,20 +630,8 @@ fn episodes<'py>(
     }
     let model = load_model(model)?.unwrap_or_default();
     let campaign = load_campaign(campaign, campaign_toml)?;
-    let split = match split {
-        "search" => Split::Search,
-        "validation" => Split::Validation,
-        "test" => Split::Test,
-        "heldout" => Split::Heldout,
-        other => {
-            return Err(bad(format!(
-                "split {other:?}: expected search, validation, test or heldout"
-            )));
-        }
-    };
-    if episodes == 0 {
-        return Err(bad("episodes: expected at least 1"));
-    }
+    let split = Split::parse("split", split).map_err(bad_input)?;
+    input::at_least_one("episodes", episodes, "").map_err(bad_input)?;
     let scenarios = campaign
         .scenarios
         .distribution()
@@ -820,7 +760,7 @@ impl WorkBatch {
             .map_err(|e| {
                 bad(format!(
                     "work batch: not valid JSON: {}",
-                    one_line(&e.to_string())
+                    input::one_line(&e.to_string())
                 ))
             })
     }
@@ -913,7 +853,7 @@ impl Outcomes {
         let (start, outcomes): (usize, Vec<Outcome>) = serde_json::from_str(text).map_err(|e| {
             bad(format!(
                 "outcomes: not valid JSON: {}",
-                one_line(&e.to_string())
+                input::one_line(&e.to_string())
             ))
         })?;
         Ok(Self { start, outcomes })
@@ -1211,6 +1151,7 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(envelope, m)?)?;
+    m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(episodes, m)?)?;
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;

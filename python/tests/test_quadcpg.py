@@ -133,14 +133,62 @@ def test_bad_input_raises_value_error_with_one_line(call, message):
     assert "\n" not in text
 
 
-def test_bad_input_messages_are_the_command_lines(quadcpg_bin, tmp_path):
-    bad = tmp_path / "bad.toml"
-    bad.write_text("k_tsr = -1.0\n")
-    cli = run_cli(quadcpg_bin, "simulate", "--gains", bad, check=False)
-    assert cli.returncode == 2
+def _bad_files(d):
+    """Bad input files, by name."""
+    files = {
+        "gains_value.toml": "k_tsr = -1.0\n",
+        "gains_syntax.toml": "k_tsr = = 1.0\n",
+        "gains_field.toml": "ktsr = 1.0\n",
+        "model_field.toml": "[leg]\nthigh_length = 0.0\n",
+        "model_syntax.toml": "[trunk\nmass = 3.0\n",
+        "campaign_field.toml": "[scenarios]\nduration_s = -1.0\n",
+        "table1.toml": "",
+    }
+    for name, text in files.items():
+        (d / name).write_text(text)
+    return {name: str(d / name) for name in files}
+
+
+# (the command line's arguments, the same input through Python), with {name} a bad file and
+# NAME=VALUE an environment variable set for both.
+BAD_INPUTS = [
+    (["simulate", "--gains", "{gains_value.toml}"], lambda f: quadcpg.simulate(gains=f["gains_value.toml"])),
+    (["simulate", "--gains", "{gains_syntax.toml}"], lambda f: quadcpg.simulate(gains=f["gains_syntax.toml"])),
+    (["simulate", "--gains", "{gains_field.toml}"], lambda f: quadcpg.simulate(gains=f["gains_field.toml"])),
+    (["simulate", "--gains", "/nonexistent/g.toml"], lambda f: quadcpg.simulate(gains="/nonexistent/g.toml")),
+    (["simulate", "--model", "{model_field.toml}"], lambda f: quadcpg.simulate(model=f["model_field.toml"])),
+    (["simulate", "--model", "{model_syntax.toml}"], lambda f: quadcpg.simulate(model=f["model_syntax.toml"])),
+    (["simulate", "--reflexes", "tsr,nope"], lambda f: quadcpg.simulate(reflexes="tsr,nope")),
+    (["simulate", "--terrain", "slope:99"], lambda f: quadcpg.simulate(terrain="slope:99")),
+    (["simulate", "--duration", "0.00001"], lambda f: quadcpg.simulate(duration=1e-5)),
+    (["simulate", "--duration", "1", "QUADCPG_SIMD=avx9"], lambda f: quadcpg.simulate(duration=1.0)),
+    (["simulate", "--push", "abc"], lambda f: quadcpg.simulate(push="abc")),
+    (["simulate", "--friction", "0"], lambda f: quadcpg.simulate(friction=0.0)),
+    (["simulate", "--payload", "-9"], lambda f: quadcpg.simulate(payload=-9.0)),
+    (["evaluate", "--gains", "{table1.toml}", "--campaign", "{campaign_field.toml}"],
+     lambda f: quadcpg.evaluate(campaign=f["campaign_field.toml"])),
+]
+
+
+@pytest.mark.parametrize("args, call", BAD_INPUTS, ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_bad_input_messages_are_the_command_lines(quadcpg_bin, tmp_path, monkeypatch, args, call):
+    """The same bad input gives the same one line through both front ends, but for how each
+    spells the argument (`--gains` and `gains`)."""
+    files = _bad_files(tmp_path)
+    env = dict(a.split("=", 1) for a in args if "=" in a)
+    argv = [files[a[1:-1]] if a.startswith("{") else a for a in args if "=" not in a]
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    cli = run_cli(quadcpg_bin, *argv, check=False)
+    assert cli.returncode == 2, cli.stderr
+    line = cli.stderr.strip().splitlines()[-1]
+    assert line.startswith("quadcpg: "), line
+    cli_message = line[len("quadcpg: "):]
+    if cli_message.startswith("--"):
+        cli_message = cli_message[2:]
     with pytest.raises(ValueError) as e:
-        quadcpg.simulate(gains=str(bad))
-    assert str(e.value) in cli.stderr
+        call(files)
+    assert str(e.value) == cli_message
 
 
 def test_evaluate_gives_the_command_lines_json(quadcpg_bin, tmp_path):
@@ -249,30 +297,34 @@ def test_episodes_gives_per_episode_outcomes_that_evaluate_summarises():
 
 
 def test_the_engine_releases_the_gil_while_it_runs():
+    """With preemption switched off, the main thread can run only while the worker waits. It
+    counts while a simulation runs on the worker: a run that held the GIL would leave the count
+    where it was."""
+    import sys
     import threading
 
+    counter = [0]
+    seen = {}
     done = threading.Event()
-    took = []
 
     def work():
-        t0 = time.perf_counter()
-        quadcpg.simulate(terrain="course", batch=128, duration=20.0, threads=1)
-        took.append(time.perf_counter() - t0)
+        seen["before"] = counter[0]
+        quadcpg.simulate(terrain="flat", batch=16, duration=2.0, threads=1)
+        seen["after"] = counter[0]
         done.set()
 
-    t = threading.Thread(target=work)
-    t.start()
-    # Python code keeps running beside the engine: with the GIL held, this loop would stall
-    # for the whole simulation (one gap as long as the run).
-    last = time.perf_counter()
-    gap = 0.0
-    while not done.is_set():
-        now = time.perf_counter()
-        gap = max(gap, now - last)
-        last = now
-    t.join()
-    assert took[0] > 0.2, f"the run is long enough to see a stall ({took[0]:.3f} s)"
-    assert gap < took[0] / 4, f"the main thread stalled {gap:.3f} s of a {took[0]:.3f} s run"
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    try:
+        t = threading.Thread(target=work)
+        t.start()
+        while not done.is_set():
+            counter[0] += 1
+            time.sleep(0)  # hands the GIL over, so that the worker goes on
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert seen["after"] > seen["before"], seen
 
 
 def test_envelope_gives_the_command_lines_curves(quadcpg_bin, tmp_path):
@@ -298,3 +350,19 @@ def test_a_push_and_friction_in_a_batch_are_the_command_lines():
     assert not np.array_equal(plain["distance_m"], pushed["distance_m"])
     zero = quadcpg.simulate(batch=3, duration=4.0, seed=5, push="0@2")
     np.testing.assert_array_equal(plain["q"], zero["q"])
+
+
+def test_sensitivity_gives_the_command_lines_json(quadcpg_bin, tmp_path):
+    py = quadcpg.sensitivity(values="hip_motor.damping,ankle.stiffness", lhs=2, starts=2,
+                             duration=3.0, seed=4, threads=2)
+    cli = json.loads(
+        run_cli(quadcpg_bin, "experiment", "sensitivity", "--values",
+                "hip_motor.damping,ankle.stiffness", "--lhs", 2, "--starts", 2, "--duration", 3,
+                "--seed", 4, "--backend", "cpu", "--threads", 2, "--out", tmp_path / "s",
+                "--json").stdout
+    )
+    files = cli.pop("files")
+    assert len(files) == 4
+    assert py == cli
+    assert [v["name"] for v in py["values"]] == ["hip_motor.damping", "ankle.stiffness"]
+    assert len(py["lhs"]) == 2 and py["starts"] == 2

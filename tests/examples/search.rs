@@ -14,7 +14,7 @@ fn main() {
     let tg_fixed: Option<f32> = args.get(3).and_then(|s| s.parse().ok());
     let reflexes = parse_reflexes(args.get(4).map(|s| s.as_str()).unwrap_or("tsr,vsr")).unwrap();
     let set = TerrainSet::pack(&[Profile::from_spec("flat").unwrap()]);
-    let mut rng = TestRng(12345);
+    let mut rng = TestRng::new(12345);
     let draws: Vec<(Model, Gains, String)> = (0..n).map(|_| {
         let mut m = Model::default();
         let mut g = Gains::default();

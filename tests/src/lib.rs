@@ -97,18 +97,19 @@ pub fn setup_with_state(
     }
 }
 
-/// A small deterministic generator for test inputs (SplitMix64), uniform in [lo, hi).
-pub struct TestRng(pub u64);
+/// A small deterministic generator for test inputs (the engine's SplitMix64), uniform in
+/// [lo, hi).
+pub struct TestRng(engine::starts::SplitMix64);
 
 impl TestRng {
+    /// A stream from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(engine::starts::SplitMix64::new(seed))
+    }
+
     /// Next uniform f32 in [lo, hi).
     pub fn uniform(&mut self, lo: f32, hi: f32) -> f32 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * ((z >> 40) as f32 / (1u64 << 24) as f32)
+        lo + (hi - lo) * ((self.0.next_u64() >> 40) as f32 / (1u64 << 24) as f32)
     }
 }
 

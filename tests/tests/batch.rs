@@ -18,7 +18,7 @@ fn mixed_batch(c: &ModelConsts, n: usize) -> (TerrainSet, Vec<EpisodeSetup>) {
     let mut profiles: Vec<Profile> = (0..4).map(|s| random_profile(s, 0.7)).collect();
     profiles.push(Profile::from_spec("course").unwrap());
     let set = TerrainSet::pack(&profiles);
-    let mut rng = TestRng(99);
+    let mut rng = TestRng::new(99);
     let setups = (0..n)
         .map(|i| {
             let controller = if i % 3 == 0 {

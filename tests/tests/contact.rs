@@ -311,7 +311,7 @@ fn circle_vs_profile_depth_is_radius_minus_the_f64_signed_distance_near_corners(
     ]);
     let corners = [1.0f32, 1.3, 1.6, 1.9, 2.2];
     let radius = 0.02f32;
-    let mut rng = TestRng(26);
+    let mut rng = TestRng::new(26);
     let (mut hits, mut inside) = (0, 0);
     for i in 0..20_000 {
         let cx = corners[i % corners.len()];

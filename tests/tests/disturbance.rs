@@ -222,7 +222,7 @@ fn a_payload_is_the_trunk_made_heavier_and_the_ground_carries_it() {
     let mut heavy = Model::default();
     heavy.trunk.mass += payload;
     let ch = ModelConsts::from_model(&heavy);
-    let mut rng = quadcpg_tests::TestRng(5);
+    let mut rng = quadcpg_tests::TestRng::new(5);
     for _ in 0..5 {
         let mut q = [0.0f32; NDOF];
         let mut qd = [0.0f32; NDOF];

@@ -168,7 +168,7 @@ fn rigid_leg_pendulum_period_matches_compound_pendulum_formula() {
 fn free_fall_trunk_accelerates_at_g_until_first_contact() {
     let m = Model::default();
     let c = ModelConsts::from_model(&m);
-    let mut rng = TestRng(7);
+    let mut rng = TestRng::new(7);
     let mut q = [0.0; NDOF];
     q[1] = 0.6;
     q[2] = rng.uniform(-0.3, 0.3);
@@ -212,7 +212,7 @@ fn free_fall_trunk_accelerates_at_g_until_first_contact() {
 }
 
 fn random_flight_state(seed: u64) -> ([f32; NDOF], [f32; NDOF]) {
-    let mut rng = TestRng(seed);
+    let mut rng = TestRng::new(seed);
     let mut q = [0.0; NDOF];
     let mut qd = [0.0; NDOF];
     q[1] = 10.0; // far above the ground for the whole test (f32 resolves 1 µm there)

@@ -18,7 +18,7 @@ fn mujoco_mass_matrix_and_bias_forces_match_the_engine() {
     }
     let model = Model::default();
     let c = ModelConsts::from_model(&model);
-    let mut rng = TestRng(2024);
+    let mut rng = TestRng::new(2024);
     let mut cases = Vec::new();
     for _ in 0..8 {
         let mut q = [0.0f32; NDOF];
@@ -119,7 +119,7 @@ fn mujoco_passive_flight_trajectory_matches_the_engine() {
     let c = ModelConsts::from_model(&model);
     let set = quadcpg_tests::terrain("flat");
     let steps = 300;
-    let mut rng = TestRng(77);
+    let mut rng = TestRng::new(77);
     let mut cases = Vec::new();
     for _ in 0..6 {
         let mut q = [0.0f32; NDOF];

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use optimizer::envelope::{EnvelopeError, EnvelopeSpec, Family, Grid, Table};
+use optimizer::envelope::{EnvelopeError, EnvelopeSpec, Grid, Table};
 use serde::Serialize;
 
 use crate::args::ExperimentArgs;
@@ -64,19 +64,8 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         sources.push((label.clone(), path.display().to_string()));
         tables.push(Table { label, gains });
     }
-    let families: Vec<Family> = if a.families.is_empty() {
-        Family::ALL.to_vec()
-    } else {
-        a.families
-            .iter()
-            .map(|f| Family::parse(f).map_err(|m| bad(format!("--family {m}"))))
-            .collect::<CliResult<_>>()?
-    };
     let points = a.points.unwrap_or(DEFAULT_POINTS) as usize;
-    let grids = families
-        .iter()
-        .map(|&f| Grid::default_of(f, points).map_err(|m| bad(format!("--points {points}: {m}"))))
-        .collect::<CliResult<Vec<_>>>()?;
+    let grids = Grid::defaults_for(&a.families, points, "--family", "--points")?;
     let spec = EnvelopeSpec {
         tables,
         grids,

@@ -17,12 +17,11 @@ use serde::Serialize;
 use crate::args::OptimizeArgs;
 use crate::error::{CliError, CliResult, bad};
 use crate::inputs::{check_backend, load_model, start_backend};
-use crate::output::{note, print_json, print_stdout, read_input};
+use crate::output::{note, print_json, print_stdout};
 
 /// Reads and validates a campaign file; errors name the file and the field.
 pub fn load_campaign(path: &Path) -> CliResult<Campaign> {
-    let text = read_input("CAMPAIGN.toml", path)?;
-    Campaign::from_toml(&text).map_err(|e| bad(format!("{}: {e}", path.display())))
+    Ok(Campaign::load("CAMPAIGN.toml", path)?)
 }
 
 /// The embedded default campaign.

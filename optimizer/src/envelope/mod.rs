@@ -202,6 +202,31 @@ impl Grid {
         Self::even(family, lo, hi, points)
     }
 
+    /// The default grids of the families named in `names` (every family when it is empty),
+    /// `points` each: the set-up of every envelope a user asks for. `what_family` and
+    /// `what_points` are the arguments as the front end spells them.
+    pub fn defaults_for<S: AsRef<str>>(
+        names: &[S],
+        points: usize,
+        what_family: &str,
+        what_points: &str,
+    ) -> Result<Vec<Grid>, engine::inputs::BadInput> {
+        let families: Vec<Family> = if names.is_empty() {
+            Family::ALL.to_vec()
+        } else {
+            names
+                .iter()
+                .map(|n| Family::parse(n.as_ref()))
+                .collect::<Result<_, _>>()
+                .map_err(|m| engine::inputs::BadInput(format!("{what_family} {m}")))?
+        };
+        families
+            .into_iter()
+            .map(|f| Grid::default_of(f, points))
+            .collect::<Result<_, _>>()
+            .map_err(|m| engine::inputs::BadInput(format!("{what_points} {points}: {m}")))
+    }
+
     /// `points` values evenly from `lo` to `hi`.
     pub fn even(family: Family, lo: f64, hi: f64, points: usize) -> Result<Self, String> {
         if points == 0 {

@@ -5,6 +5,8 @@
 - ``evaluate``: a gain table's held-out success rate beside Table 1's (``quadcpg evaluate``).
 - ``envelope``: each table's success against the severity of each disturbance, and its edges
   (``quadcpg experiment envelope``).
+- ``sensitivity``: how wide the basin of walking is in each model value the paper does not state
+  (``quadcpg experiment sensitivity``).
 - ``episodes``: per-episode outcomes of gain tables on a campaign's scenario distribution, as
   numpy arrays (for one's own optimiser).
 - ``Campaign``: a gain-optimisation campaign in ask/tell form, writing the same run directory as
@@ -32,6 +34,7 @@ from ._quadcpg import (
     envelope,
     episodes,
     evaluate,
+    sensitivity,
     simulate,
 )
 
@@ -54,6 +57,7 @@ __all__ = [
     "episodes",
     "evaluate",
     "run_campaign",
+    "sensitivity",
     "simulate",
 ]
 

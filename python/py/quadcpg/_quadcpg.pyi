@@ -101,6 +101,22 @@ def envelope(
     ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
     ``knee_falls`` is ``--knee-falls``."""
 
+def sensitivity(
+    gains: GainsArg = None,
+    model: ModelArg = None,
+    values: Optional[str] = None,
+    span: float = 0.3,
+    lhs: int = 32,
+    starts: int = 16,
+    duration: float = 20.0,
+    seed: int = 0,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """``quadcpg experiment sensitivity --json`` less its ``files``, as a dict: each of
+    ``values`` (a comma list; all when None) scaled alone over ±``span``, and ``lhs`` Latin
+    hypercube samples of all at once."""
+
 def evaluate(
     gains: GainsArg = None,
     model: ModelArg = None,

@@ -1,0 +1,85 @@
+//! A parameter of the robot: a gain of the table or a number of the model. It is what a campaign
+//! searches (named `k_tsr`, `model.hip_motor.damping`) and what a sensitivity sweep scales.
+
+use serde::{Deserialize, Serialize};
+
+use crate::gains::{GainId, Gains};
+use crate::model::Model;
+use crate::model_values::ModelValueId;
+
+/// The prefix of a model value's name in a campaign.
+pub const MODEL_PREFIX: &str = "model.";
+
+/// A gain of the table or a number of the model.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ParamId {
+    /// A gain.
+    Gain(GainId),
+    /// A model value (`model.<path>` in a campaign).
+    Model(ModelValueId),
+}
+
+impl ParamId {
+    /// The parameter of a campaign's name: a gain's name, or `model.<path>`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name.strip_prefix(MODEL_PREFIX) {
+            Some(path) => ModelValueId::parse(path).map(Self::Model),
+            None => GainId::parse(name).map(Self::Gain),
+        }
+    }
+
+    /// Its name in a campaign (`k_tsr`, `model.hip_motor.damping`).
+    pub fn name(&self) -> String {
+        match self {
+            Self::Gain(g) => g.name().to_string(),
+            Self::Model(m) => format!("{MODEL_PREFIX}{}", m.path()),
+        }
+    }
+
+    /// The model value, if it is one.
+    pub fn model(&self) -> Option<ModelValueId> {
+        match self {
+            Self::Model(m) => Some(*m),
+            Self::Gain(_) => None,
+        }
+    }
+
+    /// Its value in a model and gain table.
+    pub fn get(&self, m: &Model, g: &Gains) -> f32 {
+        match *self {
+            Self::Model(id) => id.get(m),
+            Self::Gain(id) => g.get(id),
+        }
+    }
+
+    /// Sets it (a leg mass moves the trunk's by the opposite amount).
+    pub fn set(&self, m: &mut Model, g: &mut Gains, v: f32) {
+        match *self {
+            Self::Model(id) => id.set(m, v),
+            Self::Gain(id) => g.set(id, v),
+        }
+    }
+}
+
+impl std::fmt::Display for ParamId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for ParamId {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for ParamId {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::parse(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "{name:?} is neither a gain nor {MODEL_PREFIX}<a number of the model>"
+            ))
+        })
+    }
+}
