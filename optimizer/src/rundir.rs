@@ -146,6 +146,72 @@ pub fn record_resume(state: &mut RunState, backend: &str, adapter: &str) {
     }
 }
 
+/// A campaign about to run in a directory, checked before any backend starts: resumed from its
+/// checkpoint, or fresh (the directory empty or missing). The set-up of `quadcpg optimize` and
+/// of Python's `Campaign`.
+#[derive(Debug)]
+pub enum Opening {
+    /// The checkpoint's state, not yet told which backend resumes it.
+    Resumed(Box<RunState>),
+    /// A fresh campaign (the given one, or the embedded default) and its model's TOML.
+    Fresh {
+        /// The campaign.
+        campaign: Box<Campaign>,
+        /// The model's TOML when one was given.
+        model_toml: Option<String>,
+    },
+}
+
+impl Opening {
+    /// Checks `dir` for a resume (`resume`) or a fresh start. `given` is a campaign the user
+    /// named (with how it was named), which a resume must match, as must `model_toml`.
+    pub fn check(
+        dir: &Path,
+        given: Option<(&str, Campaign)>,
+        model_toml: Option<String>,
+        resume: bool,
+    ) -> Result<Self, OptimizerError> {
+        if resume {
+            let s = load_resume(
+                dir,
+                given.as_ref().map(|(n, c)| (*n, c)),
+                model_toml.as_ref(),
+            )?;
+            return Ok(Self::Resumed(Box::new(s)));
+        }
+        check_fresh(dir)?;
+        let campaign = match given {
+            Some((_, c)) => c,
+            None => Campaign::from_toml(crate::DEFAULT_CAMPAIGN)
+                .map_err(|e| OptimizerError::Internal(e.to_string()))?,
+        };
+        Ok(Self::Fresh {
+            campaign: Box::new(campaign),
+            model_toml,
+        })
+    }
+
+    /// The state to run on `backend` (`adapter`): a resume recorded in the provenance, or a
+    /// fresh state with its provenance. Returns whether it is fresh (its directory still to be
+    /// created).
+    pub fn start(self, backend: &str, adapter: &str) -> Result<(RunState, bool), OptimizerError> {
+        match self {
+            Self::Resumed(s) => {
+                let mut s = *s;
+                record_resume(&mut s, backend, adapter);
+                Ok((s, false))
+            }
+            Self::Fresh {
+                campaign,
+                model_toml,
+            } => {
+                let prov = provenance(&campaign, backend, adapter);
+                Ok((RunState::new(*campaign, model_toml, prov)?, true))
+            }
+        }
+    }
+}
+
 /// A run directory being written.
 #[derive(Clone, Debug)]
 pub struct RunDir {

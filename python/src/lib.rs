@@ -39,7 +39,7 @@ fn named_table(g: &Gains) -> Vec<(String, f64)> {
         .map(|(id, v)| (id.name().to_string(), v))
         .collect()
 }
-use optimizer::rundir::{RunDir, check_fresh, load_resume, provenance, record_resume};
+use optimizer::rundir::{Opening, RunDir};
 use optimizer::{OptimizerError, Runner};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -942,24 +942,14 @@ fn prepare_campaign(
         )),
     };
     let model_toml = load_model(model)?.map(|m| m.to_toml_string());
-    if resume {
-        let mut s = load_resume(
-            out,
-            given.as_ref().map(|(n, c)| (n.as_str(), c)),
-            model_toml.as_ref(),
-        )
-        .map_err(from_optimizer)?;
-        record_resume(&mut s, "cpu", adapter);
-        return Ok((s, false));
-    }
-    check_fresh(out).map_err(from_optimizer)?;
-    let c = match given {
-        Some((_, c)) => c,
-        None => load_campaign(None, None)?,
-    };
-    let prov = provenance(&c, "cpu", adapter);
-    let s = RunState::new(c, model_toml, prov).map_err(from_optimizer)?;
-    Ok((s, true))
+    Opening::check(
+        out,
+        given.as_ref().map(|(n, c)| (n.as_str(), c.clone())),
+        model_toml,
+        resume,
+    )
+    .and_then(|o| o.start("cpu", adapter))
+    .map_err(from_optimizer)
 }
 
 #[pymethods]

@@ -10,7 +10,7 @@ use optimizer::campaign::{Campaign, DEFAULT_CAMPAIGN};
 use optimizer::provenance::Provenance;
 use optimizer::report::budget_line;
 use optimizer::run::{Progress, RunState, Stage, gain_table};
-use optimizer::rundir::{CHECKPOINT, RunDir, check_fresh, load_resume, provenance, record_resume};
+use optimizer::rundir::{CHECKPOINT, Opening, RunDir};
 use optimizer::{OptimizerError, Runner};
 use serde::Serialize;
 
@@ -178,50 +178,33 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         None => None,
     };
     check_backend(a.backend)?;
-    let resumed = if a.resume {
-        let c = given.as_ref().map(|(p, c)| (p.display().to_string(), c));
-        Some(
-            load_resume(
-                &dir,
-                c.as_ref().map(|(p, c)| (p.as_str(), *c)),
-                model_toml.as_ref(),
-            )
-            .map_err(from_optimizer)?,
-        )
-    } else {
-        check_fresh(&dir).map_err(from_optimizer)?;
-        None
-    };
-    let campaign = match (&resumed, given) {
-        (Some(s), _) => s.config.campaign.clone(),
-        (None, Some((_, c))) => c,
-        (None, None) => default_campaign(),
-    };
-    let model = match &resumed {
-        Some(s) => optimizer::run::stored_model(s.config.model_toml.as_deref()).map_err(|e| {
-            bad(format!(
-                "{CHECKPOINT}: the stored model: {}: {}",
-                e.field, e.message
-            ))
-        })?,
-        None => load_model(a.model.as_deref(), None)?,
+    let name = given.as_ref().map(|(p, _)| p.display().to_string());
+    let opening = Opening::check(
+        &dir,
+        name.as_deref().zip(given.map(|(_, c)| c)),
+        model_toml,
+        a.resume,
+    )
+    .map_err(from_optimizer)?;
+    let model = match &opening {
+        Opening::Resumed(s) => optimizer::run::stored_model(s.config.model_toml.as_deref())
+            .map_err(|e| {
+                bad(format!(
+                    "{CHECKPOINT}: the stored model: {}: {}",
+                    e.field, e.message
+                ))
+            })?,
+        Opening::Fresh { .. } => load_model(a.model.as_deref(), None)?,
     };
 
     let (mut backend, _threads) = start_backend(a.backend, a.threads)?;
     let run_dir = RunDir::new(&dir);
-    let mut state = match resumed {
-        Some(mut s) => {
-            record_resume(&mut s, backend.name(), &backend.adapter());
-            s
-        }
-        None => {
-            let provenance = provenance(&campaign, backend.name(), &backend.adapter());
-            let s = RunState::new(campaign.clone(), model_toml.clone(), provenance)
-                .map_err(from_optimizer)?;
-            run_dir.create(&s).map_err(from_optimizer)?;
-            s
-        }
-    };
+    let (mut state, fresh) = opening
+        .start(backend.name(), &backend.adapter())
+        .map_err(from_optimizer)?;
+    if fresh {
+        run_dir.create(&state).map_err(from_optimizer)?;
+    }
 
     let started = Instant::now();
     let start_episodes = state.archive.episodes;
