@@ -14,8 +14,10 @@
 //!   atomically; [`report`] renders the outputs; [`campaign`] reads campaign files.
 //! - [`presets`]: the embedded campaigns, the frontier default first.
 //! - [`evaluate`]: candidates × scenarios as one batch on any [`engine::Backend`].
+//! - The experiments both front ends present: [`ablation`] (§4), [`envelope`], [`sensitivity`].
 #![warn(missing_docs)]
 
+pub mod ablation;
 pub mod campaign;
 pub mod chart;
 pub mod checkpoint;

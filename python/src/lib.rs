@@ -513,6 +513,46 @@ fn envelope<'py>(
     py.import("json")?.call_method1("loads", (text,))
 }
 
+/// The reflex ablation of §4: each reflex set of `reflex_sets` on each terrain of `terrains`
+/// (the paper's when None), `starts` starts per cell. The result of `quadcpg experiment
+/// ablation --json` (less backend and adapter), as a dict.
+#[pyfunction]
+#[pyo3(signature = (terrains=None, reflex_sets=None, gains=None, model=None, starts=16, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+fn ablation<'py>(
+    py: Python<'py>,
+    terrains: Option<Vec<String>>,
+    reflex_sets: Option<Vec<String>>,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    starts: usize,
+    duration: f32,
+    seed: u64,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    use optimizer::ablation::AblationSpec;
+    let (gains, _) = load_gains(gains)?;
+    let model = load_model(model)?.unwrap_or_default();
+    let steps = input::steps_for("duration", duration, model.sim.dt).map_err(bad_input)?;
+    let spec = AblationSpec::new(
+        &terrains.unwrap_or_default(),
+        &reflex_sets.unwrap_or_default(),
+        "terrains",
+        "reflex_sets",
+        input::at_least_one("starts", starts, "").map_err(bad_input)?,
+        duration,
+        seed,
+    )
+    .map_err(bad_input)?;
+    let mut backend = cpu_backend(threads, simd)?;
+    let out = py
+        .detach(|| spec.run(&model, &gains, steps, &mut backend))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
 /// The sensitivity of walking to the model values the paper does not state: each of `values` (a
 /// comma list; every one when None) scaled alone over ±`span`, and all at once in `lhs` Latin
 /// hypercube samples, on `starts` starts of flat ground and the course. The result of `quadcpg
@@ -1142,6 +1182,7 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(envelope, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
+    m.add_function(wrap_pyfunction!(ablation, m)?)?;
     m.add_function(wrap_pyfunction!(episodes, m)?)?;
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;

@@ -366,3 +366,20 @@ def test_sensitivity_gives_the_command_lines_json(quadcpg_bin, tmp_path):
     assert py == cli
     assert [v["name"] for v in py["values"]] == ["hip_motor.damping", "ankle.stiffness"]
     assert len(py["lhs"]) == 2 and py["starts"] == 2
+
+
+def test_ablation_gives_the_command_lines_json(quadcpg_bin):
+    py = quadcpg.ablation(terrains=["flat", "step:0.03"], reflex_sets=["tsr", "all"], starts=3,
+                          duration=6.0, seed=5, threads=2)
+    cli = json.loads(
+        run_cli(quadcpg_bin, "experiment", "ablation", "--terrain", "flat", "--terrain",
+                "step:0.03", "--reflex-set", "tsr", "--reflex-set", "all", "--starts", 3,
+                "--duration", 6, "--seed", 5, "--backend", "cpu", "--threads", 2, "--json").stdout
+    )
+    assert cli.pop("backend") == "cpu"
+    assert cli.pop("adapter").startswith("CPU")
+    assert py == cli
+    assert [(r["reflexes"], r["terrain"]) for r in py["rows"]] == [
+        ("tsr", "flat"), ("tsr", "step:0.03"), ("all", "flat"), ("all", "step:0.03")]
+    with pytest.raises(ValueError, match="reflex_sets \"tsr,nope\""):
+        quadcpg.ablation(reflex_sets=["tsr,nope"])

@@ -5,6 +5,7 @@
 - ``evaluate``: a gain table's held-out success rate beside Table 1's (``quadcpg evaluate``).
 - ``envelope``: each table's success against the severity of each disturbance, and its edges
   (``quadcpg experiment envelope``).
+- ``ablation``: the reflex ablation of the paper's §4 (``quadcpg experiment ablation``).
 - ``sensitivity``: how wide the basin of walking is in each model value the paper does not state
   (``quadcpg experiment sensitivity``).
 - ``episodes``: per-episode outcomes of gain tables on a campaign's scenario distribution, as
@@ -31,6 +32,7 @@ from ._quadcpg import (
     Outcomes,
     Worker,
     WorkBatch,
+    ablation,
     envelope,
     episodes,
     evaluate,
@@ -53,6 +55,7 @@ __all__ = [
     "Outcomes",
     "Worker",
     "WorkBatch",
+    "ablation",
     "envelope",
     "episodes",
     "evaluate",

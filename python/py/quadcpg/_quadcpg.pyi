@@ -101,6 +101,20 @@ def envelope(
     ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
     ``knee_falls`` is ``--knee-falls``."""
 
+def ablation(
+    terrains: Optional[Sequence[str]] = None,
+    reflex_sets: Optional[Sequence[str]] = None,
+    gains: GainsArg = None,
+    model: ModelArg = None,
+    starts: int = 16,
+    duration: float = 20.0,
+    seed: int = 0,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """``quadcpg experiment ablation --json`` less ``backend`` and ``adapter``, as a dict: each
+    reflex set of ``reflex_sets`` on each terrain of ``terrains`` (the paper's when None)."""
+
 def sensitivity(
     gains: GainsArg = None,
     model: ModelArg = None,
