@@ -91,6 +91,31 @@ pub struct BatchRun<'a> {
     pub setups: &'a [EpisodeSetup],
 }
 
+/// [`Backend::run`] as the one-element case of [`Backend::run_batches`], for a backend whose
+/// batches are the primitive.
+pub fn run_as_one_batch<B: Backend + ?Sized>(
+    backend: &mut B,
+    model: &ModelConsts,
+    terrains: &TerrainSet,
+    setups: &[EpisodeSetup],
+    steps: u32,
+) -> Result<Vec<EpisodeResult>, BackendError> {
+    let one = BatchRun {
+        model,
+        terrains,
+        setups,
+    };
+    let mut out = backend.run_batches(&[one], steps)?;
+    Ok(out.pop().expect("one result list per batch"))
+}
+
+/// Checks every batch's set-ups ([`check_setups`]).
+pub fn check_batches(batches: &[BatchRun<'_>]) -> Result<(), BackendError> {
+    batches
+        .iter()
+        .try_for_each(|b| check_setups(b.terrains, b.setups))
+}
+
 /// Checks that every setup's terrain index exists.
 pub fn check_setups(terrains: &TerrainSet, setups: &[EpisodeSetup]) -> Result<(), BackendError> {
     for (i, s) in setups.iter().enumerate() {
@@ -192,14 +217,7 @@ impl Backend for CpuBackend {
         setups: &[EpisodeSetup],
         steps: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError> {
-        // One batch is the one-element case of several.
-        let one = BatchRun {
-            model,
-            terrains,
-            setups,
-        };
-        let mut out = self.run_batches(&[one], steps)?;
-        Ok(out.pop().expect("one result list per batch"))
+        run_as_one_batch(self, model, terrains, setups, steps)
     }
 
     fn run_batches(
@@ -207,9 +225,7 @@ impl Backend for CpuBackend {
         batches: &[BatchRun<'_>],
         steps: u32,
     ) -> Result<Vec<Vec<EpisodeResult>>, BackendError> {
-        for b in batches {
-            check_setups(b.terrains, b.setups)?;
-        }
+        check_batches(batches)?;
         let width = self.width;
         // Each batch is stepped by the lanes as `run` would step it; rayon spreads the batches
         // (and their chunks) over the pool. Instances never read each other's data, so the

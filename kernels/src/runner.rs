@@ -2,7 +2,7 @@
 
 use std::sync::OnceLock;
 
-use engine::backend::check_setups;
+use engine::backend::{BatchRun, check_batches, check_setups, run_as_one_batch};
 use engine::{
     Backend, BackendError, Disturbance, EpisodeResult, EpisodeSetup, Gains, InstanceParams,
     Metrics, ModelConsts, NeuralState, State,
@@ -602,37 +602,43 @@ impl GpuBackend {
         Ok(bytemuck::cast_slice(&bytes[..setups.len() * words * 4]).to_vec())
     }
 
-    /// Queues `steps` steps of every instance of the chunk, in dispatches of at most
-    /// `per_dispatch` steps.
-    fn advance(&self, chunk: &Chunk, steps: u32, per_dispatch: u32) {
-        let mut left = steps;
-        let groups = (chunk.n as u32).div_ceil(WORKGROUP_SIZE);
-        while left > 0 && groups > 0 {
-            let s = left.min(per_dispatch);
-            let run = RunParams {
-                count: chunk.n as u32,
-                steps: s,
-                _pad: [0; 2],
-            };
-            // Applied before the next submission, after the previous ones.
-            self.queue
-                .write_buffer(&chunk.run_buf, 0, bytemuck::bytes_of(&run));
+    /// Queues `steps` steps of every instance of each chunk, each in dispatches of at most its
+    /// own steps per dispatch: a round of dispatches, one per chunk with steps left, per queue
+    /// submission. A chunk's dispatches are the same whichever chunks share its rounds.
+    fn advance(&self, chunks: &[(&Chunk, u32)], steps: u32) {
+        let mut left: Vec<u32> = chunks
+            .iter()
+            .map(|(c, _)| if c.n == 0 { 0 } else { steps })
+            .collect();
+        while left.iter().any(|&l| l > 0) {
             let mut encoder = self
                 .device
                 .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                     label: Some("quadcpg steps"),
                 });
-            {
+            for ((chunk, per_dispatch), left) in chunks.iter().zip(&mut left) {
+                if *left == 0 {
+                    continue;
+                }
+                let s = (*left).min(*per_dispatch);
+                let run = RunParams {
+                    count: chunk.n as u32,
+                    steps: s,
+                    _pad: [0; 2],
+                };
+                // Applied before the next submission, after the previous ones.
+                self.queue
+                    .write_buffer(&chunk.run_buf, 0, bytemuck::bytes_of(&run));
                 let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                     label: Some("quadcpg steps"),
                     timestamp_writes: None,
                 });
                 pass.set_pipeline(&self.pipeline);
                 pass.set_bind_group(0, &chunk.bind_group, &[]);
-                pass.dispatch_workgroups(groups, 1, 1);
+                pass.dispatch_workgroups((chunk.n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+                *left -= s;
             }
             self.queue.submit([encoder.finish()]);
-            left -= s;
         }
     }
 
@@ -813,7 +819,7 @@ impl Backend for GpuBackend {
         let mut done = 0;
         while done < steps {
             let s = every.min(steps - done);
-            self.advance(&chunk, s, per_dispatch);
+            self.advance(&[(&chunk, per_dispatch)], s);
             done += s;
             let snap = self.read_back(&chunk)?;
             let frozen = snap
@@ -834,17 +840,62 @@ impl Backend for GpuBackend {
         setups: &[EpisodeSetup],
         steps: u32,
     ) -> Result<Vec<EpisodeResult>, BackendError> {
-        check_setups(terrains, setups)?;
-        let global = self.global_terrain(terrains)?;
-        let per_dispatch = self.steps_per_dispatch(model, terrains);
-        let mut out = Vec::with_capacity(setups.len());
-        for range in self.chunk_ranges(terrains, setups, global.is_some())? {
-            let part = &setups[range];
-            let chunk = self.upload_chunk(model, terrains, global.as_ref(), part)?;
-            self.advance(&chunk, steps, per_dispatch);
-            out.extend(self.read_back(&chunk)?);
+        run_as_one_batch(self, model, terrains, setups, steps)
+    }
+
+    /// Every batch's chunks resident on the device (up to `max_instances_per_dispatch`
+    /// instances at a time), stepped in shared rounds of dispatches, then read back: many small
+    /// batches (one per model of a randomised campaign) fill the device together instead of
+    /// one after another. Bitwise each batch's [`Backend::run`].
+    fn run_batches(
+        &mut self,
+        batches: &[BatchRun<'_>],
+        steps: u32,
+    ) -> Result<Vec<Vec<EpisodeResult>>, BackendError> {
+        check_batches(batches)?;
+        let mut out: Vec<Vec<EpisodeResult>> = batches
+            .iter()
+            .map(|b| Vec::with_capacity(b.setups.len()))
+            .collect();
+        // (batch, chunk, its steps per dispatch), and the terrain buffers they bind.
+        let mut resident: Vec<(usize, Chunk, u32)> = Vec::new();
+        let mut globals = Vec::new();
+        let mut resident_n = 0;
+        for (k, b) in batches.iter().enumerate() {
+            let global = self.global_terrain(b.terrains)?;
+            let per_dispatch = self.steps_per_dispatch(b.model, b.terrains);
+            for range in self.chunk_ranges(b.terrains, b.setups, global.is_some())? {
+                if resident_n + range.len() > self.max_instances_per_dispatch {
+                    self.finish(&mut resident, steps, &mut out)?;
+                    globals.clear();
+                    resident_n = 0;
+                }
+                resident_n += range.len();
+                let chunk =
+                    self.upload_chunk(b.model, b.terrains, global.as_ref(), &b.setups[range])?;
+                resident.push((k, chunk, per_dispatch));
+            }
+            globals.push(global);
         }
+        self.finish(&mut resident, steps, &mut out)?;
         Ok(out)
+    }
+}
+
+impl GpuBackend {
+    /// Steps the resident chunks `steps` steps and appends each one's results to its batch's.
+    fn finish(
+        &self,
+        resident: &mut Vec<(usize, Chunk, u32)>,
+        steps: u32,
+        out: &mut [Vec<EpisodeResult>],
+    ) -> Result<(), BackendError> {
+        let chunks: Vec<(&Chunk, u32)> = resident.iter().map(|(_, c, p)| (c, *p)).collect();
+        self.advance(&chunks, steps);
+        for (k, chunk, _) in resident.drain(..) {
+            out[k].extend(self.read_back(&chunk)?);
+        }
+        Ok(())
     }
 }
 

@@ -114,3 +114,63 @@ fn an_empty_batch_and_a_bad_terrain_index_are_handled() {
     assert_eq!(gpu.name(), "gpu");
     assert!(gpu.adapter().ends_with(')'), "{}", gpu.adapter());
 }
+
+#[test]
+fn batches_stepped_in_shared_rounds_are_bitwise_each_batch_run_alone() {
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    // Three batches on three models (a heavier trunk, a softer ground) and two terrain sets, of
+    // 40, 7 and 90 instances: a randomised campaign's many small batches.
+    let mut heavy = engine::Model::default();
+    heavy.trunk.mass *= 1.2;
+    let mut soft = engine::Model::default();
+    soft.contact.stiffness *= 0.5;
+    let models = [
+        model_consts(),
+        engine::ModelConsts::from_model(&heavy),
+        engine::ModelConsts::from_model(&soft),
+    ];
+    let (set_a, setups_a) = setups_on_many_terrains(137);
+    let set_b = common::terrain_set(3);
+    let mut d = Draw::new(5);
+    let setups_b: Vec<_> = (0..7)
+        .map(|_| random_setup(&models[1], &set_b, &mut d, 0.004))
+        .collect();
+    let runs = [
+        engine::BatchRun {
+            model: &models[0],
+            terrains: &set_a,
+            setups: &setups_a[..40],
+        },
+        engine::BatchRun {
+            model: &models[1],
+            terrains: &set_b,
+            setups: &setups_b,
+        },
+        engine::BatchRun {
+            model: &models[2],
+            terrains: &set_a,
+            setups: &setups_a[40..130],
+        },
+    ];
+    let steps = 300;
+    let alone: Vec<_> = runs
+        .iter()
+        .map(|r| gpu.run(r.model, r.terrains, r.setups, steps).unwrap())
+        .collect();
+    let together = gpu.run_batches(&runs, steps).unwrap();
+    assert_eq!(together.len(), 3);
+    for (a, t) in alone.iter().zip(&together) {
+        same(a, t);
+    }
+    // Fewer instances resident at a time, and fewer steps per dispatch: the rounds and the
+    // flushes fall elsewhere, the results do not move.
+    let mut small = gpu_or_skip().unwrap();
+    small.set_max_instances_per_dispatch(50);
+    small.set_max_steps_per_dispatch(37);
+    let split = small.run_batches(&runs, steps).unwrap();
+    for (a, t) in alone.iter().zip(&split) {
+        same(a, t);
+    }
+}
