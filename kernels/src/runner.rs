@@ -42,6 +42,66 @@ fn layout_entries(bindings: &[crate::reflect::Binding]) -> Vec<wgpu::BindGroupLa
         .collect()
 }
 
+/// A compute pipeline of `entry` in `module`, with its bind group layout from the shader's own
+/// declarations (`bindings`): the step kernel's and the parity tests' probes alike.
+fn compute_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    bindings: &[crate::reflect::Binding],
+    entry: &str,
+    label: &str,
+) -> (wgpu::BindGroupLayout, wgpu::ComputePipeline) {
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(&format!("quadcpg {label} bindings")),
+        entries: &layout_entries(bindings),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(&format!("quadcpg {label} layout")),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(&format!("quadcpg {label}")),
+        layout: Some(&pipeline_layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    (layout, pipeline)
+}
+
+/// Encodes one compute pass of `pipeline` over `n` instances.
+fn dispatch(
+    encoder: &mut wgpu::CommandEncoder,
+    pipeline: &wgpu::ComputePipeline,
+    bind_group: &wgpu::BindGroup,
+    n: usize,
+    label: &str,
+) {
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+        label: Some(&format!("quadcpg {label}")),
+        timestamp_writes: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, bind_group, &[]);
+    pass.dispatch_workgroups((n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+}
+
+/// Maps `buf` for reading once the queued work is done (`what` names the read in an error).
+fn wait_mapped(device: &wgpu::Device, buf: &wgpu::Buffer, what: &str) -> Result<(), BackendError> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    buf.map_async(wgpu::MapMode::Read, .., move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| device_error("waiting for the GPU", e))?;
+    rx.recv()
+        .map_err(|e| device_error(what, e))?
+        .map_err(|e| device_error(what, e))
+}
+
 fn unavailable(e: impl std::fmt::Display) -> BackendError {
     BackendError::Unavailable("GPU", e.to_string())
 }
@@ -139,24 +199,8 @@ impl GpuBackend {
         // The bind group layout from the shader's own declarations.
         let facts = shader_facts(&shader_source(), ENTRY_POINT)
             .map_err(|e| BackendError::Device(format!("the step shader: {e}")))?;
-        let entries = layout_entries(&facts.bindings);
-        let bind_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("quadcpg step bindings"),
-            entries: &entries,
-        });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("quadcpg step layout"),
-            bind_group_layouts: &[Some(&bind_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some("quadcpg step"),
-            layout: Some(&pipeline_layout),
-            module: &module,
-            entry_point: Some(ENTRY_POINT),
-            compilation_options: Default::default(),
-            cache: None,
-        });
+        let (bind_layout, pipeline) =
+            compute_pipeline(&device, &module, &facts.bindings, ENTRY_POINT, "step");
         if let Some(e) = scope.pop().await {
             return Err(device_error("compiling the step kernel", e));
         }
@@ -514,29 +558,8 @@ impl GpuBackend {
                 label: Some("quadcpg probe"),
                 source: wgpu::ShaderSource::Wgsl(source.into()),
             });
-        let layout = self
-            .device
-            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("quadcpg probe bindings"),
-                entries: &layout_entries(&facts.bindings),
-            });
-        let pipeline_layout = self
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("quadcpg probe layout"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-        let pipeline = self
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some("quadcpg probe"),
-                layout: Some(&pipeline_layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: Default::default(),
-                cache: None,
-            });
+        let (layout, pipeline) =
+            compute_pipeline(&self.device, &module, &facts.bindings, entry, "probe");
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(device_error("compiling the probe kernel", e));
         }
@@ -574,27 +597,16 @@ impl GpuBackend {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("quadcpg probe"),
             });
-        {
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("quadcpg probe"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &chunk.bind_group, &[]);
-            pass.dispatch_workgroups((setups.len() as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
-        }
+        dispatch(
+            &mut encoder,
+            &pipeline,
+            &chunk.bind_group,
+            setups.len(),
+            "probe",
+        );
         encoder.copy_buffer_to_buffer(&probe, 0, &readback, 0, bytes);
         self.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| device_error("waiting for the GPU", e))?;
-        rx.recv()
-            .map_err(|e| device_error("reading the probe back", e))?
-            .map_err(|e| device_error("reading the probe back", e))?;
+        wait_mapped(&self.device, &readback, "reading the probe back")?;
         let view = readback
             .get_mapped_range(..)
             .map_err(|e| device_error("reading the probe back", e))?;
@@ -629,13 +641,13 @@ impl GpuBackend {
                 // Applied before the next submission, after the previous ones.
                 self.queue
                     .write_buffer(&chunk.run_buf, 0, bytemuck::bytes_of(&run));
-                let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                    label: Some("quadcpg steps"),
-                    timestamp_writes: None,
-                });
-                pass.set_pipeline(&self.pipeline);
-                pass.set_bind_group(0, &chunk.bind_group, &[]);
-                pass.dispatch_workgroups((chunk.n as u32).div_ceil(WORKGROUP_SIZE), 1, 1);
+                dispatch(
+                    &mut encoder,
+                    &self.pipeline,
+                    &chunk.bind_group,
+                    chunk.n,
+                    "steps",
+                );
                 *left -= s;
             }
             self.queue.submit([encoder.finish()]);
@@ -655,16 +667,7 @@ impl GpuBackend {
             at += size;
         }
         self.queue.submit([encoder.finish()]);
-        let (tx, rx) = std::sync::mpsc::channel();
-        chunk.readback.map_async(wgpu::MapMode::Read, .., move |r| {
-            let _ = tx.send(r);
-        });
-        self.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .map_err(|e| device_error("waiting for the GPU", e))?;
-        rx.recv()
-            .map_err(|e| device_error("reading results back", e))?
-            .map_err(|e| device_error("reading results back", e))?;
+        wait_mapped(&self.device, &chunk.readback, "reading results back")?;
         let out: Vec<EpisodeResult> = {
             let view = chunk
                 .readback
