@@ -62,6 +62,24 @@ fn bad_input(e: BadInput) -> PyErr {
     PyValueError::new_err(e.0)
 }
 
+/// A serialisable value as Python's `json.loads` of its JSON (the dict of a command's `--json`).
+fn json_value<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// An experiment's gains, model and the step count of `duration` on that model.
+fn gains_model_steps(
+    gains: Option<&Bound<'_, PyAny>>,
+    model: Option<&Bound<'_, PyAny>>,
+    duration: f32,
+) -> PyResult<(Gains, Model, u32)> {
+    let (gains, _) = load_gains(gains)?;
+    let model = load_model(model)?.unwrap_or_default();
+    let steps = input::steps_for("duration", duration, model.sim.dt).map_err(bad_input)?;
+    Ok((gains, model, steps))
+}
+
 /// A dict as JSON text (through Python's own json module).
 fn dict_json(obj: &Bound<'_, PyAny>) -> PyResult<String> {
     let json = obj.py().import("json")?;
@@ -509,8 +527,7 @@ fn envelope<'py>(
             optimizer::envelope::EnvelopeError::BadInput(m) => bad(m),
             e => PyRuntimeError::new_err(e.to_string()),
         })?;
-    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+    json_value(py, &out)
 }
 
 /// The reflex ablation of §4: each reflex set of `reflex_sets` on each terrain of `terrains`
@@ -532,9 +549,7 @@ fn ablation<'py>(
     simd: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::ablation::AblationSpec;
-    let (gains, _) = load_gains(gains)?;
-    let model = load_model(model)?.unwrap_or_default();
-    let steps = input::steps_for("duration", duration, model.sim.dt).map_err(bad_input)?;
+    let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
     let spec = AblationSpec::new(
         &terrains.unwrap_or_default(),
         &reflex_sets.unwrap_or_default(),
@@ -549,8 +564,7 @@ fn ablation<'py>(
     let out = py
         .detach(|| spec.run(&model, &gains, steps, &mut backend))
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+    json_value(py, &out)
 }
 
 /// The sensitivity of walking to the model values the paper does not state: each of `values` (a
@@ -574,9 +588,7 @@ fn sensitivity<'py>(
     simd: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::sensitivity::SensitivitySpec;
-    let (gains, _) = load_gains(gains)?;
-    let model = load_model(model)?.unwrap_or_default();
-    let steps = input::steps_for("duration", duration, model.sim.dt).map_err(bad_input)?;
+    let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
     let spec = SensitivitySpec {
         values: SensitivitySpec::values_from_list("values", values).map_err(bad_input)?,
         span: SensitivitySpec::check_span("span", span).map_err(bad_input)?,
@@ -589,8 +601,7 @@ fn sensitivity<'py>(
     let out = py
         .detach(|| spec.run(&model, &gains, steps, &mut backend))
         .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+    json_value(py, &out)
 }
 
 /// A gain table's held-out success rate beside Table 1's: the result of `quadcpg evaluate
@@ -629,8 +640,7 @@ fn evaluate<'py>(
     let out = py
         .detach(|| heldout(&mut backend, &request))
         .map_err(from_optimizer)?;
-    let text = serde_json::to_string(&out).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
+    json_value(py, &out)
 }
 
 /// Per-episode outcomes of gain tables on scenarios drawn from a campaign's distribution: the
@@ -1157,9 +1167,7 @@ impl Campaign {
     /// The held-out results (once done): a list of dicts with `label`, `success_rate`, `ci95`,
     /// `episodes`, ….
     fn tested<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let text = serde_json::to_string(&self.state.archive.tested)
-            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-        py.import("json")?.call_method1("loads", (text,))
+        json_value(py, &self.state.archive.tested)
     }
 
     /// The whole state as the checkpoint's text.
