@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The reflex ablation of the paper's §4 with Table 1: docs/ablation.md. Every reflex set on every
+# The reflex ablation of the paper's §4 with Table 1: docs/src/results/ablation.md. Every reflex set on every
 # terrain on 16 starts of seeds 5 and 0; the `all` row on 256 starts of seeds 101 and 202 with
 # the passive ankle and on the round foot alone (`[ankle] heel = 0.0, toe = 0.0`), with Wilson
 # 95% intervals; and 64 starts of seed 77 per terrain through `simulate`. About 2 minutes on
@@ -29,7 +29,7 @@ for t in flat slope:12 slope:-12 step:0.03 bumps:0.03 course; do
 done
 rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels terrains cli || echo "-dirty")
 machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-TMP="$tmp" REV="$rev" MACHINE="$machine" python3 - > docs/ablation.md <<'PY'
+TMP="$tmp" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/ablation.md <<'PY'
 import json, math, os
 tmp = os.environ["TMP"]
 def load(name):
@@ -95,4 +95,4 @@ for foot, label in (("ankle", "ankle"), ("round", "round foot")):
         cells.append(f"{k}")
     print(f"| {label} | " + " | ".join(cells) + " |")
 PY
-echo "wrote docs/ablation.md"
+echo "wrote docs/src/results/ablation.md"

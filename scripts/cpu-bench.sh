@@ -5,7 +5,8 @@
 # on flat ground and on random terrain; the GPU backend on whatever adapter there is (lavapipe
 # here); and MuJoCo's peer model, so that every ratio in the table is measured in the same sitting.
 #
-#   scripts/cpu-bench.sh            # REPS=3 runs of each, a markdown table on stdout
+#   scripts/cpu-bench.sh            # REPS=3 runs of each: the tables on stdout and in
+#                                   # docs/src/results/cpu-bench.md (the performance chapter's)
 #   REPS=5 BATCH=4096 STEPS=2000 scripts/cpu-bench.sh
 #   MUJOCO_BENCH=/path/to/bench.py scripts/cpu-bench.sh   # the peer script (default: ../shared/peers/mujoco)
 #   BASELINE_BIN=/path/to/older/quadcpg scripts/cpu-bench.sh  # also time another build's `bench --backend cpu`
@@ -17,8 +18,11 @@ REPS=${REPS:-3}
 BATCH=${BATCH:-4096}
 STEPS=${STEPS:-2000}
 MUJOCO_BENCH=${MUJOCO_BENCH:-../shared/peers/mujoco/bench.py}
-cargo build --release -q -p quadcpg
-BIN=target/release/quadcpg
+# BIN: the binary to time (default: this tree's release build, built first).
+if [ -z "${BIN:-}" ]; then
+  cargo build --release -q -p quadcpg
+  BIN=target/release/quadcpg
+fi
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 
@@ -48,7 +52,8 @@ for rep in $(seq "$REPS"); do
   fi
 done
 
-BATCH=$BATCH STEPS=$STEPS python3 - "$OUT" "$REPS" <<'EOF'
+REV="$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels cli || echo -dirty)" \
+BATCH=$BATCH STEPS=$STEPS python3 - "$OUT" "$REPS" > "$OUT/table.md" <<'EOF'
 import glob, json, os, re, sys
 out, reps = sys.argv[1], int(sys.argv[2])
 def runs(pattern):
@@ -68,6 +73,8 @@ for p in sorted(glob.glob(os.path.join(out, "mujoco-*.txt"))):
             mj.setdefault(int(m.group(1)), []).append(v * 1e6 if v < 1e3 else v)
 import datetime, platform
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+print(f"<!-- written by scripts/cpu-bench.sh; commit {os.environ['REV']} -->")
+print("# CPU throughput, one sitting\n")
 print(f"`scripts/cpu-bench.sh` (REPS={reps} BATCH={os.environ.get('BATCH', '4096')} STEPS={os.environ.get('STEPS', '2000')}), "
       f"{datetime.date.today()}, {cpu}, {os.cpu_count()} cores\n")
 print(f"{reps} runs each, batch and steps as given, one sitting (M instance-steps/s):\n")
@@ -124,3 +131,5 @@ g = [r for r in runs("gpu-*.json") if r]
 if g:
     print(f"GPU backend ({g[0]['adapter']}), 16,384 instances: {span([r['instance_steps_per_s'] for r in g])} M instance-steps/s")
 EOF
+{ cat "$OUT/table.md"; } > docs/src/results/cpu-bench.md
+cat docs/src/results/cpu-bench.md

@@ -1,19 +1,20 @@
 #!/usr/bin/env bash
 # The robustness envelope of Table 1 and the default campaign's tuned table
-# (docs/default-campaign-best.toml): docs/envelope.md (edges, and each point's success, fell and
-# stalled rates), docs/envelope.svg and docs/envelope.csv, 128 starts per point (seed 0), 8 points
+# (docs/default-campaign-best.toml): docs/src/results/envelope.md (edges, and each point's success, fell and
+# stalled rates), docs/src/results/envelope.svg and docs/src/results/envelope.csv, 128 starts per point (seed 0), 8 points
 # per family, 20 s episodes. About 70 s on 2 cores with a release build.
 # Usage: scripts/envelope.sh [path/to/quadcpg]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/quadcpg}
+tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 [ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
 cmd=(experiment envelope --gains tuned=docs/default-campaign-best.toml --starts 128 --points 8
-     --duration 20 --seed 0 --backend cpu --svg docs/envelope.svg --csv docs/envelope.csv --json)
+     --duration 20 --seed 0 --backend cpu --svg docs/src/results/envelope.svg --csv docs/src/results/envelope.csv --json)
 "$bin" "${cmd[@]}" > /tmp/quadcpg-envelope.json
 rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
 machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
-CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/envelope.md <<'PY'
+CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/envelope.md <<'PY'
 import json, os
 v = json.load(open("/tmp/quadcpg-envelope.json"))
 print(f"<!-- written by scripts/envelope.sh: {os.environ['CMD']}; commit {os.environ['REV']}; "
@@ -62,17 +63,10 @@ for f in fams:
         print(f"| {t} | " + " | ".join(row) + " |")
     print()
 PY
-# The README's table of edges, between its markers.
-python3 - <<'PY'
-import re
-md = open("docs/envelope.md").read()
-table = md.split("## Edges\n\n", 1)[1].split("\n\n", 1)[0]
-head = md.splitlines()[0]
-r = open("README.md").read()
-begin = "<!-- envelope:begin (written by scripts/envelope.sh; do not edit) -->"
-end = "<!-- envelope:end -->"
-a, rest = r.split(begin, 1)
-_, b = rest.split(end, 1)
-open("README.md", "w").write(a + begin + "\n" + head + "\n\n" + table + "\n\n" + end + b)
+# The table of edges, wherever the README or the book quotes it (between its markers).
+python3 - > "$tmp/edges.md" <<'PY'
+md = open("docs/src/results/envelope.md").read()
+print(md.splitlines()[0] + "\n\n" + md.split("## Edges\n\n", 1)[1].split("\n\n", 1)[0])
 PY
-echo "wrote docs/envelope.md, docs/envelope.svg, docs/envelope.csv and README.md's table of edges"
+python3 scripts/splice.py envelope "$tmp/edges.md"
+echo "wrote docs/src/results/envelope.md, docs/src/results/envelope.svg, docs/src/results/envelope.csv"

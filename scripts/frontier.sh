@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The frontier table and its figures: runs `quadcpg optimize --preset frontier-long` (PRESET to
 # change it), copies the tuned table to docs/frontier-best.toml (its provenance in the comments),
-# and writes docs/frontier.md: the campaign's held-out test, the envelope's edges (the tuned table
+# and writes docs/src/results/frontier.md: the campaign's held-out test, the envelope's edges (the tuned table
 # against Table 1, from the campaign's report), and the paper's terrains at 256 starts each, scored
 # as the campaign scores (a knee resting on the ground is a fall: --knee-falls) and as the paper's
 # figures are (without it).
@@ -27,7 +27,7 @@ if [ ! -s "$RUN/best.toml" ]; then
 fi
 {
     echo "# The frontier table: which gains to use for rough ground, high steps, drops and pushes."
-    echo "# Written by scripts/frontier.sh from \`quadcpg optimize --preset $PRESET\` (docs/frontier.md has its figures)."
+    echo "# Written by scripts/frontier.sh from \`quadcpg optimize --preset $PRESET\` (docs/src/results/frontier.md has its figures)."
     cat "$RUN/best.toml"
 } > docs/frontier-best.toml
 paper="flat slope:12 slope:-12 step:0.03 bumps:0.03 course"
@@ -86,7 +86,7 @@ for t in paper:
         cells.append(f"{100 * s['success_rate']:.1f}%")
     lines.append(f"| {t} | " + " | ".join(cells) + " |")
 lines.append("")
-open("docs/frontier.md", "w").write("\n".join(lines).replace("](envelope.svg)", "](frontier-envelope.svg)") + "\n")
+open("docs/src/results/frontier.md", "w").write("\n".join(lines).replace("](envelope.svg)", "](frontier-envelope.svg)") + "\n")
 EOF
-cp "$RUN/envelope.svg" docs/frontier-envelope.svg
-echo "wrote docs/frontier-best.toml, docs/frontier.md and docs/frontier-envelope.svg" >&2
+cp "$RUN/envelope.svg" docs/src/results/frontier-envelope.svg
+echo "wrote docs/frontier-best.toml, docs/src/results/frontier.md and docs/src/results/frontier-envelope.svg" >&2

@@ -3,10 +3,12 @@
 # `quadcpg optimize` (1 and all threads), then `python -m quadcpg.ray_campaign` on a local Ray
 # head with 1 worker (all threads), 1 worker (1 thread) and 3 workers (1 thread each). Prints a
 # Markdown table of wall time, episodes/s and the Ray overhead per batch against the
-# single-process run of the same thread count, and checks every run directory is the same.
+# single-process run of the same thread count, and checks every run directory is the same; the
+# table also goes to docs/src/results/ray-bench.md (the Python and Ray chapter's).
 #
 #   scripts/ray-bench.sh [CAMPAIGN.toml]     (default: the embedded default campaign)
 #   RUNS=3 scripts/ray-bench.sh              (repeat each configuration; default 2)
+#   CAMPAIGN_NAME=...                        (what the table calls the campaign)
 #
 # Needs the release binary (cargo build --release -p quadcpg), the package (pip install
 # ./python) and Ray (pip install 'ray[default]').
@@ -19,12 +21,22 @@ CORES=$(nproc)
 WORK=$(mktemp -d)
 trap 'ray stop --force >/dev/null 2>&1 || true; rm -rf "$WORK"' EXIT
 PORT=$((20000 + RANDOM % 20000))
+# Ray 2.5x turns token authentication on: the local cluster gets a fresh token of its own, which
+# the drivers started here inherit (older Rays ignore it).
+export RAY_AUTH_TOKEN=${RAY_AUTH_TOKEN:-$(python3 -c 'import secrets; print(secrets.token_hex(32))')}
 RAY_USAGE_STATS_ENABLED=0 ray start --head --port=$PORT --node-ip-address=127.0.0.1 \
   --num-cpus=$((CORES > 3 ? CORES : 4)) --include-dashboard=false --disable-usage-stats >/dev/null
 ADDR=127.0.0.1:$PORT
 
 json_field() { python3 -c "import json,sys; print(json.load(open(sys.argv[1]))[sys.argv[2]])" "$@"; }
 
+RESULT=docs/src/results/ray-bench.md
+bench() {
+echo "<!-- written by scripts/ray-bench.sh ${CAMPAIGN_NAME:-${CAMPAIGN:-(the default campaign)}}; commit $(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli python/src || echo -dirty); $CORES cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //') -->"
+echo "# Ray against one process, one sitting"
+echo
+echo "Campaign: ${CAMPAIGN_NAME:-${CAMPAIGN:-the embedded default}}; RUNS=$RUNS. Each run's wall time, episodes and batches:"
+echo
 echo "| run | configuration | wall s | episodes | episodes/s | batches |"
 echo "|---|---|---|---|---|---|"
 for r in $(seq 1 "$RUNS"); do
@@ -68,3 +80,6 @@ same = all(files(d) == ref for d in dirs[1:])
 print(f"\nrun directories identical (timestamps and the device line aside): {same} ({len(dirs)} runs)")
 sys.exit(0 if same else 1)
 PY
+}
+bench | tee "$WORK/table.md"
+cp "$WORK/table.md" "$RESULT"

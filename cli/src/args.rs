@@ -49,6 +49,34 @@ pub enum Command {
     Evaluate(EvaluateArgs),
     /// A finished campaign's tuned table as toml, json, csv or md, on stdout.
     Export(ExportArgs),
+    /// The book's generated reference pages, and a check of Markdown files' links, commands and
+    /// campaigns (for scripts/reference.sh and the tests; not a user command).
+    #[command(hide = true)]
+    Docs(DocsArgs),
+}
+
+/// `docs`.
+#[derive(Args, Debug)]
+pub struct DocsArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: DocsAction,
+}
+
+/// `docs ACTION`.
+#[derive(Subcommand, Debug)]
+pub enum DocsAction {
+    /// The command-line reference (Markdown, docs/src/cli.md) on stdout.
+    Cli,
+    /// The campaign-file reference (Markdown, docs/src/campaign-files.md) on stdout.
+    Campaign,
+    /// Check Markdown files: relative links resolve, `quadcpg` command lines parse, ```toml
+    /// blocks load; every problem as FILE:LINE: on stderr, exit 2 if any.
+    Check {
+        /// The Markdown files.
+        #[arg(value_name = "FILE", required = true)]
+        files: Vec<PathBuf>,
+    },
 }
 
 /// Which experiment.

@@ -62,6 +62,28 @@ impl fmt::Display for CliError {
 
 pub use engine::inputs::one_line;
 
+/// A clap usage error's message as one line: its message, tips and lists, without the usage
+/// block and the `error: ` prefix.
+pub fn clap_message(e: &clap::Error) -> String {
+    let text = e.render().to_string();
+    let parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:"))
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .collect();
+    let message = parts.join("; ");
+    message
+        .strip_prefix("error: ")
+        .unwrap_or(&message)
+        .to_string()
+}
+
+/// A clap usage error as the command line prints it: [`clap_message`] and where to look.
+pub fn clap_one_line(e: &clap::Error) -> String {
+    format!("{} (see quadcpg --help)", clap_message(e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

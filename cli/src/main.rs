@@ -6,6 +6,7 @@
 mod animate;
 mod args;
 mod commands;
+mod docs_check;
 mod error;
 mod inputs;
 mod output;
@@ -20,7 +21,7 @@ use clap::Parser;
 use clap::error::ErrorKind;
 
 use crate::args::{Cli, Command};
-use crate::error::{CliError, CliResult};
+use crate::error::{CliError, CliResult, clap_one_line};
 
 /// Mesa's Vulkan device-select layer prints "XDG_RUNTIME_DIR is invalid" on stderr whenever a
 /// Vulkan instance starts without a desktop session; quadcpg picks its device itself, so the layer
@@ -43,21 +44,8 @@ fn run(cli: &Cli) -> CliResult<()> {
         Command::Optimize(a) => commands::optimize::run(a),
         Command::Evaluate(a) => commands::evaluate::run(a),
         Command::Export(a) => commands::export::run(a),
+        Command::Docs(a) => commands::docs::run(a),
     }
-}
-
-/// A clap usage error as one line: its message, tips and lists, without the usage block.
-fn clap_one_line(e: &clap::Error) -> String {
-    let text = e.render().to_string();
-    let parts: Vec<&str> = text
-        .lines()
-        .map(str::trim)
-        .take_while(|l| !l.starts_with("Usage:"))
-        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
-        .collect();
-    let message = parts.join("; ");
-    let message = message.strip_prefix("error: ").unwrap_or(&message);
-    format!("{message} (see quadcpg --help)")
 }
 
 fn main() -> ExitCode {

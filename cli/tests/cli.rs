@@ -7,20 +7,8 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-fn quadcpg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
-        .args(args)
-        .output()
-        .expect("the quadcpg binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::{quadcpg, stderr, stdout};
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {

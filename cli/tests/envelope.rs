@@ -266,7 +266,7 @@ fn on_the_gpu_the_new_families_rates_are_the_cpus_within_chaotic_noise() {
                 pg["successes"].as_i64().unwrap(),
                 pc["successes"].as_i64().unwrap(),
             );
-            // A start near the edge of its basin falls either way on a few ULP (README:
+            // A start near the edge of its basin falls either way on a few ULP (docs/src/performance.md:
             // "Parity with the CPU engine"): up to 3 of 16 per point.
             assert!(
                 (sg - sc).abs() <= 3,

@@ -9,20 +9,8 @@ use std::time::{Duration, Instant};
 
 use serde_json::Value;
 
-fn quadcpg(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
-        .args(args)
-        .output()
-        .expect("the quadcpg binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+mod common;
+use common::{quadcpg, stderr, stdout};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("optimize-{name}"));

@@ -123,7 +123,7 @@ gain_table! {
     /// braking does not); 1 — f_x beyond the threshold alone, as the paper writes it (in this
     /// model's hard landings it then fires the extensor response at most touchdowns on flat
     /// ground). Not a paper value: a switch between two readings of §4.4, so that `experiment
-    /// ablation` can compare them (README, "More starts, and higher steps").
+    /// ablation` can compare them (`docs/src/paper.md`, "More starts, and higher steps").
     stumble_literal: 0.0, [0.0, 1.0];
     /// rad: knee target in the supporting phase (§2.3: 4°).
     knee_stance: 0.069_813_17, [-0.05, 1.0];
@@ -138,14 +138,13 @@ gain_table! {
     /// a switch between two readings of §2.3, so that `experiment ablation` can compare them.
     knee_touchdown: 0.0, [0.0, 1.0];
     /// N·m/rad: knee PD stiffness. The paper does not give it. Assumption: 1.838, a compliant knee,
-    /// from the refit (README, "Walking"; was 2.6).
+    /// from the refit (`docs/src/paper.md`, "Walking").
     knee_kp: 1.838, [0.0, 100.0];
-    /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.1036, from the refit
-    /// (was 0.19).
+    /// N·m·s/rad: knee PD damping. The paper does not give it. Assumption: 0.1036, from the refit.
     knee_kd: 0.1036, [0.0, 10.0];
     /// Joint-side torque per unit of N_Tr at the hip. The paper does not say how its driver turns
     /// eq. (2)'s N_Tr into motor torque (1.0 would take it literally as joint torque). Assumption:
-    /// 4.971, from the refit (README, "Walking"; was 1.0): with the hip motor's 2 N·m limit the
+    /// 4.971, from the refit (`docs/src/paper.md`, "Walking"): with the hip motor's 2 N·m limit the
     /// hip then saturates like a DC motor on a voltage amplifier.
     torque_gain: 4.971, [0.1, 10.0];
     /// N·m/rad: hip and knee stiffness of the `stand` posture controller (not a paper value).

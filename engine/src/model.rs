@@ -70,7 +70,7 @@ pub struct Trunk {
     /// corners' contact (which marks a fall) depend on it.
     pub height: f32,
     /// m, hip position of the fore legs ahead of the trunk's centre of mass. Assumption: 0.1799 m,
-    /// at the ends of the 36 cm body, from the refit (README, "Walking"; `scripts/refit/`) (was 0.12 m, the MuJoCo peer's).
+    /// at the ends of the 36 cm body, from the refit (`docs/src/paper.md`, "Walking"; `scripts/refit/`).
     pub hip_x_fore: f32,
     /// m, hip position of the hind legs (negative: behind the centre of mass).
     pub hip_x_hind: f32,
@@ -82,9 +82,9 @@ pub struct Trunk {
 pub struct Leg {
     /// m. Assumption: 0.15 m, with the shank the same: the paper's Patrush-I is 33 cm high, which
     /// 0.30 m legs, the foot and half the trunk make (34.4 cm). The "0.2 m" legs are Patrush-II's
-    /// in §3; on 0.2 m legs no refit crossed the step or ±12° (README, "Walking"; `scripts/refit/`).
+    /// in §3; on 0.2 m legs no refit crossed the step or ±12° (`docs/src/paper.md`, "Walking"; `scripts/refit/`).
     pub thigh_length: f32,
-    /// kg, a uniform rod. Assumption: 0.3188 kg, from the refit (README, "Walking"; `scripts/refit/`). Patrush's knee motors
+    /// kg, a uniform rod. Assumption: 0.3188 kg, from the refit (`docs/src/paper.md`, "Walking"; `scripts/refit/`). Patrush's knee motors
     /// ride on its thighs, so its thighs are heavier than its shanks; the MuJoCo peer's 0.15 kg is
     /// the bare-link starting point.
     pub thigh_mass: f32,
@@ -96,7 +96,7 @@ pub struct Leg {
     pub foot_mass: f32,
     /// m. The passive ankle is modelled as a round foot of this radius rigid with the shank
     /// (a rolling contact, so a passive ankle's free rotation costs nothing). Assumption: 1.431 cm,
-    /// from the refit (was 1 cm).
+    /// from the refit.
     pub foot_radius: f32,
     /// m, contact radius of the knee. Assumption: 1.5 cm (a motor housing).
     pub knee_radius: f32,
@@ -112,7 +112,7 @@ pub struct Motor {
     pub gear_ratio: f32,
     /// kg·m², motor side. Assumption: 2.962e-6 (about 30 g·cm²: a 25 mm class DC motor with its
     /// gear train), so the reflected inertia `gear_ratio² · rotor_inertia` is 4.7e-3 kg·m²: from
-    /// the refit (README, "Walking"; `scripts/refit/`), at its search bound of 3e-6 (was 1.25e-6).
+    /// the refit (`docs/src/paper.md`, "Walking"; `scripts/refit/`), at its search bound of 3e-6.
     pub rotor_inertia: f32,
     /// N·m/A, motor side. Assumption: 0.0235 (25 mm class DC motor). Used for the Joule loss.
     pub torque_constant: f32,
@@ -121,8 +121,7 @@ pub struct Motor {
     /// N·m·s/rad, joint side: gearbox viscous friction plus whatever back-EMF damping the motor
     /// driver leaves (the paper does not say how its motors are driven, so this is one lumped value,
     /// not derived from `torque_constant` and `winding_resistance`). Assumption: 0.2971 at the hips,
-    /// 0.03591 at the knees, from the refit (README, "Walking"; `scripts/refit/`) (was 0.065 and 0.18, where the gait existed
-    /// for hip damping of 0.063–0.068 only). The hip's value is close to the back-EMF damping of a
+    /// 0.03591 at the knees, from the refit (`docs/src/paper.md`, "Walking"; `scripts/refit/`). The hip's value is close to the back-EMF damping of a
     /// voltage drive, (G·K_t)²/R = 0.38. Integrated implicitly.
     pub damping: f32,
     /// N·m, joint side; commanded torques are clipped to ±this. Assumption: 2.0 N·m, the peak
@@ -154,10 +153,9 @@ pub struct JointLimits {
 pub struct Contact {
     /// N/m. Assumption: 2e4 (about 1 mm sinkage per foot under the robot's weight on two feet).
     pub stiffness: f32,
-    /// N·s/m. Assumption: 160.4 (well damped landings, as on a rubber-soled foot), from the refit
-    /// (was 130).
+    /// N·s/m. Assumption: 160.4 (well damped landings, as on a rubber-soled foot), from the refit.
     pub damping: f32,
-    /// Coulomb coefficient. Assumption: 0.9795 (rubber on a floor), from the refit (was 0.82). Keep
+    /// Coulomb coefficient. Assumption: 0.9795 (rubber on a floor), from the refit. Keep
     /// it below 1: the stumble detection relies on flat-ground friction staying below the load.
     pub friction: f32,
     /// N/m, the stiction spring along the surface. Assumption: 1e4.
@@ -179,9 +177,9 @@ pub struct Contact {
 ///
 /// The paper gives no values. The defaults (1.0 N·m/rad, 0.06 N·m·s/rad, a 6 cm sole from 2 cm
 /// behind to 4 cm in front of the contact point) are the middle of the region where the paper's
-/// terrains hold (README, "The passive ankle"; `docs/ablation.md` has the rates with and without
-/// it). All four at zero (`heel + toe = 0`) give the round foot alone, bit for bit: the model every result
-/// before the ankle was measured on.
+/// terrains hold (`docs/src/paper.md`, "The passive ankle"; `docs/src/results/ablation.md` has the
+/// rates with and without it). All four at zero (`heel + toe = 0`) give the round foot alone, bit
+/// for bit.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Ankle {
@@ -303,9 +301,8 @@ impl JointLimits {
     /// The hips' stops: ±[`HIP_RANGE`] rad. Assumption: the paper gives no hip range, but a real
     /// leg has stops. Flat walking swings the hips within about ±0.6 rad; without stops, a flexor
     /// response (eq. 9) at the torque limit swung a hip to 2.1 rad (120°) on the bumps and threw
-    /// the trunk nose-down. ±1.0 rad (57°), added to the first refit's model, raised the ablation
-    /// (seed 5, all reflexes) on −12° from 69% to 100%, the step from 75% to 88% and the bumps from
-    /// 0% to 12%; the later refit (README, "Walking"; `scripts/refit/`) set it to ±0.9695 rad.
+    /// the trunk nose-down. The refit (`docs/src/paper.md`, "Walking"; `scripts/refit/`) set the
+    /// range to ±0.9695 rad.
     pub fn hip() -> Self {
         Self {
             min: -HIP_RANGE,

@@ -902,8 +902,8 @@ impl GpuBackend {
     }
 }
 
-/// The shader's runtime checks, from `QUADCPG_GPU_CHECKS` (a measuring knob, README "The GPU
-/// backend", not a user setting):
+/// The shader's runtime checks, from `QUADCPG_GPU_CHECKS` (a measuring knob, not a user setting;
+/// `docs/src/performance.md`, "The GPU backend"):
 /// - unset or `no-loop-bounding` (the default): naga's bounds checks, without the loop counters
 ///   naga adds to every loop. Every loop of the step ends by construction (the terrain walks
 ///   advance an index to the terrain's count; the step loop counts to the dispatch's steps), so

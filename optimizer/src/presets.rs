@@ -1,5 +1,5 @@
 //! The embedded campaigns (`quadcpg optimize --preset NAME`): the default frontier campaign, the
-//! paper's, and a longer frontier run that the README's envelope figures come from.
+//! paper's, and a longer frontier run that `docs/src/results/frontier.md` comes from.
 
 use crate::error::FieldError;
 
@@ -23,7 +23,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "frontier-long",
-        summary: "the frontier with 4x the search, a larger selection and a finer envelope: docs/frontier.md (about 9 min)",
+        summary: "the frontier with 4x the search, a larger selection and a finer envelope: docs/src/results/frontier.md (about 9 min)",
         text: include_str!("presets/frontier_long.toml"),
     },
     Preset {
@@ -62,6 +62,9 @@ pub fn listing() -> String {
         .map(|p| format!("{:w$}  {}\n", p.name, p.summary))
         .collect()
 }
+
+mod reference;
+pub use reference::reference_markdown;
 
 #[cfg(test)]
 mod tests {

@@ -226,7 +226,7 @@ fn the_passive_ankle_carries_table_1_over_the_step_the_course_and_up_12_degrees(
     // Table 1 unchanged, all reflexes, 256 starts: with the ankle the 3 cm step and the Fig. 12
     // course hold well above the 90% / 80% (their Wilson intervals' lower ends), and on
     // +12° the ankle holds where the round foot slips back (disjoint intervals; 256 starts of
-    // seeds 101 and 202 in the README: 256 vs 239–240).
+    // seeds 101 and 202 in docs/src/results/ablation.md).
     let m = Model::default();
     let (step, step_ci) = successes(&m, "step:0.03", 256);
     let (course, course_ci) = successes(&m, "course", 256);

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod cpg;
+pub mod docs;
 pub mod envelope;
 pub mod evaluate;
 pub mod experiment;
