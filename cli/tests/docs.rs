@@ -81,6 +81,70 @@ fn the_cli_reference_has_a_section_for_every_command_in_the_help() {
     assert!(!help.contains(" docs "), "docs is hidden: {help}");
 }
 
+/// Every page of the book is a chapter of its `SUMMARY.md`, and the chapters the issue names
+/// are there.
+#[test]
+fn every_page_of_the_book_is_in_its_summary() {
+    let src = root().join("docs/src");
+    let summary = std::fs::read_to_string(src.join("SUMMARY.md")).unwrap();
+    let mut pages = Vec::new();
+    markdown_under(&src, &mut pages);
+    for page in pages {
+        let rel = page
+            .strip_prefix(&src)
+            .unwrap()
+            .to_string_lossy()
+            .replace('\\', "/");
+        if rel == "SUMMARY.md" {
+            continue;
+        }
+        assert!(
+            summary.contains(&format!("]({rel})")),
+            "docs/src/{rel} is not in SUMMARY.md"
+        );
+    }
+    for chapter in [
+        "getting-started.md",
+        "cli.md",
+        "campaign-files.md",
+        "python.md",
+        "model.md",
+        "paper.md",
+        "optimisation.md",
+        "performance.md",
+        "architecture.md",
+        "status.md",
+    ] {
+        assert!(summary.contains(&format!("]({chapter})")), "{chapter}");
+    }
+}
+
+/// The README is one screenful of decisions (issue 25): at most 320 lines, none over 120
+/// characters, and "Which gains should I use?" within its first 80 lines; the book is linked.
+#[test]
+fn the_readme_is_short_its_lines_fit_and_it_answers_which_gains_early() {
+    let text = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines.len() <= 320, "README.md has {} lines", lines.len());
+    for (i, l) in lines.iter().enumerate() {
+        let n = l.chars().count();
+        assert!(n <= 120, "README.md:{}: {n} characters", i + 1);
+    }
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with('#') && l.contains("Which gains should I use?"))
+        .expect("a \"Which gains should I use?\" section");
+    assert!(
+        at < 80,
+        "\"Which gains should I use?\" is at line {}",
+        at + 1
+    );
+    assert!(
+        text.contains("(docs/src/SUMMARY.md)"),
+        "the README links the book's contents"
+    );
+}
+
 /// Every `*.md` under `dir`, recursively, sorted.
 fn markdown_under(dir: &Path, out: &mut Vec<PathBuf>) {
     let Ok(entries) = std::fs::read_dir(dir) else {
