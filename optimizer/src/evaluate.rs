@@ -15,8 +15,9 @@ use crate::scenario::Scenario;
 /// Most episodes handed to the backend at once (bounds memory on big held-out sets).
 pub const MAX_BATCH: usize = 1 << 16;
 
-/// A backend with the model it runs.
-pub struct Runner<'a> {
+/// Evaluates candidates on scenario sets: a backend with the model it runs, and the counts of
+/// what it ran.
+pub struct Evaluator<'a> {
     /// The device.
     pub backend: &'a mut dyn Backend,
     /// The model's constants.
@@ -44,8 +45,8 @@ pub struct Runner<'a> {
     pub stepping_s: f64,
 }
 
-impl<'a> Runner<'a> {
-    /// A runner of `model` on `backend`.
+impl<'a> Evaluator<'a> {
+    /// An evaluator of `model` on `backend`.
     pub fn new(backend: &'a mut dyn Backend, model: &Model) -> Self {
         Self {
             backend,
@@ -98,7 +99,7 @@ impl<'a> Runner<'a> {
     }
 
     /// The outcomes of `(candidate, scenario)` pairs, in order: candidate `c` with `models[c]`
-    /// (the runner's model when `models` is None), on scenario `s` with its domain-randomised
+    /// (the evaluator's model when `models` is None), on scenario `s` with its domain-randomised
     /// variant of that model. Pairs that share a model run as one batch. An outcome depends on
     /// its pair only, not on which other pairs run beside it.
     pub fn outcomes_of_pairs(
@@ -132,7 +133,7 @@ impl<'a> Runner<'a> {
         let mut out: Vec<Option<Outcome>> = vec![None; pairs.len()];
         // A candidate whose CPG does not oscillate is not simulated (judged once per candidate).
         let mut oscillates: Vec<Option<bool>> = vec![None; candidates.len()];
-        // Groups of pairs that share a model: the candidate's (or the runner's) and the
+        // Groups of pairs that share a model: the candidate's (or the evaluator's) and the
         // scenario's randomisation, in first-seen order.
         type Key<'s> = (Option<usize>, &'s [(engine::ModelValueId, f64)]);
         let mut groups: Vec<(Key, Vec<usize>)> = Vec::new();

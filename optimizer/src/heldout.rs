@@ -7,7 +7,7 @@ use serde::Serialize;
 
 use crate::campaign::Campaign;
 use crate::error::OptimizerError;
-use crate::evaluate::Runner;
+use crate::evaluate::Evaluator;
 use crate::objective::{Score, family_scores, wilson95};
 use crate::rng::Split;
 use crate::scenario::scenarios_hash;
@@ -126,7 +126,7 @@ pub fn heldout(
         .distribution()
         .sample(r.seed, Split::Heldout, 0, r.episodes);
     let (name, adapter) = (backend.name(), backend.adapter());
-    let mut runner = Runner::new(backend, r.model);
+    let mut runner = Evaluator::new(backend, r.model);
     runner.flags = campaign.scenarios.flags();
     let tables: Vec<Gains> = if r.table1 {
         vec![r.gains, Gains::default()]

@@ -43,7 +43,7 @@ pub mod space;
 pub use campaign::{Campaign, DEFAULT_CAMPAIGN};
 pub use cmaes::{Bounds, CmaEs, CmaOptions, Ipop, StopReason};
 pub use error::{FieldError, OptimizerError};
-pub use evaluate::Runner;
+pub use evaluate::Evaluator;
 pub use objective::{Objective, Score, wilson95};
 pub use run::{RunState, Stage};
 pub use scenario::{Distribution, Scenario};

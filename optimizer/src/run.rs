@@ -16,7 +16,7 @@ use crate::campaign::{Campaign, StartPoint};
 use crate::cmaes::{Bounds, CmaOptions, Ipop};
 use crate::curriculum::Curriculum;
 use crate::error::OptimizerError;
-use crate::evaluate::Runner;
+use crate::evaluate::Evaluator;
 use crate::linalg::{distance, norm};
 use crate::objective::{Outcome, Score, family_scores, wilson95};
 use crate::provenance::Provenance;
@@ -524,7 +524,7 @@ impl WorkBatch {
             .as_ref()
             .map(|v| v.iter().map(|v| assign_model_values(&base, v)).collect());
         let pairs: Vec<(usize, usize)> = range.map(|k| self.item(k)).collect();
-        let mut runner = Runner::new(backend, &base);
+        let mut runner = Evaluator::new(backend, &base);
         runner.flags = self.flags();
         let outcomes = runner.outcomes_of_pairs(
             &self.gains,
@@ -826,7 +826,7 @@ impl RunState {
     /// Runs the next batch of the campaign (or moves to the next stage when the current one is
     /// spent): [`Self::ask`], every item of the batch on `runner`, [`Self::tell`]. Does nothing
     /// once done.
-    pub fn advance(&mut self, runner: &mut Runner) -> Result<Option<Progress>, OptimizerError> {
+    pub fn advance(&mut self, runner: &mut Evaluator) -> Result<Option<Progress>, OptimizerError> {
         let Some(work) = self.ask()? else {
             return Ok(None);
         };
@@ -1504,7 +1504,7 @@ impl RunState {
     /// Runs the campaign to the end, calling `after` after every batch (to checkpoint).
     pub fn run_to_end(
         &mut self,
-        runner: &mut Runner,
+        runner: &mut Evaluator,
         mut after: impl FnMut(&RunState, Option<&Progress>) -> Result<(), OptimizerError>,
     ) -> Result<(), OptimizerError> {
         while self.solver.stage != Stage::Done {

@@ -14,7 +14,7 @@ use crate::campaign::Campaign;
 use crate::chart::campaign_plot;
 use crate::checkpoint::{from_text, to_text, write_atomic};
 use crate::error::OptimizerError;
-use crate::evaluate::Runner;
+use crate::evaluate::Evaluator;
 use crate::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
 use crate::report::{
     best_csv, best_json, best_model_toml, best_toml, history_csv, provenance_json, report_md,
@@ -347,7 +347,7 @@ impl RunDir {
     pub fn drive(
         &self,
         state: &mut RunState,
-        runner: &mut Runner,
+        runner: &mut Evaluator,
         mut observe: impl FnMut(&RunState, &Progress) -> bool,
     ) -> Result<u64, OptimizerError> {
         let mut batches = 0;

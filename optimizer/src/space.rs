@@ -301,7 +301,7 @@ pub fn apply_model_values(base: &Model, values: &ModelValues) -> Result<Model, S
 
 /// Applies searched model values to `base` without validating the result: a candidate's model,
 /// which the runner checks (a combination of values that is unstable counts as failed episodes,
-/// not as an error; see `Runner::outcomes_of_pairs`).
+/// not as an error; see `Evaluator::outcomes_of_pairs`).
 pub fn assign_model_values(base: &Model, values: &ModelValues) -> Model {
     let mut m = base.clone();
     for &(id, v) in values.iter() {

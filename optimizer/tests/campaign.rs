@@ -3,7 +3,7 @@
 //! checkpoints are refused.
 
 use engine::{CpuBackend, Model};
-use optimizer::Runner;
+use optimizer::Evaluator;
 use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
 use optimizer::provenance::Provenance;
@@ -85,7 +85,7 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut whole = fresh();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let mut batches = 0;
     whole
         .run_to_end(&mut runner, |_, p| {
@@ -121,7 +121,7 @@ fn assert_resumes_to(
 ) {
     for &k in ks {
         let mut part = fresh();
-        let mut runner = Runner::new(backend, model);
+        let mut runner = Evaluator::new(backend, model);
         let mut done = 0;
         while done < k {
             if part.advance(&mut runner).unwrap().is_some() {
@@ -131,7 +131,7 @@ fn assert_resumes_to(
         let text = to_text(&part);
         drop(part);
         let mut resumed = from_text(&text).unwrap();
-        let mut runner = Runner::new(backend, model);
+        let mut runner = Evaluator::new(backend, model);
         resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
         assert_eq!(
             without_timestamps(&best_toml(&resumed)),
@@ -187,7 +187,7 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
         .scenarios
         .distribution()
         .sample(3, optimizer::rng::Split::Search, 0, 4);
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let g = Gains::default();
     let o = runner
         .outcomes_with_models(
@@ -217,7 +217,7 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     let c = Campaign::from_toml(&text).unwrap();
     let p = provenance(&c);
     let mut s = RunState::new(c, None, p).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     let tuned = &s.archive.candidates[s.archive.tuned.unwrap()];
     assert_eq!(tuned.model_values.len(), 1);
@@ -245,7 +245,7 @@ fn alone_on_its_variant(
     alone.model_scale.clear();
     let scaled = s.model_of(model);
     let mut b = CpuBackend::with_threads(1).unwrap();
-    let mut r = Runner::new(&mut b, &scaled);
+    let mut r = Evaluator::new(&mut b, &scaled);
     let one = r
         .outcomes(&[*g], &[alone], duration_s, engine::controller::REFLEX_ALL)
         .unwrap();
@@ -283,7 +283,7 @@ fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
     assert_eq!(set[0].model_scale, set[3].model_scale);
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let g = [Gains::default()];
     let dr = runner
         .outcomes_with_models(&g, None, &set, 4.0, REFLEX_ALL)
@@ -333,7 +333,7 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     let bad = valid.iter().position(|v| !v).expect("an unstable variant");
     let good = valid.iter().position(|v| *v).expect("a stable variant");
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let g = [Gains::default()];
     let all = runner
         .outcomes_with_models(&g, None, &set, 3.0, REFLEX_ALL)
@@ -363,7 +363,7 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     let damped = Model::from_toml_str(toml).unwrap();
     let mut state = RunState::new(c, Some(toml.into()), p).unwrap();
     let mut b = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut b, &damped);
+    let mut runner = Evaluator::new(&mut b, &damped);
     state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     assert!(state.best_gains().is_some());
     assert!(
@@ -384,7 +384,7 @@ fn ask_and_tell_with_items_run_in_shuffled_pieces_on_other_backends_ends_as_adva
     let model = Model::default();
     let mut two = CpuBackend::with_threads(2).unwrap();
     let mut whole = fresh();
-    let mut runner = Runner::new(&mut two, &model);
+    let mut runner = Evaluator::new(&mut two, &model);
     whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
 
     // The same campaign driven by ask/tell: each batch cut into pieces of 1, 2, 5 items, run
@@ -444,7 +444,7 @@ fn each_outcome_measures_progress_against_its_own_scenario() {
         .sample(5, optimizer::rng::Split::Search, 0, 6);
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let mut weak = Gains::default();
     weak.k_tsr *= 0.2;
     let g = [Gains::default(), weak];
@@ -471,7 +471,7 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut s = fresh();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     let text = to_text(&s);
     // Candidates keep their gains as `[[name, value], ...]` tables, typed in memory.
@@ -553,7 +553,7 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     // The pending batch, run and told by this build, and the rest of the campaign.
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let mut resumed = mid;
     resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     assert_eq!(resumed, end);
@@ -629,7 +629,7 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut whole = state();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     assert_eq!(whole.solver.stage, Stage::Done);
     assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
@@ -656,7 +656,7 @@ fn a_candidate_whose_cpg_does_not_oscillate_fails_every_episode_without_being_si
     let set = c.scenarios.distribution().sample(3, Split::Search, 0, 3);
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut backend, &model);
+    let mut runner = Evaluator::new(&mut backend, &model);
     let all = runner
         .outcomes(&[Gains::default(), silent], &set, 3.0, REFLEX_ALL)
         .unwrap();
@@ -676,7 +676,7 @@ fn a_candidate_whose_cpg_does_not_oscillate_fails_every_episode_without_being_si
     let p = provenance(&c);
     let mut state = RunState::new(c, None, p).unwrap();
     let mut b = CpuBackend::with_threads(2).unwrap();
-    let mut runner = Runner::new(&mut b, &model);
+    let mut runner = Evaluator::new(&mut b, &model);
     state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
     assert!(
         state

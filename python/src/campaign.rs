@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use engine::inputs as input;
 use engine::{Backend, CpuBackend};
 use numpy::PyArray1;
-use optimizer::Runner;
+use optimizer::Evaluator;
 use optimizer::checkpoint::to_text;
 use optimizer::objective::Outcome;
 use optimizer::report::best_toml;
@@ -388,7 +388,7 @@ impl Campaign {
         };
         let Self { state, dir } = self;
         py.detach(|| {
-            let mut runner = Runner::new(&mut w.backend, &state.base_model());
+            let mut runner = Evaluator::new(&mut w.backend, &state.base_model());
             dir.drive(state, &mut runner, |_, _| true)
         })
         .map_err(from_optimizer)?;

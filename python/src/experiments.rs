@@ -7,7 +7,7 @@ use engine::Gains;
 use engine::inputs as input;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
-use optimizer::Runner;
+use optimizer::Evaluator;
 use optimizer::heldout::{HeldoutRequest, heldout};
 use optimizer::objective::Outcome;
 use optimizer::rng::Split;
@@ -240,7 +240,7 @@ pub(crate) fn episodes<'py>(
     let (duration, reflexes) = (campaign.scenarios.duration_s, campaign.reflex_bits());
     let outcomes = py
         .detach(|| {
-            let mut runner = Runner::new(&mut backend, &model);
+            let mut runner = Evaluator::new(&mut backend, &model);
             runner.outcomes_with_models(&tables, None, &scenarios, duration, reflexes)
         })
         .map_err(from_optimizer)?;

@@ -11,7 +11,7 @@ use optimizer::provenance::Provenance;
 use optimizer::report::budget_line;
 use optimizer::run::{Progress, RunState, Stage, gain_table};
 use optimizer::rundir::{CHECKPOINT, Opening, RunDir};
-use optimizer::{OptimizerError, Runner};
+use optimizer::{Evaluator, OptimizerError};
 use serde::Serialize;
 
 use crate::args::OptimizeArgs;
@@ -234,7 +234,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         ));
     }
     let (batches, run_episodes, instance_steps, stepping_s) = {
-        let mut runner = Runner::new(backend.as_mut(), &model);
+        let mut runner = Evaluator::new(backend.as_mut(), &model);
         let mut batches = 0u64;
         run_dir
             .drive(&mut state, &mut runner, |state, p| {
