@@ -3,14 +3,12 @@
 //! input (one line on stderr), 3 when a check the user asked for did not hold (`evaluate
 //! --min-success`), 1 on an internal error.
 
-mod animate;
 mod args;
 mod commands;
 mod docs_check;
 mod error;
 mod inputs;
 mod output;
-mod plot;
 mod provenance;
 mod section3;
 mod telemetry;

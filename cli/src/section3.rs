@@ -15,7 +15,7 @@ use crate::args::{ExperimentArgs, ExperimentName};
 use crate::error::{CliResult, bad};
 use crate::inputs::{check_backend, load_gains, load_model, start_backend};
 use crate::output::{print_json, print_stdout, write_output};
-use crate::plot::line_chart;
+use optimizer::plot::line_chart;
 
 /// The §3 experiments use the CPG with the tonic stretch reflex alone, as the paper's do.
 pub const SECTION3_REFLEXES: u32 = REFLEX_TSR;

@@ -8,22 +8,9 @@ use std::io::Cursor;
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
 use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{
-    EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, NeuralState, State, StepReport, TerrainView,
-    step,
-};
+use engine::{EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
+use optimizer::plot::{Sample, supporting};
 use serde_json::{Value, json};
-
-/// One recorded step: the state after it and what it measured.
-#[derive(Clone, Copy, Debug)]
-pub struct Sample {
-    /// Mechanical state after the step.
-    pub state: State,
-    /// Neural state after the step.
-    pub neural: NeuralState,
-    /// The step's forces, torques and feeds.
-    pub report: StepReport,
-}
 
 /// The samples of one instance's observed run ([`engine::Backend::trace`] with a snapshot after
 /// every step): one per step taken (a step the engine discarded as diverged, and steps after the
@@ -64,12 +51,6 @@ pub fn samples_of(
         (state, neural, metrics) = (r.state, r.neural, r.metrics);
     }
     samples
-}
-
-/// Whether leg `i` is in its supporting phase in the paper's sense (Fig. 10: f_z < 0 in the
-/// paper's sign, i.e. the ground carries the leg).
-pub fn supporting(s: &Sample, leg: usize) -> bool {
-    s.report.contact.leg_force(leg).y > engine::controller::SUPPORT_FORCE
 }
 
 fn object_schema(title: &str, properties: Value) -> Vec<u8> {

@@ -19,7 +19,6 @@
 
 pub mod ablation;
 pub mod campaign;
-pub mod chart;
 pub mod checkpoint;
 pub mod cmaes;
 pub mod curriculum;
@@ -29,6 +28,7 @@ pub mod evaluate;
 pub mod heldout;
 pub mod linalg;
 pub mod objective;
+pub mod plot;
 pub mod presets;
 pub mod provenance;
 pub mod refine;

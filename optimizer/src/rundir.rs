@@ -11,10 +11,10 @@
 use std::path::{Path, PathBuf};
 
 use crate::campaign::Campaign;
-use crate::chart::campaign_plot;
 use crate::checkpoint::{from_text, to_text, write_atomic};
 use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
+use crate::plot::campaign_plot;
 use crate::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
 use crate::report::{
     best_csv, best_json, best_model_toml, best_toml, history_csv, provenance_json, report_md,

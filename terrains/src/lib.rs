@@ -19,7 +19,7 @@ mod pack;
 mod profile;
 mod random;
 mod spec;
-mod svg;
+pub mod svg;
 
 pub use batch::BatchTerrains;
 pub use error::TerrainError;

@@ -25,7 +25,9 @@ pub fn default_x_range(profile: &Profile) -> (f32, f32) {
     (-0.5, goal + 0.5)
 }
 
-fn escape(s: &str) -> String {
+/// `s` as XML text or an attribute value: the five markup characters as entities, control
+/// characters as spaces. The one escape of every SVG quadcpg writes.
+pub fn escape(s: &str) -> String {
     s.chars()
         .map(|c| match c {
             '&' => "&amp;".to_string(),
@@ -50,8 +52,19 @@ fn nice_step(span: f64, n: f64) -> f64 {
         .unwrap_or(10.0 * mag)
 }
 
-fn decimals(step: f64) -> usize {
-    (-step.log10().floor()).clamp(0.0, 6.0) as usize
+/// The axis ticks of every chart: the multiples of a "nice" step (1, 2 or 5 × 10^k, about `n`
+/// of them) within `[lo, hi]`, and the decimals that print that step exactly.
+pub fn ticks(lo: f64, hi: f64, n: f64) -> (Vec<f64>, usize) {
+    let step = nice_step(hi - lo, n);
+    // 0.5 needs one decimal, 0.005 three: the ceiling, not the floor, of -log10(step).
+    let decimals = (-step.log10() - 1e-9).ceil().clamp(0.0, 6.0) as usize;
+    let mut out = Vec::new();
+    let mut k = (lo / step).ceil();
+    while k * step <= hi + 1e-9 * step.max(1.0) {
+        out.push(k * step + 0.0);
+        k += 1.0;
+    }
+    (out, decimals)
 }
 
 /// An SVG of `profile` over `x_range` (m; an empty or non-finite range falls back to
@@ -155,35 +168,27 @@ pub fn profile_svg(profile: &Profile, x_range: (f32, f32), path: Option<&[(f32, 
         s,
         r##"<rect x="{LEFT}" y="{TOP}" width="{plot_w}" height="{plot_h:.2}" fill="none" stroke="#333"/>"##
     );
-    let xs = nice_step(x1 - x0, 12.0);
-    let mut t = (x0 / xs).ceil() * xs;
-    while t <= x1 + 1e-9 {
+    let (xt, xd) = ticks(x0, x1, 12.0);
+    for t in xt {
         let x = px(t);
         let y = TOP + plot_h;
         let _ = writeln!(
             s,
-            r##"<line x1="{x:.2}" y1="{y:.2}" x2="{x:.2}" y2="{:.2}" stroke="#333"/><text x="{x:.2}" y="{:.2}" text-anchor="middle">{:.*}</text>"##,
+            r##"<line x1="{x:.2}" y1="{y:.2}" x2="{x:.2}" y2="{:.2}" stroke="#333"/><text x="{x:.2}" y="{:.2}" text-anchor="middle">{t:.xd$}</text>"##,
             y + 5.0,
             y + 18.0,
-            decimals(xs),
-            t + 0.0
         );
-        t += xs;
     }
-    let zs_step = nice_step(zhi - zlo, 6.0);
-    let mut t = (zlo / zs_step).ceil() * zs_step;
-    while t <= zhi + 1e-9 {
+    let (zt, zd) = ticks(zlo, zhi, 6.0);
+    for t in zt {
         let y = pz(t);
         let _ = writeln!(
             s,
-            r##"<line x1="{:.2}" y1="{y:.2}" x2="{LEFT}" y2="{y:.2}" stroke="#333"/><text x="{:.2}" y="{:.2}" text-anchor="end">{:.*}</text>"##,
+            r##"<line x1="{:.2}" y1="{y:.2}" x2="{LEFT}" y2="{y:.2}" stroke="#333"/><text x="{:.2}" y="{:.2}" text-anchor="end">{t:.zd$}</text>"##,
             LEFT - 5.0,
             LEFT - 8.0,
             y + 4.0,
-            decimals(zs_step),
-            t + 0.0
         );
-        t += zs_step;
     }
     let _ = writeln!(
         s,

@@ -147,3 +147,20 @@ fn svg_is_well_formed() {
     assert!(svg.contains("a&lt;b&gt;&amp;&quot;c&quot;"));
     assert!(!svg.contains("<polyline"));
 }
+
+#[test]
+fn axis_ticks_are_nice_multiples_inside_the_range_printed_exactly() {
+    use terrains::svg::ticks;
+    // 3 m over about 12 ticks: steps of 0.5 m (not 0.2), printed with one decimal.
+    let (t, d) = ticks(-0.5, 2.5, 12.0);
+    assert_eq!(t, vec![-0.5, 0.0, 0.5, 1.0, 1.5, 2.0, 2.5]);
+    assert_eq!(d, 1);
+    // Whole numbers for a range of generations, printed without decimals.
+    let (t, d) = ticks(1.0, 37.0, 8.0);
+    assert_eq!((t, d), (vec![5.0, 10.0, 15.0, 20.0, 25.0, 30.0, 35.0], 0));
+    // A 2 cm relief gets millimetre-scale steps with the decimals to print them.
+    let (t, d) = ticks(0.0, 0.03, 6.0);
+    assert_eq!(d, 3);
+    assert_eq!(t.len(), 7);
+    assert!((t[1] - 0.005).abs() < 1e-12);
+}

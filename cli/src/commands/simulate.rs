@@ -16,10 +16,11 @@ use crate::inputs::{
     parse_disturbances, parse_reflex_flag, start_backend, steps_for,
 };
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
-use crate::plot::plots;
 use crate::provenance::provenance;
-use crate::telemetry::{Sample, samples_of, write_mcap};
+use crate::telemetry::{samples_of, write_mcap};
 use engine::starts::instance_starts;
+use optimizer::plot::Sample;
+use optimizer::plot::plots;
 
 /// `--plot DIR`: DIR is created if missing, but its parent must exist and DIR must not be a file.
 fn check_plot_dir(dir: &std::path::Path) -> CliResult<()> {
@@ -221,7 +222,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
                 a.duration,
                 reflex_list(reflexes)
             );
-            let svg = crate::animate::animation_svg(&c, profile, &samples, &title);
+            let svg = optimizer::plot::animation_svg(&c, profile, &samples, &title);
             write_output("--animate", path, svg.as_bytes())?;
         }
         if let Some(dir) = &a.plot {

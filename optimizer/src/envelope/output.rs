@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use super::{Curve, Edge, Envelope, Family};
-use crate::chart::{Axis, polyline, text};
+use crate::plot::{Axis, escape, polyline, text};
 
 impl Envelope {
     /// The curves of one family, in table order.
@@ -302,11 +302,4 @@ fn csv_field(s: &str) -> String {
     } else {
         s.to_string()
     }
-}
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
 }

@@ -15,10 +15,26 @@ use engine::model::LEG_NAMES;
 use engine::state::foot_slot;
 use engine::terrains::Profile;
 
-pub use optimizer::chart::line_chart;
-use optimizer::chart::{Axis, polyline, range, text};
+use engine::{NeuralState, State, StepReport};
 
-use crate::telemetry::{Sample, supporting};
+use super::chart::{Axis, polyline, range, text};
+
+/// One recorded step: the state after it and what it measured.
+#[derive(Clone, Copy, Debug)]
+pub struct Sample {
+    /// Mechanical state after the step.
+    pub state: State,
+    /// Neural state after the step.
+    pub neural: NeuralState,
+    /// The step's forces, torques and feeds.
+    pub report: StepReport,
+}
+
+/// Whether leg `i` is in its supporting phase in the paper's sense (Fig. 10: f_z < 0 in the
+/// paper's sign, i.e. the ground carries the leg).
+pub fn supporting(s: &Sample, leg: usize) -> bool {
+    s.report.contact.leg_force(leg).y > engine::controller::SUPPORT_FORCE
+}
 
 /// At most this many points per plotted series.
 pub const MAX_POINTS: usize = 2000;

@@ -12,7 +12,7 @@ use engine::kinematics::{kinematics, trunk_corner};
 use engine::model::NLEGS;
 use engine::terrains::Profile;
 
-use crate::telemetry::Sample;
+use super::{Sample, escape};
 
 /// s between keyframes (25 frames per second of simulated time, played in real time).
 pub const FRAME_S: f32 = 0.04;
@@ -105,7 +105,7 @@ pub fn animation_svg(
         times.join(" "),
         steps.join(" ")
     );
-    let _ = writeln!(s, "<title>{}</title>", xml(title));
+    let _ = writeln!(s, "<title>{}</title>", escape(title));
     let anim = |attr: &str, values: &[String]| {
         format!(
             "<animate attributeName=\"{attr}\" dur=\"{dur:.3}s\" repeatCount=\"indefinite\" values=\"{}\"/>",
@@ -187,10 +187,4 @@ fn leg_line(s: &mut String, i: usize, frames: &[String], anim: &dyn Fn(&str, &[S
         frames.first().cloned().unwrap_or_default(),
         anim("points", frames)
     );
-}
-
-fn xml(t: &str) -> String {
-    t.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }

@@ -5,6 +5,8 @@
 
 use std::fmt::Write as _;
 
+use engine::terrains::svg::ticks;
+
 /// One series of a line chart: `(x, y)` points, a missing y breaking the line.
 pub type Series = Vec<(f64, Option<f64>)>;
 
@@ -114,33 +116,14 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
     let (xlo, xhi) = range(&xs);
     // Whole-number x values (generations, batches) get whole-number ticks.
     let integral = !xs.is_empty() && xs.iter().all(|x| x.fract() == 0.0);
-    if integral {
-        let step = ((xhi - xlo) / 8.0).ceil().max(1.0);
-        let mut xv = xlo;
-        while xv <= xhi + 1e-9 {
-            text(
-                &mut svg,
-                axis.x(xv) - 4.0,
-                h - bottom + 16.0,
-                &format!("{xv:.0}"),
-                11,
-            );
-            xv += step;
-        }
+    let (xt, xd) = ticks(xlo, xhi, 8.0);
+    for xv in xt.into_iter().filter(|v| !integral || v.fract() == 0.0) {
+        let label = format!("{xv:.xd$}");
+        text(&mut svg, axis.x(xv) - 12.0, h - bottom + 16.0, &label, 11);
     }
-    for k in 0..=4 {
-        let xv = xlo + (xhi - xlo) * f64::from(k) / 4.0;
-        let yv = ylo + (yhi - ylo) * f64::from(k) / 4.0;
-        if !integral {
-            text(
-                &mut svg,
-                axis.x(xv) - 12.0,
-                h - bottom + 16.0,
-                &format!("{xv:.3}"),
-                11,
-            );
-        }
-        text(&mut svg, 8.0, axis.y(yv) + 4.0, &format!("{yv:.3}"), 11);
+    let (yt, yd) = ticks(ylo, yhi, 5.0);
+    for yv in yt {
+        text(&mut svg, 8.0, axis.y(yv) + 4.0, &format!("{yv:.yd$}"), 11);
     }
     text(&mut svg, left + 0.4 * (w - left), h - 12.0, x_label, 12);
     text(&mut svg, 8.0, top - 8.0, y_label, 12);

@@ -1,0 +1,22 @@
+//! The one plotting module: every SVG quadcpg writes, hand-written (no fonts, no dependency), on
+//! shared primitives: one XML escape ([`escape`], the terrain pictures' own), one axis mapping
+//! ([`Axis`]) whose polylines carry `data-series` and their mapping so that a test can map points
+//! back to the CSV beside them.
+//! - [`chart`]: line charts, and a campaign's convergence (`objective.svg`);
+//! - [`instance`]: one instance's run, from its trace ([`Sample`]s): N_Tr and the vertical force
+//!   per leg (`ntr_force.svg`), the gait diagram (`gait.svg`), the terrain with the trunk's path;
+//! - [`animation`]: the animated SVG of `simulate --animate`;
+//! - [`tornado`]: the basin's tornado chart (`sensitivity.svg`);
+//! - the envelope's curves are [`crate::envelope`]'s `svg`, on these primitives; the terrain's
+//!   picture is [`terrains::svg`], whose escape this is.
+
+pub mod animation;
+pub mod chart;
+pub mod instance;
+pub mod tornado;
+
+pub use animation::{FRAME_S, animation_svg, frame_rows};
+pub use chart::{Axis, Series, campaign_plot, line_chart, polyline, range, text};
+pub use engine::terrains::svg::escape;
+pub use instance::{MAX_POINTS, PlotFile, Sample, plots, supporting};
+pub use tornado::tornado_svg;
