@@ -37,6 +37,7 @@ pub mod rng;
 pub mod run;
 pub mod rundir;
 pub mod scenario;
+pub mod section3;
 pub mod sensitivity;
 pub mod space;
 

@@ -154,6 +154,42 @@ pub(crate) fn sensitivity<'py>(
     json_value(py, &out)
 }
 
+/// One of the paper's Section 3 experiments (`name`: "entrainment", "leg-length" or
+/// "cpg-period"), with the tonic stretch reflex alone: the result of `quadcpg experiment NAME
+/// --json`, as a dict, with `files` as {file name: contents} (the CSV, the SVGs and
+/// `summary.md`, which the command writes into `--out`) and `summary`.
+#[pyfunction]
+#[pyo3(signature = (name, gains=None, model=None, starts=16, duration=20.0, threads=None, simd="auto"))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn section3<'py>(
+    py: Python<'py>,
+    name: &str,
+    gains: Option<&Bound<'py, PyAny>>,
+    model: Option<&Bound<'py, PyAny>>,
+    starts: usize,
+    duration: f32,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    use optimizer::section3::{Figure, run};
+    let figure = Figure::from_name(name).map_err(|e| bad(format!("name: {e}")))?;
+    let (gains, model, _) = gains_model_steps(gains, model, duration)?;
+    let starts = input::at_least_one("starts", starts, "").map_err(bad_input)?;
+    let mut backend = cpu_backend(threads, simd)?;
+    let out = py
+        .detach(|| run(figure, &mut backend, &model, &gains, starts, duration))
+        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let mut v = out.json;
+    v["files"] = out
+        .files
+        .iter()
+        .map(|(f, text)| (f.clone(), serde_json::Value::String(text.clone())))
+        .collect::<serde_json::Map<_, _>>()
+        .into();
+    v["summary"] = out.summary.into();
+    json_value(py, &v)
+}
+
 /// A gain table's held-out success rate beside Table 1's: the result of `quadcpg evaluate
 /// --json`, as a dict.
 #[pyfunction]

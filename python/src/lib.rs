@@ -24,7 +24,7 @@ use pyo3::prelude::*;
 
 use crate::batch::{Batch, simulate};
 use crate::campaign::{Campaign, Outcomes, WorkBatch, Worker};
-use crate::experiments::{ablation, envelope, episodes, evaluate, sensitivity};
+use crate::experiments::{ablation, envelope, episodes, evaluate, section3, sensitivity};
 
 /// The coordinate names, in the order of `q` and `qd`.
 const COORDINATES: [&str; NDOF] = COORDINATE_NAMES;
@@ -41,6 +41,7 @@ fn _quadcpg(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(envelope, m)?)?;
     m.add_function(wrap_pyfunction!(sensitivity, m)?)?;
     m.add_function(wrap_pyfunction!(ablation, m)?)?;
+    m.add_function(wrap_pyfunction!(section3, m)?)?;
     m.add_function(wrap_pyfunction!(episodes, m)?)?;
     m.add("COORDINATES", COORDINATES.to_vec())?;
     m.add("REFLEX_ALL", REFLEX_ALL)?;

@@ -368,6 +368,28 @@ def test_sensitivity_gives_the_command_lines_json(quadcpg_bin, tmp_path):
     assert len(py["lhs"]) == 2 and py["starts"] == 2
 
 
+def test_section3_gives_the_command_lines_json_and_files(quadcpg_bin, tmp_path):
+    py = quadcpg.section3("cpg-period", starts=2, duration=3.0, threads=2)
+    out = tmp_path / "s3"
+    cli = json.loads(
+        run_cli(quadcpg_bin, "experiment", "cpg-period", "--starts", 2, "--duration", 3,
+                "--backend", "cpu", "--threads", 2, "--out", out, "--json").stdout
+    )
+    paths = cli.pop("files")
+    files, summary = py.pop("files"), py.pop("summary")
+    assert py == cli
+    # The same files, with the same contents as the command wrote.
+    assert sorted(Path(p).name for p in paths) == sorted(files)
+    assert sorted(files) == ["cpg-period-energy.svg", "cpg-period.csv", "cpg-period.svg",
+                             "summary.md"]
+    for p in paths:
+        assert Path(p).read_text() == files[Path(p).name], p
+    assert files["summary.md"] == summary and summary.startswith("# Fig. 6")
+    assert py["experiment"] == "cpg-period" and py["starts"] == 2 and py["reflexes"] == "tsr"
+    with pytest.raises(ValueError, match="name: .*expected entrainment, leg-length or cpg-period"):
+        quadcpg.section3("fig7")
+
+
 def test_ablation_gives_the_command_lines_json(quadcpg_bin):
     py = quadcpg.ablation(terrains=["flat", "step:0.03"], reflex_sets=["tsr", "all"], starts=3,
                           duration=6.0, seed=5, threads=2)

@@ -8,6 +8,8 @@
 - ``ablation``: the reflex ablation of the paper's §4 (``quadcpg experiment ablation``).
 - ``sensitivity``: how wide the basin of walking is in each model value the paper does not state
   (``quadcpg experiment sensitivity``).
+- ``section3``: the paper's Section 3 experiments, Figs. 4-6 (``quadcpg experiment entrainment |
+  leg-length | cpg-period``).
 - ``episodes``: per-episode outcomes of gain tables on a campaign's scenario distribution, as
   numpy arrays (for one's own optimiser).
 - ``Campaign``: a gain-optimisation campaign in ask/tell form, writing the same run directory as
@@ -36,6 +38,7 @@ from ._quadcpg import (
     envelope,
     episodes,
     evaluate,
+    section3,
     sensitivity,
     simulate,
 )
@@ -60,6 +63,7 @@ __all__ = [
     "episodes",
     "evaluate",
     "run_campaign",
+    "section3",
     "sensitivity",
     "simulate",
 ]

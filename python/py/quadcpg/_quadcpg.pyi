@@ -131,6 +131,20 @@ def sensitivity(
     ``values`` (a comma list; all when None) scaled alone over ±``span``, and ``lhs`` Latin
     hypercube samples of all at once."""
 
+def section3(
+    name: str,
+    gains: GainsArg = None,
+    model: ModelArg = None,
+    starts: int = 16,
+    duration: float = 20.0,
+    threads: Optional[int] = None,
+    simd: str = "auto",
+) -> dict[str, Any]:
+    """``quadcpg experiment NAME --json`` for ``name`` in entrainment, leg-length, cpg-period
+    (the paper's Figs. 4-6, the tonic stretch reflex alone), as a dict; ``files`` maps each file
+    the command writes (the CSV, the SVGs, ``summary.md``) to its contents, and ``summary`` is
+    the Markdown summary."""
+
 def evaluate(
     gains: GainsArg = None,
     model: ModelArg = None,
