@@ -173,10 +173,12 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         )),
         (None, None) => None,
     };
-    let model_toml = match &a.model {
-        Some(p) => Some(load_model(Some(p), None)?.to_toml_string()),
+    // `--model`, read once: the run directory stores it, and a fresh campaign runs it.
+    let given_model = match &a.model {
+        Some(p) => Some(load_model(Some(p), None)?),
         None => None,
     };
+    let model_toml = given_model.as_ref().map(|m| m.to_toml_string());
     check_backend(a.backend)?;
     let name = given.as_ref().map(|(p, _)| p.display().to_string());
     let opening = Opening::check(
@@ -194,7 +196,10 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
                     e.field, e.message
                 ))
             })?,
-        Opening::Fresh { .. } => load_model(a.model.as_deref(), None)?,
+        Opening::Fresh { .. } => match given_model {
+            Some(m) => m,
+            None => load_model(None, None)?,
+        },
     };
 
     let (mut backend, _threads) = start_backend(a.backend, a.threads)?;
