@@ -630,9 +630,11 @@ impl RunState {
     }
 
     /// The model the campaign runs (the built-in one, or its `--model`; see
-    /// [`RunConfig::model_toml`] for a checkpoint that names none).
+    /// [`RunConfig::model_toml`] for a checkpoint that names none). Valid: checked when the
+    /// state was made ([`RunState::new`] parses it) or loaded ([`RunState::check`]).
     pub fn base_model(&self) -> Model {
-        stored_model(self.config.model_toml.as_deref()).unwrap_or_default()
+        stored_model(self.config.model_toml.as_deref())
+            .expect("the stored model is checked when the state is made or loaded")
     }
 
     /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
@@ -676,6 +678,8 @@ impl RunState {
     /// Checks a state read from a checkpoint hangs together.
     pub fn check(&self) -> Result<(), String> {
         self.config.campaign.validate().map_err(|e| e.to_string())?;
+        stored_model(self.config.model_toml.as_deref())
+            .map_err(|e| format!("model_toml: {}: {}", e.field, e.message))?;
         let n = self.space().dim();
         if self.solver.ipop.cma.n != n
             || self.solver.ipop.cma.mean.len() != n

@@ -581,6 +581,25 @@ fn a_campaign_on_the_built_in_model_stores_it_so_a_later_default_cannot_change_i
 }
 
 #[test]
+fn a_checkpoint_whose_stored_model_does_not_load_is_refused_naming_the_field() {
+    // The stored model is checked when a checkpoint is read, so a state's base model is always
+    // the one it stored (no silent fallback to the default).
+    let mut s = fresh();
+    s.config.model_toml = Some("[trunk]\nmass = -1.0\n".into());
+    let e = from_text(&to_text(&s)).unwrap_err();
+    assert!(
+        e.starts_with("model_toml: ") && e.contains("trunk.mass"),
+        "{e}"
+    );
+    s.config.model_toml = Some("not = [toml".into());
+    assert!(
+        from_text(&to_text(&s))
+            .unwrap_err()
+            .starts_with("model_toml: ")
+    );
+}
+
+#[test]
 fn a_campaign_stores_the_gains_it_starts_from_and_its_candidates_keep_the_unsearched_ones() {
     // A fresh campaign writes its base gain table (Table 1 and the unstated gains) into the
     // checkpoint; every candidate keeps the gains it does not search at that table's values, so

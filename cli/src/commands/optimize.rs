@@ -189,13 +189,8 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     )
     .map_err(from_optimizer)?;
     let model = match &opening {
-        Opening::Resumed(s) => optimizer::run::stored_model(s.config.model_toml.as_deref())
-            .map_err(|e| {
-                bad(format!(
-                    "{CHECKPOINT}: the stored model: {}: {}",
-                    e.field, e.message
-                ))
-            })?,
+        // Checked when the checkpoint was read.
+        Opening::Resumed(s) => s.base_model(),
         Opening::Fresh { .. } => match given_model {
             Some(m) => m,
             None => load_model(None, None)?,
