@@ -27,8 +27,8 @@ for t in flat slope:12 slope:-12 step:0.03 bumps:0.03 course; do
   "$bin" simulate --terrain "$t" --batch 64 --seed 77 --duration 20 --backend cpu \
     --model "$tmp/round-foot.toml" --json > "$tmp/simulate-round-$t.json"
 done
-rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels terrains cli || echo "-dirty")
-machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+# (The ablation itself is optimizer::ablation, so the stamp counts the optimizer too.)
+. scripts/stamp.sh
 TMP="$tmp" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/ablation.md <<'PY'
 import json, math, os
 tmp = os.environ["TMP"]

@@ -10,8 +10,7 @@ cd "$(dirname "$0")/.."
 bin=${1:-target/release/quadcpg}
 [ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
-machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+. scripts/stamp.sh
 "$bin" experiment sensitivity --backend cpu --out "$tmp/out" > /dev/null
 stamp="<!-- written by scripts/basin.sh: quadcpg experiment sensitivity --backend cpu; commit $rev; $machine -->"
 { echo "$stamp"; cat "$tmp/out/summary.md"; } > docs/src/results/basin.md

@@ -12,8 +12,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 cmd=(experiment envelope --gains tuned=docs/default-campaign-best.toml --starts 128 --points 8
      --duration 20 --seed 0 --backend cpu --svg docs/src/results/envelope.svg --csv docs/src/results/envelope.csv --json)
 "$bin" "${cmd[@]}" > /tmp/quadcpg-envelope.json
-rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
-machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+. scripts/stamp.sh
 CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/envelope.md <<'PY'
 import json, os
 v = json.load(open("/tmp/quadcpg-envelope.json"))

@@ -2,17 +2,20 @@
 # The sample outputs that the README and "Getting started" show: runs the README's main command
 # (`quadcpg optimize --out run1`, the embedded frontier campaign, a few minutes on 2 cores) and a
 # flat-ground `simulate`, and splices an excerpt of each, with the command, commit and machine,
-# between the pages' markers (scripts/splice.py). Lines longer than 120 characters are cut.
+# between the pages' markers (scripts/splice.py). Lines longer than 120 bytes are cut.
 # Usage: scripts/readme.sh [path/to/quadcpg]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/quadcpg}
 [ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
-machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+. scripts/stamp.sh
 cut120() { python3 -c 'import sys
-for l in sys.stdin.read().splitlines(): print(l if len(l) <= 120 else l[:119] + "…")'; }
+for l in sys.stdin.read().splitlines():
+    if len(l.encode()) > 120:
+        while len(l.encode()) > 117: l = l[:-1]
+        l += "..."
+    print(l)'; }
 
 (cd "$tmp" && "$OLDPWD/$bin" optimize --out run1 > out.txt 2> err.txt)
 {

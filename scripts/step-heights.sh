@@ -11,8 +11,7 @@ bin=$(realpath "${1:-target/release/quadcpg}")
 cd "$(dirname "$0")/.."
 [ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-rev=$(git rev-parse --short HEAD)$(git diff --quiet HEAD -- engine kernels optimizer terrains cli || echo "-dirty")
-machine="$(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //')"
+. scripts/stamp.sh
 printf '[ankle]\nheel = 0.0\ntoe = 0.0\n' > "$tmp/round-foot.toml"
 args=()
 for h in 0.02 0.03 0.04 0.05; do args+=(--terrain "step:$h"); done
