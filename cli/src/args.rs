@@ -131,12 +131,8 @@ pub struct ExperimentArgs {
     /// cpg-period; default: experiment-NAME).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Which device steps the batch.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
-    /// CPU threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
-    pub threads: Option<u64>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -274,9 +270,8 @@ pub struct SimulateArgs {
     /// Seed of the SplitMix64 stream that spreads instances 1..N-1 (see `simulate --help`).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
-    /// Which device steps the batch.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Gain table, TOML or JSON (by the .json extension); missing gains keep Table 1 values.
     #[arg(long, value_name = "FILE")]
     pub gains: Option<PathBuf>,
@@ -332,9 +327,6 @@ pub struct SimulateArgs {
     /// supporting phases shaded, a gait diagram, the terrain with the trunk's path.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
-    /// CPU threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
-    pub threads: Option<u64>,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,
@@ -412,9 +404,8 @@ pub struct TerrainArgs {
 /// `bench`.
 #[derive(Args, Debug)]
 pub struct BenchArgs {
-    /// Which device to time.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Number of instances.
     #[arg(long, value_name = "N", default_value_t = 1024,
           value_parser = clap::value_parser!(u64).range(1..=MAX_BATCH))]
@@ -429,9 +420,6 @@ pub struct BenchArgs {
     /// Seed of the instances' start spread (as in simulate).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
-    /// CPU threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
-    pub threads: Option<u64>,
     /// How the CPU backend steps: auto (16 instances side by side on the instruction set this
     /// machine runs fastest, timed once per process; QUADCPG_SIMD=NAME names it instead), none
     /// (one at a time: the scalar reference path), or sse2, avx2, avx512 (16 lanes compiled for
@@ -495,15 +483,22 @@ pub struct OptimizeArgs {
     /// TOML model file (default: the built-in Patrush-I analogue).
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
+    /// Print one JSON object on stdout at the end.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Where a command's batches run: the device and the CPU's threads.
+#[derive(Args, Clone, Copy, Debug)]
+pub struct DeviceArgs {
     /// Which device steps the batches.
     #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
     pub backend: BackendChoice,
     /// CPU threads (default: all cores).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
     pub threads: Option<u64>,
-    /// Print one JSON object on stdout at the end.
-    #[arg(long)]
-    pub json: bool,
 }
 
 /// `evaluate`.
@@ -533,12 +528,8 @@ pub struct EvaluateArgs {
     /// TOML model file.
     #[arg(long, value_name = "FILE")]
     pub model: Option<PathBuf>,
-    /// Which device steps the batch.
-    #[arg(long, value_enum, default_value_t = BackendChoice::Auto)]
-    pub backend: BackendChoice,
-    /// CPU threads (default: all cores).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=MAX_THREADS))]
-    pub threads: Option<u64>,
+    #[command(flatten)]
+    pub device: DeviceArgs,
     /// Print one JSON object on stdout.
     #[arg(long)]
     pub json: bool,

@@ -49,8 +49,8 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
     })?;
     let starts = a.starts_or(16) as usize;
     // Figs. 4, 5 and 6 run on the backend the user chose.
-    check_backend(a.backend)?;
-    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    check_backend(a.device.backend)?;
+    let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let out = run_figure(figure, backend.as_mut(), &model, &gains, starts, a.duration)
         .map_err(anyhow::Error::new)?;
     if out.duration_s > a.duration {

@@ -43,29 +43,33 @@ pub trait Backend {
     /// What its results guarantee.
     fn capabilities(&self) -> Capabilities;
     /// Runs every setup for `steps` steps (instances that fall or diverge stop early) and returns
-    /// their final states and metrics, in order.
+    /// their final states and metrics, in order: the one-batch case of [`Backend::run_batches`].
     fn run(
         &mut self,
         model: &ModelConsts,
         terrains: &TerrainSet,
         setups: &[EpisodeSetup],
         steps: u32,
-    ) -> Result<Vec<EpisodeResult>, BackendError>;
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        let one = BatchRun {
+            model,
+            terrains,
+            setups,
+        };
+        let mut out = self.run_batches(&[one], steps)?;
+        Ok(out.pop().expect("one result list per batch"))
+    }
     /// Runs several batches, each on its own model and terrains, for `steps` steps each, and
-    /// returns each batch's results, in order: for every batch what [`Backend::run`] gives for
-    /// it. The default runs them one after another; the CPU backend runs them side by side over
-    /// its threads (a campaign that co-designs or randomises the model makes many small
-    /// batches, one per model, each too small to fill the threads alone).
+    /// returns each batch's results, in order; instances never read each other's data, so a
+    /// batch's results do not depend on the batches beside it. A campaign that co-designs or
+    /// randomises the model makes many small batches, one per model, each too small to fill the
+    /// device alone: the CPU backend runs them side by side over its threads, the GPU backend
+    /// keeps them resident together.
     fn run_batches(
         &mut self,
         batches: &[BatchRun<'_>],
         steps: u32,
-    ) -> Result<Vec<Vec<EpisodeResult>>, BackendError> {
-        batches
-            .iter()
-            .map(|b| self.run(b.model, b.terrains, b.setups, steps))
-            .collect()
-    }
+    ) -> Result<Vec<Vec<EpisodeResult>>, BackendError>;
     /// One instance's episode as this backend runs it, observed: its states, neural states and
     /// metrics after every `every` steps (and after the last), up to `steps` steps or until it
     /// is frozen (the last snapshot then holds the frozen state). The last snapshot is what
@@ -89,24 +93,6 @@ pub struct BatchRun<'a> {
     pub terrains: &'a TerrainSet,
     /// The episodes.
     pub setups: &'a [EpisodeSetup],
-}
-
-/// [`Backend::run`] as the one-element case of [`Backend::run_batches`], for a backend whose
-/// batches are the primitive.
-pub fn run_as_one_batch<B: Backend + ?Sized>(
-    backend: &mut B,
-    model: &ModelConsts,
-    terrains: &TerrainSet,
-    setups: &[EpisodeSetup],
-    steps: u32,
-) -> Result<Vec<EpisodeResult>, BackendError> {
-    let one = BatchRun {
-        model,
-        terrains,
-        setups,
-    };
-    let mut out = backend.run_batches(&[one], steps)?;
-    Ok(out.pop().expect("one result list per batch"))
 }
 
 /// Checks every batch's set-ups ([`check_setups`]).
@@ -208,16 +194,6 @@ impl Backend for CpuBackend {
             self.threads(),
             self.width.describe()
         )
-    }
-
-    fn run(
-        &mut self,
-        model: &ModelConsts,
-        terrains: &TerrainSet,
-        setups: &[EpisodeSetup],
-        steps: u32,
-    ) -> Result<Vec<EpisodeResult>, BackendError> {
-        run_as_one_batch(self, model, terrains, setups, steps)
     }
 
     fn run_batches(

@@ -84,16 +84,16 @@ pub fn budget_line(s: &RunState) -> String {
         s.tuned_episodes(),
         c.search_episodes(),
         c.scenarios.duration_s,
-        s.solver.cma_episodes,
-        s.solver.cma_evaluations,
-        s.solver.refine_episodes,
-        s.solver.refine_evaluations,
+        s.solver.cma.episodes,
+        s.solver.cma.evaluations,
+        s.solver.refinement.episodes,
+        s.solver.refinement.evaluations,
     );
     if c.report.random_search {
         let _ = write!(
             line,
             "; random search {} episodes in {} evaluations",
-            s.solver.random_episodes, s.solver.random_evaluations
+            s.solver.random.episodes, s.solver.random.evaluations
         );
     }
     let _ = write!(line, "; {} episodes in all", s.archive.episodes);
@@ -258,7 +258,7 @@ pub fn best_csv(s: &RunState) -> String {
     // Co-designed model values: `table1` holds the campaign's base model value.
     let base = s.base_model();
     for &(id, v) in tuned_model_values(s).iter() {
-        let b = id.get(&base);
+        let b = id.get(base);
         let name = ParamId::Model(id);
         let (lo, hi) = space.bounds(name).unwrap_or((f64::NAN, f64::NAN));
         let _ = writeln!(
@@ -428,7 +428,7 @@ pub fn report_md(s: &RunState) -> String {
                     .iter()
                     .find(|(m, _)| *m == id)
                     .map_or(f32::NAN, |(_, v)| *v as f32),
-                id.get(&base),
+                id.get(base),
             ),
             ParamId::Gain(id) => (g.get(id), table1.get(id)),
         };
@@ -476,8 +476,8 @@ pub fn report_md(s: &RunState) -> String {
         }
         let _ = writeln!(t);
     }
-    if !s.solver.generations.is_empty() {
-        let g = &s.solver.generations;
+    if !s.solver.cma.generations.is_empty() {
+        let g = &s.solver.cma.generations;
         let per: Vec<usize> = g.iter().map(|n| n.per_candidate).collect();
         let rho: Vec<f64> = g.iter().map(|n| n.rank_correlation).collect();
         let _ = writeln!(
@@ -548,12 +548,12 @@ pub fn report_md(s: &RunState) -> String {
         i = j;
     }
     let _ = writeln!(t);
-    if let Some(tr) = &s.solver.trust {
+    if let Some(tr) = &s.solver.refinement.trust {
         let _ = writeln!(
             t,
             "## Refinement\n\n{} trust-region iterations ({} evaluations): {} model steps accepted, {} \
              subproblems failed; final radius {:.4}.\n",
-            tr.iterations, s.solver.refine_evaluations, tr.accepted, tr.failures, tr.radius
+            tr.iterations, s.solver.refinement.evaluations, tr.accepted, tr.failures, tr.radius
         );
     }
     if !s.archive.events.is_empty() {

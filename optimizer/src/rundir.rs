@@ -10,6 +10,8 @@
 
 use std::path::{Path, PathBuf};
 
+use engine::Model;
+
 use crate::campaign::Campaign;
 use crate::checkpoint::{from_text, to_text, write_atomic};
 use crate::error::OptimizerError;
@@ -100,7 +102,7 @@ pub fn check_fresh(dir: &Path) -> Result<(), OptimizerError> {
 pub fn load_resume(
     dir: &Path,
     campaign: Option<(&str, &Campaign)>,
-    model_toml: Option<&String>,
+    model: Option<&Model>,
 ) -> Result<RunState, OptimizerError> {
     let path = dir.join(CHECKPOINT);
     if !path.is_file() {
@@ -123,7 +125,7 @@ pub fn load_resume(
             path.display()
         )));
     }
-    if model_toml.is_some_and(|m| state.config.model_toml.as_ref() != Some(m)) {
+    if model.is_some_and(|m| state.base_model() != m) {
         return Err(bad(format!(
             "--model: differs from the model the campaign in {} started with; resume without --model or with the same file",
             path.display()
@@ -153,30 +155,26 @@ pub fn record_resume(state: &mut RunState, backend: &str, adapter: &str) {
 pub enum Opening {
     /// The checkpoint's state, not yet told which backend resumes it.
     Resumed(Box<RunState>),
-    /// A fresh campaign (the given one, or the embedded default) and its model's TOML.
+    /// A fresh campaign (the given one, or the embedded default) and its model.
     Fresh {
         /// The campaign.
         campaign: Box<Campaign>,
-        /// The model's TOML when one was given.
-        model_toml: Option<String>,
+        /// The model when one was given (None: the built-in one).
+        model: Option<Model>,
     },
 }
 
 impl Opening {
     /// Checks `dir` for a resume (`resume`) or a fresh start. `given` is a campaign the user
-    /// named (with how it was named), which a resume must match, as must `model_toml`.
+    /// named (with how it was named), which a resume must match, as must `model`.
     pub fn check(
         dir: &Path,
         given: Option<(&str, Campaign)>,
-        model_toml: Option<String>,
+        model: Option<Model>,
         resume: bool,
     ) -> Result<Self, OptimizerError> {
         if resume {
-            let s = load_resume(
-                dir,
-                given.as_ref().map(|(n, c)| (*n, c)),
-                model_toml.as_ref(),
-            )?;
+            let s = load_resume(dir, given.as_ref().map(|(n, c)| (*n, c)), model.as_ref())?;
             return Ok(Self::Resumed(Box::new(s)));
         }
         check_fresh(dir)?;
@@ -187,7 +185,7 @@ impl Opening {
         };
         Ok(Self::Fresh {
             campaign: Box::new(campaign),
-            model_toml,
+            model,
         })
     }
 
@@ -201,12 +199,9 @@ impl Opening {
                 record_resume(&mut s, backend, adapter);
                 Ok((s, false))
             }
-            Self::Fresh {
-                campaign,
-                model_toml,
-            } => {
+            Self::Fresh { campaign, model } => {
                 let prov = provenance(&campaign, backend, adapter);
-                Ok((RunState::new(*campaign, model_toml, prov)?, true))
+                Ok((RunState::new(*campaign, model, prov)?, true))
             }
         }
     }
@@ -309,7 +304,7 @@ impl RunDir {
         .map_err(|e| bad(e.0))?;
         let mut whole: Option<crate::envelope::Envelope> = None;
         for (label, gains, model) in [
-            ("table1", state.base_gains(), &base),
+            ("table1", state.base_gains(), base),
             ("tuned", tuned, &tuned_model),
         ] {
             let spec = crate::envelope::EnvelopeSpec {
@@ -341,26 +336,19 @@ impl RunDir {
         self.checkpoint(state)
     }
 
-    /// The campaign's one driver loop: batch after batch on `runner` ([`RunState::advance`]),
-    /// each followed by [`Self::after_batch`] and `observe`, which stops the run early by
-    /// returning false; then [`Self::finish`]. Returns the batches run.
+    /// A campaign run in its directory: [`RunState::drive`] on `runner`, each batch followed by
+    /// [`Self::after_batch`] and `observe`, which stops the run early by returning false; then
+    /// [`Self::finish`]. Returns the batches run.
     pub fn drive(
         &self,
         state: &mut RunState,
         runner: &mut Evaluator,
         mut observe: impl FnMut(&RunState, &Progress) -> bool,
     ) -> Result<u64, OptimizerError> {
-        let mut batches = 0;
-        while state.solver.stage != Stage::Done {
-            let Some(p) = state.advance(runner)? else {
-                continue;
-            };
-            self.after_batch(state)?;
-            batches += 1;
-            if !observe(state, &p) {
-                break;
-            }
-        }
+        let batches = state.drive(runner, |s, p| {
+            self.after_batch(s)?;
+            Ok(observe(s, p))
+        })?;
         self.envelope(state, &mut *runner.backend)?;
         self.finish(state)?;
         Ok(batches)

@@ -8,7 +8,7 @@ use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
 use optimizer::provenance::Provenance;
 use optimizer::report::{best_toml, history_csv, report_md};
-use optimizer::run::{RunState, Stage};
+use optimizer::run::{RunState, Stage, StoredModel};
 
 const TINY: &str = r#"
 name = "tiny"
@@ -88,22 +88,22 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
     let mut runner = Evaluator::new(&mut backend, &model);
     let mut batches = 0;
     whole
-        .run_to_end(&mut runner, |_, p| {
-            batches += p.is_some() as u32;
-            Ok(())
+        .drive(&mut runner, |_, _| {
+            batches += 1;
+            Ok(true)
         })
         .unwrap();
     assert_eq!(whole.solver.stage, Stage::Done);
     // 2 CMA-ES generations of 4, 1 refinement iteration of 3, random search 11 in batches of 4
     // (4, 4, 3), the selection and the test.
     assert_eq!(batches, 2 + 1 + 3 + 1 + 1);
-    assert_eq!(whole.solver.cma_evaluations, 8);
-    assert_eq!(whole.solver.refine_evaluations, 3);
-    assert_eq!(whole.solver.random_evaluations, 11);
+    assert_eq!(whole.solver.cma.evaluations, 8);
+    assert_eq!(whole.solver.refinement.evaluations, 3);
+    assert_eq!(whole.solver.random.evaluations, 11);
     // One account of episodes: 33 for the search, exactly as many for random search.
     assert_eq!(whole.tuned_episodes(), 33);
-    assert_eq!(whole.solver.random_episodes, 33);
-    assert_eq!(whole.solver.generations.len(), 2);
+    assert_eq!(whole.solver.random.episodes, 33);
+    assert_eq!(whole.solver.cma.generations.len(), 2);
     assert_eq!(whole.archive.tested.len(), 3);
 
     assert_resumes_to(&whole, fresh, &[1, 3, 5], &mut backend, &model);
@@ -132,7 +132,7 @@ fn assert_resumes_to(
         drop(part);
         let mut resumed = from_text(&text).unwrap();
         let mut runner = Evaluator::new(backend, model);
-        resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+        resumed.drive(&mut runner, |_, _| Ok(true)).unwrap();
         assert_eq!(
             without_timestamps(&best_toml(&resumed)),
             without_timestamps(&best_toml(whole)),
@@ -218,7 +218,7 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     let p = provenance(&c);
     let mut s = RunState::new(c, None, p).unwrap();
     let mut runner = Evaluator::new(&mut backend, &model);
-    s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    s.drive(&mut runner, |_, _| Ok(true)).unwrap();
     let tuned = &s.archive.candidates[s.archive.tuned.unwrap()];
     assert_eq!(tuned.model_values.len(), 1);
     let (id, v) = &tuned.model_values.0[0];
@@ -361,10 +361,10 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     // On a stiffer contact damper (200 N·s/m, stable alone) most light-shank variants are not.
     let toml = "[contact]\ndamping = 200.0\n";
     let damped = Model::from_toml_str(toml).unwrap();
-    let mut state = RunState::new(c, Some(toml.into()), p).unwrap();
+    let mut state = RunState::new(c, Some(Model::from_toml_str(toml).unwrap()), p).unwrap();
     let mut b = CpuBackend::with_threads(2).unwrap();
     let mut runner = Evaluator::new(&mut b, &damped);
-    state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    state.drive(&mut runner, |_, _| Ok(true)).unwrap();
     assert!(state.best_gains().is_some());
     assert!(
         state
@@ -385,7 +385,7 @@ fn ask_and_tell_with_items_run_in_shuffled_pieces_on_other_backends_ends_as_adva
     let mut two = CpuBackend::with_threads(2).unwrap();
     let mut whole = fresh();
     let mut runner = Evaluator::new(&mut two, &model);
-    whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    whole.drive(&mut runner, |_, _| Ok(true)).unwrap();
 
     // The same campaign driven by ask/tell: each batch cut into pieces of 1, 2, 5 items, run
     // last piece first, on a one-thread backend and on the scalar path by turns; every batch
@@ -472,7 +472,7 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut s = fresh();
     let mut runner = Evaluator::new(&mut backend, &model);
-    s.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    s.drive(&mut runner, |_, _| Ok(true)).unwrap();
     let text = to_text(&s);
     // Candidates keep their gains as `[[name, value], ...]` tables, typed in memory.
     assert!(text.contains("[\"k_tsr\","), "the table form");
@@ -555,7 +555,7 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut runner = Evaluator::new(&mut backend, &model);
     let mut resumed = mid;
-    resumed.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    resumed.drive(&mut runner, |_, _| Ok(true)).unwrap();
     assert_eq!(resumed, end);
     assert_eq!(as_old(&to_text(&resumed)), as_old(&done));
 }
@@ -567,36 +567,41 @@ fn a_campaign_on_the_built_in_model_stores_it_so_a_later_default_cannot_change_i
     // model, the round foot (`Model::before_ankle`), not on today's default.
     let mut s = fresh();
     assert_eq!(
-        s.config.model_toml.as_deref(),
+        s.config.model.toml(),
         Some(Model::default().to_toml_string().as_str())
     );
-    assert_eq!(s.base_model(), Model::default());
+    assert_eq!(*s.base_model(), Model::default());
     let back = from_text(&to_text(&s)).unwrap();
-    assert_eq!(back.base_model(), Model::default());
-    s.config.model_toml = None;
-    assert_eq!(s.base_model(), Model::before_ankle());
+    assert_eq!(*back.base_model(), Model::default());
+    s.config.model = StoredModel::unstated();
+    let back = from_text(&to_text(&s)).unwrap();
+    assert_eq!(
+        back.config.model.toml(),
+        None,
+        "written back as it was read"
+    );
+    assert_eq!(*back.base_model(), Model::before_ankle());
     assert_ne!(Model::before_ankle(), Model::default());
     let batch = s.ask().unwrap().expect("a batch to run");
-    assert_eq!(batch.base_model().unwrap(), Model::before_ankle());
+    assert_eq!(*batch.base_model(), Model::before_ankle());
 }
 
 #[test]
 fn a_checkpoint_whose_stored_model_does_not_load_is_refused_naming_the_field() {
-    // The stored model is checked when a checkpoint is read, so a state's base model is always
-    // the one it stored (no silent fallback to the default).
-    let mut s = fresh();
-    s.config.model_toml = Some("[trunk]\nmass = -1.0\n".into());
-    let e = from_text(&to_text(&s)).unwrap_err();
+    // The stored model is parsed as a checkpoint is read, so a state's base model is always the
+    // one it stored (no silent fallback to the default).
+    let bad = |toml: &str| {
+        let mut v: serde_json::Value = serde_json::from_str(&to_text(&fresh())).unwrap();
+        v["state"]["model_toml"] = toml.into();
+        from_text(&v.to_string()).unwrap_err()
+    };
+    let e = bad("[trunk]\nmass = -1.0\n");
     assert!(
-        e.starts_with("model_toml: ") && e.contains("trunk.mass"),
+        e.starts_with("field state.model_toml: ") && e.contains("trunk.mass"),
         "{e}"
     );
-    s.config.model_toml = Some("not = [toml".into());
-    assert!(
-        from_text(&to_text(&s))
-            .unwrap_err()
-            .starts_with("model_toml: ")
-    );
+    let e = bad("not = [toml");
+    assert!(e.starts_with("field state.model_toml: "), "{e}");
 }
 
 #[test]
@@ -649,7 +654,7 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut whole = state();
     let mut runner = Evaluator::new(&mut backend, &model);
-    whole.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    whole.drive(&mut runner, |_, _| Ok(true)).unwrap();
     assert_eq!(whole.solver.stage, Stage::Done);
     assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
 }
@@ -696,7 +701,7 @@ fn a_candidate_whose_cpg_does_not_oscillate_fails_every_episode_without_being_si
     let mut state = RunState::new(c, None, p).unwrap();
     let mut b = CpuBackend::with_threads(2).unwrap();
     let mut runner = Evaluator::new(&mut b, &model);
-    state.run_to_end(&mut runner, |_, _| Ok(())).unwrap();
+    state.drive(&mut runner, |_, _| Ok(true)).unwrap();
     assert!(
         state
             .archive
@@ -736,7 +741,7 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
     while let Some(work) = whole.ask().unwrap() {
         let steps = work.scenarios.iter().filter(|s| s.family == 0);
         if work.stage == Stage::Cma {
-            let level = whole.solver.curriculum.as_ref().unwrap().levels[0];
+            let level = whole.solver.cma.curriculum.as_ref().unwrap().levels[0];
             let [lo, hi] = [f64::from(level) * 0.5, f64::from(level + 1) * 0.5];
             for s in steps {
                 assert!(
@@ -757,7 +762,7 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
         test_span.1 - test_span.0 > 0.5,
         "wider than a band: {test_span:?}"
     );
-    let notes = &whole.solver.generations;
+    let notes = &whole.solver.cma.generations;
     assert_eq!(
         notes[0].levels,
         vec![0, 0],

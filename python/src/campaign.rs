@@ -268,11 +268,10 @@ pub(crate) fn prepare_campaign(
             load_campaign(campaign.clone(), campaign_toml.clone())?,
         )),
     };
-    let model_toml = load_model(model)?.map(|m| m.to_toml_string());
     Opening::check(
         out,
         given.as_ref().map(|(n, c)| (n.as_str(), c.clone())),
-        model_toml,
+        load_model(model)?,
         resume,
     )
     .and_then(|o| o.start("cpu", adapter))
@@ -388,7 +387,7 @@ impl Campaign {
         };
         let Self { state, dir } = self;
         py.detach(|| {
-            let mut runner = Evaluator::new(&mut w.backend, &state.base_model());
+            let mut runner = Evaluator::new(&mut w.backend, state.base_model());
             dir.drive(state, &mut runner, |_, _| true)
         })
         .map_err(from_optimizer)?;

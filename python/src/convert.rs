@@ -129,6 +129,18 @@ pub(crate) fn lane_width(simd: &str) -> PyResult<LaneWidth> {
     input::lane_width("simd", simd).map_err(bad_input)
 }
 
+/// `f` on a CPU backend of `threads` and `simd`, run without the GIL; its error mapped by `err`.
+pub(crate) fn on_cpu<T: Send, E: Send>(
+    py: Python<'_>,
+    threads: Option<usize>,
+    simd: &str,
+    f: impl FnOnce(&mut CpuBackend) -> Result<T, E> + Send,
+    err: impl FnOnce(E) -> PyErr,
+) -> PyResult<T> {
+    let mut backend = cpu_backend(threads, simd)?;
+    py.detach(|| f(&mut backend)).map_err(err)
+}
+
 pub(crate) fn cpu_backend(threads: Option<usize>, simd: &str) -> PyResult<CpuBackend> {
     let width = lane_width(simd)?;
     let b = match threads {

@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use engine::Gains;
 use engine::inputs as input;
+use engine::{CpuBackend, Gains};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use optimizer::Evaluator;
@@ -16,8 +16,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{
-    bad, bad_input, cpu_backend, from_optimizer, gains_model_steps, json_value, load_campaign,
-    load_gains, load_model,
+    bad, bad_input, from_optimizer, gains_model_steps, json_value, load_campaign, load_gains,
+    load_model, on_cpu,
 };
 
 /// The robustness envelope: Table 1's and each of `tables`' (a dict of label to gain table, a
@@ -70,13 +70,16 @@ pub(crate) fn envelope<'py>(
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;
-    let mut backend = cpu_backend(threads, simd)?;
-    let out = py
-        .detach(|| spec.run(&model, engine::controller::REFLEX_ALL, &mut backend))
-        .map_err(|e| match e {
+    let out = on_cpu(
+        py,
+        threads,
+        simd,
+        |b| spec.run(&model, engine::controller::REFLEX_ALL, b),
+        |e| match e {
             optimizer::envelope::EnvelopeError::BadInput(m) => bad(m),
             e => PyRuntimeError::new_err(e.to_string()),
-        })?;
+        },
+    )?;
     json_value(py, &out)
 }
 
@@ -110,10 +113,8 @@ pub(crate) fn ablation<'py>(
         seed,
     )
     .map_err(bad_input)?;
-    let mut backend = cpu_backend(threads, simd)?;
-    let out = py
-        .detach(|| spec.run(&model, &gains, steps, &mut backend))
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
+    let out = on_cpu(py, threads, simd, run, runtime_error)?;
     json_value(py, &out)
 }
 
@@ -147,10 +148,8 @@ pub(crate) fn sensitivity<'py>(
         duration,
         seed,
     };
-    let mut backend = cpu_backend(threads, simd)?;
-    let out = py
-        .detach(|| spec.run(&model, &gains, steps, &mut backend))
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
+    let out = on_cpu(py, threads, simd, run, runtime_error)?;
     json_value(py, &out)
 }
 
@@ -175,10 +174,8 @@ pub(crate) fn section3<'py>(
     let figure = Figure::from_name(name).map_err(|e| bad(format!("name: {e}")))?;
     let (gains, model, _) = gains_model_steps(gains, model, duration)?;
     let starts = input::at_least_one("starts", starts, "").map_err(bad_input)?;
-    let mut backend = cpu_backend(threads, simd)?;
-    let out = py
-        .detach(|| run(figure, &mut backend, &model, &gains, starts, duration))
-        .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    let figure_of = |b: &mut CpuBackend| run(figure, b, &model, &gains, starts, duration);
+    let out = on_cpu(py, threads, simd, figure_of, runtime_error)?;
     let mut v = out.json;
     v["files"] = out
         .files
@@ -212,7 +209,6 @@ pub(crate) fn evaluate<'py>(
     let model = load_model(model)?.unwrap_or_default();
     let campaign = load_campaign(campaign, campaign_toml)?;
     input::at_least_one("episodes", episodes, "").map_err(bad_input)?;
-    let mut backend = cpu_backend(threads, simd)?;
     let request = HeldoutRequest {
         gains,
         label,
@@ -223,9 +219,7 @@ pub(crate) fn evaluate<'py>(
         table1,
         min_success,
     };
-    let out = py
-        .detach(|| heldout(&mut backend, &request))
-        .map_err(from_optimizer)?;
+    let out = on_cpu(py, threads, simd, |b| heldout(b, &request), from_optimizer)?;
     json_value(py, &out)
 }
 
@@ -272,14 +266,12 @@ pub(crate) fn episodes<'py>(
         .scenarios
         .distribution()
         .sample(seed, split, generation, episodes);
-    let mut backend = cpu_backend(threads, simd)?;
     let (duration, reflexes) = (campaign.scenarios.duration_s, campaign.reflex_bits());
-    let outcomes = py
-        .detach(|| {
-            let mut runner = Evaluator::new(&mut backend, &model);
-            runner.outcomes_with_models(&tables, None, &scenarios, duration, reflexes)
-        })
-        .map_err(from_optimizer)?;
+    let run = |b: &mut CpuBackend| {
+        Evaluator::new(b, &model)
+            .outcomes_with_models(&tables, None, &scenarios, duration, reflexes)
+    };
+    let outcomes = on_cpu(py, threads, simd, run, from_optimizer)?;
     let (t, n) = (tables.len(), scenarios.len());
     let grid = |f: &dyn Fn(&Outcome) -> f64| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = outcomes.iter().flatten().map(f).collect();
@@ -327,4 +319,9 @@ pub(crate) fn episodes<'py>(
         optimizer::scenario::scenarios_hash(&scenarios),
     )?;
     Ok(d)
+}
+
+/// An engine or optimiser failure that is not the caller's input.
+fn runtime_error(e: impl std::fmt::Display) -> PyErr {
+    PyRuntimeError::new_err(e.to_string())
 }

@@ -25,6 +25,14 @@ pub fn default_x_range(profile: &Profile) -> (f32, f32) {
     (-0.5, goal + 0.5)
 }
 
+/// The opening of a `w` × `h` SVG document on a white background (`attrs`: more attributes of
+/// the `<svg>` element, e.g. ` font-family="sans-serif"`, or empty). The caller closes it.
+pub fn document(w: impl std::fmt::Display, h: impl std::fmt::Display, attrs: &str) -> String {
+    format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\"{attrs}>\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    )
+}
+
 /// `s` as XML text or an attribute value: the five markup characters as entities, control
 /// characters as spaces. The one escape of every SVG quadcpg writes.
 pub fn escape(s: &str) -> String {

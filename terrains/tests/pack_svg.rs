@@ -164,3 +164,18 @@ fn axis_ticks_are_nice_multiples_inside_the_range_printed_exactly() {
     assert_eq!(t.len(), 7);
     assert!((t[1] - 0.005).abs() < 1e-12);
 }
+
+#[test]
+fn every_chart_opens_one_svg_element_of_its_size_on_white() {
+    use terrains::svg::document;
+    let d = document(1000.0, 412.5, "");
+    assert!(
+        d.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"1000\" height=\"412.5\"")
+    );
+    assert!(d.contains("viewBox=\"0 0 1000 412.5\">"));
+    assert!(d.ends_with("<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"));
+    // Extra attributes go on the element; closed, the document balances.
+    let d = document(820.0f32, 60, " font-family=\"sans-serif\"");
+    assert!(d.contains("viewBox=\"0 0 820 60\" font-family=\"sans-serif\">"));
+    assert_eq!(balanced(&format!("{d}</svg>\n")), 2);
+}

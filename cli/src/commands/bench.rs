@@ -149,7 +149,7 @@ fn result_words(r: &engine::EpisodeResult) -> Vec<u8> {
 
 /// Runs `bench`.
 pub fn run(a: &BenchArgs) -> CliResult<()> {
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let n = a.batch as usize;
     let steps = a.steps as u32;
     let terrains = build_terrains("--terrain", &a.terrain, n)?;
@@ -166,7 +166,7 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     let setups = build_setups(&c, &terrains, &set, base, Gains::default(), &starts, None);
 
     let cpu_only = a.simd.trim() != "auto" || a.compare;
-    if cpu_only && a.backend != BackendChoice::Cpu {
+    if cpu_only && a.device.backend != BackendChoice::Cpu {
         return Err(bad(format!(
             "{}: applies to the CPU backend; add --backend cpu",
             if a.compare { "--compare" } else { "--simd" }
@@ -174,16 +174,16 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     }
     let lanes = parse_simd(&a.simd)?;
     let (mut backend, threads, cpu_path): (Box<dyn Backend>, usize, Option<engine::LaneWidth>) =
-        if a.backend == BackendChoice::Cpu {
-            let (cpu, threads) = start_cpu(a.threads, lanes)?;
+        if a.device.backend == BackendChoice::Cpu {
+            let (cpu, threads) = start_cpu(a.device.threads, lanes)?;
             (Box::new(cpu), threads, Some(lanes))
         } else {
-            let (b, threads) = start_backend(a.backend, a.threads)?;
+            let (b, threads) = start_backend(a.device.backend, a.device.threads)?;
             (b, threads, None)
         };
     // With --compare the scalar path runs first, then the lanes, in the same sitting.
     let compare_scalar = if a.compare {
-        let (mut scalar, _) = start_cpu(a.threads, engine::LaneWidth::Scalar)?;
+        let (mut scalar, _) = start_cpu(a.device.threads, engine::LaneWidth::Scalar)?;
         Some(timed(&mut scalar, &c, &set, &setups, steps)?)
     } else {
         None

@@ -46,7 +46,7 @@ struct EnvelopeOut<'a> {
 
 /// Runs `experiment envelope`.
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let model = load_model(a.model.as_deref(), None)?;
     let mut tables = vec![Table {
         label: "Table 1".into(),
@@ -81,7 +81,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             check_output_path(flag, p)?;
         }
     }
-    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let t0 = std::time::Instant::now();
     let envelope = spec
         .run(&model, engine::controller::REFLEX_ALL, backend.as_mut())

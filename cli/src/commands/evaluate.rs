@@ -19,8 +19,8 @@ pub fn run(a: &EvaluateArgs) -> CliResult<()> {
         None => default_campaign(),
     };
     let model = load_model(a.model.as_deref(), None)?;
-    check_backend(a.backend)?;
-    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    check_backend(a.device.backend)?;
+    let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let out = heldout(
         backend.as_mut(),
         &HeldoutRequest {

@@ -69,7 +69,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
 }
 
 fn ablation(a: &ExperimentArgs) -> CliResult<()> {
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let model = load_model(a.model.as_deref(), None)?;
     let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
@@ -82,7 +82,7 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
         a.duration,
         a.seed,
     )?;
-    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let ablation = spec
         .run(&model, &gains, steps, backend.as_mut())
         .map_err(anyhow::Error::new)?;

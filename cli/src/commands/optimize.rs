@@ -121,6 +121,7 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
             p.batch,
             s.tuned_episodes(),
             s.solver
+                .cma
                 .generations
                 .last()
                 .filter(|_| p.stage == Stage::Cma)
@@ -133,7 +134,7 @@ fn progress_line(s: &RunState, p: &Progress) -> String {
         Stage::Random => format!(
             "random search batch {}: episodes {}/{}, best {}",
             p.batch,
-            s.solver.random_episodes,
+            s.solver.random.episodes,
             s.tuned_episodes(),
             best(random)
         ),
@@ -178,26 +179,22 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         Some(p) => Some(load_model(Some(p), None)?),
         None => None,
     };
-    let model_toml = given_model.as_ref().map(|m| m.to_toml_string());
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let name = given.as_ref().map(|(p, _)| p.display().to_string());
     let opening = Opening::check(
         &dir,
         name.as_deref().zip(given.map(|(_, c)| c)),
-        model_toml,
+        given_model,
         a.resume,
     )
     .map_err(from_optimizer)?;
     let model = match &opening {
-        // Checked when the checkpoint was read.
-        Opening::Resumed(s) => s.base_model(),
-        Opening::Fresh { .. } => match given_model {
-            Some(m) => m,
-            None => load_model(None, None)?,
-        },
+        // Read with the checkpoint.
+        Opening::Resumed(s) => s.base_model().clone(),
+        Opening::Fresh { model, .. } => model.clone().unwrap_or_default(),
     };
 
-    let (mut backend, _threads) = start_backend(a.backend, a.threads)?;
+    let (mut backend, _threads) = start_backend(a.device.backend, a.device.threads)?;
     let run_dir = RunDir::new(&dir);
     let (mut state, fresh) = opening
         .start(backend.name(), &backend.adapter())
@@ -300,12 +297,12 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             campaign: &state.config.campaign.name,
             stage: state.solver.stage.name(),
             finished: state.solver.stage == Stage::Done,
-            cma_evaluations: state.solver.cma_evaluations,
-            refine_evaluations: state.solver.refine_evaluations,
-            random_evaluations: state.solver.random_evaluations,
-            cma_episodes: state.solver.cma_episodes,
-            refine_episodes: state.solver.refine_episodes,
-            random_episodes: state.solver.random_episodes,
+            cma_evaluations: state.solver.cma.evaluations,
+            refine_evaluations: state.solver.refinement.evaluations,
+            random_evaluations: state.solver.random.evaluations,
+            cma_episodes: state.solver.cma.episodes,
+            refine_episodes: state.solver.refinement.episodes,
+            random_episodes: state.solver.random.episodes,
             episodes: state.archive.episodes,
             wall_s,
             budget: budget_line(&state),

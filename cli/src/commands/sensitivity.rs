@@ -21,7 +21,7 @@ struct Out<'a> {
 
 /// Runs `experiment sensitivity`.
 pub fn run(a: &ExperimentArgs) -> CliResult<()> {
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let model = load_model(a.model.as_deref(), None)?;
     let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
@@ -43,7 +43,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             dir.display()
         )));
     }
-    let (mut backend, _) = start_backend(a.backend, a.threads)?;
+    let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let result = spec
         .run(&model, &gains, steps, backend.as_mut())
         .map_err(anyhow::Error::new)?;

@@ -99,7 +99,7 @@ struct SimulateOut<'a> {
 /// Runs `simulate`.
 pub fn run(a: &SimulateArgs) -> CliResult<()> {
     // Check every input before anything runs or is written.
-    check_backend(a.backend)?;
+    check_backend(a.device.backend)?;
     let model = load_model(a.model.as_deref(), a.dt)?;
     let gains = load_gains(a.gains.as_deref())?;
     let reflexes = parse_reflex_flag(&a.reflexes)?;
@@ -147,7 +147,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         s.disturbance = d;
     }
 
-    let (mut backend, threads) = start_backend(a.backend, a.threads)?;
+    let (mut backend, threads) = start_backend(a.device.backend, a.device.threads)?;
     let t0 = Instant::now();
     let results = backend
         .run(&c, &set, &setups, steps)

@@ -6,7 +6,7 @@ mod chunks;
 mod device;
 mod probe;
 
-use engine::backend::{BatchRun, check_batches, check_setups, run_as_one_batch};
+use engine::backend::{BatchRun, check_batches, check_setups};
 use engine::{Backend, BackendError, EpisodeResult, EpisodeSetup, ModelConsts};
 use terrains::TerrainSet;
 
@@ -219,16 +219,6 @@ impl Backend for GpuBackend {
             }
         }
         Ok(out)
-    }
-
-    fn run(
-        &mut self,
-        model: &ModelConsts,
-        terrains: &TerrainSet,
-        setups: &[EpisodeSetup],
-        steps: u32,
-    ) -> Result<Vec<EpisodeResult>, BackendError> {
-        run_as_one_batch(self, model, terrains, setups, steps)
     }
 
     /// Every batch's chunks resident on the device (up to `max_instances_per_dispatch`

@@ -174,9 +174,7 @@ impl Envelope {
         let rows = families.len().div_ceil(cols).max(1);
         let (pw, ph) = (260.0, 200.0);
         let (w, h) = (cols as f64 * pw + 40.0, rows as f64 * ph + 90.0);
-        let mut svg = format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-        );
+        let mut svg = terrains::svg::document(w, h, "");
         text(
             &mut svg,
             20.0,

@@ -103,9 +103,7 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
         range(&xs),
         (ylo - pad, yhi + pad),
     );
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
+    let mut svg = terrains::svg::document(w, h, "");
     text(&mut svg, left, 25.0, title, 15);
     let _ = writeln!(
         svg,

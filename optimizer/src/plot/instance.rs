@@ -82,9 +82,7 @@ fn ntr_force(samples: &[Sample]) -> (String, String) {
     }
     let (w, panel_h, gap, left) = (1000.0, 90.0, 30.0, 70.0);
     let h = 40.0 + NLEGS as f64 * 2.0 * (panel_h + gap);
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
+    let mut svg = terrains::svg::document(w, h, "");
     text(
         &mut svg,
         left,
@@ -225,9 +223,7 @@ fn gait(samples: &[Sample]) -> (String, String) {
         (0.0, t_end),
         (0.0, NLEGS as f64),
     );
-    let mut svg = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
+    let mut svg = terrains::svg::document(w, h, "");
     text(
         &mut svg,
         left,

@@ -19,9 +19,7 @@ pub fn tornado_svg(sweeps: &[ValueSweep], span: f32) -> String {
     let w = 820.0f32;
     let h = top + row * order.len() as f32 + 50.0;
     let x = |f: f32| left + (f - (1.0 - span)) / (2.0 * span) * (w - left - right);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"sans-serif\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
+    let mut s = terrains::svg::document(w, h, " font-family=\"sans-serif\"");
     let _ = writeln!(
         s,
         "<text x=\"10\" y=\"22\" font-size=\"15\">Basin of walking: factor on each unstated value over which it still holds</text>"

@@ -1,0 +1,524 @@
+//! A campaign as an explicit state machine: [`RunState`] holds everything (campaign, the
+//! stages' states, every evaluation, the counters that key the random streams), and
+//! [`RunState::advance`] runs one batch of the current stage and updates it. A checkpoint is the
+//! state as JSON, so a campaign resumed from any checkpoint ends exactly as an uninterrupted one
+//! on the same backend.
+//!
+//! Each stage is a [`solver::Solver`] with its own state, ask and tell, in its own module:
+//! [`cma`] (CMA-ES with IPOP restarts, its noise treatment and curriculum) → [`refinement`]
+//! (trust region, if enabled) → [`random`] (random search at the same episode count) →
+//! [`selection`] (the final candidates on a validation set) → [`held_out`] (the tuned gains,
+//! random search's best and Table 1 on fresh seeds) → done. This module sequences them
+//! ([`RunState::ask`], [`RunState::tell`]) and holds the one driver loop ([`RunState::drive`]).
+
+use engine::{Gains, Model};
+use serde::{Deserialize, Serialize};
+
+use crate::campaign::Campaign;
+use crate::error::OptimizerError;
+use crate::evaluate::Evaluator;
+use crate::objective::Outcome;
+use crate::provenance::Provenance;
+use crate::rng::Split;
+use crate::scenario::scenarios_hash;
+use crate::space::{SearchSpace, apply_model_values, set_model_value};
+
+pub mod cma;
+pub mod held_out;
+pub mod random;
+pub mod records;
+pub mod refinement;
+pub mod selection;
+pub(crate) mod solver;
+pub mod stored;
+pub mod work;
+
+pub use cma::{CmaSearch, rank_correlation};
+pub use random::RandomSearch;
+pub use records::{Archive, Candidate, Event, GenerationNote, Method, Record, Stage, Tested};
+pub use refinement::{Refinement, TrustRegion};
+pub use stored::{GainTable, StoredModel, gain_table, gains_of, stored_model};
+pub use work::{CmaPlan, Plan, RandomPlan, RefinePlan, SelectPlan, TestPlan, WorkBatch};
+
+use held_out::HeldOut;
+use selection::Selection;
+use solver::{Asked, Context, Flow, SearchSoFar, Solver};
+
+/// The checkpoint's format name.
+pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
+/// The checkpoint's format version.
+pub const CHECKPOINT_VERSION: u32 = 2;
+
+/// Everything a campaign is: what it was asked to do ([`RunConfig`]), where its search stands
+/// ([`SolverState`]), what it has found ([`Archive`]), and the batch handed out and not yet told.
+/// Stages move in one place, [`RunState::enter`]. The checkpoint keeps the flat JSON object of
+/// earlier versions (the three parts are flattened into it, in the same field order).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunState {
+    /// The campaign, its model and provenance: fixed when the run starts.
+    #[serde(flatten)]
+    pub config: RunConfig,
+    /// The search's state: the stage, CMA-ES, the trust region, what each stage has spent.
+    #[serde(flatten)]
+    pub solver: SolverState,
+    /// What the run has found: every evaluation, the final candidates, the held-out results.
+    #[serde(flatten)]
+    pub archive: Archive,
+    /// The batch [`RunState::ask`] gave and [`RunState::tell`] has not yet consumed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pending: Option<WorkBatch>,
+}
+
+/// What a campaign was asked to do: fixed when the run starts.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// The resolved campaign.
+    pub campaign: Campaign,
+    /// The model, stored as TOML (`model_toml`). Every campaign since the passive ankle stores
+    /// its model, the built-in one too, so that a later build's different default cannot change
+    /// a resumed campaign's robot. A checkpoint that names none (null) is a build's before the
+    /// ankle on its built-in model, [`Model::before_ankle`] ([`stored_model`]).
+    #[serde(rename = "model_toml", default = "StoredModel::unstated")]
+    pub model: StoredModel,
+    /// Provenance.
+    pub provenance: Provenance,
+    /// The gain table every candidate starts from (Table 1 and the unstated gains: the knee PD,
+    /// the torque gain, the switches): a gain the campaign does not search keeps its value here,
+    /// and the report's "Table 1" is this table. Stored since the passive ankle's release, so
+    /// that a later build's different default gains cannot change a resumed campaign's
+    /// controller. None: a checkpoint written before; its base was that build's
+    /// `Gains::default()`, which is this build's too (no default gain has changed since). A
+    /// build that changes a default gain must return the old table for None
+    /// ([`RunConfig::base_gains`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_gains: Option<GainTable>,
+}
+
+impl RunConfig {
+    /// The search space (valid: checked when the state was made or loaded).
+    pub fn space(&self) -> SearchSpace {
+        self.campaign
+            .space()
+            .expect("the campaign was validated when the state was built")
+    }
+
+    /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
+    pub fn base_gains(&self) -> Gains {
+        self.base_gains
+            .as_ref()
+            .map_or_else(Gains::default, gains_of)
+    }
+}
+
+/// Where a campaign's search stands: the stage, and each searching stage's own state (the
+/// checkpoint writes their fields flat, in this order).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SolverState {
+    /// Where the campaign stands.
+    pub stage: Stage,
+    /// CMA-ES.
+    #[serde(flatten)]
+    pub cma: CmaSearch,
+    /// The trust-region refinement.
+    #[serde(flatten)]
+    pub refinement: Refinement,
+    /// Random search.
+    #[serde(flatten)]
+    pub random: RandomSearch,
+}
+
+impl SolverState {
+    /// Episodes the tuned method (CMA-ES plus refinement) has spent.
+    pub fn tuned_episodes(&self) -> u64 {
+        self.cma.episodes + self.refinement.episodes
+    }
+
+    /// Evaluations of the tuned method (CMA-ES plus refinement).
+    pub fn tuned_evaluations(&self) -> u64 {
+        self.cma.evaluations + self.refinement.evaluations
+    }
+}
+
+/// What one `advance` did (for progress display).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Progress {
+    /// Stage of the batch just run.
+    pub stage: Stage,
+    /// Its batch number.
+    pub batch: u64,
+    /// Episodes run in it.
+    pub episodes: u64,
+}
+
+impl RunState {
+    /// A fresh campaign on `model` (None: the built-in one).
+    pub fn new(
+        campaign: Campaign,
+        model: Option<Model>,
+        provenance: Provenance,
+    ) -> Result<Self, OptimizerError> {
+        campaign
+            .validate()
+            .map_err(|e| OptimizerError::Input(e.to_string()))?;
+        let space = campaign
+            .space()
+            .map_err(|e| OptimizerError::Input(e.to_string()))?;
+        let base = model.unwrap_or_default();
+        for (p, id) in space
+            .params
+            .iter()
+            .filter_map(|p| p.id.model().map(|id| (p, id)))
+        {
+            for v in [p.lo, p.hi] {
+                set_model_value(&base, id, v as f32).map_err(|e| {
+                    OptimizerError::Input(format!("search.bounds.{e} (with the given --model)"))
+                })?;
+            }
+        }
+        let cma = CmaSearch::new(&campaign, &space, &base)?;
+        Ok(Self {
+            solver: SolverState {
+                stage: Stage::Cma,
+                cma,
+                refinement: Refinement::default(),
+                random: RandomSearch::default(),
+            },
+            config: RunConfig {
+                campaign,
+                model: StoredModel::new(base),
+                provenance,
+                base_gains: Some(gain_table(&Gains::default())),
+            },
+            archive: Archive {
+                records: Vec::new(),
+                candidates: Vec::new(),
+                table1_validation: None,
+                tuned: None,
+                random_best: None,
+                tested: Vec::new(),
+                events: Vec::new(),
+                episodes: 0,
+                envelope: None,
+            },
+            pending: None,
+        })
+    }
+
+    /// The model the campaign runs (the built-in one, or its `--model`; see
+    /// [`RunConfig::model`] for a checkpoint that names none).
+    pub fn base_model(&self) -> &Model {
+        self.config.model.model()
+    }
+
+    /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
+    pub fn base_gains(&self) -> Gains {
+        self.config.base_gains()
+    }
+
+    /// The search space (valid: checked when the state was made or loaded).
+    pub fn space(&self) -> SearchSpace {
+        self.config.space()
+    }
+
+    /// Checks a state read from a checkpoint hangs together (its stored model was parsed as it
+    /// was read).
+    pub fn check(&self) -> Result<(), String> {
+        self.config.campaign.validate().map_err(|e| e.to_string())?;
+        let n = self.space().dim();
+        let cma = &self.solver.cma.ipop.cma;
+        if cma.n != n || cma.mean.len() != n || cma.cov.len() != n * n {
+            return Err(format!(
+                "the CMA-ES state has dimension {} but the campaign searches {n} gains",
+                cma.n
+            ));
+        }
+        if let Some(r) = self.archive.records.iter().find(|r| r.u.len() != n) {
+            return Err(format!(
+                "record {} of batch {} has {} coordinates; expected {n}",
+                r.index,
+                r.batch,
+                r.u.len()
+            ));
+        }
+        if self
+            .solver
+            .refinement
+            .trust
+            .as_ref()
+            .is_some_and(|t| t.center.len() != n)
+        {
+            return Err("the trust region's dimension differs from the campaign's".into());
+        }
+        for idx in [self.archive.tuned, self.archive.random_best]
+            .into_iter()
+            .flatten()
+        {
+            if idx >= self.archive.candidates.len() {
+                return Err(format!(
+                    "candidate index {idx} but only {} candidates",
+                    self.archive.candidates.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Evaluations of the tuned method (CMA-ES plus refinement).
+    pub fn tuned_evaluations(&self) -> u64 {
+        self.solver.tuned_evaluations()
+    }
+
+    /// Episodes the tuned method (CMA-ES plus refinement) has spent.
+    pub fn tuned_episodes(&self) -> u64 {
+        self.solver.tuned_episodes()
+    }
+
+    /// Episodes the whole campaign will have run when done (for an ETA; the search part is
+    /// exact, IPOP population changes aside).
+    pub fn planned_episodes(&self) -> u64 {
+        let c = &self.config.campaign;
+        let search = c.search_episodes();
+        let random = if c.report.random_search { search } else { 0 };
+        let methods = if c.report.random_search { 2 } else { 1 };
+        let select = (methods * c.selection.candidates as u64 + 1) * c.selection.scenarios as u64;
+        let test = (methods + 1) * c.report.test_episodes as u64;
+        search + random + select + test
+    }
+
+    /// The best search score so far of the tuned method and of random search.
+    pub fn best_scores(&self) -> (Option<&Record>, Option<&Record>) {
+        let best = |tuned: bool| {
+            self.archive
+                .records
+                .iter()
+                .filter(|r| r.method.is_tuned() == tuned && r.method != Method::Table1)
+                .min_by(|a, b| a.score.score.total_cmp(&b.score.score))
+        };
+        (best(true), best(false))
+    }
+
+    /// The stage after the current one: CMA-ES → refinement (when enabled) → random search
+    /// (when the report runs it) → selection → held-out test → done.
+    fn next_stage(&self) -> Stage {
+        let c = &self.config.campaign;
+        let after_search = if c.report.random_search {
+            Stage::Random
+        } else {
+            Stage::Select
+        };
+        match self.solver.stage {
+            Stage::Cma if c.refine.enabled => Stage::Refine,
+            Stage::Cma | Stage::Refine => after_search,
+            Stage::Random => Stage::Select,
+            Stage::Select => Stage::Test,
+            Stage::Test | Stage::Done => Stage::Done,
+        }
+    }
+
+    /// What the stages share, for one ask or tell.
+    fn context(&mut self) -> (Context<'_>, &mut SolverState) {
+        let search = SearchSoFar::of(&self.solver);
+        let stage = self.solver.stage;
+        (
+            Context::new(&self.config, &mut self.archive, stage, search),
+            &mut self.solver,
+        )
+    }
+
+    /// Moves the campaign to the next stage: the one place a stage changes. Entering refinement
+    /// starts its trust region.
+    fn finish_stage(&mut self) {
+        let next = self.next_stage();
+        self.solver.stage = next;
+        if next == Stage::Refine {
+            let (cx, solver) = self.context();
+            solver.refinement.start(&cx);
+        }
+    }
+
+    /// Runs the next batch of the campaign (or moves to the next stage when the current one is
+    /// spent): [`Self::ask`], every item of the batch on `runner`, [`Self::tell`]. Does nothing
+    /// once done.
+    pub fn advance(&mut self, runner: &mut Evaluator) -> Result<Option<Progress>, OptimizerError> {
+        let Some(work) = self.ask()? else {
+            return Ok(None);
+        };
+        let (outcomes, (steps, stepping_s)) =
+            work.run_counted(&mut *runner.backend, 0..work.len())?;
+        runner.episodes += outcomes.len() as u64;
+        runner.instance_steps += steps;
+        runner.stepping_s += stepping_s;
+        self.tell(outcomes).map(Some)
+    }
+
+    /// The campaign's one driver loop: batch after batch on `runner` ([`Self::advance`]) until
+    /// it is done, each followed by `each`, which stops the run early by returning false.
+    /// Returns the batches run.
+    pub fn drive(
+        &mut self,
+        runner: &mut Evaluator,
+        mut each: impl FnMut(&RunState, &Progress) -> Result<bool, OptimizerError>,
+    ) -> Result<u64, OptimizerError> {
+        let mut batches = 0;
+        while let Some(p) = self.advance(runner)? {
+            batches += 1;
+            if !each(self, &p)? {
+                break;
+            }
+        }
+        Ok(batches)
+    }
+
+    /// The next batch of work: every candidate of the stage's next batch on every scenario of its
+    /// set, each pair an item ([`WorkBatch`]). Moves through stages that have nothing left to
+    /// run; `None` once the campaign is done. Asking again before [`Self::tell`] returns the same
+    /// batch (it is kept in the state, and a checkpoint written in between keeps it too). What a
+    /// batch holds is a pure function of the campaign, its master seed and the state: a
+    /// campaign resumed from a checkpoint asks for the same work.
+    pub fn ask(&mut self) -> Result<Option<WorkBatch>, OptimizerError> {
+        if let Some(w) = &self.pending {
+            return Ok(Some(w.clone()));
+        }
+        loop {
+            let stage = self.solver.stage;
+            let (mut cx, solver) = self.context();
+            let asked = match stage {
+                Stage::Cma => ask(&mut solver.cma, &mut cx, Plan::Cma)?,
+                Stage::Refine => ask(&mut solver.refinement, &mut cx, Plan::Refine)?,
+                Stage::Random => ask(&mut solver.random, &mut cx, Plan::Random)?,
+                Stage::Select => ask(&mut Selection, &mut cx, Plan::Select)?,
+                Stage::Test => ask(&mut HeldOut, &mut cx, Plan::Test)?,
+                Stage::Done => return Ok(None),
+            };
+            match asked {
+                Some((batch, a)) => {
+                    let w = self.work(batch, a);
+                    self.pending = Some(w.clone());
+                    return Ok(Some(w));
+                }
+                None => self.finish_stage(),
+            }
+        }
+    }
+
+    /// A batch of the current stage: `gains[c]` (with `model_values[c]` when model values are
+    /// searched) on every scenario.
+    fn work(&self, batch: u64, a: Asked<Plan>) -> WorkBatch {
+        let c = &self.config.campaign;
+        WorkBatch {
+            stage: self.solver.stage,
+            batch,
+            gains: a.gains,
+            model_values: a.model_values,
+            model: self.config.model.clone(),
+            scenarios: a.scenarios,
+            duration_s: c.scenarios.duration_s,
+            reflexes: c.reflex_bits(),
+            knee_is_fall: c.scenarios.knee_is_fall,
+            plan: a.plan,
+        }
+    }
+
+    /// Advances the campaign with the outcomes of every item of the batch [`Self::ask`] gave, in
+    /// item order (candidate-major: item `c · scenarios + s`). They may have been computed
+    /// anywhere, in any order and in any pieces: an outcome depends on its item only.
+    pub fn tell(&mut self, outcomes: Vec<Outcome>) -> Result<Progress, OptimizerError> {
+        let Some(work) = self.pending.clone() else {
+            return Err(OptimizerError::Input(
+                "tell without a batch: ask for one first".into(),
+            ));
+        };
+        if outcomes.len() != work.len() {
+            return Err(OptimizerError::Input(format!(
+                "tell: {} outcomes for a batch of {} items ({} candidates × {} scenarios)",
+                outcomes.len(),
+                work.len(),
+                work.gains.len(),
+                work.scenarios.len()
+            )));
+        }
+        let per = work.scenarios.len().max(1);
+        let rows: Vec<Vec<Outcome>> = outcomes.chunks(per).map(<[Outcome]>::to_vec).collect();
+        self.archive.episodes += outcomes.len() as u64;
+        let (mut cx, solver) = self.context();
+        for (count, what) in [
+            (
+                outcomes.iter().filter(|o| o.infeasible).count(),
+                "ran on models that do not validate (a searched value with a scenario's \
+                 randomisation unstable at sim.dt)",
+            ),
+            (
+                outcomes.iter().filter(|o| o.silent).count(),
+                "were not run: their candidate's CPG does not oscillate (quadcpg cpg)",
+            ),
+        ] {
+            if count > 0 {
+                let n = outcomes.len();
+                cx.event(
+                    work.batch,
+                    format!("{count} of {n} episodes {what}: scored as failures"),
+                );
+            }
+        }
+        let flow = match work.plan.clone() {
+            Plan::Cma(p) => solver.cma.tell(&mut cx, &work, p, &rows)?,
+            Plan::Refine(p) => solver.refinement.tell(&mut cx, &work, p, &rows)?,
+            Plan::Random(p) => solver.random.tell(&mut cx, &work, p, &rows)?,
+            Plan::Select(p) => Selection.tell(&mut cx, &work, p, &rows)?,
+            Plan::Test(p) => HeldOut.tell(&mut cx, &work, p, &rows)?,
+        };
+        if flow == Flow::Finished {
+            self.finish_stage();
+        }
+        self.pending = None;
+        Ok(Progress {
+            stage: work.stage,
+            batch: work.batch,
+            episodes: outcomes.len() as u64,
+        })
+    }
+
+    /// The tuned gain table (after selection).
+    pub fn best_gains(&self) -> Option<Gains> {
+        self.archive.tuned.map(|i| self.archive.candidates[i].gains)
+    }
+
+    /// The tuned model, when model values were searched (after selection).
+    pub fn best_model(&self) -> Option<Model> {
+        let c = &self.archive.candidates[self.archive.tuned?];
+        if c.model_values.is_empty() {
+            return None;
+        }
+        apply_model_values(self.base_model(), &c.model_values).ok()
+    }
+
+    /// The hash of the held-out test set.
+    pub fn test_set_hash(&self) -> String {
+        let c = &self.config.campaign;
+        scenarios_hash(&c.scenarios.distribution().sample(
+            c.seed,
+            Split::Test,
+            0,
+            c.report.test_episodes,
+        ))
+    }
+}
+
+/// Asks `stage` for its next batch, with its batch number and its plan as a [`Plan`].
+fn ask<S: Solver>(
+    stage: &mut S,
+    cx: &mut Context<'_>,
+    plan: impl FnOnce(S::Plan) -> Plan,
+) -> Result<Option<(u64, Asked<Plan>)>, OptimizerError> {
+    Ok(stage.ask(cx)?.map(|a| {
+        (
+            stage.batch(),
+            Asked {
+                gains: a.gains,
+                model_values: a.model_values,
+                scenarios: a.scenarios,
+                plan: plan(a.plan),
+            },
+        )
+    }))
+}

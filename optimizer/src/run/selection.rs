@@ -1,0 +1,132 @@
+//! The selection stage: the final candidates of each method (for the tuned method the CMA-ES
+//! mean, the refined incumbent and its best-scored points; for random search its best-scored
+//! points) and Table 1 on one validation set; each method's best there is its choice.
+
+use engine::Gains;
+
+use super::records::{Candidate, Method, Record};
+use super::solver::{Asked, Context, Flow, Solver};
+use super::work::{SelectPlan, WorkBatch};
+use crate::error::OptimizerError;
+use crate::linalg::distance;
+use crate::objective::{Outcome, Score};
+use crate::rng::Split;
+use crate::space::ModelValues;
+
+/// The selection. Its results (the candidates with their validation scores and each method's
+/// choice) are the archive's; it keeps no state of its own.
+pub(crate) struct Selection;
+
+/// As many candidates for each method, in the order the selection breaks ties by.
+fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
+    let space = &cx.space;
+    let k = cx.campaign.selection.candidates;
+    let table = |u: &[f64]| space.gains(&cx.base_gains, u);
+    let model_values = |u: &[f64]| space.model_values(u);
+    let mut out: Vec<Candidate> = Vec::new();
+    let mut tuned: Vec<(String, Vec<f64>)> = vec![("cma mean".into(), cx.search.cma_mean.clone())];
+    if let Some(c) = &cx.search.trust_center {
+        tuned.push(("refined incumbent".into(), c.clone()));
+    }
+    let best_of = |pred: &dyn Fn(&Record) -> bool| {
+        let mut v: Vec<&Record> = cx.archive.records.iter().filter(|r| pred(r)).collect();
+        v.sort_by(|a, b| {
+            a.score
+                .score
+                .total_cmp(&b.score.score)
+                .then(a.evaluation.cmp(&b.evaluation))
+        });
+        v
+    };
+    let tuned_best = best_of(&|r: &Record| r.method.is_tuned());
+    for (i, r) in tuned_best.iter().enumerate() {
+        if tuned.len() >= k {
+            break;
+        }
+        if tuned.iter().all(|(_, u)| distance(u, &r.u) > 1e-12) {
+            tuned.push((format!("{} best #{}", r.method.name(), i + 1), r.u.clone()));
+        }
+    }
+    tuned.truncate(k);
+    for (label, u) in tuned {
+        out.push(Candidate {
+            label,
+            method: Method::Cma,
+            gains: table(&u),
+            model_values: model_values(&u),
+            validation: None,
+        });
+    }
+    if cx.campaign.report.random_search {
+        let random_best = best_of(&|r: &Record| r.method == Method::Random);
+        for (i, r) in random_best.iter().take(k).enumerate() {
+            out.push(Candidate {
+                label: format!("random best #{}", i + 1),
+                method: Method::Random,
+                gains: table(&r.u),
+                model_values: model_values(&r.u),
+                validation: None,
+            });
+        }
+    }
+    out
+}
+
+impl Solver for Selection {
+    type Plan = SelectPlan;
+
+    fn batch(&self) -> u64 {
+        0
+    }
+
+    fn ask(&mut self, cx: &mut Context<'_>) -> Result<Option<Asked<SelectPlan>>, OptimizerError> {
+        let candidates = candidates(cx);
+        let scenarios = cx.set_of(Split::Validation, cx.campaign.selection.scenarios);
+        let mut gains: Vec<Gains> = candidates.iter().map(|c| c.gains).collect();
+        gains.push(cx.base_gains);
+        let model_values = cx.space.has_model().then(|| {
+            let mut v: Vec<_> = candidates.iter().map(|c| c.model_values.clone()).collect();
+            // Table 1 on the base model.
+            v.push(ModelValues::default());
+            v
+        });
+        Ok(Some(Asked {
+            gains,
+            model_values,
+            scenarios,
+            plan: SelectPlan { candidates },
+        }))
+    }
+
+    fn tell(
+        &mut self,
+        cx: &mut Context<'_>,
+        _work: &WorkBatch,
+        plan: SelectPlan,
+        outcomes: &[Vec<Outcome>],
+    ) -> Result<Flow, OptimizerError> {
+        let mut candidates = plan.candidates;
+        let objective = cx.objective();
+        let scores: Vec<Score> = outcomes.iter().map(|o| objective.score(o)).collect();
+        for (c, s) in candidates.iter_mut().zip(&scores) {
+            c.validation = Some(s.clone());
+        }
+        cx.archive.table1_validation = scores.last().cloned();
+        let pick = |m: Method| {
+            candidates
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.method == m)
+                .min_by(|(i, a), (j, b)| {
+                    let score =
+                        |c: &Candidate| c.validation.as_ref().map_or(f64::INFINITY, |s| s.score);
+                    score(a).total_cmp(&score(b)).then(i.cmp(j))
+                })
+                .map(|(i, _)| i)
+        };
+        cx.archive.tuned = pick(Method::Cma);
+        cx.archive.random_best = pick(Method::Random);
+        cx.archive.candidates = candidates;
+        Ok(Flow::Finished)
+    }
+}

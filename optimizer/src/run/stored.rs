@@ -1,0 +1,110 @@
+//! How a campaign stores its robot and its gain tables: the model as a value that reads once
+//! and writes back the text it was read from, and a gain table as `[[name, value], ...]`.
+
+use engine::{GainId, Gains, Model};
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains);
+/// serialised as `[[name, value], ...]`.
+pub type GainTable = Vec<(GainId, f64)>;
+
+/// The table of `g`.
+pub fn gain_table(g: &Gains) -> GainTable {
+    g.values()
+        .into_iter()
+        .map(|(id, v)| (id, f64::from(v)))
+        .collect()
+}
+
+/// The gains of a table: the defaults, with each listed gain set (a gain the table leaves out,
+/// one added after it was written, keeps its default).
+pub fn gains_of(table: &GainTable) -> Gains {
+    let mut g = Gains::default();
+    for &(id, v) in table {
+        g.set(id, v as f32);
+    }
+    g
+}
+
+/// The one meaning of a stored model (a checkpoint's or a work batch's `model_toml`): the TOML,
+/// or for a checkpoint that names none, [`Model::before_ankle`], the built-in model of the builds
+/// that wrote such checkpoints.
+pub fn stored_model(model_toml: Option<&str>) -> Result<Model, engine::ModelError> {
+    match model_toml {
+        Some(t) => Model::from_toml_str(t),
+        None => Ok(Model::before_ankle()),
+    }
+}
+
+/// A campaign's model, parsed once when it is made or read ([`stored_model`]), and written back
+/// as the `model_toml` text it came from (so a checkpoint reads and writes back byte for byte).
+/// A stored model that does not load is refused when it is read, naming its field.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StoredModel {
+    model: Model,
+    toml: Option<String>,
+}
+
+impl StoredModel {
+    /// `model`, stored as its TOML (every campaign since the passive ankle stores its model, the
+    /// built-in one too, so that a later build's different default cannot change its robot).
+    pub fn new(model: Model) -> Self {
+        let toml = Some(model.to_toml_string());
+        Self { model, toml }
+    }
+
+    /// The stored text: `model_toml` as read or written; parses it ([`stored_model`]).
+    pub fn from_toml(toml: Option<String>) -> Result<Self, engine::ModelError> {
+        Ok(Self {
+            model: stored_model(toml.as_deref())?,
+            toml,
+        })
+    }
+
+    /// A checkpoint that names no model (null or left out): [`Model::before_ankle`].
+    pub fn unstated() -> Self {
+        Self {
+            model: Model::before_ankle(),
+            toml: None,
+        }
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The stored text (None: a checkpoint of a build before the ankle on its built-in model).
+    pub fn toml(&self) -> Option<&str> {
+        self.toml.as_deref()
+    }
+}
+
+impl Serialize for StoredModel {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.toml.serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for StoredModel {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Self::from_toml(Option::<String>::deserialize(d)?)
+            .map_err(|e| serde::de::Error::custom(format!("{}: {}", e.field, e.message)))
+    }
+}
+
+/// A [`Gains`] written as its table, `[[name, value], ...]` in table order (the checkpoint's
+/// form); reading it back refuses a name that is not a gain.
+pub(crate) mod gains_as_table {
+    use super::{GainTable, Gains, gain_table, gains_of};
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(g: &Gains, s: S) -> Result<S::Ok, S::Error> {
+        gain_table(g).serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
+        // A name that is not a gain is refused by `GainId`'s own deserialisation.
+        Ok(gains_of(&GainTable::deserialize(d)?))
+    }
+}
