@@ -23,6 +23,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::linalg::{norm, sym_eigen};
+use crate::lra::{Before, LrAdaptation};
 use crate::rng::{Purpose, Stream, stream_seed};
 
 /// Why the CMA-ES state cannot be built or updated.
@@ -117,6 +118,10 @@ pub struct CmaOptions {
     pub tolupsigma: f64,
     /// `maxiter` (0: `100 + 150 (n + 3)² / √λ`).
     pub maxiter: u64,
+    /// Learning-rate adaptation ([`crate::lra`], LRA-CMA-ES) on the mean's and covariance's
+    /// updates.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub lr_adapt: bool,
 }
 
 impl Default for CmaOptions {
@@ -129,6 +134,7 @@ impl Default for CmaOptions {
             tolconditioncov: 1e14,
             tolupsigma: 1e20,
             maxiter: 0,
+            lr_adapt: false,
         }
     }
 }
@@ -212,6 +218,9 @@ pub struct CmaEs {
     pub last_values: Vec<f64>,
     /// Best phenotype and value so far.
     pub best: Option<(Vec<f64>, f64)>,
+    /// The learning-rate adaptation's state (None: off).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lra: Option<LrAdaptation>,
 }
 
 impl CmaEs {
@@ -281,6 +290,7 @@ impl CmaEs {
         for i in 0..n {
             cov[i * n + i] = 1.0;
         }
+        let lra = options.lr_adapt.then(|| LrAdaptation::new(n));
         Ok(Self {
             n,
             lambda,
@@ -309,6 +319,7 @@ impl CmaEs {
             best_history: Vec::new(),
             last_values: Vec::new(),
             best: None,
+            lra,
         })
     }
 
@@ -409,6 +420,12 @@ impl CmaEs {
         }
         // C^{-1/2} y_w = B D^{-1} Bᵀ y_w.
         let (b, d) = self.eigen();
+        let before = self.lra.is_some().then(|| Before {
+            mean: old.clone(),
+            sigma: self.sigma,
+            cov: self.cov.clone(),
+            inv_sqrt_cov: inv_sqrt(&b, &d, n),
+        });
         let bt_y: Vec<f64> = (0..n)
             .map(|k| (0..n).map(|i| b[i * n + k] * yw[i]).sum::<f64>())
             .collect();
@@ -456,6 +473,9 @@ impl CmaEs {
         }
         let exponent = ((self.cs / self.damps) * (ps_norm / self.chi_n - 1.0)).min(1.0);
         self.sigma *= exponent.exp();
+        if let (Some(lra), Some(before)) = (self.lra.as_mut(), before) {
+            lra.apply(&before, &mut self.mean, &mut self.sigma, &mut self.cov);
+        }
         if let Some(bounds) = &self.bounds {
             bounds.principal(&mut self.mean);
         }
@@ -547,6 +567,19 @@ impl CmaEs {
         }
         None
     }
+}
+
+/// C^{-1/2} = B D^{-1} Bᵀ of C = B diag(D²) Bᵀ, row-major n × n.
+fn inv_sqrt(b: &[f64], d: &[f64], n: usize) -> Vec<f64> {
+    let mut out = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            out[i * n + j] = (0..n)
+                .map(|k| b[i * n + k] * b[j * n + k] / d[k].max(1e-300))
+                .sum();
+        }
+    }
+    out
 }
 
 /// IPOP-CMA-ES: CMA-ES restarted with a doubled population each time a run stops (Auger &

@@ -8,6 +8,7 @@
 //! - [`objective`]: success rate first, ties broken by the CVaR of time to cross or cost of
 //!   transport; Wilson intervals.
 //! - [`cmaes`]: CMA-ES ask/tell with serialisable state, mirrored bounds, IPOP restarts.
+//! - [`lra`]: learning-rate adaptation for CMA-ES under noise (LRA-CMA-ES).
 //! - [`curriculum`]: legged_gym-style difficulty levels per family for the search.
 //! - [`refine`]: a convex quadratic surrogate minimised in box ∩ trust region by clarabel.
 //! - [`run`]: a campaign as a state machine, one batch per step; [`checkpoint`] writes it
@@ -27,6 +28,7 @@ pub mod error;
 pub mod evaluate;
 pub mod heldout;
 pub mod linalg;
+pub mod lra;
 pub mod objective;
 pub mod plot;
 pub mod presets;

@@ -778,3 +778,38 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
     assert!(notes.iter().any(|n| n.levels[0] > 0));
     assert_resumes_to(&whole, state, &[1, 3], &mut backend, &model);
 }
+
+#[test]
+fn a_campaign_with_learning_rate_adaptation_keeps_its_rates_in_the_checkpoint_and_resumes_exactly()
+{
+    // The tiny campaign with `[noise] learning_rate_adaptation`: CMA-ES's learning rates move
+    // (they start at 1), they are part of the state, and a run stopped after any batch and
+    // resumed from its checkpoint text ends as the whole run; without the switch the state has
+    // no rates at all (the checkpoint of a campaign that does not use it is as before).
+    let text = TINY.replace(
+        "[scenarios]\n",
+        "[noise]\nlearning_rate_adaptation = true\n\n[scenarios]\n",
+    );
+    let c = Campaign::from_toml(&text).unwrap();
+    assert!(c.noise.learning_rate_adaptation);
+    let state = || RunState::new(c.clone(), None, provenance(&c)).unwrap();
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let mut whole = state();
+    let mut runner = Evaluator::new(&mut backend, &model);
+    whole.drive(&mut runner, |_, _| Ok(true)).unwrap();
+    let lra = whole
+        .solver
+        .cma
+        .ipop
+        .cma
+        .lra
+        .as_ref()
+        .expect("the rates are in the state");
+    assert!(lra.eta_mean < 1.0 && lra.eta_sigma < 1.0, "{lra:?}");
+    assert!(to_text(&whole).contains("\"eta_mean\":"));
+    assert_resumes_to(&whole, state, &[1, 2], &mut backend, &model);
+    assert!(fresh().solver.cma.ipop.cma.lra.is_none());
+    assert!(!to_text(&fresh()).contains("eta_mean"));
+    assert!(!to_text(&fresh()).contains("lr_adapt"));
+}

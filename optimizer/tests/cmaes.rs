@@ -108,3 +108,55 @@ fn the_same_seed_gives_the_same_sequence_and_a_restored_state_continues_it() {
     assert_eq!(a, c, "a state restored from JSON continues bit for bit");
     assert_ne!(a[0], d[0], "another seed, another sequence");
 }
+
+/// CMA-ES (one run, no restart; learning-rate adaptation on or off) for `generations` on the
+/// 10-D sphere from `[3; 10]` with additive Gaussian noise of standard deviation `noise`;
+/// returns the mean's distance to the optimum and η_m at the end (1 without adaptation).
+fn noisy_sphere(lr_adapt: bool, noise: f64, seed: u64, generations: u32) -> (f64, f64) {
+    let options = CmaOptions {
+        lr_adapt,
+        ..CmaOptions::default()
+    };
+    let mut cma = CmaEs::new(&[3.0; 10], 1.0, None, options, seed).unwrap();
+    let mut rng = optimizer::rng::Stream::from_seed(seed ^ 0x5eed);
+    for _ in 0..generations {
+        let pop = cma.ask();
+        let values: Vec<f64> = pop
+            .iter()
+            .map(|x| sphere(x) + noise * rng.normal())
+            .collect();
+        cma.tell(&values).unwrap();
+    }
+    let eta = cma.lra.as_ref().map_or(1.0, |l| l.eta_mean);
+    (sphere(&cma.mean).sqrt(), eta)
+}
+
+/// What LRA-CMA-ES does on the sphere, as the reference implementation does it (CyberAgent's
+/// `cmaes` 0.13.1, `CMA(lr_adapt=True)`, the same settings, seeds 1 and 2: η_m 0.048 and |m| 3–9e-3
+/// after 300 noiseless generations; under noise 1, η_m 0.019 and |m| 0.09–0.16 after 600, against
+/// plain CMA-ES's 0.69–0.73).
+#[test]
+fn learning_rate_adaptation_lowers_the_rates_under_noise_and_ends_nearer_a_noisy_optimum() {
+    for seed in [1, 2] {
+        // No noise: the mean's update is mostly sampling noise at n = 10, λ = 10, so η_m settles
+        // low, but the run still converges (from |m| = 9.5), if more slowly than plain CMA-ES.
+        let (d, eta_clean) = noisy_sphere(true, 0.0, seed, 300);
+        let (d0, _) = noisy_sphere(false, 0.0, seed, 300);
+        eprintln!("seed {seed}, no noise: LRA |m| {d:.2e} (eta_m {eta_clean:.3}), CMA-ES {d0:.2e}");
+        assert!(d < 0.05 && d0 < 1e-6, "seed {seed}: {d:e}, {d0:e}");
+        assert!(
+            (0.02..0.1).contains(&eta_clean),
+            "seed {seed}: eta_m {eta_clean}"
+        );
+        // Noise of standard deviation 1: the rates fall further, and the mean ends much nearer
+        // the optimum than plain CMA-ES's, which wanders where the noise hides the slope.
+        let (d, eta) = noisy_sphere(true, 1.0, seed, 600);
+        let (d0, _) = noisy_sphere(false, 1.0, seed, 600);
+        eprintln!("seed {seed}, noise 1: LRA |m| {d:.3} (eta_m {eta:.3}), CMA-ES {d0:.3}");
+        assert!(
+            eta < 0.6 * eta_clean,
+            "seed {seed}: eta_m {eta} against {eta_clean}"
+        );
+        assert!(d < 0.5 * d0, "seed {seed}: LRA {d} against CMA-ES {d0}");
+    }
+}

@@ -104,6 +104,10 @@ pub struct NoiseConfig {
     pub high: f64,
     /// Growth (and shrink) factor, > 1.
     pub factor: f64,
+    /// CMA-ES's learning-rate adaptation (LRA-CMA-ES, [`crate::lra`]): the mean's and the
+    /// covariance's learning rates follow their updates' signal-to-noise ratio.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub learning_rate_adaptation: bool,
 }
 
 impl Default for NoiseConfig {
@@ -114,6 +118,7 @@ impl Default for NoiseConfig {
             low: 0.3,
             high: 0.7,
             factor: 1.5,
+            learning_rate_adaptation: false,
         }
     }
 }

@@ -56,6 +56,7 @@ impl CmaSearch {
         };
         let options = CmaOptions {
             popsize: campaign.population(n),
+            lr_adapt: campaign.noise.learning_rate_adaptation,
             ..CmaOptions::default()
         };
         let seed = stream_seed(campaign.seed, Split::Search as u64, Purpose::Cma, 0, 0);
