@@ -10,7 +10,8 @@
 #
 # One run per master seed of SEEDS (default "1 2"), into RUN_DIR-seedN; a finished one is reused
 # (its summary is printed again). Environment: QUADCPG (the binary; default
-# target/release/quadcpg, built if missing). About 3 minutes per seed on a 2-core machine.
+# target/release/quadcpg, built if missing), PRESET (the campaign, default frontier; with another
+# the page is codesign-NAME-PRESET.md). About 3 minutes per seed on a 2-core machine (frontier).
 set -euo pipefail
 VALUE=${1:-model.hip_motor.torque_limit}
 LO=${2:-2.0}
@@ -25,12 +26,14 @@ if [ ! -x "$Q" ]; then
 fi
 . scripts/stamp.sh
 SEEDS=${SEEDS:-"1 2"}
+PRESET=${PRESET:-frontier}
 out=docs/src/results/codesign-$NAME.md
+[ "$PRESET" = frontier ] || out=docs/src/results/codesign-$NAME-$PRESET.md
 {
-    echo "<!-- written by scripts/codesign.sh $VALUE $LO $HI (SEEDS=\"$SEEDS\"); commit $rev; $machine -->"
+    echo "<!-- written by scripts/codesign.sh $VALUE $LO $HI (SEEDS=\"$SEEDS\" PRESET=$PRESET); commit $rev; $machine -->"
     echo "# Co-design: \`$VALUE\` searched with the gains"
     echo
-    echo "The default campaign (\`--preset frontier\`, 40,000 search episodes) with"
+    echo "The campaign \`--preset $PRESET\` with"
     echo "\`\"$VALUE\" = [$LO, $HI]\` added to its \`[search.bounds]\`, once per master seed. Each"
     echo "run's summary: the envelope's 90% edges (64 starts per point, a knee on the ground a fall) of"
     echo "the tuned table on its own model against Table 1 on the built-in one, then both on the"
@@ -39,8 +42,8 @@ out=docs/src/results/codesign-$NAME.md
 for seed in $SEEDS; do
     dir="$RUN-seed$seed"
     campaign="$dir.campaign.toml"
-    "$Q" optimize --print-default |
-        sed -e "s/^name = \"frontier\"/name = \"frontier-$NAME\"/" -e "s/^seed = .*/seed = $seed/" \
+    "$Q" optimize --preset "$PRESET" --print-default |
+        sed -e "s/^name = \"$PRESET\"/name = \"$PRESET-$NAME\"/" -e "s/^seed = .*/seed = $seed/" \
             -e "/^\\[search.bounds\\]/a \"$VALUE\" = [$LO, $HI]" > "$campaign"
     if [ -s "$dir/best.toml" ]; then
         "$Q" optimize --out "$dir" --resume > "$dir.summary" 2> /dev/null
@@ -54,7 +57,7 @@ for seed in $SEEDS; do
         "$Q" optimize --out "$base" --resume > "$base.summary" 2> /dev/null
     else
         rm -rf "$base"
-        "$Q" optimize --print-default | sed -e "s/^seed = .*/seed = $seed/" > "$base.campaign.toml"
+        "$Q" optimize --preset "$PRESET" --print-default | sed -e "s/^seed = .*/seed = $seed/" > "$base.campaign.toml"
         "$Q" optimize "$base.campaign.toml" --out "$base" > "$base.summary"
     fi
     chosen=$(grep -m1 "co-designed $VALUE" "$dir/best.toml" | sed 's/^# co-designed //; s/ (the whole.*//')
