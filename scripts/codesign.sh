@@ -35,7 +35,7 @@ out=docs/src/results/codesign-$NAME.md
     echo
     echo "The campaign \`--preset $PRESET\` with"
     echo "\`\"$VALUE\" = [$LO, $HI]\` added to its \`[search.bounds]\`, once per master seed. Each"
-    echo "run's summary: the envelope's 90% edges (64 starts per point, a knee on the ground a fall) of"
+    echo "run's summary: the envelope's 90% edges (its starts per point as it says; a knee on the ground a fall) of"
     echo "the tuned table on its own model against Table 1 on the built-in one, then both on the"
     echo "campaign's 2000 held-out episodes; then the same seed's run without the co-design."
 } > "$out"
@@ -74,6 +74,24 @@ for seed in $SEEDS; do
         echo '```text'
         grep -v '^throughput\|^tuned table\|^report\|^campaign ' "$base.summary"
         echo '```'
+        echo
+        echo "The paper's terrains, 256 starts each (seed 101, 20 s, a knee on the ground a fall):"
+        echo "success rate of the co-designed table on its model, and of Table 1 on the built-in one."
+        echo
+        echo "| terrain | co-designed | Table 1 |"
+        echo "| --- | --- | --- |"
+        for t in flat slope:12 slope:-12 step:0.03 bumps:0.03 course; do
+            rates=()
+            for g in tuned table1; do
+                args=(simulate --terrain "$t" --batch 256 --seed 101 --duration 20 --backend cpu
+                    --knee-falls --json)
+                [ "$g" = tuned ] && args+=(--gains "$dir/best.toml" --model "$dir/best.model.toml")
+                rates+=("$("$Q" "${args[@]}" | python3 -c "import json, sys
+s = json.load(sys.stdin)['summary']['success_rate']
+print('%.1f%%' % (100 * s))")")
+            done
+            echo "| $t | ${rates[0]} | ${rates[1]} |"
+        done
     } >> "$out"
 done
 echo "codesign.sh: wrote $out" >&2
