@@ -11,7 +11,8 @@
 # One run per master seed of SEEDS (default "1 2"), into RUN_DIR-seedN; a finished one is reused
 # (its summary is printed again). Environment: QUADCPG (the binary; default
 # target/release/quadcpg, built if missing), PRESET (the campaign, default frontier; with another
-# the page is codesign-NAME-PRESET.md). About 3 minutes per seed on a 2-core machine (frontier).
+# the page is codesign-NAME-PRESET.md), SUFFIX (appended to the page's name, for another range).
+# About 3 minutes per seed on a 2-core machine (frontier).
 set -euo pipefail
 VALUE=${1:-model.hip_motor.torque_limit}
 LO=${2:-2.0}
@@ -27,8 +28,9 @@ fi
 . scripts/stamp.sh
 SEEDS=${SEEDS:-"1 2"}
 PRESET=${PRESET:-frontier}
-out=docs/src/results/codesign-$NAME.md
-[ "$PRESET" = frontier ] || out=docs/src/results/codesign-$NAME-$PRESET.md
+out=docs/src/results/codesign-$NAME
+[ "$PRESET" = frontier ] || out=$out-$PRESET
+out=$out${SUFFIX:+-$SUFFIX}.md
 {
     echo "<!-- written by scripts/codesign.sh $VALUE $LO $HI (SEEDS=\"$SEEDS\" PRESET=$PRESET); commit $rev; $machine -->"
     echo "# Co-design: \`$VALUE\` searched with the gains"
