@@ -99,7 +99,8 @@ done
 # The long campaign's co-designed table and model ship in docs/, for a robot with that hip.
 if [ "$PRESET" = frontier-long ] && [ "$VALUE" = model.hip_motor.torque_limit ]; then
     dir="$RUN-seed${SEEDS%% *}"
-    for f in best.toml:frontier-hip-best.toml best.model.toml:frontier-hip-model.toml; do
+    ship=frontier-hip${SUFFIX:+-$SUFFIX}
+    for f in best.toml:$ship-best.toml best.model.toml:$ship-model.toml; do
         {
             echo "# Written by scripts/codesign.sh $VALUE $LO $HI (PRESET=$PRESET) from ${dir##*/}/${f%%:*};"
             echo "# its figures: docs/src/results/codesign-$NAME-$PRESET.md. Use the two files together."
@@ -107,7 +108,7 @@ if [ "$PRESET" = frontier-long ] && [ "$VALUE" = model.hip_motor.torque_limit ];
         } > "docs/${f##*:}"
     done
     echo >> "$out"
-    echo "Seed ${SEEDS%% *}'s table and model: [\`docs/frontier-hip-best.toml\`](../../frontier-hip-best.toml) with" >> "$out"
-    echo "[\`docs/frontier-hip-model.toml\`](../../frontier-hip-model.toml) (\`--gains\` and \`--model\`)." >> "$out"
+    echo "Seed ${SEEDS%% *}'s table and model: [\`docs/$ship-best.toml\`](../../$ship-best.toml) with" >> "$out"
+    echo "[\`docs/$ship-model.toml\`](../../$ship-model.toml) (\`--gains\` and \`--model\`)." >> "$out"
 fi
 echo "codesign.sh: wrote $out" >&2
