@@ -73,6 +73,13 @@ fn fresh() -> RunState {
     RunState::new(c, None, p).unwrap()
 }
 
+/// `state` driven to its end on `backend`.
+fn run_to_done(mut state: RunState, backend: &mut CpuBackend, model: &Model) -> RunState {
+    let mut runner = Evaluator::new(backend, model);
+    state.drive(&mut runner, |_, _| Ok(true)).unwrap();
+    state
+}
+
 fn without_timestamps(text: &str) -> String {
     text.lines()
         .filter(|l| !l.contains("_at = "))
@@ -652,9 +659,7 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     let state = || RunState::new(c.clone(), None, provenance(&c)).unwrap();
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut whole = state();
-    let mut runner = Evaluator::new(&mut backend, &model);
-    whole.drive(&mut runner, |_, _| Ok(true)).unwrap();
+    let whole = run_to_done(state(), &mut backend, &model);
     assert_eq!(whole.solver.stage, Stage::Done);
     assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
 }
@@ -795,9 +800,7 @@ fn a_campaign_with_learning_rate_adaptation_keeps_its_rates_in_the_checkpoint_an
     let state = || RunState::new(c.clone(), None, provenance(&c)).unwrap();
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
-    let mut whole = state();
-    let mut runner = Evaluator::new(&mut backend, &model);
-    whole.drive(&mut runner, |_, _| Ok(true)).unwrap();
+    let whole = run_to_done(state(), &mut backend, &model);
     let lra = whole
         .solver
         .cma

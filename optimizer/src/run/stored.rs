@@ -63,10 +63,7 @@ impl StoredModel {
 
     /// A checkpoint that names no model (null or left out): [`Model::before_ankle`].
     pub fn unstated() -> Self {
-        Self {
-            model: Model::before_ankle(),
-            toml: None,
-        }
+        Self::from_toml(None).expect("a stored model that names none is the built-in one")
     }
 
     /// The model.
