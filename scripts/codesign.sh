@@ -9,16 +9,17 @@
 #   default: model.hip_motor.torque_limit 2.0 4.0 codesign-hip (the model's value is 2 N·m)
 #
 # One run per master seed of SEEDS (default "1 2"), into RUN_DIR-seedN; a finished one is reused
-# (its summary is printed again). Environment: QUADCPG (the binary; default
-# target/release/quadcpg, built if missing), PRESET (the campaign, default frontier; with another
-# the page is codesign-NAME-PRESET.md), SUFFIX (appended to the page's name, for another range).
+# (its summary is printed again). Environment: NAME (the page's name, default the value's last
+# part), QUADCPG (the binary; default target/release/quadcpg, built if missing), PRESET (the
+# campaign, default frontier; with another the page is codesign-NAME-PRESET.md), SUFFIX
+# (appended to the page's name, for another range).
 # About 3 minutes per seed on a 2-core machine (frontier).
 set -euo pipefail
 VALUE=${1:-model.hip_motor.torque_limit}
 LO=${2:-2.0}
 HI=${3:-4.0}
 RUN=$(realpath -m "${4:-codesign-hip}")
-NAME=${VALUE##*.}
+NAME=${NAME:-${VALUE##*.}}
 [ -n "${QUADCPG:-}" ] && QUADCPG=$(realpath "$QUADCPG")
 cd "$(dirname "$0")/.."
 Q=${QUADCPG:-target/release/quadcpg}

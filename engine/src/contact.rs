@@ -128,28 +128,52 @@ impl<'a> TerrainLanes<'a, f32> {
 /// Where each contact slot's terrain walk started last step, per lane: the hint from which the
 /// walk finds this step's start by stepping (the same index a binary search finds, in a
 /// comparison or two). A chunk keeps one across its steps; `u32::MAX` is no hint.
+///
+/// Also the two points each walk from that start reads first (a profile walk's first segment, a
+/// corner walk's corner and the one before it): while no lane's start moves (most steps: a foot
+/// moves about a millimetre a step, segments are centimetres long), the walk and those points are
+/// read from here, not gathered from the terrain. They are the gathered words themselves, so the
+/// result is bitwise the same.
 #[derive(Clone, Copy, Debug)]
-pub struct ContactHints<U> {
+pub struct ContactHints<R: Real> {
     /// Per contact slot.
-    pub start: [U; NCONTACTS],
+    pub start: [R::U32; NCONTACTS],
+    /// Per slot, where `start` holds a walk's start, the two points its walk reads first (their
+    /// gathered words, even past the list's end): for a profile slot vertex `j₀` and `j₀ + 1`,
+    /// `j₀` the first segment's start (`start − 1`, or `start` at the list's first vertex); for
+    /// a shank's slot corner `start − 1` and `start`.
+    pub segment: [[R::V2; 2]; NCONTACTS],
 }
 
-impl<U: LaneU32> ContactHints<U> {
+impl<R: Real> ContactHints<R> {
     /// No hints (every walk starts with a binary search).
     pub fn none() -> Self {
+        let zero = R::v2(R::splat(0.0), R::splat(0.0));
         Self {
-            start: [U::splat(u32::MAX); NCONTACTS],
+            start: [R::U32::splat(u32::MAX); NCONTACTS],
+            segment: [[zero; 2]; NCONTACTS],
         }
     }
 }
 
-/// Slot `slot`'s hint, if there are hints.
+/// Slot `slot`'s walk start and first segment, if there are hints.
 #[inline(always)]
-fn slot_hint<'h, U: LaneU32>(
-    hints: &'h mut Option<&mut ContactHints<U>>,
+fn slot_hint<'h, R: Real>(
+    hints: &'h mut Option<&mut ContactHints<R>>,
     slot: usize,
-) -> Option<&'h mut U> {
-    hints.as_deref_mut().map(|h| &mut h.start[slot])
+) -> Option<SlotHint<'h, R>> {
+    hints.as_deref_mut().map(|h| SlotHint {
+        start: &mut h.start[slot],
+        segment: &mut h.segment[slot],
+    })
+}
+
+/// One slot's part of [`ContactHints`].
+pub struct SlotHint<'h, R: Real> {
+    /// The walk's start.
+    pub start: &'h mut R::U32,
+    /// The two points its walk reads first (see [`ContactHints::segment`]).
+    pub segment: &'h mut [R::V2; 2],
 }
 
 /// `(x, z)` of vertex `j` (per lane) of a list, gathered from its flat `(x, z)` words.
@@ -214,6 +238,44 @@ fn walk_start<R: Real>(
     j
 }
 
+/// Per lane, the first segment a profile walk from `x` reads: its start `j₀` (the segment before
+/// the first vertex at or after `x`, or the first one) and vertex `j₀`. With a hint whose start no
+/// lane leaves this step, both come from the hint, and so does vertex `j₀ + 1` (the third value;
+/// `None` without hints: the walk gathers it when it needs it).
+#[inline(always)]
+fn profile_first_segment<R: Real>(
+    t: &TerrainLanes<R>,
+    x: R,
+    hint: Option<SlotHint<'_, R>>,
+) -> (R::U32, R::V2, Option<R::V2>) {
+    let one = R::U32::splat(1);
+    let (first, end) = (t.vertex_first, t.vertex_end);
+    let first_of = |start: R::U32| R::U32::select(first.lt(start), start.wrapping_sub(one), start);
+    let gather = |j: R::U32| {
+        let (vx, vz) = vertex_at::<R>(t.vertices, j);
+        R::v2(vx, vz)
+    };
+    let Some(hint) = hint else {
+        let j = first_of(walk_start(t.vertices, first, end, x, None));
+        return (j, gather(j), None);
+    };
+    let j = *hint.start;
+    let [a, b] = *hint.segment;
+    let usable = !(j.lt(first) | end.lt(j) | !x.eq(x));
+    let after_first = first.lt(j);
+    // The walk's two comparisons, on vertex start − 1 (the segment's `a` where there is one) and
+    // vertex start (its `b`, or its `a` at the list's first vertex).
+    let back = after_first & a.x().ge(x);
+    let fwd = j.lt(end) & R::select(after_first, b.x(), a.x()).lt(x);
+    if (usable & !back & !fwd).all() {
+        return (first_of(j), a, Some(b));
+    }
+    let j = first_of(walk_start(t.vertices, first, end, x, Some(hint.start)));
+    let (a, b) = (gather(j), gather(j + one));
+    *hint.segment = [a, b];
+    (j, a, Some(b))
+}
+
 /// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline: the
 /// penetration along the signed distance to the nearest segment, if any. Every lane walks its own
 /// segments; a lane whose walk has ended takes no part in the rest.
@@ -228,29 +290,32 @@ pub fn circle_vs_profile_lanes<R: Real>(
     t: &TerrainLanes<R>,
     center: R::V2,
     radius: f32,
-    hint: Option<&mut R::U32>,
+    hint: Option<SlotHint<'_, R>>,
 ) -> HitOf<R> {
     let one = R::U32::splat(1);
     let lo = center.x() - R::splat(radius);
     let hi = center.x() + R::splat(radius);
     let (first, end) = (t.vertex_first, t.vertex_end);
     let mut live = !end.wrapping_sub(first).lt(R::U32::splat(2));
-    let start = walk_start(t.vertices, first, end, lo, hint);
-    let mut j = R::U32::select(first.lt(start), start.wrapping_sub(one), start);
+    let (mut j, a, mut b_known) = profile_first_segment(t, lo, hint);
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
     let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));
     let (cx, cz) = (center.x(), center.y());
     let mut covered = R::Mask::splat(false);
     let mut below = R::Mask::splat(false);
-    // Each segment's end is the next one's start: one gather of each vertex per walk.
-    let (mut ax, mut az) = vertex_at::<R>(t.vertices, j);
+    // Each segment's end is the next one's start: one gather of each vertex per walk, and none
+    // for the first segment when the hint holds it.
+    let (mut ax, mut az) = (a.x(), a.y());
     loop {
         live = live & (j + one).lt(end) & ax.le(hi);
         if !live.any() {
             break;
         }
-        let (bx, bz) = vertex_at::<R>(t.vertices, j + one);
+        let (bx, bz) = match b_known.take() {
+            Some(b) => (b.x(), b.y()),
+            None => vertex_at::<R>(t.vertices, j + one),
+        };
         let a = R::v2(ax, az);
         let ab = R::v2(bx, bz) - a;
         let len2 = dot(ab, ab);
@@ -300,6 +365,38 @@ pub fn circle_vs_profile(vertices: &[Vertex], center: Vec2, radius: f32) -> Opti
         .map(|(p, _)| p)
 }
 
+/// Per lane, the first corner a corner walk from `x` reads (the first at or after `x`) and, with
+/// hints, that corner itself: from the hint when no lane's start moves this step (its segment
+/// holds corners `start − 1` and `start`), else gathered and kept there.
+#[inline(always)]
+fn corner_first<R: Real>(
+    t: &TerrainLanes<R>,
+    x: R,
+    hint: Option<SlotHint<'_, R>>,
+) -> (R::U32, Option<R::V2>) {
+    let one = R::U32::splat(1);
+    let (first, end) = (t.corner_first, t.corner_end);
+    let Some(hint) = hint else {
+        return (walk_start(t.corners, first, end, x, None), None);
+    };
+    let j = *hint.start;
+    let [before, at] = *hint.segment;
+    let usable = !(j.lt(first) | end.lt(j) | !x.eq(x));
+    let back = first.lt(j) & before.x().ge(x);
+    let fwd = j.lt(end) & at.x().lt(x);
+    if (usable & !back & !fwd).all() {
+        return (j, Some(at));
+    }
+    let j = walk_start(t.corners, first, end, x, Some(hint.start));
+    let gather = |j: R::U32| {
+        let (vx, vz) = vertex_at::<R>(t.corners, j);
+        R::v2(vx, vz)
+    };
+    let at = gather(j);
+    *hint.segment = [gather(j.wrapping_sub(one)), at];
+    (j, Some(at))
+}
+
 /// A capsule axis `a`→`b` of `radius` against each lane's convex corners: the deepest
 /// penetration, and the point on the capsule's surface where it acts.
 #[inline(always)]
@@ -308,7 +405,7 @@ pub fn capsule_vs_corners_lanes<R: Real>(
     a: R::V2,
     b: R::V2,
     radius: f32,
-    hint: Option<&mut R::U32>,
+    hint: Option<SlotHint<'_, R>>,
 ) -> HitOf<R> {
     let one = R::U32::splat(1);
     let r = R::splat(radius);
@@ -318,13 +415,16 @@ pub fn capsule_vs_corners_lanes<R: Real>(
     let len2 = dot(ab, ab);
     let mut live = len2.gt(R::splat(0.0));
     let end = t.corner_end;
-    let mut j = walk_start(t.corners, t.corner_first, end, lo, hint);
+    let (mut j, mut p_known) = corner_first(t, lo, hint);
     let mut hit = R::Mask::splat(false);
     let mut best_depth = R::splat(0.0);
     let mut best_normal = R::v2(R::splat(0.0), R::splat(1.0));
     let mut best_point = a;
     loop {
-        let (px, pz) = vertex_at::<R>(t.corners, j);
+        let (px, pz) = match p_known.take() {
+            Some(p) => (p.x(), p.y()),
+            None => vertex_at::<R>(t.corners, j),
+        };
         live = live & j.lt(end) & px.le(hi);
         if !live.any() {
             break;
@@ -507,7 +607,7 @@ pub fn contact_forces<R: Real>(
     kin: &KinematicsOf<R>,
     slip: &mut [R; NCONTACTS],
     tau: &mut [R; NDOF],
-    mut hints: Option<&mut ContactHints<R::U32>>,
+    mut hints: Option<&mut ContactHints<R>>,
 ) -> ContactForcesOf<R> {
     let mut out = ContactForcesOf::<R>::default();
     for i in 0..NLEGS {

@@ -26,6 +26,7 @@ use crate::gains::GainLanes;
 use crate::real::{Lanes, U32Lanes};
 use crate::state::{
     DisturbanceOf, MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf,
+    is_shank_slot,
 };
 use crate::step::{StepReportOf, step_lanes};
 use crate::{ModelConsts, State};
@@ -173,7 +174,7 @@ struct Chunk<'t, const N: usize> {
     /// Steps each lane's instance has left in this run.
     left: [u32; N],
     /// The contact stage's terrain-walk hints.
-    hints: ContactHints<U32Lanes<N>>,
+    hints: ContactHints<Lanes<N>>,
     /// The step's report (not kept: the chunk steps without `TRACE`).
     report: StepReportOf<Lanes<N>>,
 }
@@ -241,6 +242,15 @@ fn run_queue<'t, const N: usize>(
             ch.terrain.vertex_end.0[lane] = ch.terrain.vertex_first.0[lane];
             ch.terrain.corner_end.0[lane] = ch.terrain.corner_first.0[lane];
             ch.slot[lane] = usize::MAX;
+            // Its walks start at its empty lists' ends, a start no step leaves, so the hints of
+            // the other lanes still serve.
+            for (s, slot) in ch.hints.start.iter_mut().enumerate() {
+                slot.0[lane] = if is_shank_slot(s) {
+                    ch.terrain.corner_first.0[lane]
+                } else {
+                    ch.terrain.vertex_first.0[lane]
+                };
+            }
         }
     };
     for lane in 0..N {

@@ -42,6 +42,11 @@ pub const fn knee_slot(leg: usize) -> usize {
 pub const fn shank_slot(leg: usize) -> usize {
     8 + leg
 }
+/// Whether slot `s` is a shank's (its walk is over the terrain's corners, the others' over its
+/// profile).
+pub const fn is_shank_slot(s: usize) -> bool {
+    s >= shank_slot(0) && s < shank_slot(4)
+}
 /// Slot of trunk corner `j` (0 front-bottom, 1 rear-bottom, 2 front-top, 3 rear-top).
 pub const fn trunk_slot(corner: usize) -> usize {
     12 + corner

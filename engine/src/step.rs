@@ -117,7 +117,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     state: &mut StateOf<R>,
     neural: &mut NeuralOf<R>,
     metrics: &mut MetricsOf<R>,
-    hints: Option<&mut ContactHints<R::U32>>,
+    hints: Option<&mut ContactHints<R>>,
     report: &mut StepReportOf<R>,
 ) {
     let live = !has::<R>(state.status, STATUS_FROZEN);
@@ -181,20 +181,55 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     if !commit.any() {
         return;
     }
+    let next = Committed {
+        q: &q,
+        qd: &qd,
+        slip: &slip,
+        neural: &new_neural,
+        contacts: contact.contacts,
+    };
+    // Most steps every lane commits: the same selects with a constant mask fold to plain stores.
+    let prev_contacts = if commit.all() {
+        commit_step(c, R::Mask::splat(true), &next, state, neural)
+    } else {
+        commit_step(c, commit, &next, state, neural)
+    };
+    check_status(c, terrain.goal_x, params, state, metrics, commit);
+    accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
+}
+
+/// A step's new state, before it is committed.
+struct Committed<'a, R: Real> {
+    q: &'a [R; NDOF],
+    qd: &'a [R; NDOF],
+    slip: &'a [R; crate::state::NCONTACTS],
+    neural: &'a NeuralOf<R>,
+    contacts: R::U32,
+}
+
+/// Takes the step's new state in the lanes of `commit`, and the clock and step count with it;
+/// returns the contact bits of the step before.
+#[inline(always)]
+fn commit_step<R: Real>(
+    c: &ModelConsts,
+    commit: R::Mask,
+    next: &Committed<'_, R>,
+    state: &mut StateOf<R>,
+    neural: &mut NeuralOf<R>,
+) -> R::U32 {
     for j in 0..NDOF {
-        state.q[j] = R::select(commit, q[j], state.q[j]);
-        state.qd[j] = R::select(commit, qd[j], state.qd[j]);
+        state.q[j] = R::select(commit, next.q[j], state.q[j]);
+        state.qd[j] = R::select(commit, next.qd[j], state.qd[j]);
     }
-    for (s, n) in state.slip.iter_mut().zip(slip) {
-        *s = R::select(commit, n, *s);
+    for (s, n) in state.slip.iter_mut().zip(next.slip) {
+        *s = R::select(commit, *n, *s);
     }
-    crate::controller::select_neural(commit, &new_neural, neural);
+    crate::controller::select_neural(commit, next.neural, neural);
     state.time = R::select(commit, state.time + R::splat(c.dt), state.time);
     state.steps = R::U32::select(commit, state.steps + R::U32::splat(1), state.steps);
     let prev_contacts = state.contacts;
-    state.contacts = R::U32::select(commit, contact.contacts, state.contacts);
-    check_status(c, terrain.goal_x, params, state, metrics, commit);
-    accumulate_metrics(c, state, prev_contacts, metrics, power, commit);
+    state.contacts = R::U32::select(commit, next.contacts, state.contacts);
+    prev_contacts
 }
 
 /// The push stage: during the push's window of steps (`steps` counts the steps taken before this
@@ -252,17 +287,25 @@ pub fn integrate<R: Real>(
 }
 
 /// Finite and within the blow-up bound, tested on the bit patterns (so that the GPU, whose
-/// compilers may assume no NaN, can test the same way): an exponent field of all ones is NaN or
-/// infinity.
+/// compilers may assume no NaN, can test the same way), one test a word: the magnitude bits of a
+/// float order as its magnitude, and NaN and infinity lie above every finite one. So for a
+/// positive bound `b`, `|x| ≤ b` and finite is `bits(|x|) ≤ min(bits(b), bits(f32::MAX))`.
 #[inline(always)]
 pub fn state_is_sane<R: Real>(c: &ModelConsts, q: &[R; NDOF], qd: &[R; NDOF]) -> R::Mask {
-    let blowup = R::splat(c.blowup);
+    let bound = R::U32::splat(blowup_bits(c.blowup));
+    let magnitude = R::U32::splat(0x7fff_ffff);
     let mut ok = R::Mask::splat(true);
     for j in 0..NDOF {
-        ok = ok & q[j].is_finite_bits() & qd[j].is_finite_bits();
-        ok = ok & q[j].abs().le(blowup) & qd[j].abs().le(blowup);
+        ok = ok & !bound.lt(q[j].to_bits() & magnitude) & !bound.lt(qd[j].to_bits() & magnitude);
     }
     ok
+}
+
+/// The bit pattern [`state_is_sane`] compares magnitudes with: the blow-up bound's, or the
+/// largest finite float's where that is smaller (an infinite bound still rejects infinity).
+#[inline(always)]
+pub fn blowup_bits(blowup: f32) -> u32 {
+    blowup.to_bits().min(f32::MAX.to_bits())
 }
 
 #[inline(always)]
@@ -354,5 +397,74 @@ pub fn accumulate_metrics<R: Real>(
         m.stance_window[i] = R::select(touchdown, m.stance_time[i], m.stance_window[i]);
         let stance = settled & !m.touchdowns[i].eq(zero_u) & down;
         m.stance_time[i] = R::select(stance, m.stance_time[i] + dt, m.stance_time[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::real::Lanes;
+
+    /// The old two-part test: finite (exponent not all ones) and `|x| ≤ blowup`.
+    fn finite_and_within(x: f32, blowup: f32) -> bool {
+        x.to_bits() & 0x7f80_0000 != 0x7f80_0000 && x.abs() <= blowup
+    }
+
+    #[test]
+    fn the_one_bit_test_of_sanity_is_finite_and_within_the_bound_for_every_kind_of_float() {
+        let mut c = crate::compile::compile(&crate::Model::default()).unwrap();
+        let specials = [
+            0.0,
+            -0.0,
+            f32::from_bits(1),
+            -f32::from_bits(1),
+            f32::MIN_POSITIVE,
+            1.0,
+            -1.0,
+            f32::MAX,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            -f32::NAN,
+            f32::from_bits(0x7f80_0001),
+            f32::from_bits(0xff80_0001),
+            f32::from_bits(0x7fff_ffff),
+        ];
+        let mut values = specials.to_vec();
+        let mut rng = crate::starts::SplitMix64::new(7);
+        for _ in 0..20_000 {
+            values.push(f32::from_bits(rng.next_u64() as u32));
+        }
+        for blowup in [1e3, 1.0, 1e-30, f32::MAX, f32::INFINITY] {
+            c.blowup = blowup;
+            let mut edge = vec![blowup, -blowup];
+            if blowup.is_finite() {
+                let up = f32::from_bits(blowup.to_bits() + 1);
+                let down = f32::from_bits(blowup.to_bits() - 1);
+                edge.extend([up, -up, down, -down]);
+            }
+            for &x in values.iter().chain(&edge) {
+                // One word at a time, in each of q and qd, the rest zero; and in a 16-lane chunk.
+                for j in [0, NDOF - 1] {
+                    let (mut q, mut qd) = ([0.0f32; NDOF], [0.0f32; NDOF]);
+                    q[j] = x;
+                    assert_eq!(
+                        state_is_sane(&c, &q, &qd),
+                        finite_and_within(x, blowup),
+                        "q[{j}] = {x:e} ({:#010x}), blowup {blowup:e}",
+                        x.to_bits()
+                    );
+                    (q[j], qd[j]) = (0.0, x);
+                    assert_eq!(state_is_sane(&c, &q, &qd), finite_and_within(x, blowup));
+                }
+                let mut q = [Lanes::<16>([0.0; 16]); NDOF];
+                let qd = q;
+                q[3].0[5] = x;
+                let sane = state_is_sane::<Lanes<16>>(&c, &q, &qd);
+                assert_eq!(sane.lane(5), finite_and_within(x, blowup));
+                assert!(sane.lane(4) && sane.lane(6), "the other lanes stay sane");
+            }
+        }
     }
 }

@@ -71,7 +71,7 @@ fn contact_tau(
         &kin,
         &mut slip,
         &mut tau,
-        None::<&mut ContactHints<u32>>,
+        None::<&mut ContactHints<f32>>,
     );
     (tau, out.forces[foot_slot(0)].y, out.contacts)
 }

@@ -198,7 +198,7 @@ fn a_sliding_foot_is_held_to_mu_times_its_normal_force() {
             &kin,
             &mut slip,
             &mut tau,
-            None::<&mut ContactHints<u32>>,
+            None::<&mut ContactHints<f32>>,
         );
         for i in 0..NLEGS {
             let f = out.forces[foot_slot(i)];

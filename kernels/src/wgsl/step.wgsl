@@ -30,10 +30,13 @@ fn integrate(
 
 /// Finite and within the blow-up bound.
 fn state_is_sane(q: ptr<function, array<f32, NDOF>>, qd: ptr<function, array<f32, NDOF>>) -> bool {
+    // Finite and within the bound in one test a word: magnitude bits order as magnitudes, and
+    // NaN and infinity lie above the largest finite float (0x7f7fffff).
+    let bound = min(bitcast<u32>(c.blowup), 0x7f7fffffu);
     var ok = true;
     for (var j = 0u; j < NDOF; j++) {
-        ok = ok && is_finite_bits((*q)[j]) && is_finite_bits((*qd)[j]);
-        ok = ok && abs((*q)[j]) <= c.blowup && abs((*qd)[j]) <= c.blowup;
+        ok = ok && (bitcast<u32>((*q)[j]) & 0x7fffffffu) <= bound;
+        ok = ok && (bitcast<u32>((*qd)[j]) & 0x7fffffffu) <= bound;
     }
     return ok;
 }
