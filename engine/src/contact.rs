@@ -276,6 +276,37 @@ fn profile_first_segment<R: Real>(
     (j, a, Some(b))
 }
 
+/// How far (m) above its segment's higher end a circle's lowest point must be for
+/// [`clear_above_one_segment`]: far more than the `f32` rounding of a distance at these
+/// coordinates (~10⁻⁶ m), so that the walk itself would find no penetration.
+pub const CLEAR_MARGIN: f32 = 1e-3;
+
+/// Per lane, whether the circle's walk would find no penetration, known from its first segment
+/// `a`→`b` (starting at vertex `j`): the lane walks no segment at all, or this one alone, and the
+/// centre lies over it, above its higher end by more than the radius and [`CLEAR_MARGIN`]. Then
+/// the centre is outside the ground and farther than the radius from the segment. A knee or a
+/// trunk corner is so nearly always; when every lane's is, the walk is skipped.
+#[inline(always)]
+fn clear_above_one_segment<R: Real>(
+    t: &TerrainLanes<R>,
+    center: R::V2,
+    radius: f32,
+    live: R::Mask,
+    j: R::U32,
+    a: R::V2,
+    b: R::V2,
+) -> R::Mask {
+    let one = R::U32::splat(1);
+    let (cx, cz) = (center.x(), center.y());
+    let hi = cx + R::splat(radius);
+    let walks = live & (j + one).lt(t.vertex_end) & a.x().le(hi);
+    let walks_on = (j + one + one).lt(t.vertex_end) & b.x().le(hi);
+    let over = a.x().le(cx) & cx.lt(b.x());
+    let top = a.y().max(b.y());
+    let above = (cz - top).gt(R::splat(radius + CLEAR_MARGIN));
+    !walks | (!walks_on & over & above)
+}
+
 /// A circle (centre, radius; radius 0 for a point) against each lane's profile polyline: the
 /// penetration along the signed distance to the nearest segment, if any. Every lane walks its own
 /// segments; a lane whose walk has ended takes no part in the rest.
@@ -298,6 +329,18 @@ pub fn circle_vs_profile_lanes<R: Real>(
     let (first, end) = (t.vertex_first, t.vertex_end);
     let mut live = !end.wrapping_sub(first).lt(R::U32::splat(2));
     let (mut j, a, mut b_known) = profile_first_segment(t, lo, hint);
+    if let Some(b) = b_known
+        && clear_above_one_segment(t, center, radius, live, j, a, b).all()
+    {
+        return HitOf {
+            hit: R::Mask::splat(false),
+            pen: PenetrationOf {
+                depth: R::splat(0.0),
+                normal: R::v2(R::splat(0.0), R::splat(1.0)),
+            },
+            point: center,
+        };
+    }
     let mut best_d2 = R::splat(f32::INFINITY);
     let mut best_closest = R::v2(R::splat(0.0), R::splat(0.0));
     let mut best_seg = R::v2(R::splat(1.0), R::splat(0.0));

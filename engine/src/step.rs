@@ -467,4 +467,25 @@ mod tests {
             }
         }
     }
+
+    #[test]
+    fn the_neural_state_is_finite_unless_one_of_its_words_is_nan_or_infinite() {
+        let words = size_of::<NeuralState>() / 4;
+        for w in 0..words {
+            for (x, finite) in [
+                (f32::MAX, true),
+                (-f32::MAX, true),
+                (-0.0, true),
+                (f32::from_bits(1), true),
+                (f32::INFINITY, false),
+                (f32::NEG_INFINITY, false),
+                (f32::NAN, false),
+                (f32::from_bits(0xff80_0001), false),
+            ] {
+                let mut n = NeuralState::default();
+                bytemuck::cast_slice_mut::<NeuralState, f32>(std::slice::from_mut(&mut n))[w] = x;
+                assert_eq!(neural_is_finite(&n), finite, "word {w} = {x:e}");
+            }
+        }
+    }
 }
