@@ -16,7 +16,7 @@ data, binary = sys.argv[1], sys.argv[2]
 # (innermost frame first); the rest go to the first-level function under step_lanes.
 RULES = [
     ("sin/cos (the shared polynomial)", lambda ch: "sin_cos" in ch),
-    ("contact: terrain walks and gathers", lambda ch: any(
+    ("contact: terrain queries (walks, gathers, distances)", lambda ch: any(
         f in ch for f in ("walk_start", "vertex_at", "circle_vs_profile_lanes",
                           "capsule_vs_corners_lanes", "lower_bound"))),
     ("contact: forces, friction, sensors", lambda ch: "contact_forces" in ch),
@@ -28,7 +28,7 @@ RULES = [
     ("integrate", lambda ch: "integrate" in ch),
     ("divergence checks (state, neural)", lambda ch: "state_is_sane" in ch or "neural_is_finite" in ch),
     ("status and metrics", lambda ch: "check_status" in ch or "accumulate_metrics" in ch),
-    ("commit: selects of the new state", lambda ch: "step_lanes" in ch),
+    ("commit, and the rest of step_lanes (its own selects)", lambda ch: "step_lanes" in ch),
     ("lane refill and transposition", lambda ch: "run_queue" in ch or "put_lane" in ch or "take_lane" in ch),
 ]
 

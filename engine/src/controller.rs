@@ -260,6 +260,11 @@ pub fn controller<R: Real>(
     let stand = params
         .controller
         .eq(R::U32::splat(ControllerKind::Stand as u32));
+    if cpg.all() {
+        // Every lane runs the CPG (a campaign's chunks): what the selects below would give,
+        // without the neural state's copy.
+        return cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural);
+    }
     if cpg.any() {
         let mut next = *neural;
         let (t, f) = cpg_controller(c, params.reflexes, g, q, qd, kin, contact, &mut next);
