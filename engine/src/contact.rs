@@ -184,6 +184,31 @@ fn vertex_at<R: Real>(list: &[Vertex], j: R::U32) -> (R, R) {
     (R::gather(words, i), R::gather(words, i + R::U32::splat(1)))
 }
 
+/// Vertex `j` (per lane) of a list as a point ([`vertex_at`]).
+#[inline(always)]
+fn point_at<R: Real>(list: &[Vertex], j: R::U32) -> R::V2 {
+    let (x, z) = vertex_at::<R>(list, j);
+    R::v2(x, z)
+}
+
+/// Lanes whose walk start `j` is no hint: outside the lane's range `[first, end]`, or `x` NaN.
+#[inline(always)]
+fn unusable_start<R: Real>(first: R::U32, end: R::U32, x: R, j: R::U32) -> R::Mask {
+    j.lt(first) | end.lt(j) | !x.eq(x)
+}
+
+/// Lanes whose walk steps back from `j`: the point before it (at `x_before`) is at or after `x`.
+#[inline(always)]
+fn steps_back<R: Real>(first: R::U32, j: R::U32, x_before: R, x: R) -> R::Mask {
+    first.lt(j) & x_before.ge(x)
+}
+
+/// Lanes whose walk steps on from `j`: the point at it (at `x_at`) is before `x`.
+#[inline(always)]
+fn steps_on<R: Real>(end: R::U32, j: R::U32, x_at: R, x: R) -> R::Mask {
+    j.lt(end) & x_at.lt(x)
+}
+
 /// Smallest index `i` in `[first, end)` of a sorted list with `x_i >= x`, or `end`, for one lane
 /// ([`first_vertex_at_or_after`] on the lane's own range; a NaN `x` gives `first`).
 #[inline]
@@ -208,7 +233,7 @@ fn walk_start<R: Real>(
     };
     let one = R::U32::splat(1);
     let mut j = *hint;
-    let unusable = j.lt(first) | end.lt(j) | !x.eq(x);
+    let unusable = unusable_start(first, end, x, j);
     if unusable.any() {
         j = R::U32::from_fn(|l| {
             if unusable.lane(l) {
@@ -220,7 +245,7 @@ fn walk_start<R: Real>(
     }
     loop {
         let (xb, _) = vertex_at::<R>(list, j.wrapping_sub(one));
-        let back = first.lt(j) & xb.ge(x);
+        let back = steps_back(first, j, xb, x);
         if !back.any() {
             break;
         }
@@ -228,7 +253,7 @@ fn walk_start<R: Real>(
     }
     loop {
         let (xf, _) = vertex_at::<R>(list, j);
-        let fwd = j.lt(end) & xf.lt(x);
+        let fwd = steps_on(end, j, xf, x);
         if !fwd.any() {
             break;
         }
@@ -251,27 +276,21 @@ fn profile_first_segment<R: Real>(
     let one = R::U32::splat(1);
     let (first, end) = (t.vertex_first, t.vertex_end);
     let first_of = |start: R::U32| R::U32::select(first.lt(start), start.wrapping_sub(one), start);
-    let gather = |j: R::U32| {
-        let (vx, vz) = vertex_at::<R>(t.vertices, j);
-        R::v2(vx, vz)
-    };
     let Some(hint) = hint else {
         let j = first_of(walk_start(t.vertices, first, end, x, None));
-        return (j, gather(j), None);
+        return (j, point_at::<R>(t.vertices, j), None);
     };
     let j = *hint.start;
     let [a, b] = *hint.segment;
-    let usable = !(j.lt(first) | end.lt(j) | !x.eq(x));
-    let after_first = first.lt(j);
     // The walk's two comparisons, on vertex start − 1 (the segment's `a` where there is one) and
     // vertex start (its `b`, or its `a` at the list's first vertex).
-    let back = after_first & a.x().ge(x);
-    let fwd = j.lt(end) & R::select(after_first, b.x(), a.x()).lt(x);
-    if (usable & !back & !fwd).all() {
+    let x_at = R::select(first.lt(j), b.x(), a.x());
+    let moves = unusable_start(first, end, x, j) | steps_back(first, j, a.x(), x);
+    if !(moves | steps_on(end, j, x_at, x)).any() {
         return (first_of(j), a, Some(b));
     }
     let j = first_of(walk_start(t.vertices, first, end, x, Some(hint.start)));
-    let (a, b) = (gather(j), gather(j + one));
+    let (a, b) = (point_at::<R>(t.vertices, j), point_at::<R>(t.vertices, j + one));
     *hint.segment = [a, b];
     (j, a, Some(b))
 }
@@ -424,19 +443,13 @@ fn corner_first<R: Real>(
     };
     let j = *hint.start;
     let [before, at] = *hint.segment;
-    let usable = !(j.lt(first) | end.lt(j) | !x.eq(x));
-    let back = first.lt(j) & before.x().ge(x);
-    let fwd = j.lt(end) & at.x().lt(x);
-    if (usable & !back & !fwd).all() {
+    let moves = unusable_start(first, end, x, j) | steps_back(first, j, before.x(), x);
+    if !(moves | steps_on(end, j, at.x(), x)).any() {
         return (j, Some(at));
     }
     let j = walk_start(t.corners, first, end, x, Some(hint.start));
-    let gather = |j: R::U32| {
-        let (vx, vz) = vertex_at::<R>(t.corners, j);
-        R::v2(vx, vz)
-    };
-    let at = gather(j);
-    *hint.segment = [gather(j.wrapping_sub(one)), at];
+    let at = point_at::<R>(t.corners, j);
+    *hint.segment = [point_at::<R>(t.corners, j.wrapping_sub(one)), at];
     (j, Some(at))
 }
 
