@@ -290,7 +290,10 @@ fn profile_first_segment<R: Real>(
         return (first_of(j), a, Some(b));
     }
     let j = first_of(walk_start(t.vertices, first, end, x, Some(hint.start)));
-    let (a, b) = (point_at::<R>(t.vertices, j), point_at::<R>(t.vertices, j + one));
+    let (a, b) = (
+        point_at::<R>(t.vertices, j),
+        point_at::<R>(t.vertices, j + one),
+    );
     *hint.segment = [a, b];
     (j, a, Some(b))
 }
@@ -592,6 +595,7 @@ fn apply<R: Real>(
     let zero = R::v2(R::splat(0.0), R::splat(0.0));
     if !hit.hit.any() {
         slip[slot] = R::splat(0.0);
+        out.forces[slot] = zero;
         return zero;
     }
     let v = point_velocity(kin, body, hit.point);
@@ -663,9 +667,28 @@ pub fn contact_forces<R: Real>(
     kin: &KinematicsOf<R>,
     slip: &mut [R; NCONTACTS],
     tau: &mut [R; NDOF],
-    mut hints: Option<&mut ContactHints<R>>,
+    hints: Option<&mut ContactHints<R>>,
 ) -> ContactForcesOf<R> {
     let mut out = ContactForcesOf::<R>::default();
+    contact_forces_into(c, friction, terrain, kin, slip, tau, hints, &mut out);
+    out
+}
+
+/// [`contact_forces`] into `out`, every word of which it writes: the lane step's form, which
+/// neither clears nor copies the 2 KB of a chunk's forces.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn contact_forces_into<R: Real>(
+    c: &ModelConsts,
+    friction: R,
+    terrain: &TerrainLanes<R>,
+    kin: &KinematicsOf<R>,
+    slip: &mut [R; NCONTACTS],
+    tau: &mut [R; NDOF],
+    mut hints: Option<&mut ContactHints<R>>,
+    out: &mut ContactForcesOf<R>,
+) {
+    out.contacts = R::U32::splat(0);
     for i in 0..NLEGS {
         let l = &kin.legs[i];
         let h = slot_hint(&mut hints, foot_slot(i));
@@ -678,7 +701,7 @@ pub fn contact_forces<R: Real>(
             Body::Shank(i),
             foot,
             slip,
-            &mut out,
+            out,
             tau,
         );
         if has_ankle(c) {
@@ -695,7 +718,7 @@ pub fn contact_forces<R: Real>(
             Body::Thigh(i),
             knee,
             slip,
-            &mut out,
+            out,
             tau,
         );
         // The shank capsule stops short of the foot circle, which covers the foot's own region.
@@ -710,7 +733,7 @@ pub fn contact_forces<R: Real>(
             Body::Shank(i),
             shank,
             slip,
-            &mut out,
+            out,
             tau,
         );
     }
@@ -725,9 +748,8 @@ pub fn contact_forces<R: Real>(
             Body::Trunk,
             corner,
             slip,
-            &mut out,
+            out,
             tau,
         );
     }
-    out
 }

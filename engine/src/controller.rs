@@ -237,8 +237,10 @@ fn has<R: Real>(bits: R::U32, flag: u32) -> R::Mask {
     (bits & R::U32::splat(flag)).nonzero()
 }
 
-/// The controller stage: commanded joint torques `[hip, knee]` per leg; advances the neural
-/// state by `dt` for the `cpg` controller (in the lanes that run it).
+/// The controller stage: commanded joint torques `[hip, knee]` per leg, and into `next` (every
+/// word of it) the neural state after `neural`: advanced by `dt` in the lanes that run the `cpg`
+/// controller, `neural`'s own in the others. (Two states, not one updated in place, so that the
+/// step keeps the state before without copying it.)
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn controller<R: Real>(
@@ -249,7 +251,8 @@ pub fn controller<R: Real>(
     qd: &[R; NDOF],
     kin: &KinematicsOf<R>,
     contact: &ContactForcesOf<R>,
-    neural: &mut NeuralOf<R>,
+    neural: &NeuralOf<R>,
+    next: &mut NeuralOf<R>,
 ) -> (JointTorquesOf<R>, FeedsOf<R>) {
     let zero = R::splat(0.0);
     let mut tau = [[zero; 2]; NLEGS];
@@ -263,14 +266,25 @@ pub fn controller<R: Real>(
     if cpg.all() {
         // Every lane runs the CPG (a campaign's chunks): what the selects below would give,
         // without the neural state's copy.
-        return cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural);
+        return cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural, next);
     }
+    *next = *neural;
     if cpg.any() {
-        let mut next = *neural;
-        let (t, f) = cpg_controller(c, params.reflexes, g, q, qd, kin, contact, &mut next);
+        let mut advanced = *neural;
+        let (t, f) = cpg_controller(
+            c,
+            params.reflexes,
+            g,
+            q,
+            qd,
+            kin,
+            contact,
+            neural,
+            &mut advanced,
+        );
         tau = t;
         feeds = f;
-        select_neural(cpg, &next, neural);
+        select_neural(cpg, &advanced, next);
         for t in tau.iter_mut().flatten() {
             *t = R::select(cpg, *t, zero);
         }
@@ -305,8 +319,8 @@ pub fn select_neural<R: Real>(m: R::Mask, next: &NeuralOf<R>, neural: &mut Neura
 }
 
 /// The paper's neural controller (Fig. 9): the oscillators' torques at the hips, the knee PD of
-/// eq. (4), and the reflexes of eq. (10) fed into the oscillators, which then advance by `dt`.
-/// `reflexes` holds each lane's `REFLEX_*` bits.
+/// eq. (4), and the reflexes of eq. (10) fed into the oscillators, which then advance by `dt`
+/// from `neural` into `next` (every word of it). `reflexes` holds each lane's `REFLEX_*` bits.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn cpg_controller<R: Real>(
@@ -317,7 +331,8 @@ pub fn cpg_controller<R: Real>(
     qd: &[R; NDOF],
     kin: &KinematicsOf<R>,
     contact: &ContactForcesOf<R>,
-    neural: &mut NeuralOf<R>,
+    neural: &NeuralOf<R>,
+    next: &mut NeuralOf<R>,
 ) -> (JointTorquesOf<R>, FeedsOf<R>) {
     let k = R::splat;
     let zero = k(0.0);
@@ -333,7 +348,7 @@ pub fn cpg_controller<R: Real>(
     for (i, y) in y_e.iter_mut().enumerate() {
         *y = neuron_output(neural.u_e[i]);
     }
-    let n = *neural;
+    let n = neural;
     for i in 0..NLEGS {
         let (h, kn) = (hip_index(i), knee_index(i));
         let ntr = oscillator_torque(g, n.u_e[i], n.u_f[i]);
@@ -346,7 +361,7 @@ pub fn cpg_controller<R: Real>(
         // sensor instead, a loaded leg never flexes its knee and so never lifts off: all four feet
         // stay planted and the robot collapses within a second.)
         let phase = knee_phase_step(n.knee_phase[i], ntr, supporting);
-        neural.knee_phase[i] = phase;
+        next.knee_phase[i] = phase;
         let swinging = (touchdown_rule & knee_swinging(phase)) | (!touchdown_rule & flexor);
         let knee_target = R::select(
             swinging,
@@ -371,14 +386,14 @@ pub fn cpg_controller<R: Real>(
         let er_fires = stumble & extensor & er_on;
         let er = R::select(er_fires, extensor_response(g.k_er, q[h] + kin.pitch), zero);
         feeds.extensor_response[i] = er;
-        neural.extensor_active[i] = R::select(er_fires, k(1.0), zero);
+        next.extensor_active[i] = R::select(er_fires, k(1.0), zero);
         feed_e = R::select(er_fires, feed_e + er, feed_e);
         // The flexor response answers a stumble of a swinging leg: one whose flexor is active
         // (N_Tr > 0) and that has not touched down since its swing began. A leg that has landed
         // (while its flexor is still active) is supporting; a push on it is not a stumble, and
         // lifting it threw the robot on the bumps (ablation, all reflexes, seeds 5 / 0: bumps
         // 88% / 88% → 100% / 100%, the course 81% / 88% → 75% / 100%, the rest unchanged).
-        let timer = neural.flexor_timer[i];
+        let timer = n.flexor_timer[i];
         let starts = fr_on & stumble & flexor & !phase.eq(k(KNEE_STANCE_LANDED)) & timer.lt(zero);
         let timer = R::select(starts, zero, timer);
         let running = fr_on & timer.ge(zero);
@@ -391,7 +406,7 @@ pub fn cpg_controller<R: Real>(
         feed_f = R::select(running, feed_f + fr, feed_f);
         let advanced = timer + k(c.dt);
         let advanced = R::select(advanced.gt(g.flexor_duration), k(-1.0), advanced);
-        neural.flexor_timer[i] = R::select(running, advanced, timer);
+        next.flexor_timer[i] = R::select(running, advanced, timer);
         feeds.extensor[i] = feed_e;
         feeds.flexor[i] = feed_f;
         // Eq. (1) with the trot network's extensor links.
@@ -407,10 +422,10 @@ pub fn cpg_controller<R: Real>(
             feed_e + network,
             feed_f,
         );
-        neural.u_e[i] = ue;
-        neural.u_f[i] = uf;
-        neural.v_e[i] = ve;
-        neural.v_f[i] = vf;
+        next.u_e[i] = ue;
+        next.u_f[i] = uf;
+        next.v_e[i] = ve;
+        next.v_f[i] = vf;
     }
     (tau, feeds)
 }

@@ -97,6 +97,39 @@ pub struct KinematicsOf<R: Real> {
 /// One instance's kinematics.
 pub type Kinematics = KinematicsOf<f32>;
 
+/// Leg `i`'s joints and link rates, on the trunk at `base` with x axis `axis` and pitch `pitch`.
+#[inline(always)]
+fn leg_kinematics<R: Real>(
+    c: &ModelConsts,
+    q: &[R],
+    qd: &[R],
+    base: R::V2,
+    axis: R::V2,
+    pitch: R,
+    i: usize,
+) -> LegKinematicsOf<R> {
+    let h = q[hip_index(i)];
+    let k = q[knee_index(i)];
+    let phi1 = pitch + h;
+    let phi2 = phi1 - k;
+    let hip = base + axis * R::splat(c.hip_x[i]);
+    let thigh_dir = down_dir(phi1);
+    let knee = hip + thigh_dir * R::splat(c.thigh_length);
+    let shank_dir = down_dir(phi2);
+    let foot = knee + shank_dir * R::splat(c.shank_length);
+    let thigh_rate = qd[2] + qd[hip_index(i)];
+    let shank_rate = thigh_rate - qd[knee_index(i)];
+    LegKinematicsOf {
+        hip,
+        knee,
+        foot,
+        thigh_dir,
+        shank_dir,
+        thigh_rate,
+        shank_rate,
+    }
+}
+
 /// Forward kinematics: positions of every joint and rates of every link.
 #[inline(always)]
 pub fn kinematics<R: Real>(c: &ModelConsts, q: &[R], qd: &[R]) -> KinematicsOf<R> {
@@ -105,29 +138,14 @@ pub fn kinematics<R: Real>(c: &ModelConsts, q: &[R], qd: &[R]) -> KinematicsOf<R
     let pitch = q[2];
     let (s, co) = sin_cos(pitch);
     let axis = R::v2(co, s);
-    let mut legs = [LegKinematicsOf::<R>::default(); NLEGS];
-    for (i, leg) in legs.iter_mut().enumerate() {
-        let h = q[hip_index(i)];
-        let k = q[knee_index(i)];
-        let phi1 = pitch + h;
-        let phi2 = phi1 - k;
-        let hip = base + axis * R::splat(c.hip_x[i]);
-        let thigh_dir = down_dir(phi1);
-        let knee = hip + thigh_dir * R::splat(c.thigh_length);
-        let shank_dir = down_dir(phi2);
-        let foot = knee + shank_dir * R::splat(c.shank_length);
-        let thigh_rate = qd[2] + qd[hip_index(i)];
-        let shank_rate = thigh_rate - qd[knee_index(i)];
-        *leg = LegKinematicsOf {
-            hip,
-            knee,
-            foot,
-            thigh_dir,
-            shank_dir,
-            thigh_rate,
-            shank_rate,
-        };
-    }
+    // An array of the legs themselves, not a cleared one filled in: the clear was a 3 KB memset
+    // per chunk step. (The type fails to compile if NLEGS changes.)
+    let legs: [LegKinematicsOf<R>; NLEGS] = [
+        leg_kinematics(c, q, qd, base, axis, pitch, 0),
+        leg_kinematics(c, q, qd, base, axis, pitch, 1),
+        leg_kinematics(c, q, qd, base, axis, pitch, 2),
+        leg_kinematics(c, q, qd, base, axis, pitch, 3),
+    ];
     KinematicsOf {
         base,
         base_vel,

@@ -20,7 +20,9 @@
 //! push) are the stages' inputs beside the model.
 
 use crate::actuator::{JointTorquesOf, actuators, passive};
-use crate::contact::{ContactForcesOf, ContactHints, TerrainLanes, TerrainView, contact_forces};
+use crate::contact::{
+    ContactForcesOf, ContactHints, TerrainLanes, TerrainView, contact_forces_into,
+};
 use crate::controller::{FeedsOf, controller};
 use crate::dynamics::{mass_matrix_and_bias, solve_accelerations};
 use crate::gains::{GainLanes, Gains};
@@ -49,6 +51,8 @@ pub struct StepReportOf<R: Real> {
     pub qdd: [R; NDOF],
     /// N, the push's horizontal force on the trunk in this step (0 outside its window).
     pub push_force: R,
+    /// The neural state the controller advanced to (what the lanes that committed now hold).
+    pub neural: NeuralOf<R>,
 }
 
 /// What one instance's step measured.
@@ -104,7 +108,8 @@ fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
 /// Advances every lane of a chunk (one instance per lane, on its lane of `terrain`) by one
 /// step. Lanes that are frozen (fell, diverged or stopped) are left untouched. With `TRACE`,
 /// `report` receives the stages' outputs (of the lanes that stepped; it is left as it was when no
-/// lane steps); `hints` speeds up the contact stage's terrain walks (see
+/// lane steps); without, only its contact forces and neural state are written (the stages'
+/// scratch); `hints` speeds up the contact stage's terrain walks (see
 /// [`crate::contact::ContactHints`]) without changing its result.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -134,9 +139,22 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let mut tau = [R::splat(0.0); NDOF];
     let mut slip = state.slip;
     let mu = friction(c, disturbance);
-    let contact = contact_forces(c, mu, terrain, &kin, &mut slip, &mut tau, hints);
+    // The contact stage writes its forces into the report in every step (its scratch, with or
+    // without TRACE), so that a chunk's 2 KB of them are neither cleared nor copied.
+    contact_forces_into(
+        c,
+        mu,
+        terrain,
+        &kin,
+        &mut slip,
+        &mut tau,
+        hints,
+        &mut report.contact,
+    );
+    let contact = &report.contact;
     let pushed = push(c, disturbance, state.steps, &mut tau);
-    let mut new_neural = *neural;
+    // The report is the controller's scratch too: the neural state before stays where it is,
+    // with no copy, for the lanes that will not commit.
     let (command, feeds) = controller(
         c,
         params,
@@ -144,12 +162,13 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         &state.q,
         &state.qd,
         &kin,
-        &contact,
-        &mut new_neural,
+        contact,
+        neural,
+        &mut report.neural,
     );
+    let new_neural = &report.neural;
     let (torque, power) = actuators(c, &command);
     if TRACE {
-        report.contact = contact;
         report.push_force = pushed;
         report.feeds = feeds;
         report.torque = torque;
@@ -175,7 +194,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         report.qdd = qdd;
     }
     let (q, qd) = integrate(c, &state.q, &state.qd, &qdd, fix_base);
-    let ok = state_is_sane(c, &q, &qd) & neural_is_finite(&new_neural);
+    let ok = state_is_sane(c, &q, &qd) & neural_is_finite(new_neural);
     state.status = set_bits::<R>(live & !ok, state.status, STATUS_DIVERGED);
     let commit = live & ok;
     if !commit.any() {
@@ -185,7 +204,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         q: &q,
         qd: &qd,
         slip: &slip,
-        neural: &new_neural,
+        neural: new_neural,
         contacts: contact.contacts,
     };
     // Most steps every lane commits: the same selects with a constant mask fold to plain stores.

@@ -206,7 +206,17 @@ fn cpu_probe(
 
     let mut neural = s.neural;
     let gains = s.gains.lanes();
-    let (command, _) = controller(c, &s.params, &gains, &q, &qd, &kin, &contact, &mut neural);
+    let (command, _) = controller(
+        c,
+        &s.params,
+        &gains,
+        &q,
+        &qd,
+        &kin,
+        &contact,
+        &s.neural,
+        &mut neural,
+    );
     for i in 0..NLEGS {
         out.extend(command[i]);
         out.extend([

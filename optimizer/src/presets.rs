@@ -1,5 +1,6 @@
-//! The embedded campaigns (`quadcpg optimize --preset NAME`): the default frontier campaign, the
-//! paper's, and a longer frontier run that `docs/src/results/frontier.md` comes from.
+//! The embedded campaigns (`quadcpg optimize --preset NAME`): the default frontier campaign, a
+//! longer frontier run that `docs/src/results/frontier.md` comes from, the frontier with the hip
+//! motor co-designed, and the paper's.
 
 use crate::error::FieldError;
 
@@ -18,13 +19,18 @@ pub struct Preset {
 pub const PRESETS: &[Preset] = &[
     Preset {
         name: "frontier",
-        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 2.5 min on 2 cores)",
+        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 2 min on 2 cores)",
         text: include_str!("presets/frontier.toml"),
     },
     Preset {
         name: "frontier-long",
-        summary: "the frontier with 4x the search, a larger selection and a finer envelope: docs/src/results/frontier.md (about 9 min)",
+        summary: "the frontier with 2x the search, a larger selection and a finer envelope: docs/src/results/frontier.md (about 4 min)",
         text: include_str!("presets/frontier_long.toml"),
+    },
+    Preset {
+        name: "frontier-hip",
+        summary: "the frontier with the hip motor's torque limit co-designed in [2, 6] N·m: a table for a stronger robot, with its model (about 2 min)",
+        text: include_str!("presets/frontier_hip.toml"),
     },
     Preset {
         name: "paper",
@@ -84,6 +90,23 @@ mod tests {
     fn the_paper_preset_is_every_fields_default() {
         let c = Campaign::from_toml(preset("paper").unwrap().text).unwrap();
         assert_eq!(c, Campaign::default());
+    }
+
+    #[test]
+    fn the_hip_preset_is_the_frontier_with_the_hip_motors_torque_limit_searched_from_the_models_value()
+     {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (frontier, mut hip) = (load("frontier"), load("frontier-hip"));
+        let bound = hip.search.bounds.remove("model.hip_motor.torque_limit");
+        let limit = f64::from(engine::Model::default().hip_motor.torque_limit);
+        assert_eq!(
+            bound.map(|b| b[0]),
+            Some(limit),
+            "the search starts at the model's 2 N·m"
+        );
+        assert!(bound.unwrap()[1] >= 3.0 * limit, "{bound:?}");
+        hip.name = frontier.name.clone();
+        assert_eq!(hip, frontier, "everything else is the default campaign's");
     }
 
     #[test]

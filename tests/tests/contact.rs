@@ -338,3 +338,72 @@ fn circle_vs_profile_depth_is_radius_minus_the_f64_signed_distance_near_corners(
     }
     assert!(hits > 2000 && inside > 500, "{hits} hits, {inside} inside");
 }
+
+#[test]
+fn the_contact_stage_writes_every_force_and_bit_whatever_its_output_held_before() {
+    // The lane step gives the contact stage last step's forces as its output (no clear): the
+    // slots that touch and those that do not must all be written.
+    use engine::contact::{
+        ContactForces, ContactHints, TerrainLanes, contact_forces, contact_forces_into,
+    };
+    let c = ModelConsts::from_model(&Model::default());
+    let set = terrain("step:0.03");
+    let view = engine::TerrainView::of(&set, 0);
+    let s = standing_state(&c, 0.0, 0.0, 0.0);
+    let mut q = s.q;
+    q[1] -= 0.002; // every foot 2 mm into the ground; the knees, shanks and trunk clear of it
+    let kin = engine::kinematics::kinematics(&c, &q, &[0.1; NDOF]);
+    let run = |out: &mut ContactForces| {
+        let (mut slip, mut tau) = ([0.01f32; NCONTACTS], [0.0f32; NDOF]);
+        let hints = None::<&mut ContactHints<f32>>;
+        contact_forces_into(
+            &c,
+            c.friction,
+            &TerrainLanes::one(&view),
+            &kin,
+            &mut slip,
+            &mut tau,
+            hints,
+            out,
+        );
+        (slip, tau)
+    };
+    let mut garbage = ContactForces {
+        forces: [glam::Vec2::new(f32::NAN, 1e9); NCONTACTS],
+        contacts: !0,
+    };
+    let (slip, tau) = run(&mut garbage);
+    let mut fresh = ContactForces::default();
+    assert_eq!(run(&mut fresh), (slip, tau));
+    let (mut slip2, mut tau2) = ([0.01f32; NCONTACTS], [0.0f32; NDOF]);
+    let by_value = contact_forces(
+        &c,
+        c.friction,
+        &TerrainLanes::one(&view),
+        &kin,
+        &mut slip2,
+        &mut tau2,
+        None::<&mut ContactHints<f32>>,
+    );
+    let bits = |o: &ContactForces| {
+        let mut b: Vec<u32> = o
+            .forces
+            .iter()
+            .flat_map(|f| [f.x.to_bits(), f.y.to_bits()])
+            .collect();
+        b.push(o.contacts);
+        b
+    };
+    assert_eq!(bits(&garbage), bits(&by_value));
+    assert_eq!(bits(&fresh), bits(&by_value));
+    let feet: u32 = (0..4).map(|i| 1 << foot_slot(i)).sum();
+    assert_eq!(by_value.contacts, feet, "the feet touch, nothing else");
+    assert!(
+        garbage
+            .forces
+            .iter()
+            .filter(|f| **f == glam::Vec2::ZERO)
+            .count()
+            >= NCONTACTS - 4
+    );
+}

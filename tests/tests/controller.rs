@@ -97,7 +97,8 @@ fn network_crossings(start: NeuralState, seconds: f32) -> [Vec<f32>; 4] {
     let mut out: [Vec<f32>; 4] = Default::default();
     let mut prev = [0.0f32; 4];
     for step in 0..(seconds / c.dt) as usize {
-        cpg_controller(&c, 0, &g.lanes(), &q, &qd, &kin, &contact, &mut n);
+        let before = n;
+        cpg_controller(&c, 0, &g.lanes(), &q, &qd, &kin, &contact, &before, &mut n);
         for i in 0..4 {
             let d = n.u_e[i] - n.u_f[i];
             if prev[i] < 0.0 && d >= 0.0 {
@@ -174,12 +175,23 @@ fn feeds_for(
 ) -> Feeds {
     let c = ModelConsts::from_model(&Model::default());
     let g = Gains::default();
-    let mut n = trot_initial_neural(&g, 0.0); // LF, RH extensor; RF, LH flexor
+    let n = trot_initial_neural(&g, 0.0); // LF, RH extensor; RF, LH flexor
     let kin = Kinematics {
         pitch,
         ..Default::default()
     };
-    cpg_controller(&c, reflexes, &g.lanes(), &q, &qd, &kin, &contact, &mut n).1
+    cpg_controller(
+        &c,
+        reflexes,
+        &g.lanes(),
+        &q,
+        &qd,
+        &kin,
+        &contact,
+        &n,
+        &mut n.clone(),
+    )
+    .1
 }
 
 #[test]
@@ -431,4 +443,68 @@ fn a_leg_that_has_landed_this_swing_does_not_answer_a_push_with_the_flexor_respo
     });
     assert!(stumbles > 0, "the face's push is a stumble");
     assert!(!fired, "but the landed leg's flexor response stays off");
+}
+
+#[test]
+fn the_controller_writes_every_word_of_the_next_neural_state_whatever_was_there() {
+    // The lane step hands the controller last step's state as its `next` (no clear, no copy):
+    // every word must be written, for every controller kind, with the reflexes firing.
+    let c = ModelConsts::from_model(&Model::default());
+    let g = Gains::default();
+    let mut n = trot_initial_neural(&g, 0.3);
+    n.flexor_timer[1] = 0.05; // a flexor response running on RF
+    let mut q = [0.0f32; NDOF];
+    q[hip_index(0)] = -0.2;
+    let qd = [0.3f32; NDOF];
+    let kin = Kinematics {
+        pitch: 0.1,
+        ..Default::default()
+    };
+    let contact = contact_with_leg_force(glam::Vec2::new(-30.0, 10.0), shank_slot(0));
+    let garbage = NeuralState {
+        u_e: [f32::NAN; 4],
+        u_f: [1e30; 4],
+        v_e: [-7.0; 4],
+        v_f: [f32::INFINITY; 4],
+        flexor_timer: [3.0; 4],
+        extensor_active: [0.5; 4],
+        knee_phase: [9.0; 4],
+    };
+    for kind in [
+        ControllerKind::None,
+        ControllerKind::Stand,
+        ControllerKind::Cpg,
+    ] {
+        let params = InstanceParams {
+            terrain: 0,
+            controller: kind as u32,
+            flags: 0,
+            reflexes: REFLEX_ALL,
+        };
+        let step = |start: NeuralState| {
+            let mut next = start;
+            let (tau, _) = controller(
+                &c,
+                &params,
+                &g.lanes(),
+                &q,
+                &qd,
+                &kin,
+                &contact,
+                &n,
+                &mut next,
+            );
+            (tau, next)
+        };
+        let (tau, from_garbage) = step(garbage);
+        let (tau2, from_zero) = step(NeuralState::default());
+        let bits = |s: &NeuralState| s.words().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&from_garbage), bits(&from_zero), "{kind:?}");
+        assert_eq!(tau, tau2, "{kind:?}");
+        if kind == ControllerKind::Cpg {
+            assert_ne!(from_zero, n, "the CPG advanced");
+        } else {
+            assert_eq!(from_zero, n, "{kind:?} keeps the neural state");
+        }
+    }
 }

@@ -418,7 +418,26 @@ pub fn reference_markdown() -> String {
             for (i, table) in parsed[..columns].iter().enumerate() {
                 out.push_str(&format!(" {} |", preset_cell(table, &section, key, i == 0)));
             }
-            out.push_str(&format!(" {} |\n", cell_text(&comment.join(" "))));
+            let sets = |t: &toml::Table| {
+                occurrences(t, &section.path)
+                    .iter()
+                    .any(|o| lookup(o, key).is_some())
+            };
+            let mut meaning = cell_text(&comment.join(" "));
+            if !parsed[..columns].iter().any(sets) {
+                // A field only another preset sets: say which, so "not set" does not read as
+                // "no preset uses it".
+                let names: Vec<String> = order[columns..]
+                    .iter()
+                    .zip(&parsed[columns..])
+                    .filter(|(_, t)| sets(t))
+                    .map(|(p, _)| format!("`{}`", p.name))
+                    .collect();
+                if !names.is_empty() {
+                    meaning.push_str(&format!(" (Set in {}.)", names.join(", ")));
+                }
+            }
+            out.push_str(&format!(" {meaning} |\n"));
         }
         if section.array {
             out.push_str("\nThe entries, per preset:\n\n");
@@ -517,6 +536,21 @@ mod tests {
                 _ => out.push((heading.clone(), k.clone(), v.clone(), array)),
             }
         }
+    }
+
+    #[test]
+    fn a_field_that_only_a_preset_outside_the_columns_sets_names_that_preset() {
+        let md = reference_markdown();
+        let row = md
+            .lines()
+            .find(|l| l.starts_with("| `model.hip_motor.torque_limit` |"))
+            .expect("the hip preset's co-designed bound has a row");
+        assert!(row.contains("(Set in `frontier-hip`.)"), "{row}");
+        let knee = md.lines().find(|l| l.starts_with("| `knee_kd` |")).unwrap();
+        assert!(
+            !knee.contains("Set in"),
+            "the frontier column sets it: {knee}"
+        );
     }
 
     #[test]
