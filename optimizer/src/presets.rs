@@ -24,7 +24,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "frontier-long",
-        summary: "the frontier with 2x the search, a larger selection and a finer envelope: docs/src/results/frontier.md (about 4 min)",
+        summary: "the frontier with 4x the search, a larger selection and a finer envelope: docs/src/results/frontier.md (about 6 min)",
         text: include_str!("presets/frontier_long.toml"),
     },
     Preset {
