@@ -19,7 +19,7 @@ RULES = [
     ("contact: terrain queries (walks, gathers, distances)", lambda ch: any(
         f in ch for f in ("walk_start", "vertex_at", "circle_vs_profile_lanes",
                           "capsule_vs_corners_lanes", "lower_bound"))),
-    ("contact: forces, friction, sensors", lambda ch: "contact_forces" in ch),
+    ("contact: forces, friction, sensors", lambda ch: "contact_forces" in ch or "contact_forces_into" in ch),
     ("kinematics", lambda ch: "kinematics" in ch),
     ("controller (CPG, reflexes, knee PD)", lambda ch: "controller" in ch),
     ("actuators and passive (limits, damping, end stops)", lambda ch: "actuators" in ch or "passive" in ch),
