@@ -268,26 +268,17 @@ pub fn controller<R: Real>(
         // without the neural state's copy.
         return cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural, next);
     }
-    *next = *neural;
     if cpg.any() {
-        let mut advanced = *neural;
-        let (t, f) = cpg_controller(
-            c,
-            params.reflexes,
-            g,
-            q,
-            qd,
-            kin,
-            contact,
-            neural,
-            &mut advanced,
-        );
+        let (t, f) = cpg_controller(c, params.reflexes, g, q, qd, kin, contact, neural, next);
         tau = t;
         feeds = f;
-        select_neural(cpg, &advanced, next);
+        // The lanes that do not run the CPG keep their neural state.
+        select_neural(!cpg, neural, next);
         for t in tau.iter_mut().flatten() {
             *t = R::select(cpg, *t, zero);
         }
+    } else {
+        *next = *neural;
     }
     if stand.any() {
         for (i, t) in tau.iter_mut().enumerate() {
@@ -348,10 +339,9 @@ pub fn cpg_controller<R: Real>(
     for (i, y) in y_e.iter_mut().enumerate() {
         *y = neuron_output(neural.u_e[i]);
     }
-    let n = neural;
     for i in 0..NLEGS {
         let (h, kn) = (hip_index(i), knee_index(i));
-        let ntr = oscillator_torque(g, n.u_e[i], n.u_f[i]);
+        let ntr = oscillator_torque(g, neural.u_e[i], neural.u_f[i]);
         feeds.ntr[i] = ntr;
         let supporting = contact.leg_force(i).y().gt(k(SUPPORT_FORCE));
         let extensor = ntr.lt(zero);
@@ -360,7 +350,7 @@ pub fn cpg_controller<R: Real>(
         // dominates (N_Tr > 0) and in its supporting phase otherwise. (Deciding by the force
         // sensor instead, a loaded leg never flexes its knee and so never lifts off: all four feet
         // stay planted and the robot collapses within a second.)
-        let phase = knee_phase_step(n.knee_phase[i], ntr, supporting);
+        let phase = knee_phase_step(neural.knee_phase[i], ntr, supporting);
         next.knee_phase[i] = phase;
         let swinging = (touchdown_rule & knee_swinging(phase)) | (!touchdown_rule & flexor);
         let knee_target = R::select(
@@ -393,7 +383,7 @@ pub fn cpg_controller<R: Real>(
         // (while its flexor is still active) is supporting; a push on it is not a stumble, and
         // lifting it threw the robot on the bumps (ablation, all reflexes, seeds 5 / 0: bumps
         // 88% / 88% → 100% / 100%, the course 81% / 88% → 75% / 100%, the rest unchanged).
-        let timer = n.flexor_timer[i];
+        let timer = neural.flexor_timer[i];
         let starts = fr_on & stumble & flexor & !phase.eq(k(KNEE_STANCE_LANDED)) & timer.lt(zero);
         let timer = R::select(starts, zero, timer);
         let running = fr_on & timer.ge(zero);
@@ -415,10 +405,10 @@ pub fn cpg_controller<R: Real>(
         let (ue, uf, ve, vf) = matsuoka_step(
             g,
             c.dt,
-            n.u_e[i],
-            n.u_f[i],
-            n.v_e[i],
-            n.v_f[i],
+            neural.u_e[i],
+            neural.u_f[i],
+            neural.v_e[i],
+            neural.v_f[i],
             feed_e + network,
             feed_f,
         );
