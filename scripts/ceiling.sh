@@ -1,0 +1,205 @@
+#!/usr/bin/env bash
+# The frontier's ceiling on the model's own robot: how much of the default (frontier) campaign's
+# held-out distribution any table found crosses. For each family of FAMILIES, a specialist: the
+# default campaign searched on that family alone (the same 19 values, budget and seed; every other
+# family removed). Then every table (the specialists, the tables given on the command line, Table
+# 1) is scored on ONE fixed held-out set of the whole frontier distribution, the study's
+# (`quadcpg evaluate --seed HELDOUT_SEED`), and the ceiling is the best rate any of them reaches
+# on each family, weighted by the family's episodes. No single table reaches it: it is an upper
+# bound, per family, on what the search has found, and the gap to 85% says how much of the
+# distribution lies past every table's reach. Then the envelope (128 starts and 8 points a family,
+# as frontier.md's; the knee rule) of each specialist beside the frontier table,
+# docs/frontier-best.toml: how far a table reaches on one family when it is tuned for that family
+# alone. Writes docs/src/results/frontier-ceiling.md and ships the specialists of SHIP (default
+# "step bumps") as docs/specialists/FAMILY-best.toml.
+#
+#   scripts/ceiling.sh [OUT_DIR] [TABLE.toml ...]
+#   e.g. scripts/optimizer-study.sh --preset frontier study-frontier &&
+#        scripts/ceiling.sh ceiling study-frontier/seed-*/best.toml docs/frontier-best.toml
+#
+# Environment: QUADCPG (the binary; default target/release/quadcpg, built if missing), FAMILIES
+# (default "slope_up step bumps push course pair", the families the generalists score lowest on),
+# BUDGET (search episodes per specialist, default the default campaign's), EPISODES (held-out
+# episodes, default 2000), HELDOUT_SEED (default 1000, the study's), SEED (the specialists' master
+# seed, default 1), STARTS (the envelope's starts per point, default 128). A finished specialist
+# in OUT_DIR is reused. About 2 minutes per specialist on a 2-core machine. Needs python3
+# (standard library only).
+set -euo pipefail
+OUT=$(realpath -m "${1:-ceiling}")
+shift || true
+TABLES=()
+for t in "$@"; do TABLES+=("$(realpath "$t")"); done
+[ -n "${QUADCPG:-}" ] && QUADCPG=$(realpath "$QUADCPG")
+cd "$(dirname "$0")/.."
+FAMILIES=${FAMILIES:-"slope_up step bumps push course pair"}
+EPISODES=${EPISODES:-2000}
+HELDOUT_SEED=${HELDOUT_SEED:-1000}
+SEED=${SEED:-1}
+STARTS=${STARTS:-128}
+SHIP=${SHIP:-"step bumps"}
+BUDGET=${BUDGET:-}
+Q=${QUADCPG:-target/release/quadcpg}
+if [ ! -x "$Q" ]; then
+    cargo build --release -p quadcpg
+fi
+mkdir -p "$OUT/scores"
+"$Q" optimize --print-default > "$OUT/default.toml"
+# The held-out distribution is the default's whole; a specialist keeps one family of it, has no
+# envelope or test stage of its own (every table is scored on the shared set instead).
+for f in $FAMILIES; do
+    dir="$OUT/specialist-$f"
+    if [ -s "$dir/best.toml" ]; then
+        echo "specialist $f: done already" >&2
+        continue
+    fi
+    rm -rf "$dir"
+    python3 - "$OUT/default.toml" "$f" "$SEED" "$BUDGET" > "$OUT/specialist-$f.toml" <<'EOF'
+import sys
+path, family, seed, budget = sys.argv[1:5]
+text = open(path).read()
+head, *blocks = text.split("[[scenarios.families]]")
+tail = blocks[-1].split("\n[selection]", 1)
+blocks[-1], rest = tail[0], "\n[selection]" + tail[1]
+kept = [b for b in blocks if f'kind = "{family}"' in b]
+if len(kept) != 1:
+    sys.exit(f"ceiling.sh: no family {family!r} in the default campaign")
+out = []
+skip = False
+for line in (head + "[[scenarios.families]]" + kept[0] + rest).splitlines(keepends=True):
+    if line.startswith("["):
+        skip = line.strip() == "[report.envelope]"
+    if skip:
+        continue
+    if line.startswith("name = "):
+        line = f'name = "frontier-{family}-specialist"\n'
+    elif line.startswith("seed = "):
+        line = f"seed = {seed}\n"
+    elif line.startswith("test_episodes = "):
+        line = "test_episodes = 0\n"
+    elif budget and line.startswith("episodes = "):
+        line = f"episodes = {budget}\n"
+    out.append(line)
+sys.stdout.write("".join(out))
+EOF
+    start=$(date +%s)
+    "$Q" optimize "$OUT/specialist-$f.toml" --out "$dir" --backend cpu --json > "$OUT/optimize-$f.json"
+    echo "specialist $f: campaign in $(( $(date +%s) - start )) s" >&2
+done
+: > "$OUT/table1.toml"   # an empty gain table: every gain at its Table 1 value
+score() { # score NAME FILE: the table's held-out result, OUT/scores/NAME.json
+    "$Q" evaluate --gains "$2" --campaign "$OUT/default.toml" --episodes "$EPISODES" \
+        --seed "$HELDOUT_SEED" --no-table1 --backend cpu --json > "$OUT/scores/$1.tmp"
+    mv "$OUT/scores/$1.tmp" "$OUT/scores/$1.json"
+}
+: > "$OUT/tables.txt"
+score table1 "$OUT/table1.toml"
+echo "table1 Table 1" >> "$OUT/tables.txt"
+for f in $FAMILIES; do
+    score "specialist-$f" "$OUT/specialist-$f/best.toml"
+    echo "specialist-$f the $f specialist" >> "$OUT/tables.txt"
+done
+k=0
+for t in "${TABLES[@]}"; do
+    k=$((k + 1))
+    score "table-$k" "$t"
+    label=${t#"$PWD/"}
+    case "$t" in # an optimizer-study.sh seed's tables
+        */seed-*/best.toml) label="the study's CMA-ES, seed $(basename "$(dirname "$t")" | cut -d- -f2)" ;;
+        */seed-*/random.toml) label="the study's random search, seed $(basename "$(dirname "$t")" | cut -d- -f2)" ;;
+    esac
+    echo "table-$k $label" >> "$OUT/tables.txt"
+done
+env_args=()
+for f in $FAMILIES; do env_args+=(--gains "$f=$OUT/specialist-$f/best.toml"); done
+"$Q" experiment envelope "${env_args[@]}" --gains frontier=docs/frontier-best.toml \
+    --starts "$STARTS" --points 8 --knee-falls --backend cpu > "$OUT/envelope.txt"
+. scripts/stamp.sh
+mkdir -p docs/specialists
+for f in $SHIP; do
+    {
+        echo "# The $f specialist: the default (frontier) campaign searched on its $f family alone, for the"
+        echo "# model's own robot. Written by scripts/ceiling.sh; its reach (and what it gives up) is in"
+        echo "# docs/src/results/frontier-ceiling.md."
+        cat "$OUT/specialist-$f/best.toml"
+    } > "docs/specialists/$f-best.toml"
+done
+budget=$(grep -m1 '^episodes = ' "$OUT/specialist-${FAMILIES%% *}.toml" | cut -d' ' -f3)
+python3 - "$OUT" "$FAMILIES" "$rev" "$machine" "$budget" "$EPISODES" "$HELDOUT_SEED" "$SEED" \
+    "$*" "$STARTS" "$SHIP" > docs/src/results/frontier-ceiling.md <<'EOF'
+import json, math, sys
+out, families, rev, machine, budget, episodes, hseed, seed, args, starts, ship = sys.argv[1:12]
+families = families.split()
+names = [line.split(" ", 1) for line in open(f"{out}/tables.txt").read().splitlines()]
+scores = {n: json.load(open(f"{out}/scores/{n}.json")) for n, _ in names}
+label = dict(names)
+fam_rows = scores["table1"]["families"]
+fams = [r["family"] for r in fam_rows]
+n_f = {r["family"]: r["episodes"] for r in fam_rows}
+N = sum(n_f.values())
+rate = {n: {r["family"]: r["success_rate"] for r in s["families"]} for n, s in scores.items()}
+generalists = [n for n, _ in names if n.startswith("table-")]
+
+def wilson(k, n):
+    z = 1.96
+    p = k / n
+    c = (p + z * z / (2 * n)) / (1 + z * z / n)
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return c - h, c + h
+
+def pct(x):
+    return f"{100 * x:.1f}%"
+
+n_args = len(args.split())
+print(f"<!-- written by scripts/ceiling.sh OUT_DIR with {n_args} tables (named in the last table) "
+      f"(FAMILIES=\"{' '.join(families)}\" SEED={seed}); commit {rev}; {machine} -->")
+print("# The frontier's ceiling on the 2 N·m robot")
+print()
+print(f"Written by `scripts/ceiling.sh`. Every table is scored on one fixed held-out set of the "
+      f"default (frontier) campaign's whole distribution: {N} episodes (seed {hseed}, the "
+      f"optimiser study's), none of which any search saw. A *specialist* is the default campaign "
+      f"searched on one family alone (the same 19 values, {budget} episodes, master seed {seed}). "
+      f"The *best* column is the highest rate any table below reaches on that family: no one "
+      f"table reaches every family's best at once, so their weighted sum is an upper bound on "
+      f"what the tables found score, not a table's score.")
+print()
+head = "| family | episodes | Table 1 | best generalist | its specialist | best of all |"
+print(head)
+print("| --- | --- | --- | --- | --- | --- |")
+best_total = 0.0
+for f in fams:
+    g = max((rate[n][f] for n in generalists), default=float("nan"))
+    sp = rate.get(f"specialist-{f}", {}).get(f)
+    b = max(rate[n][f] for n in rate)
+    best_total += b * n_f[f]
+    print(f"| {f} | {n_f[f]} | {pct(rate['table1'][f])} | {pct(g) if generalists else '—'} | "
+          f"{pct(sp) if sp is not None else '—'} | {pct(b)} |")
+ceiling = best_total / N
+lo, hi = wilson(round(best_total), N)
+print(f"| **all, weighted** | {N} | {pct(scores['table1']['success_rate'])} | "
+      f"{pct(max(scores[n]['success_rate'] for n in generalists)) if generalists else '—'} | | "
+      f"**{pct(ceiling)}** |")
+print()
+print(f"The ceiling: **{pct(ceiling)}** (as if one table scored every family's best; Wilson 95% "
+      f"[{lo:.3f}, {hi:.3f}] as a rate on {N} episodes, and biased upward, being a maximum over "
+      f"{len(rate)} tables on each family).")
+print()
+print("Each table on the whole held-out set:")
+print()
+print("| table | held out | Wilson 95% |")
+print("| --- | --- | --- |")
+for n, l in names:
+    s = scores[n]
+    print(f"| {l} | {pct(s['success_rate'])} | [{s['ci95'][0]:.3f}, {s['ci95'][1]:.3f}] |")
+print()
+print(f"## How far each specialist reaches")
+print()
+print(f"`quadcpg experiment envelope` with each specialist and the frontier table "
+      f"(`docs/frontier-best.toml`), {starts} starts per point, a knee on the ground a fall: "
+      f"success against the severity of each family, and each curve's 90% and 50% edges. "
+      f"Shipped as `docs/specialists/FAMILY-best.toml`: {', '.join(ship.split()) or 'none'}.")
+print()
+print("```text")
+print(open(f"{out}/envelope.txt").read().rstrip())
+print("```")
+EOF
+echo "ceiling.sh: wrote docs/src/results/frontier-ceiling.md" >&2
