@@ -21,7 +21,9 @@
 # (default "slope_up step bumps push course pair", the families the generalists score lowest on),
 # BUDGET (search episodes per specialist, default the default campaign's), EPISODES (held-out
 # episodes, default 2000), HELDOUT_SEED (default 1000, the study's), SEED (the specialists' master
-# seed, default 1), STARTS (the envelope's starts per point, default 128). A finished specialist
+# seed, default 1), REPEAT_SEEDS (more master seeds for the shipped specialists, default 2),
+# PAIRS (specialists of two families at once, "A+B", e.g. "step+slope_down": whether one table
+# keeps both; default none), STARTS (the envelope's starts per point, default 128). A finished specialist
 # in OUT_DIR is reused. About 2 minutes per specialist on a 2-core machine. Needs python3
 # (standard library only).
 set -euo pipefail
@@ -37,6 +39,8 @@ HELDOUT_SEED=${HELDOUT_SEED:-1000}
 SEED=${SEED:-1}
 STARTS=${STARTS:-128}
 SHIP=${SHIP:-"step bumps"}
+REPEAT_SEEDS=${REPEAT_SEEDS:-2}
+PAIRS=${PAIRS:-}
 BUDGET=${BUDGET:-}
 Q=${QUADCPG:-target/release/quadcpg}
 if [ ! -x "$Q" ]; then
@@ -46,23 +50,24 @@ mkdir -p "$OUT/scores"
 "$Q" optimize --print-default > "$OUT/default.toml"
 # The held-out distribution is the default's whole; a specialist keeps one family of it, has no
 # envelope or test stage of its own (every table is scored on the shared set instead).
-for f in $FAMILIES; do
-    dir="$OUT/specialist-$f"
+specialist() { # specialist FAMILY SEED NAME: the campaign searched on FAMILY alone, OUT/NAME
+    local f=$1 seed=$2 dir="$OUT/$3"
     if [ -s "$dir/best.toml" ]; then
-        echo "specialist $f: done already" >&2
-        continue
+        echo "$3: done already" >&2
+        return
     fi
     rm -rf "$dir"
-    python3 - "$OUT/default.toml" "$f" "$SEED" "$BUDGET" > "$OUT/specialist-$f.toml" <<'EOF'
+    python3 - "$OUT/default.toml" "$f" "$seed" "$BUDGET" > "$dir.toml" <<'EOF'
 import sys
 path, family, seed, budget = sys.argv[1:5]
 text = open(path).read()
 head, *blocks = text.split("[[scenarios.families]]")
 tail = blocks[-1].split("\n[selection]", 1)
 blocks[-1], rest = tail[0], "\n[selection]" + tail[1]
-kept = [b for b in blocks if f'kind = "{family}"' in b]
-if len(kept) != 1:
-    sys.exit(f"ceiling.sh: no family {family!r} in the default campaign")
+kinds = family.split("+")
+kept = [b for b in blocks if any(f'kind = "{k}"' in b for k in kinds)]
+if len(kept) != len(kinds):
+    sys.exit(f"ceiling.sh: not every family of {family!r} is in the default campaign")
 out = []
 skip = False
 for line in (head + "[[scenarios.families]]" + kept[0] + rest).splitlines(keepends=True):
@@ -81,9 +86,15 @@ for line in (head + "[[scenarios.families]]" + kept[0] + rest).splitlines(keepen
     out.append(line)
 sys.stdout.write("".join(out))
 EOF
+    local start
     start=$(date +%s)
-    "$Q" optimize "$OUT/specialist-$f.toml" --out "$dir" --backend cpu --json > "$OUT/optimize-$f.json"
-    echo "specialist $f: campaign in $(( $(date +%s) - start )) s" >&2
+    "$Q" optimize "$dir.toml" --out "$dir" --backend cpu --json > "$dir.json"
+    echo "$3: campaign in $(( $(date +%s) - start )) s" >&2
+}
+for f in $FAMILIES $PAIRS; do specialist "$f" "$SEED" "specialist-$f"; done
+# The shipped specialists again from other master seeds: their reach is not one search's luck.
+for f in $SHIP; do
+    for s in $REPEAT_SEEDS; do specialist "$f" "$s" "specialist-$f-seed$s"; done
 done
 : > "$OUT/table1.toml"   # an empty gain table: every gain at its Table 1 value
 score() { # score NAME FILE: the table's held-out result, OUT/scores/NAME.json
@@ -94,9 +105,15 @@ score() { # score NAME FILE: the table's held-out result, OUT/scores/NAME.json
 : > "$OUT/tables.txt"
 score table1 "$OUT/table1.toml"
 echo "table1 Table 1" >> "$OUT/tables.txt"
-for f in $FAMILIES; do
+for f in $FAMILIES $PAIRS; do
     score "specialist-$f" "$OUT/specialist-$f/best.toml"
-    echo "specialist-$f the $f specialist" >> "$OUT/tables.txt"
+    echo "specialist-$f the ${f//+/ and } specialist" >> "$OUT/tables.txt"
+done
+for f in $SHIP; do
+    for s in $REPEAT_SEEDS; do
+        score "specialist-$f-seed$s" "$OUT/specialist-$f-seed$s/best.toml"
+        echo "specialist-$f-seed$s the $f specialist, master seed $s" >> "$OUT/tables.txt"
+    done
 done
 k=0
 for t in "${TABLES[@]}"; do
@@ -110,9 +127,63 @@ for t in "${TABLES[@]}"; do
     echo "table-$k $label" >> "$OUT/tables.txt"
 done
 env_args=()
-for f in $FAMILIES; do env_args+=(--gains "$f=$OUT/specialist-$f/best.toml"); done
+for f in $FAMILIES $PAIRS; do env_args+=(--gains "$f=$OUT/specialist-$f/best.toml"); done
 "$Q" experiment envelope "${env_args[@]}" --gains frontier=docs/frontier-best.toml \
     --starts "$STARTS" --points 8 --knee-falls --backend cpu > "$OUT/envelope.txt"
+# The shipped specialists near their edge, on more starts than the envelope's: simulate's
+# success rate (a knee on the ground a fall) and its Wilson interval, 512 starts (seed 7).
+: > "$OUT/fine.txt"
+for f in $SHIP; do
+    case "$f" in
+        step) sizes="0.045 0.0486 0.052 0.056 0.06 0.0614 0.064 0.068" ;;
+        bumps) sizes="0.045 0.048 0.05 0.052 0.055 0.058" ;;
+        *) continue ;;
+    esac
+    for h in $sizes; do
+        for s in "$SEED" $REPEAT_SEEDS; do
+            name=specialist-$f-seed$s
+            [ "$s" = "$SEED" ] && name=specialist-$f
+            rate=$("$Q" simulate --terrain "$f:$h" --gains "$OUT/$name/best.toml" --batch 512 \
+                --seed 7 --duration 20 --backend cpu --knee-falls --json |
+                python3 -c "import json, sys; print(json.load(sys.stdin)['summary']['success_rate'])")
+            echo "$f $s $h $rate" >> "$OUT/fine.txt"
+        done
+    done
+done
+# How the step specialist lifts its feet: the fore leg's largest hip and knee angles in swing on
+# flat ground (one start, 2-8 s), beside Table 1's and the frontier table's.
+: > "$OUT/swing.txt"
+for g in table1 frontier step; do
+    args=(simulate --terrain flat --duration 8 --backend cpu --trace "$OUT/trace-$g.csv")
+    [ "$g" = frontier ] && args+=(--gains docs/frontier-best.toml)
+    [ "$g" = step ] && args+=(--gains "$OUT/specialist-step/best.toml")
+    "$Q" "${args[@]}" > /dev/null
+    python3 - "$OUT/trace-$g.csv" "$g" >> "$OUT/swing.txt" <<'PY'
+import csv, sys
+rows = [r for r in csv.DictReader(open(sys.argv[1])) if 2.0 <= float(r["time"]) <= 8.0]
+print(sys.argv[2], max(float(r["q_LF_hip"]) for r in rows), max(float(r["q_LF_knee"]) for r in rows))
+PY
+done
+# The straight line in gain space from the frontier table (0) to the step specialist (1), each
+# point scored on the held-out set: whether a table between them keeps both.
+python3 - docs/frontier-best.toml "$OUT/specialist-step/best.toml" "$OUT/line" <<'PY'
+import os, sys
+def gains(path):
+    out = {}
+    for line in open(path):
+        line = line.split("#")[0].strip()
+        if "=" in line:
+            k, v = line.split("=", 1)
+            out[k.strip()] = float(v)
+    return out
+a, b = gains(sys.argv[1]), gains(sys.argv[2])
+os.makedirs(sys.argv[3], exist_ok=True)
+for i in range(11):
+    t = i / 10
+    with open(f"{sys.argv[3]}/{i}.toml", "w") as f:
+        f.writelines(f"{k} = {(1 - t) * a[k] + t * b.get(k, a[k])!r}\n" for k in a)
+PY
+for i in $(seq 0 10); do score "line-$i" "$OUT/line/$i.toml"; done
 . scripts/stamp.sh
 mkdir -p docs/specialists
 for f in $SHIP; do
@@ -125,9 +196,9 @@ for f in $SHIP; do
 done
 budget=$(grep -m1 '^episodes = ' "$OUT/specialist-${FAMILIES%% *}.toml" | cut -d' ' -f3)
 python3 - "$OUT" "$FAMILIES" "$rev" "$machine" "$budget" "$EPISODES" "$HELDOUT_SEED" "$SEED" \
-    "$*" "$STARTS" "$SHIP" > docs/src/results/frontier-ceiling.md <<'EOF'
+    "$*" "$STARTS" "$SHIP" "$REPEAT_SEEDS" "$PAIRS" > docs/src/results/frontier-ceiling.md <<'EOF'
 import json, math, sys
-out, families, rev, machine, budget, episodes, hseed, seed, args, starts, ship = sys.argv[1:12]
+out, families, rev, machine, budget, episodes, hseed, seed, args, starts, ship, repeat, pairs = sys.argv[1:14]
 families = families.split()
 names = [line.split(" ", 1) for line in open(f"{out}/tables.txt").read().splitlines()]
 scores = {n: json.load(open(f"{out}/scores/{n}.json")) for n, _ in names}
@@ -151,13 +222,14 @@ def pct(x):
 
 n_args = len(args.split())
 print(f"<!-- written by scripts/ceiling.sh OUT_DIR with {n_args} tables (named in the last table) "
-      f"(FAMILIES=\"{' '.join(families)}\" SEED={seed}); commit {rev}; {machine} -->")
+      f"(FAMILIES=\"{' '.join(families)}\" PAIRS=\"{pairs}\" SEED={seed}); commit {rev}; {machine} -->")
 print("# The frontier's ceiling on the 2 N·m robot")
 print()
 print(f"Written by `scripts/ceiling.sh`. Every table is scored on one fixed held-out set of the "
       f"default (frontier) campaign's whole distribution: {N} episodes (seed {hseed}, the "
       f"optimiser study's), none of which any search saw. A *specialist* is the default campaign "
-      f"searched on one family alone (the same 19 values, {budget} episodes, master seed {seed}). "
+      f"searched on one family alone (the same 19 values, {budget} episodes, master seed {seed}; "
+      f"the shipped ones, {', '.join(ship.split())}, again from seed {', '.join(repeat.split())}). "
       f"The *best* column is the highest rate any table below reaches on that family: no one "
       f"table reaches every family's best at once, so their weighted sum is an upper bound on "
       f"what the tables found score, not a table's score.")
@@ -201,5 +273,40 @@ print()
 print("```text")
 print(open(f"{out}/envelope.txt").read().rstrip())
 print("```")
+print()
+print("How the step specialist lifts its feet: the left fore leg's largest hip and knee angles "
+      "(rad) on flat ground, one start, 2–8 s (`quadcpg simulate --terrain flat --duration 8 "
+      "--trace FILE`):")
+print()
+print("| table | hip, largest | knee, largest |")
+print("| --- | --- | --- |")
+names_sw = {"table1": "Table 1", "frontier": "the frontier table", "step": "the step specialist"}
+for line in open(f"{out}/swing.txt").read().splitlines():
+    g, hip, knee = line.split()
+    print(f"| {names_sw[g]} | {float(hip):.2f} | {float(knee):.2f} |")
+print()
+print("The straight line in gain space from the frontier table (0) to the step specialist (1), "
+      "each point on the same held-out set: the whole set, and the families that move most.")
+print()
+print("| along the line | held out | step | slope down | course | bumps |")
+print("| --- | --- | --- | --- | --- | --- |")
+for i in range(11):
+    sc = json.load(open(f"{out}/scores/line-{i}.json"))
+    fr = {r["family"]: r["success_rate"] for r in sc["families"]}
+    print(f"| {i / 10:.1f} | {pct(sc['success_rate'])} | {pct(fr['step'])} | "
+          f"{pct(fr['slope_down'])} | {pct(fr['course'])} | {pct(fr['bumps'])} |")
+fine = [line.split() for line in open(f"{out}/fine.txt").read().splitlines()]
+if fine:
+    print()
+    print("The shipped specialists near their edges on more starts (`quadcpg simulate --terrain "
+          "FAMILY:H --batch 512 --seed 7 --duration 20 --knee-falls`; the envelope's grid has 128 "
+          "starts a point, whose intervals are ±6 points wide):")
+    print()
+    print("| specialist | master seed | terrain | success (512 starts) | Wilson 95% |")
+    print("| --- | --- | --- | --- | --- |")
+    for f, sd, h, r in fine:
+        lo, hi = wilson(round(float(r) * 512), 512)
+        print(f"| {f} | {sd} | `{f}:{h}` ({100 * float(h):.2f} cm) | {pct(float(r))} | "
+              f"[{lo:.3f}, {hi:.3f}] |")
 EOF
 echo "ceiling.sh: wrote docs/src/results/frontier-ceiling.md" >&2
