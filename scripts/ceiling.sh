@@ -70,7 +70,8 @@ if len(kept) != len(kinds):
     sys.exit(f"ceiling.sh: not every family of {family!r} is in the default campaign")
 out = []
 skip = False
-for line in (head + "[[scenarios.families]]" + kept[0] + rest).splitlines(keepends=True):
+kept_text = "".join("[[scenarios.families]]" + b for b in kept)
+for line in (head + kept_text + rest).splitlines(keepends=True):
     if line.startswith("["):
         skip = line.strip() == "[report.envelope]"
     if skip:
