@@ -10,22 +10,26 @@
 # distribution lies past every table's reach. Then the envelope (128 starts and 8 points a family,
 # as frontier.md's; the knee rule) of each specialist beside the frontier table,
 # docs/frontier-best.toml: how far a table reaches on one family when it is tuned for that family
-# alone. Writes docs/src/results/frontier-ceiling.md and ships the specialists of SHIP (default
-# "step bumps") as docs/specialists/FAMILY-best.toml.
+# alone. Writes PAGE and ships the specialists of SHIP (default "step bumps") as
+# docs/specialists/FAMILY-best.toml.
 #
 #   scripts/ceiling.sh [OUT_DIR] [TABLE.toml ...]
 #   e.g. scripts/optimizer-study.sh --preset frontier study-frontier &&
 #        scripts/ceiling.sh ceiling study-frontier/seed-*/best.toml docs/frontier-best.toml
+#   FAMILIES=step PAIRS=step+slope_down SHIP= REPEAT_SEEDS= \
+#        PAGE=docs/src/results/frontier-ceiling-pair.md \
+#        scripts/ceiling.sh pair docs/frontier-best.toml
 #
 # Environment: QUADCPG (the binary; default target/release/quadcpg, built if missing), FAMILIES
 # (default "slope_up step bumps push course pair", the families the generalists score lowest on),
 # BUDGET (search episodes per specialist, default the default campaign's), EPISODES (held-out
 # episodes, default 2000), HELDOUT_SEED (default 1000, the study's), SEED (the specialists' master
-# seed, default 1), REPEAT_SEEDS (more master seeds for the shipped specialists, default 2),
-# PAIRS (specialists of two families at once, "A+B", e.g. "step+slope_down": whether one table
-# keeps both; default none), STARTS (the envelope's starts per point, default 128). A finished specialist
-# in OUT_DIR is reused. About 2 minutes per specialist on a 2-core machine. Needs python3
-# (standard library only).
+# seed, default 1), REPEAT_SEEDS (more master seeds for the shipped specialists, default 2; empty
+# for none), SHIP (empty for none), PAIRS (specialists of two families at once, "A+B", e.g.
+# "step+slope_down": whether one table keeps both; default none), STARTS (the envelope's starts
+# per point, default 128), PAGE (the page written, default
+# docs/src/results/frontier-ceiling.md). A finished specialist in OUT_DIR is reused. About 3
+# minutes per specialist on a 2-core machine. Needs python3 (standard library only).
 set -euo pipefail
 OUT=$(realpath -m "${1:-ceiling}")
 shift || true
@@ -42,6 +46,7 @@ SHIP=${SHIP-"step bumps"}
 REPEAT_SEEDS=${REPEAT_SEEDS-2}
 PAIRS=${PAIRS:-}
 BUDGET=${BUDGET:-}
+PAGE=${PAGE:-docs/src/results/frontier-ceiling.md}
 Q=${QUADCPG:-target/release/quadcpg}
 if [ ! -x "$Q" ]; then
     cargo build --release -p quadcpg
@@ -197,7 +202,7 @@ for f in $SHIP; do
 done
 budget=$(grep -m1 '^episodes = ' "$OUT/specialist-${FAMILIES%% *}.toml" | cut -d' ' -f3)
 python3 - "$OUT" "$FAMILIES" "$rev" "$machine" "$budget" "$EPISODES" "$HELDOUT_SEED" "$SEED" \
-    "$*" "$STARTS" "$SHIP" "$REPEAT_SEEDS" "$PAIRS" > docs/src/results/frontier-ceiling.md <<'EOF'
+    "$*" "$STARTS" "$SHIP" "$REPEAT_SEEDS" "$PAIRS" > "$PAGE.tmp" <<'EOF'
 import json, math, sys
 out, families, rev, machine, budget, episodes, hseed, seed, args, starts, ship, repeat, pairs = sys.argv[1:14]
 families = families.split()
@@ -229,8 +234,12 @@ print()
 print(f"Written by `scripts/ceiling.sh`. Every table is scored on one fixed held-out set of the "
       f"default (frontier) campaign's whole distribution: {N} episodes (seed {hseed}, the "
       f"optimiser study's), none of which any search saw. A *specialist* is the default campaign "
-      f"searched on one family alone (the same 19 values, {budget} episodes, master seed {seed}; "
-      f"the shipped ones, {', '.join(ship.split())}, again from seed {', '.join(repeat.split())}). "
+      f"searched on one family alone ("
+      + ("a pair specialist, A+B, on two; " if pairs.split() else "")
+      + f"the same 19 values, {budget} episodes, master seed {seed}"
+      + (f"; the shipped ones, {', '.join(ship.split())}, again from seed "
+         f"{', '.join(repeat.split())}" if ship.split() and repeat.split() else "")
+      + "). "
       f"The *best* column is the highest rate any table below reaches on that family: no one "
       f"table reaches every family's best at once, so their weighted sum is an upper bound on "
       f"what the tables found score, not a table's score.")
@@ -310,4 +319,5 @@ if fine:
         print(f"| {f} | {sd} | `{f}:{h}` ({100 * float(h):.2f} cm) | {pct(float(r))} | "
               f"[{lo:.3f}, {hi:.3f}] |")
 EOF
-echo "ceiling.sh: wrote docs/src/results/frontier-ceiling.md" >&2
+mv "$PAGE.tmp" "$PAGE"
+echo "ceiling.sh: wrote $PAGE" >&2
