@@ -229,7 +229,10 @@ def pct(x):
 n_args = len(args.split())
 print(f"<!-- written by scripts/ceiling.sh OUT_DIR with {n_args} tables (named in the last table) "
       f"(FAMILIES=\"{' '.join(families)}\" PAIRS=\"{pairs}\" SEED={seed}); commit {rev}; {machine} -->")
-print("# The frontier's ceiling on the 2 N·m robot")
+if pairs.split():
+    print(f"# Families searched together on the 2 N·m robot: {', '.join(pairs.split())}")
+else:
+    print("# The frontier's ceiling on the 2 N·m robot")
 print()
 print(f"Written by `scripts/ceiling.sh`. Every table is scored on one fixed held-out set of the "
       f"default (frontier) campaign's whole distribution: {N} episodes (seed {hseed}, the "
