@@ -307,6 +307,9 @@ pub fn select_neural<R: Real>(m: R::Mask, next: &NeuralOf<R>, neural: &mut Neura
             R::select(m, next.extensor_active[i], neural.extensor_active[i]);
         neural.knee_phase[i] = R::select(m, next.knee_phase[i], neural.knee_phase[i]);
     }
+    for (n, x) in neural.sensed.iter_mut().zip(&next.sensed) {
+        *n = R::select(m, *x, *n);
+    }
 }
 
 /// The paper's neural controller (Fig. 9): the oscillators' torques at the hips, the knee PD of

@@ -6,6 +6,9 @@
 //! writes. It is also the per-instance `#[repr(C)]` block the GPU kernels read.
 
 use crate::model::{ModelError, one_line};
+use crate::real::Real;
+use crate::senses::SignalId;
+use crate::state::NSIGNALS;
 use serde::{Deserialize, Serialize};
 
 macro_rules! gain_table {
@@ -19,11 +22,15 @@ macro_rules! gain_table {
             /// Padding to a multiple of 16 bytes (not a gain).
             #[serde(skip)]
             pub _pad: [f32; 4],
+            /// The gain schedule: Δ per gain per sensed signal ([`crate::schedule`]); zero, the
+            /// fixed table. A file's `[schedule]` table.
+            #[serde(with = "crate::gains::table", skip_serializing_if = "crate::gains::is_zero")]
+            pub schedule: crate::gains::Schedule,
         }
 
         impl Default for Gains {
             fn default() -> Self {
-                Self { $( $name: $default, )* _pad: [0.0; 4] }
+                Self { $( $name: $default, )* _pad: [0.0; 4], schedule: crate::gains::ZERO }
             }
         }
 
@@ -36,13 +43,43 @@ macro_rules! gain_table {
             $( $(#[doc = $doc])* pub $name: R, )*
             /// Padding (not a gain).
             pub _pad: [R; 4],
+            /// The schedule's Δ ([`Gains::schedule`]).
+            pub schedule: crate::gains::ScheduleOf<R>,
         }
 
         impl From<&Gains> for GainLanes<f32> {
             fn from(g: &Gains) -> Self {
-                Self { $( $name: g.$name, )* _pad: g._pad }
+                Self { $( $name: g.$name, )* _pad: g._pad, schedule: g.schedule }
             }
         }
+
+        impl<R: crate::real::Real> GainLanes<R> {
+            /// Writes into `out`'s gains (not its schedule) every gain scheduled by `sensed`
+            /// ([`crate::gains::scheduled`], within the gain's bounds) in the lanes of `on`,
+            /// and the table's own in the others.
+            #[inline(always)]
+            pub fn scheduled_into(
+                &self,
+                sensed: &[R; NSIGNALS],
+                on: R::Mask,
+                out: &mut Self,
+            ) {
+                $( out.$name = R::select(
+                    on,
+                    crate::gains::scheduled(
+                        self.$name,
+                        &self.schedule.0[GainId::$name as usize],
+                        sensed,
+                        $lo,
+                        $hi,
+                    ),
+                    self.$name,
+                ); )*
+            }
+        }
+
+        /// How many gains the table has.
+        pub const NGAINS: usize = GAIN_BOUNDS.len();
 
         /// Every gain's name with its bounds `[low, high]`, in table order.
         pub const GAIN_BOUNDS: &[(&str, f32, f32)] = &[ $( (stringify!($name), $lo, $hi), )* ];
@@ -206,7 +243,8 @@ impl Gains {
         GainLanes::from(self)
     }
 
-    /// Checks every gain is finite and inside its bounds, and the time constants positive.
+    /// Checks every gain is finite and inside its bounds, and the time constants positive, and
+    /// the schedule's Δ ([`crate::gains::validate`]).
     pub fn validate(&self) -> Result<(), ModelError> {
         for &id in GainId::ALL {
             let (name, (lo, hi)) = (id.name(), id.bounds());
@@ -224,7 +262,7 @@ impl Gains {
                 });
             }
         }
-        Ok(())
+        crate::gains::validate(&self.schedule)
     }
 
     /// Parses a gain table from TOML (`.toml`) or JSON text and validates it. Missing fields keep
@@ -248,6 +286,184 @@ impl Gains {
         };
         g.validate()?;
         Ok(g)
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The gain schedule's Δ, part of the table (the stage that applies them: [`crate::schedule`]).
+
+/// A table's schedule: Δ per gain (in table order) per signal (in [`SignalId`] order). (A
+/// struct, not an alias of the array: rustc 1.95 ICEs on `..base` updates of a struct with a
+/// field typed by such an alias.)
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScheduleOf<R>(pub [[R; NSIGNALS]; NGAINS]);
+
+/// One instance's schedule.
+pub type Schedule = ScheduleOf<f32>;
+
+impl<R: Real> Default for ScheduleOf<R> {
+    fn default() -> Self {
+        Self([[R::splat(0.0); NSIGNALS]; NGAINS])
+    }
+}
+
+// SAFETY: `repr(C)` over an array of `f32` or `Lanes<N>` (`[f32; N]`): no padding, any bits.
+unsafe impl bytemuck::Zeroable for ScheduleOf<f32> {}
+unsafe impl bytemuck::Pod for ScheduleOf<f32> {}
+unsafe impl<const N: usize> bytemuck::Zeroable for ScheduleOf<crate::real::Lanes<N>> {}
+unsafe impl<const N: usize> bytemuck::Pod for ScheduleOf<crate::real::Lanes<N>> {}
+
+impl Schedule {
+    /// Δ of `gain` on `signal`.
+    pub fn get(&self, gain: GainId, signal: SignalId) -> f32 {
+        self.0[gain as usize][signal as usize]
+    }
+    /// Sets Δ of `gain` on `signal`.
+    pub fn set(&mut self, gain: GainId, signal: SignalId, d: f32) {
+        self.0[gain as usize][signal as usize] = d;
+    }
+}
+
+/// The gains that cannot be scheduled: switches between two readings of the paper.
+pub const UNSCHEDULABLE: [GainId; 2] = [GainId::stumble_literal, GainId::knee_touchdown];
+
+/// The empty schedule: the fixed table.
+pub const ZERO: Schedule = ScheduleOf([[0.0; NSIGNALS]; NGAINS]);
+
+/// True when no Δ is non-zero (−0 counts as zero).
+pub fn is_zero(s: &Schedule) -> bool {
+    s.0.iter().flatten().all(|d| *d == 0.0)
+}
+
+/// The largest |Δ| of gain `gain` on signal `signal`: the gain's range at the signal's scale.
+pub fn delta_limit(gain: GainId, signal: SignalId) -> f32 {
+    let (lo, hi) = gain.bounds();
+    (hi - lo) / signal.signal().scale
+}
+
+/// Checks every Δ: finite, within [`delta_limit`], and not on an [`UNSCHEDULABLE`] gain. The
+/// field is named `schedule.<gain>.<signal>`.
+pub fn validate(s: &Schedule) -> Result<(), ModelError> {
+    for &gain in GainId::ALL {
+        for signal in SignalId::ALL {
+            let d = s.get(gain, signal);
+            if d == 0.0 {
+                continue;
+            }
+            let field = format!("schedule.{gain}.{signal}");
+            if !d.is_finite() {
+                return Err(ModelError {
+                    field,
+                    message: format!("{d} must be a finite number"),
+                });
+            }
+            if UNSCHEDULABLE.contains(&gain) {
+                return Err(ModelError {
+                    field,
+                    message: format!(
+                        "{gain} is a switch between two rules, not a gain that can follow a \
+                         signal; schedulable: every gain but {}",
+                        UNSCHEDULABLE.map(|g| g.name()).join(" and ")
+                    ),
+                });
+            }
+            let limit = delta_limit(gain, signal);
+            if d.abs() > limit {
+                return Err(ModelError {
+                    field,
+                    message: format!(
+                        "{d} is outside [-{limit}, {limit}] (the gain's whole range at \
+                         {signal} = {} {})",
+                        signal.signal().scale,
+                        signal.signal().unit
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// One gain scheduled: `clamp(base + Σ_s Δ_s · signal_s, lo, hi)` (the products summed in
+/// signal order).
+#[inline(always)]
+pub fn scheduled<R: Real>(
+    base: R,
+    delta: &[R; NSIGNALS],
+    sensed: &[R; NSIGNALS],
+    lo: f32,
+    hi: f32,
+) -> R {
+    let mut v = base;
+    for s in 0..NSIGNALS {
+        v += delta[s] * sensed[s];
+    }
+    v.clamp(R::splat(lo), R::splat(hi))
+}
+
+/// Serde for a [`Schedule`] as a table of gains, each a table of signals, listing the non-zero
+/// Δ only (in table and signal order).
+pub mod table {
+    use super::*;
+    use serde::{Deserializer, Serializer};
+    use std::collections::BTreeMap;
+
+    /// Writes the non-zero Δ.
+    pub fn serialize<S: Serializer>(s: &Schedule, ser: S) -> Result<S::Ok, S::Error> {
+        let mut out: Vec<(&str, Vec<(&str, f32)>)> = Vec::new();
+        for &gain in GainId::ALL {
+            let row: Vec<(&str, f32)> = SignalId::ALL
+                .iter()
+                .map(|&sig| (sig.name(), s.get(gain, sig)))
+                .filter(|(_, d)| *d != 0.0)
+                .collect();
+            if !row.is_empty() {
+                out.push((gain.name(), row));
+            }
+        }
+        use serde::ser::SerializeMap;
+        let mut map = ser.serialize_map(Some(out.len()))?;
+        for (gain, row) in out {
+            map.serialize_entry(gain, &Row(row))?;
+        }
+        map.end()
+    }
+
+    struct Row<'a>(Vec<(&'a str, f32)>);
+    impl Serialize for Row<'_> {
+        fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeMap;
+            let mut map = ser.serialize_map(Some(self.0.len()))?;
+            for (k, v) in &self.0 {
+                map.serialize_entry(k, v)?;
+            }
+            map.end()
+        }
+    }
+
+    /// Reads a table of gains of signals; an unknown gain or signal is an error naming it.
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<Schedule, D::Error> {
+        let given = BTreeMap::<String, BTreeMap<String, f64>>::deserialize(de)?;
+        let mut s = ZERO;
+        for (gain, row) in given {
+            let Some(g) = GainId::parse(&gain) else {
+                return Err(serde::de::Error::custom(format!(
+                    "schedule.{gain}: no gain is named {gain:?}; expected one of {}",
+                    GainId::names()
+                )));
+            };
+            for (signal, d) in row {
+                let Some(sig) = SignalId::parse(&signal) else {
+                    return Err(serde::de::Error::custom(format!(
+                        "schedule.{gain}.{signal}: no signal is named {signal:?}; expected one of {}",
+                        SignalId::names()
+                    )));
+                };
+                s.set(g, sig, d as f32);
+            }
+        }
+        Ok(s)
     }
 }
 

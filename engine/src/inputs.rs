@@ -163,6 +163,23 @@ pub fn load_gains(what: &str, path: Option<&Path>) -> InputResult<Gains> {
     Gains::parse(&text, json).map_err(|e| bad(format!("{shown}: {}", field_message(&e))))
 }
 
+/// Refuses a table with a gain schedule for `tool`, which runs no sensed robot (`why`): the
+/// schedule would be ignored, so the table is refused, naming its first scheduled Δ.
+pub fn without_schedule(what: &str, g: &Gains, tool: &str, why: &str) -> InputResult<()> {
+    use crate::senses::SignalId;
+    for &gain in crate::GainId::ALL {
+        for signal in SignalId::ALL {
+            if g.schedule.get(gain, signal) != 0.0 {
+                return Err(bad(format!(
+                    "{what}: schedule.{gain}.{signal}: {tool} cannot use a [schedule]: {why}; \
+                     give it a table without one"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A gain table from JSON text (Python's dict form), given as `what`.
 pub fn gains_from_json(what: &str, json: &str) -> InputResult<Gains> {
     Gains::parse(json, true).map_err(|e| bad(format!("{what}: {}", field_message(&e))))

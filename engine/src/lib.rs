@@ -31,6 +31,8 @@ pub mod model;
 pub mod model_values;
 pub mod param;
 pub mod real;
+pub mod schedule;
+pub mod senses;
 pub mod simd_pick;
 pub mod starts;
 pub mod state;

@@ -6,15 +6,21 @@ use serde::{Deserialize, Serialize};
 use crate::gains::{GainId, Gains};
 use crate::model::Model;
 use crate::model_values::ModelValueId;
+use crate::senses::SignalId;
 
 /// The prefix of a model value's name in a campaign.
 pub const MODEL_PREFIX: &str = "model.";
 
-/// A gain of the table or a number of the model.
+/// The prefix of a schedule's Δ in a campaign (`schedule.<gain>.<signal>`).
+pub const SCHEDULE_PREFIX: &str = "schedule.";
+
+/// A gain of the table, a Δ of its schedule, or a number of the model.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ParamId {
     /// A gain.
     Gain(GainId),
+    /// The schedule's Δ of a gain on a sensed signal (`schedule.<gain>.<signal>`).
+    Schedule(GainId, SignalId),
     /// A model value (`model.<path>` in a campaign).
     Model(ModelValueId),
 }
@@ -22,16 +28,24 @@ pub enum ParamId {
 impl ParamId {
     /// The parameter of a campaign's name: a gain's name, or `model.<path>`.
     pub fn parse(name: &str) -> Option<Self> {
-        match name.strip_prefix(MODEL_PREFIX) {
-            Some(path) => ModelValueId::parse(path).map(Self::Model),
-            None => GainId::parse(name).map(Self::Gain),
+        if let Some(path) = name.strip_prefix(MODEL_PREFIX) {
+            return ModelValueId::parse(path).map(Self::Model);
         }
+        if let Some(pair) = name.strip_prefix(SCHEDULE_PREFIX) {
+            let (gain, signal) = pair.split_once('.')?;
+            return Some(Self::Schedule(
+                GainId::parse(gain)?,
+                SignalId::parse(signal)?,
+            ));
+        }
+        GainId::parse(name).map(Self::Gain)
     }
 
-    /// Its name in a campaign (`k_tsr`, `model.hip_motor.damping`).
+    /// Its name in a campaign (`k_tsr`, `schedule.u0.pitch`, `model.hip_motor.damping`).
     pub fn name(&self) -> String {
         match self {
             Self::Gain(g) => g.name().to_string(),
+            Self::Schedule(g, s) => format!("{SCHEDULE_PREFIX}{g}.{s}"),
             Self::Model(m) => format!("{MODEL_PREFIX}{}", m.path()),
         }
     }
@@ -40,7 +54,7 @@ impl ParamId {
     pub fn model(&self) -> Option<ModelValueId> {
         match self {
             Self::Model(m) => Some(*m),
-            Self::Gain(_) => None,
+            Self::Gain(_) | Self::Schedule(..) => None,
         }
     }
 
@@ -49,6 +63,7 @@ impl ParamId {
         match *self {
             Self::Model(id) => id.get(m),
             Self::Gain(id) => g.get(id),
+            Self::Schedule(id, s) => g.schedule.get(id, s),
         }
     }
 
@@ -57,6 +72,7 @@ impl ParamId {
         match *self {
             Self::Model(id) => id.set(m, v),
             Self::Gain(id) => g.set(id, v),
+            Self::Schedule(id, s) => g.schedule.set(id, s, v),
         }
     }
 }
@@ -77,9 +93,19 @@ impl<'de> Deserialize<'de> for ParamId {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let name = String::deserialize(d)?;
         Self::parse(&name).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "{name:?} is neither a gain nor {MODEL_PREFIX}<a number of the model>"
-            ))
+            let prefixed = name.starts_with(MODEL_PREFIX) || name.starts_with(SCHEDULE_PREFIX);
+            serde::de::Error::custom(if prefixed {
+                format!(
+                    "{name:?} is neither a gain, {SCHEDULE_PREFIX}<gain>.<signal> nor \
+                     {MODEL_PREFIX}<a number of the model>"
+                )
+            } else {
+                format!(
+                    "no gain is named {name:?}; expected one of {}, \
+                     {SCHEDULE_PREFIX}<gain>.<signal> or {MODEL_PREFIX}<a number of the model>",
+                    GainId::names()
+                )
+            })
         })
     }
 }

@@ -28,6 +28,9 @@ unsafe impl bytemuck::Pod for ParamsOf<u32> {}
 unsafe impl<const N: usize> bytemuck::Zeroable for ParamsOf<crate::real::U32Lanes<N>> {}
 unsafe impl<const N: usize> bytemuck::Pod for ParamsOf<crate::real::U32Lanes<N>> {}
 
+/// How many sensed signals there are ([`crate::senses`]).
+pub const NSIGNALS: usize = 4;
+
 /// Contact slots: one tangential-slip state and one contact bit each.
 pub const NCONTACTS: usize = 16;
 /// Slot of leg `i`'s foot.
@@ -118,14 +121,16 @@ pub struct NeuralOf<R: Real> {
     /// Each leg's phase for the knee PD of eq. (4), a `KNEE_*` code of the controller: supporting
     /// (after a touchdown, or armed for the next swing) or swinging (lifting off, or airborne).
     pub knee_phase: [R; NLEGS],
+    /// The sensed signals, in [`crate::senses::SignalId`] order (the senses stage's filters).
+    pub sensed: [R; NSIGNALS],
 }
 
 impl<R: Real> NeuralOf<R> {
     /// Every word of the state, in field order.
     #[inline(always)]
     pub fn words(&self) -> &[R] {
-        // SAFETY: `repr(C)` with every field an `[R; NLEGS]`: the struct is `7·NLEGS` values of
-        // `R` in a row, no padding (test `lane_structs_are_their_instances_widened`).
+        // SAFETY: `repr(C)` with every field an array of `R`: the struct is `7·NLEGS + NSIGNALS`
+        // values of `R` in a row, no padding (test `lane_structs_are_their_instances_widened`).
         unsafe {
             core::slice::from_raw_parts(
                 (self as *const Self).cast::<R>(),

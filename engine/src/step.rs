@@ -5,16 +5,19 @@
 //! 1. [`kinematics`] — joint positions and link rates;
 //! 2. [`contact_forces`] — penalty contact forces and sensors;
 //! 3. [`push`] — the push on the trunk, while it lasts;
-//! 4. [`controller`] — commanded joint torques, neural update;
-//! 5. [`actuators`] — torque limits, Joule power;
-//! 6. [`passive`] — motor damping, knee end stops;
-//! 7. [`mass_matrix_and_bias`] (with the payload) and
+//! 4. [`schedule_gains`] — the gain table moved by the sensed signals (the table itself where it
+//!    has no schedule);
+//! 5. [`controller`] — commanded joint torques, neural update;
+//! 6. [`senses`] — the sensed signals, filtered;
+//! 7. [`actuators`] — torque limits, Joule power;
+//! 8. [`passive`] — motor damping, knee end stops;
+//! 9. [`mass_matrix_and_bias`] (with the payload) and
 //!    [`solve_accelerations`] — forward dynamics;
-//! 8. [`integrate`] — semi-implicit (symplectic) Euler: `q̇ₙ₊₁ = q̇ₙ + dt·q̈ₙ`,
-//!    `qₙ₊₁ = qₙ + dt·q̇ₙ₊₁`, with the motor damping implicit in q̇ₙ₊₁;
-//! 9. [`check_status`] — divergence (the new state is discarded and the instance frozen), falls,
-//!    the goal line;
-//! 10. [`accumulate_metrics`] — the episode's metrics.
+//! 10. [`integrate`] — semi-implicit (symplectic) Euler: `q̇ₙ₊₁ = q̇ₙ + dt·q̈ₙ`,
+//!     `qₙ₊₁ = qₙ + dt·q̇ₙ₊₁`, with the motor damping implicit in q̇ₙ₊₁;
+//! 11. [`check_status`] — divergence (the new state is discarded and the instance frozen), falls,
+//!     the goal line;
+//! 12. [`accumulate_metrics`] — the episode's metrics.
 //!
 //! The world's per-instance disturbances ([`crate::state::Disturbance`]: friction, payload,
 //! push) are the stages' inputs beside the model.
@@ -29,6 +32,8 @@ use crate::gains::{GainLanes, Gains};
 use crate::kinematics::kinematics;
 use crate::model::{ModelConsts, NDOF, NLEGS, hip_index, knee_index};
 use crate::real::{LaneMask, LaneU32, Real};
+use crate::schedule::schedule_gains;
+use crate::senses::senses;
 use crate::state::{
     Disturbance, DisturbanceOf, FLAG_FIX_BASE, FLAG_KNEE_FALLS, FLAG_STOP_WHEN_DECIDED,
     InstanceParams, KNEE_CONTACT_MASK, KNEE_FALL_TIME, Metrics, MetricsOf, NeuralOf, NeuralState,
@@ -53,6 +58,10 @@ pub struct StepReportOf<R: Real> {
     pub push_force: R,
     /// The neural state the controller advanced to (what the lanes that committed now hold).
     pub neural: NeuralOf<R>,
+    /// The gains the controller ran on: the table scheduled by the sensed signals. With
+    /// `TRACE`, every lane's; without, the schedule stage's scratch (written only where a lane
+    /// has a schedule).
+    pub gains: GainLanes<R>,
 }
 
 /// What one instance's step measured.
@@ -155,10 +164,11 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let pushed = push(c, disturbance, state.steps, &mut tau);
     // The report is the controller's scratch too: the neural state before stays where it is,
     // with no copy, for the lanes that will not commit.
+    let g = schedule_gains(gains, &neural.sensed, &mut report.gains);
     let (command, feeds) = controller(
         c,
         params,
-        gains,
+        g,
         &state.q,
         &state.qd,
         &kin,
@@ -166,6 +176,10 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         neural,
         &mut report.neural,
     );
+    if TRACE && std::ptr::eq(g, gains) {
+        report.gains = *gains;
+    }
+    senses(c, &kin, contact, neural, &mut report.neural);
     let new_neural = &report.neural;
     let (torque, power) = actuators(c, &command);
     if TRACE {

@@ -23,8 +23,10 @@ use engine::controller::{
     KNEE_STANCE_ARMED, KNEE_STANCE_LANDED, KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, REFLEX_ER,
     REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
 };
+use engine::gains::{GAIN_BOUNDS, NGAINS};
 use engine::kinematics::Body;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
+use engine::senses::{FORE_LEGS, NSIGNALS, SIGNALS, SignalId};
 use engine::state::{
     FLAG_FIX_BASE, FLAG_KNEE_FALLS, FLAG_STOP_WHEN_DECIDED, KNEE_CONTACT_MASK, KNEE_FALL_TIME,
     NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD,
@@ -92,6 +94,14 @@ impl<T: WgslScalar, const N: usize> WgslType for [T; N] {
             }
             (Space::Uniform, _) => Spelling::Scalars(T::NAME, N),
         }
+    }
+}
+
+/// A gain table's schedule: an array of each gain's Δ per signal (storage only).
+impl WgslType for engine::schedule::Schedule {
+    fn wgsl(space: Space, _: usize) -> Spelling {
+        assert_eq!(space, Space::Storage, "a schedule is bound in storage only");
+        Spelling::One("array<array<f32, NSIGNALS>, NGAINS>".into())
     }
 }
 
@@ -328,7 +338,8 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 v_f,
                 flexor_timer,
                 extensor_active,
-                knee_phase
+                knee_phase,
+                sensed,
             ]
         ),
         struct_layout!(
@@ -397,6 +408,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 stand_hip_kp,
                 stand_hip_kd,
                 _pad,
+                schedule,
             ]
         ),
         struct_layout!(
@@ -453,6 +465,26 @@ pub fn shared_constants() -> String {
         let _ = writeln!(s, "const {name}: u32 = {v}u;");
     };
     u(&mut s, "NDOF", NDOF as u32);
+    u(&mut s, "NGAINS", NGAINS as u32);
+    u(&mut s, "NSIGNALS", NSIGNALS as u32);
+    for sig in SignalId::ALL {
+        u(
+            &mut s,
+            &format!("SIGNAL_{}", sig.name().to_uppercase()),
+            sig as u32,
+        );
+    }
+    let taus: Vec<String> = SIGNALS.iter().map(|x| f32_literal(x.tau)).collect();
+    let _ = writeln!(
+        s,
+        "const SIGNAL_TAU = array<f32, NSIGNALS>({});",
+        taus.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "const FORE_LEGS = vec2<u32>({}u, {}u);",
+        FORE_LEGS[0], FORE_LEGS[1]
+    );
     u(&mut s, "NLEGS", NLEGS as u32);
     u(&mut s, "NCONTACTS", NCONTACTS as u32);
     u(&mut s, "STATUS_FELL", STATUS_FELL);
@@ -505,6 +537,48 @@ pub fn shared_constants() -> String {
     s += &affine_index_fn("knee_slot", knee_slot, NLEGS);
     s += &affine_index_fn("shank_slot", shank_slot, NLEGS);
     s += &affine_index_fn("trunk_slot", trunk_slot, 4);
+    s
+}
+
+/// The schedule stage's WGSL, generated from the gain table's field list and bounds (the mirror
+/// of `engine::schedule::schedule_gains`): `schedule_is_active()` tests the invocation's table
+/// `g_table` for a non-zero Δ, and `schedule_gains(sensed)` sets every gain of `g` to
+/// `clamp(table + Σ_s Δ_s·sensed_s, bounds)`, the products summed in signal order. Written out
+/// without loops: the kernel's loop count per step stays as it was (see [`crate::reflect`]).
+pub fn schedule_wgsl() -> String {
+    let mut s = String::from(
+        "// Generated from the engine's gain table (kernels/src/layout.rs, `schedule_wgsl`).\n",
+    );
+    let mut words = Vec::new();
+    for k in 0..NGAINS {
+        for j in 0..NSIGNALS {
+            words.push(format!("bitcast<u32>(g_table.schedule[{k}][{j}])"));
+        }
+    }
+    let _ = writeln!(
+        s,
+        "/// Whether the invocation's table has a non-zero Δ (the sign bit aside).\n\
+         fn schedule_is_active() -> bool {{\n    return (({}) & 0x7fffffffu) != 0u;\n}}",
+        words.join("\n        | ")
+    );
+    s.push_str(
+        "/// The gains the controller runs on this step: the table's, moved by `sensed` where it \
+         has a schedule.\nfn schedule_gains(sensed: array<f32, NSIGNALS>) {\n    if !g_scheduled {\n        \
+         return;\n    }\n",
+    );
+    for (k, (name, lo, hi)) in GAIN_BOUNDS.iter().enumerate() {
+        let mut e = format!("g_table.{name}");
+        for j in 0..NSIGNALS {
+            e = format!("({e} + g_table.schedule[{k}][{j}] * sensed[{j}])");
+        }
+        let _ = writeln!(
+            s,
+            "    g.{name} = clamp({e}, {}, {});",
+            f32_literal(*lo),
+            f32_literal(*hi)
+        );
+    }
+    s.push_str("}\n");
     s
 }
 

@@ -32,6 +32,7 @@ pub const STAGE_SOURCES: &[(&str, &str)] = &[
     ("kinematics.wgsl", include_str!("wgsl/kinematics.wgsl")),
     ("contact.wgsl", include_str!("wgsl/contact.wgsl")),
     ("controller.wgsl", include_str!("wgsl/controller.wgsl")),
+    ("senses.wgsl", include_str!("wgsl/senses.wgsl")),
     ("actuator.wgsl", include_str!("wgsl/actuator.wgsl")),
     ("dynamics.wgsl", include_str!("wgsl/dynamics.wgsl")),
     ("step.wgsl", include_str!("wgsl/step.wgsl")),
@@ -43,8 +44,8 @@ pub const ENTRY_POINT: &str = "main";
 /// Invocations per workgroup (the `@workgroup_size` of [`ENTRY_POINT`]).
 pub const WORKGROUP_SIZE: u32 = 64;
 
-/// The whole step shader: the generated prelude ([`layout::wgsl_prelude`]) followed by every
-/// stage file of [`STAGE_SOURCES`].
+/// The whole step shader: the generated prelude ([`layout::wgsl_prelude`]), every stage file of
+/// [`STAGE_SOURCES`], then the generated schedule stage ([`layout::schedule_wgsl`]).
 pub fn shader_source() -> String {
     let mut s = layout::wgsl_prelude();
     for (name, src) in STAGE_SOURCES {
@@ -53,5 +54,7 @@ pub fn shader_source() -> String {
         s.push_str(" ----\n");
         s.push_str(src);
     }
+    s.push_str("\n// ---- the schedule stage (generated) ----\n");
+    s.push_str(&layout::schedule_wgsl());
     s
 }

@@ -3,8 +3,8 @@
 //! not only "q̇ differs" after a whole step.
 //!
 //! A test-only entry point (`PROBE` below, appended to the step shader) runs the stages of one
-//! step in the step's order: kinematics, contact_forces, push, controller, actuators, passive,
-//! mass_matrix_and_bias, solve_accelerations, integrate. It writes each stage's outputs into
+//! step in the step's order: kinematics, contact_forces, push, schedule_gains, controller,
+//! senses, actuators, passive, mass_matrix_and_bias, solve_accelerations, integrate. It writes each stage's outputs into
 //! its own slots of a probe buffer, and each stage's inputs are the previous stages' outputs on
 //! the device. The Rust side runs the same sequence with the engine's stages. A stage is compared
 //! once every stage before it agrees, so the first one outside the tolerance is the one named.
@@ -23,6 +23,8 @@ use engine::controller::controller;
 use engine::dynamics::{mass_matrix_and_bias, solve_accelerations};
 use engine::kinematics::kinematics;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
+use engine::schedule::schedule_gains;
+use engine::senses::senses;
 use engine::state::NCONTACTS;
 use engine::step::{friction, integrate, push};
 
@@ -34,11 +36,13 @@ const WORDS: usize = 512;
 
 /// The stages, each with its slot range in the probe (filled by `cpu_probe` and `PROBE` in the
 /// same order).
-const STAGES: [&str; 9] = [
+const STAGES: [&str; 11] = [
     "kinematics",
     "contact_forces",
     "push",
+    "schedule_gains",
     "controller",
+    "senses",
     "actuators",
     "passive",
     "mass_matrix_and_bias",
@@ -76,7 +80,9 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     var state = states[idx];
     var neural = neurals[idx];
     let p = params[idx];
-    g = gains[idx];
+    g_table = gains[idx];
+    g = g_table;
+    g_scheduled = schedule_is_active();
     d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     var q = state.q;
@@ -104,6 +110,14 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     put(tau[0]);
     end_stage(2u);
 
+    schedule_gains(neural.sensed);
+    put(g.u0); put(g.tau); put(g.tau_prime); put(g.beta); put(g.w_fe); put(g.w_ij); put(g.p_f);
+    put(g.p_e); put(g.k_tsr); put(g.k_tr); put(g.k_er); put(g.k_fr); put(g.stumble_threshold);
+    put(g.flexor_duration); put(g.stumble_literal); put(g.knee_stance); put(g.knee_swing_gain);
+    put(g.knee_swing_offset); put(g.knee_touchdown); put(g.knee_kp); put(g.knee_kd);
+    put(g.torque_gain); put(g.stand_hip_kp); put(g.stand_hip_kd);
+    end_stage(3u);
+
     var new_neural = neural;
     var command: array<vec2<f32>, NLEGS>;
     controller(p, &q, &qd, &kin, &contact, &new_neural, &command);
@@ -113,13 +127,17 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
         put(new_neural.v_f[i]); put(new_neural.flexor_timer[i]);
         put(new_neural.extensor_active[i]); put(new_neural.knee_phase[i]);
     }
-    end_stage(3u);
+    end_stage(4u);
+
+    senses(&kin, &contact, &neural, &new_neural);
+    for (var k = 0u; k < NSIGNALS; k++) { put(new_neural.sensed[k]); }
+    end_stage(5u);
 
     var torque: array<vec2<f32>, NLEGS>;
     let power = actuators(&command, &torque);
     for (var i = 0u; i < NLEGS; i++) { put2(torque[i]); }
     put(power);
-    end_stage(4u);
+    end_stage(6u);
 
     for (var i = 0u; i < NLEGS; i++) {
         tau[hip_index(i)] += torque[i].x;
@@ -127,7 +145,7 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     passive(&q, &qd, &tau);
     for (var j = 0u; j < NDOF; j++) { put(tau[j]); }
-    end_stage(5u);
+    end_stage(7u);
 
     var mm: MassMatrix;
     var bias: array<f32, NDOF>;
@@ -138,18 +156,18 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
         for (var r = 0u; r < 3u; r++) { put(mm.bl[i][r][0]); put(mm.bl[i][r][1]); }
         for (var r = 0u; r < 2u; r++) { put(mm.ll[i][r][0]); put(mm.ll[i][r][1]); }
     }
-    end_stage(6u);
+    end_stage(8u);
 
     for (var j = 0u; j < NDOF; j++) { tau[j] -= bias[j]; }
     let fix_base = (p.flags & FLAG_FIX_BASE) != 0u;
     var qdd: array<f32, NDOF>;
     solve_accelerations(&mm, &tau, vec2<f32>(c.dt * c.hip_damping, c.dt * c.knee_damping), fix_base, &qdd);
     for (var j = 0u; j < NDOF; j++) { put(qdd[j]); }
-    end_stage(7u);
+    end_stage(9u);
 
     integrate(&q, &qd, &qdd, fix_base);
     for (var j = 0u; j < NDOF; j++) { put(q[j]); put(qd[j]); }
-    end_stage(8u);
+    end_stage(10u);
 }
 "#;
 
@@ -158,9 +176,9 @@ fn cpu_probe(
     c: &engine::ModelConsts,
     set: &terrains::TerrainSet,
     s: &engine::EpisodeSetup,
-) -> (Vec<f32>, [usize; 9]) {
+) -> (Vec<f32>, [usize; 11]) {
     let mut out = Vec::with_capacity(WORDS);
-    let mut ends = [0; 9];
+    let mut ends = [0; 11];
     fn put2(out: &mut Vec<f32>, v: impl Into<[f32; 2]>) {
         out.extend(v.into());
     }
@@ -204,8 +222,16 @@ fn cpu_probe(
     out.push(tau[0]);
     ends[2] = out.len();
 
+    let table = s.gains.lanes();
+    let mut scratch = table;
+    let gains = *schedule_gains(&table, &s.neural.sensed, &mut scratch);
+    out.extend(engine::GainId::ALL.iter().map(|&id| {
+        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&gains));
+        words[id as usize]
+    }));
+    ends[3] = out.len();
+
     let mut neural = s.neural;
-    let gains = s.gains.lanes();
     let (command, _) = controller(
         c,
         &s.params,
@@ -229,14 +255,18 @@ fn cpu_probe(
             neural.knee_phase[i],
         ]);
     }
-    ends[3] = out.len();
+    ends[4] = out.len();
+
+    senses(c, &kin, &contact, &s.neural, &mut neural);
+    out.extend(neural.sensed);
+    ends[5] = out.len();
 
     let (torque, power) = actuators(c, &command);
     for t in &torque {
         out.extend(*t);
     }
     out.push(power);
-    ends[4] = out.len();
+    ends[6] = out.len();
 
     for i in 0..NLEGS {
         tau[hip_index(i)] += torque[i][0];
@@ -244,7 +274,7 @@ fn cpu_probe(
     }
     passive(c, &q, &qd, &mut tau);
     out.extend(tau);
-    ends[5] = out.len();
+    ends[7] = out.len();
 
     let (mm, bias) = mass_matrix_and_bias(c, s.disturbance.payload, &kin);
     out.extend(bias);
@@ -259,7 +289,7 @@ fn cpu_probe(
             out.extend(mm.ll[i][r]);
         }
     }
-    ends[6] = out.len();
+    ends[8] = out.len();
 
     for j in 0..NDOF {
         tau[j] -= bias[j];
@@ -272,13 +302,13 @@ fn cpu_probe(
         fix_base,
     );
     out.extend(qdd);
-    ends[7] = out.len();
+    ends[9] = out.len();
 
     let (nq, nqd) = integrate(c, &q, &qd, &qdd, fix_base);
     for j in 0..NDOF {
         out.extend([nq[j], nqd[j]]);
     }
-    ends[8] = out.len();
+    ends[10] = out.len();
     (out, ends)
 }
 
@@ -372,6 +402,8 @@ fn a_fault_in_one_stage_is_named_as_that_stage() {
     };
     let push = fault("push", "(*tau)[0] += 0.01;");
     assert_eq!(first_failing_stage(&push).map(|f| f.0), Some("push"));
+    let senses = fault("senses", "(*neural).sensed[0] += 0.05;");
+    assert_eq!(first_failing_stage(&senses).map(|f| f.0), Some("senses"));
     let passive = fault("passive", "(*tau)[3] += 0.01;");
     assert_eq!(first_failing_stage(&passive).map(|f| f.0), Some("passive"));
     let mass = fault("add_body", "(*b)[0] += 0.01;");

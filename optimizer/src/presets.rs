@@ -33,6 +33,11 @@ pub const PRESETS: &[Preset] = &[
         text: include_str!("presets/frontier_hip.toml"),
     },
     Preset {
+        name: "frontier-adaptive",
+        summary: "the frontier with a gain schedule: 12 Δ that move the gains with the sensed pitch, stumbles and load shift (about 3 min)",
+        text: include_str!("presets/frontier_adaptive.toml"),
+    },
+    Preset {
         name: "paper",
         summary: "the paper's terrains up to Table 1's reach, 7 reflex and output gains (the default before the frontier; about 40 s)",
         text: include_str!("presets/paper.toml"),
@@ -107,6 +112,32 @@ mod tests {
         assert!(bound.unwrap()[1] >= 3.0 * limit, "{bound:?}");
         hip.name = frontier.name.clone();
         assert_eq!(hip, frontier, "everything else is the default campaign's");
+    }
+
+    #[test]
+    fn the_adaptive_preset_is_the_frontier_with_a_schedule_that_starts_at_zero() {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (frontier, mut adaptive) = (load("frontier"), load("frontier-adaptive"));
+        let schedule: Vec<String> = adaptive
+            .search
+            .bounds
+            .keys()
+            .filter(|k| k.starts_with("schedule."))
+            .cloned()
+            .collect();
+        assert_eq!(schedule.len(), 12);
+        for k in &schedule {
+            let [lo, hi] = adaptive.search.bounds.remove(k).unwrap();
+            assert_eq!(
+                lo, -hi,
+                "{k}: symmetric, so that Table 1's start is the zero schedule"
+            );
+        }
+        adaptive.name = frontier.name.clone();
+        assert_eq!(
+            adaptive, frontier,
+            "everything else is the default campaign's"
+        );
     }
 
     #[test]

@@ -156,6 +156,30 @@ pub fn best_toml(s: &RunState) -> String {
         };
         let _ = writeln!(t, "{id} = {}{note}", fmt_f32(v));
     }
+    // The schedule's Δ, a table per scheduled gain (engine::schedule).
+    for &id in engine::GainId::ALL {
+        let row: Vec<_> = engine::senses::SignalId::ALL
+            .iter()
+            .map(|&sig| (sig, g.schedule.get(id, sig)))
+            .filter(|(sig, d)| *d != 0.0 || space.bounds(ParamId::Schedule(id, *sig)).is_some())
+            .collect();
+        if row.is_empty() {
+            continue;
+        }
+        let _ = writeln!(t, "\n[schedule.{id}]");
+        for (sig, d) in row {
+            let note = match space.bounds(ParamId::Schedule(id, sig)) {
+                Some((lo, hi)) => format!(
+                    "  # per {}; searched in [{}, {}]",
+                    sig.signal().unit,
+                    fmt_f32(lo),
+                    fmt_f32(hi)
+                ),
+                None => String::new(),
+            };
+            let _ = writeln!(t, "{sig} = {}{note}", fmt_f32(f64::from(d)));
+        }
+    }
     t
 }
 
@@ -183,7 +207,7 @@ pub fn best_model_toml(s: &RunState) -> Option<String> {
 /// best.json: the bare gain table (loadable with `--gains`), in table order.
 pub fn best_json(s: &RunState) -> String {
     let g = best_or_table1(s);
-    let body: Vec<String> = g
+    let mut body: Vec<String> = g
         .values()
         .iter()
         .map(|(n, v)| {
@@ -193,6 +217,10 @@ pub fn best_json(s: &RunState) -> String {
             )
         })
         .collect();
+    if !engine::schedule::is_zero(&g.schedule) {
+        let table = serde_json::to_value(g).expect("a gain table serialises");
+        body.push(format!("  \"schedule\": {}", table["schedule"]));
+    }
     format!("{{\n{}\n}}\n", body.join(",\n"))
 }
 
@@ -431,6 +459,7 @@ pub fn report_md(s: &RunState) -> String {
                 id.get(base),
             ),
             ParamId::Gain(id) => (g.get(id), table1.get(id)),
+            ParamId::Schedule(id, sig) => (g.schedule.get(id, sig), table1.schedule.get(id, sig)),
         };
         let _ = writeln!(
             t,

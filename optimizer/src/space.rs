@@ -10,12 +10,13 @@
 //! opposite amount, keeping the paper's 5.2 kg (`engine::model_values`); the model must validate
 //! at both bounds. `model.sim.*` (integration settings) cannot be searched.
 
+use engine::senses::{NSIGNALS, SignalId};
 use engine::{GainId, Gains, Model, ModelValueId};
 use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
 
-pub use engine::param::{MODEL_PREFIX, ParamId};
+pub use engine::param::{MODEL_PREFIX, ParamId, SCHEDULE_PREFIX};
 
 /// Searched model values with what they are set to: a candidate's model, relative to the
 /// campaign's base model. Written as `[["model.<path>", value], ...]` (the checkpoint's form).
@@ -66,8 +67,8 @@ impl<'de> Deserialize<'de> for ModelValues {
             .into_iter()
             .map(|(p, v)| match p {
                 ParamId::Model(id) => Ok((id, v)),
-                ParamId::Gain(g) => Err(serde::de::Error::custom(format!(
-                    "{g} is a gain, not a model value"
+                ParamId::Gain(_) | ParamId::Schedule(..) => Err(serde::de::Error::custom(format!(
+                    "{p} is a gain or a schedule's Δ, not a model value"
                 ))),
             })
             .collect::<Result<Vec<_>, _>>()
@@ -152,6 +153,10 @@ impl SearchSpace {
                 });
                 continue;
             }
+            if let Some(pair) = name.strip_prefix(SCHEDULE_PREFIX) {
+                params.push(schedule_param(&f, pair, *lo, *hi)?);
+                continue;
+            }
             let Some(id) = GainId::parse(name) else {
                 return Err(FieldError::new(
                     &f,
@@ -193,10 +198,12 @@ impl SearchSpace {
                 hi: f64::from(h32),
             });
         }
-        // Gains in table order, then model values by name.
+        // Gains in table order, then the schedule's Δ (by gain, then signal), then model
+        // values by name.
         params.sort_by_key(|p| match p.id {
             ParamId::Gain(g) => (0, g as usize, ""),
-            ParamId::Model(m) => (1, 0, m.path()),
+            ParamId::Schedule(g, s) => (1, g as usize * NSIGNALS + s as usize, ""),
+            ParamId::Model(m) => (2, 0, m.path()),
         });
         if let Some(w) = params.windows(2).find(|w| w[0].id == w[1].id) {
             return Err(FieldError::new(
@@ -241,8 +248,10 @@ impl SearchSpace {
     pub fn gains(&self, base: &Gains, u: &[f64]) -> Gains {
         let mut g = *base;
         for (p, &u) in self.params.iter().zip(u) {
-            if let ParamId::Gain(id) = p.id {
-                g.set(id, Self::value(p, u));
+            match p.id {
+                ParamId::Gain(id) => g.set(id, Self::value(p, u)),
+                ParamId::Schedule(id, s) => g.schedule.set(id, s, Self::value(p, u)),
+                ParamId::Model(_) => {}
             }
         }
         g
@@ -283,11 +292,66 @@ impl SearchSpace {
                 let v = match p.id {
                     ParamId::Model(id) => id.get(model),
                     ParamId::Gain(id) => gains.get(id),
+                    ParamId::Schedule(id, s) => gains.schedule.get(id, s),
                 };
                 ((f64::from(v) - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
             })
             .collect()
     }
+}
+
+/// A searched Δ of the schedule, `schedule.<gain>.<signal>` (`pair` is `<gain>.<signal>`), with
+/// bounds inside the Δ's own limit ([`engine::schedule::delta_limit`]).
+fn schedule_param(field: &str, pair: &str, lo: f64, hi: f64) -> Result<Param, FieldError> {
+    let bad = |m: String| FieldError::new(field, m);
+    let Some((gain, signal)) = pair.split_once('.') else {
+        return Err(bad(format!(
+            "expected {SCHEDULE_PREFIX}<gain>.<signal>, e.g. schedule.u0.pitch (signals: {})",
+            SignalId::names()
+        )));
+    };
+    let Some(g) = GainId::parse(gain) else {
+        return Err(bad(format!(
+            "no gain is named {gain:?}; expected one of {}",
+            GainId::names()
+        )));
+    };
+    let Some(sig) = SignalId::parse(signal) else {
+        return Err(bad(format!(
+            "no signal is named {signal:?}; expected one of {}",
+            SignalId::names()
+        )));
+    };
+    if engine::schedule::UNSCHEDULABLE.contains(&g) {
+        return Err(bad(format!(
+            "{g} is a switch between two rules, not a gain that can follow a signal"
+        )));
+    }
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad(format!(
+            "[{lo}, {hi}]: expected finite bounds with low < high"
+        )));
+    }
+    let limit = engine::schedule::delta_limit(g, sig);
+    let (l32, h32) = (lo as f32, hi as f32);
+    if l32 < -limit || h32 > limit {
+        return Err(bad(format!(
+            "[{lo}, {hi}] leaves the Δ's own bounds [-{limit}, {limit}] (the gain's whole range \
+             at {sig} = {} {})",
+            sig.signal().scale,
+            sig.signal().unit
+        )));
+    }
+    if l32 >= h32 {
+        return Err(bad(format!(
+            "[{lo}, {hi}]: the bounds are equal at 32-bit precision"
+        )));
+    }
+    Ok(Param {
+        id: ParamId::Schedule(g, sig),
+        lo: f64::from(l32),
+        hi: f64::from(h32),
+    })
 }
 
 /// Applies searched model values to `base`, and validates the result (once, after all of them
@@ -386,6 +450,48 @@ mod tests {
         assert_eq!(g.u0, Gains::default().u0);
         let u = s.unit_of(&g, &Model::default());
         assert!((u[0] - 0.5).abs() < 1e-7 && (u[1] - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_schedules_deltas_are_searched_beside_the_gains_and_named_by_gain_and_signal() {
+        let s = SearchSpace::new(
+            "search.bounds",
+            &[
+                b("schedule.u0.pitch", -20.0, 20.0),
+                b("k_tsr", 2.0, 20.0),
+                b("schedule.knee_swing_offset.stumble", -0.5, 0.5),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            s.names(),
+            [
+                "k_tsr",
+                "schedule.u0.pitch",
+                "schedule.knee_swing_offset.stumble"
+            ]
+        );
+        let g = s.gains(&Gains::default(), &[0.5, 0.75, 0.5]);
+        assert_eq!(g.schedule.get(GainId::u0, SignalId::Pitch), 10.0);
+        assert_eq!(
+            g.schedule.get(GainId::knee_swing_offset, SignalId::Stumble),
+            0.0
+        );
+        let u = s.unit_of(&g, &Model::default());
+        assert!((u[1] - 0.75).abs() < 1e-7, "{u:?}");
+        for (name, want) in [
+            ("schedule.u0.pich", "no signal"),
+            ("schedule.u1.pitch", "no gain"),
+            ("schedule.u0", "expected schedule."),
+            ("schedule.knee_touchdown.pitch", "switch"),
+        ] {
+            let e = SearchSpace::new("search.bounds", &[b(name, -1.0, 1.0)]).unwrap_err();
+            assert_eq!(e.field, format!("search.bounds.{name}"));
+            assert!(e.message.contains(want), "{name}: {e}");
+        }
+        let e =
+            SearchSpace::new("search.bounds", &[b("schedule.u0.pitch", -1e4, 1.0)]).unwrap_err();
+        assert!(e.message.contains("own bounds"), "{e}");
     }
 
     #[test]

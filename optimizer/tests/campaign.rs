@@ -624,7 +624,7 @@ fn a_campaign_stores_the_gains_it_starts_from_and_its_candidates_keep_the_unsear
     // As if a build with another knee PD had started it: the candidates carry that PD.
     let mut table = s.config.base_gains.clone().unwrap();
     for (id, v) in table.iter_mut() {
-        if *id == engine::GainId::knee_kp {
+        if *id == engine::param::ParamId::Gain(engine::GainId::knee_kp) {
             *v = 2.5;
         }
     }

@@ -446,9 +446,10 @@ fn a_leg_that_has_landed_this_swing_does_not_answer_a_push_with_the_flexor_respo
 }
 
 #[test]
-fn the_controller_writes_every_word_of_the_next_neural_state_whatever_was_there() {
+fn the_controller_and_the_senses_write_every_word_of_the_next_neural_state_whatever_was_there() {
     // The lane step hands the controller last step's state as its `next` (no clear, no copy):
-    // every word must be written, for every controller kind, with the reflexes firing.
+    // every word must be written, for every controller kind, with the reflexes firing, by the
+    // controller and the senses stage after it (which writes the sensed signals).
     let c = ModelConsts::from_model(&Model::default());
     let g = Gains::default();
     let mut n = trot_initial_neural(&g, 0.3);
@@ -469,6 +470,7 @@ fn the_controller_writes_every_word_of_the_next_neural_state_whatever_was_there(
         flexor_timer: [3.0; 4],
         extensor_active: [0.5; 4],
         knee_phase: [9.0; 4],
+        sensed: [f32::NAN; 4],
     };
     for kind in [
         ControllerKind::None,
@@ -494,6 +496,7 @@ fn the_controller_writes_every_word_of_the_next_neural_state_whatever_was_there(
                 &n,
                 &mut next,
             );
+            engine::senses::senses(&c, &kin, &contact, &n, &mut next);
             (tau, next)
         };
         let (tau, from_garbage) = step(garbage);
@@ -501,10 +504,18 @@ fn the_controller_writes_every_word_of_the_next_neural_state_whatever_was_there(
         let bits = |s: &NeuralState| s.words().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(&from_garbage), bits(&from_zero), "{kind:?}");
         assert_eq!(tau, tau2, "{kind:?}");
+        let oscillators = |s: &NeuralState| NeuralState {
+            sensed: [0.0; 4],
+            ..*s
+        };
         if kind == ControllerKind::Cpg {
-            assert_ne!(from_zero, n, "the CPG advanced");
+            assert_ne!(oscillators(&from_zero), oscillators(&n), "the CPG advanced");
         } else {
-            assert_eq!(from_zero, n, "{kind:?} keeps the neural state");
+            assert_eq!(
+                oscillators(&from_zero),
+                oscillators(&n),
+                "{kind:?} keeps the oscillators"
+            );
         }
     }
 }

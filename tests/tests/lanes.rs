@@ -49,11 +49,24 @@ fn mixed_batch(n: usize) -> (ModelConsts, TerrainSet, Vec<EpisodeSetup>) {
                 flags,
                 reflexes,
             };
-            let gains = Gains {
+            let mut gains = Gains {
                 k_tr: 4.0 + 0.1 * (i % 7) as f32,
                 knee_touchdown: (i % 3 == 0) as u32 as f32,
                 ..Gains::default()
             };
+            // A gain schedule on some, so that a chunk mixes scheduled lanes with fixed ones.
+            if i % 6 == 4 {
+                use engine::GainId;
+                use engine::senses::SignalId;
+                gains.schedule.set(GainId::u0, SignalId::Pitch, -8.0);
+                gains
+                    .schedule
+                    .set(GainId::knee_swing_offset, SignalId::Stumble, 0.2);
+                gains.schedule.set(GainId::k_tr, SignalId::LoadShift, 1.5);
+                gains
+                    .schedule
+                    .set(GainId::torque_gain, SignalId::PitchRate, 0.3);
+            }
             // Half start 0.8 m before the goal line, so that crossings and stops happen too.
             let x = if i % 4 < 2 {
                 set.goal_x(params.terrain as usize) - 0.8
@@ -190,4 +203,40 @@ fn a_batch_smaller_than_a_chunk_runs_every_instance() {
     step_batch_lanes(&c, &set, &mut lanes, 800, LaneWidth::detect());
     assert_bitwise_equal(&scalar, &lanes, "3 instances");
     assert!(lanes.states.iter().any(|s| s.steps == 800));
+}
+
+#[test]
+fn a_fixed_table_beside_scheduled_lanes_runs_bit_for_bit_as_without_them() {
+    // The mixed batch's scheduled instances, with their schedules removed, and the rest as they
+    // are: every instance that had no schedule ends bitwise where it did beside the scheduled
+    // ones (a zero schedule is the fixed table), and the scheduled ones end elsewhere.
+    let (c, set, setups) = mixed_batch(96);
+    let unscheduled: Vec<_> = setups
+        .iter()
+        .map(|s| {
+            let mut s = *s;
+            s.gains.schedule = engine::schedule::ZERO;
+            s
+        })
+        .collect();
+    let steps = 6000;
+    let run = |setups: &[engine::EpisodeSetup]| {
+        let mut b = Batch::from_setups(setups);
+        step_batch_lanes(&c, &set, &mut b, steps, LaneWidth::detect());
+        b
+    };
+    let (with, without) = (run(&setups), run(&unscheduled));
+    let mut moved = 0;
+    for (i, s) in setups.iter().enumerate() {
+        let same = bytemuck::bytes_of(&with.states[i]) == bytemuck::bytes_of(&without.states[i]);
+        if engine::schedule::is_zero(&s.gains.schedule) {
+            assert!(same, "instance {i} has no schedule but moved");
+        } else if !same {
+            moved += 1;
+        }
+    }
+    assert!(
+        moved >= 10,
+        "only {moved} scheduled instances differ from their fixed tables"
+    );
 }

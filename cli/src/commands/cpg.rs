@@ -40,6 +40,12 @@ struct CpgOut {
 /// Runs `cpg`.
 pub fn run(a: &CpgArgs) -> CliResult<()> {
     let mut g: Gains = load_gains(a.gains.as_deref())?;
+    engine::inputs::without_schedule(
+        "--gains",
+        &g,
+        "quadcpg cpg",
+        "it runs the free oscillator, which senses nothing",
+    )?;
     let overrides = [
         ("--u0", GainId::u0, a.u0),
         ("--tau", GainId::tau, a.tau),

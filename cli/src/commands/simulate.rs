@@ -176,7 +176,11 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             ));
         }
         if let Some(path) = &a.trace {
-            write_output("--trace", path, trace_csv(&samples).as_bytes())?;
+            write_output(
+                "--trace",
+                path,
+                trace_csv(&samples, &setups[0].gains).as_bytes(),
+            )?;
         }
         let profile = &terrains.profiles[terrains.index_of(0)];
         if let Some(path) = &a.record {
@@ -283,8 +287,21 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     }
 }
 
-/// The CSV header of a trace.
-fn trace_header() -> String {
+/// The gains of `table` that its schedule moves (a trace shows each as the controller ran it).
+fn scheduled_gains(table: &engine::Gains) -> Vec<engine::GainId> {
+    engine::GainId::ALL
+        .iter()
+        .copied()
+        .filter(|&g| {
+            engine::senses::SignalId::ALL
+                .iter()
+                .any(|&s| table.schedule.get(g, s) != 0.0)
+        })
+        .collect()
+}
+
+/// The CSV header of a trace of a run of `table`.
+fn trace_header(table: &engine::Gains) -> String {
     let mut cols: Vec<String> = vec!["time".into()];
     cols.extend(COORDINATE_NAMES.iter().map(|n| format!("q_{n}")));
     cols.extend(COORDINATE_NAMES.iter().map(|n| format!("qd_{n}")));
@@ -298,14 +315,23 @@ fn trace_header() -> String {
     cols.push("contacts".into());
     cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
     cols.push("push_force".into());
+    cols.extend(
+        engine::senses::SignalId::ALL
+            .iter()
+            .map(|s| format!("sensed_{s}")),
+    );
+    cols.extend(scheduled_gains(table).iter().map(|g| format!("gain_{g}")));
     cols.join(",")
 }
 
 /// The trace CSV of instance 0: one row per step taken: time, q, qd, delivered hip and knee
 /// torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the contact bit mask and the
-/// feet's contact bits, the push's force on the trunk (N).
-fn trace_csv(samples: &[Sample]) -> String {
-    let mut csv = trace_header();
+/// feet's contact bits, the push's force on the trunk (N), the sensed signals after the step
+/// (`sensed_<signal>`), and each gain the table's schedule moves as the controller ran it
+/// (`gain_<name>`).
+fn trace_csv(samples: &[Sample], table: &engine::Gains) -> String {
+    let mut csv = trace_header(table);
+    let scheduled = scheduled_gains(table);
     csv.push('\n');
     for sample in samples {
         let (state, r) = (&sample.state, &sample.report);
@@ -339,6 +365,13 @@ fn trace_csv(samples: &[Sample]) -> String {
             let _ = write!(row, ",{bit}");
         }
         let _ = write!(row, ",{}", r.push_force);
+        for v in &r.neural.sensed {
+            let _ = write!(row, ",{v}");
+        }
+        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&r.gains));
+        for g in &scheduled {
+            let _ = write!(row, ",{}", words[*g as usize]);
+        }
         row.push('\n');
         csv.push_str(&row);
     }
@@ -432,13 +465,24 @@ mod tests {
 
     #[test]
     fn the_trace_header_names_every_column_once() {
-        let h = trace_header();
+        let mut table = engine::Gains::default();
+        let h = trace_header(&table);
         let cols: Vec<&str> = h.split(',').collect();
         let unique: std::collections::HashSet<_> = cols.iter().collect();
         assert_eq!(unique.len(), cols.len());
-        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push.
-        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1);
-        assert_eq!(cols.last(), Some(&"push_force"));
+        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
+        // 4 sensed signals.
+        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 4);
+        assert_eq!(cols.last(), Some(&"sensed_load_shift"));
+        // A scheduled gain adds its column, once however many signals move it.
+        table
+            .schedule
+            .set(engine::GainId::u0, engine::senses::SignalId::Pitch, 1.0);
+        table
+            .schedule
+            .set(engine::GainId::u0, engine::senses::SignalId::Stumble, 1.0);
+        let h = trace_header(&table);
+        assert!(h.ends_with(",sensed_load_shift,gain_u0"), "{h}");
         assert_eq!(cols[1], "q_x");
         assert_eq!(cols[12], "qd_x");
     }

@@ -18,7 +18,12 @@
 @group(0) @binding(8) var<storage, read> terrain_points: array<Vertex>;
 @group(0) @binding(9) var<storage, read> disturbances: array<Disturbance>;
 
-/// This invocation's gain table (the engine's `g: &Gains`).
+/// This invocation's gain table as the file gave it (the engine's `gains`).
+var<private> g_table: Gains;
+/// Whether `g_table` has a schedule (`schedule_is_active()`, once per dispatch).
+var<private> g_scheduled: bool;
+/// The gains the controller runs on this step: `g_table`, scheduled by the sensed signals
+/// (`schedule_gains`; the engine's `g: &GainLanes`).
 var<private> g: Gains;
 /// This invocation's disturbances: friction, payload, push (the engine's `disturbance`).
 var<private> d: Disturbance;

@@ -49,6 +49,9 @@ fn neural_is_finite(n: ptr<function, NeuralState>) -> bool {
         ok = ok && is_finite_bits((*n).flexor_timer[i]) && is_finite_bits((*n).extensor_active[i]);
         ok = ok && is_finite_bits((*n).knee_phase[i]);
     }
+    for (var k = 0u; k < NSIGNALS; k++) {
+        ok = ok && is_finite_bits((*n).sensed[k]);
+    }
     return ok;
 }
 
@@ -144,9 +147,11 @@ fn step(
     var contact = ContactForces();
     contact_forces(&kin, &slip, &tau, &contact);
     push((*state).steps, &tau);
+    schedule_gains((*neural).sensed);
     var new_neural = *neural;
     var command: array<vec2<f32>, NLEGS>;
     controller(p, &q, &qd, &kin, &contact, &new_neural, &command);
+    senses(&kin, &contact, neural, &new_neural);
     var torque: array<vec2<f32>, NLEGS>;
     let power = actuators(&command, &torque);
     for (var i = 0u; i < NLEGS; i++) {
@@ -196,7 +201,9 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var neural = neurals[idx];
     var m = metrics[idx];
     let p = params[idx];
-    g = gains[idx];
+    g_table = gains[idx];
+    g = g_table;
+    g_scheduled = schedule_is_active();
     d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     loop_cut = false;

@@ -150,6 +150,12 @@ pub fn random_setup(c: &ModelConsts, set: &TerrainSet, d: &mut Draw, reach: f32)
     // every test drew before disturbances existed.
     let mut dd = Draw::new(u64::from(q[0].to_bits()) << 20 ^ u64::from(terrain));
     let disturbance = random_disturbance(c, &mut dd);
+    // The sensed signals and (for half of the setups) a gain schedule, from a generator of their
+    // own too.
+    let mut ds = Draw::new(u64::from(q[2].to_bits()) << 16 ^ u64::from(terrain) ^ 0x5eed);
+    let mut gains = gains;
+    let mut neural = neural;
+    random_schedule(&mut ds, &mut gains, &mut neural);
     EpisodeSetup {
         params,
         disturbance,
@@ -164,6 +170,28 @@ pub fn random_setup(c: &ModelConsts, set: &TerrainSet, d: &mut Draw, reach: f32)
             steps: 0,
         },
         neural,
+    }
+}
+
+/// Sensed signals within their scales, and for half of the draws a schedule of a few Δ (each
+/// within a third of its limit) on schedulable gains.
+pub fn random_schedule(d: &mut Draw, gains: &mut Gains, neural: &mut NeuralState) {
+    use engine::senses::SignalId;
+    for sig in SignalId::ALL {
+        let scale = sig.signal().scale;
+        neural.sensed[sig as usize] = d.uniform(-scale, scale);
+    }
+    if d.below(2) == 0 {
+        return;
+    }
+    for _ in 0..1 + d.below(6) {
+        let gain = engine::GainId::ALL[d.below(engine::GainId::ALL.len() as u32) as usize];
+        if engine::schedule::UNSCHEDULABLE.contains(&gain) {
+            continue;
+        }
+        let sig = SignalId::ALL[d.below(SignalId::ALL.len() as u32) as usize];
+        let limit = engine::schedule::delta_limit(gain, sig) / 3.0;
+        gains.schedule.set(gain, sig, d.uniform(-limit, limit));
     }
 }
 

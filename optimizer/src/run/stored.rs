@@ -1,27 +1,45 @@
 //! How a campaign stores its robot and its gain tables: the model as a value that reads once
 //! and writes back the text it was read from, and a gain table as `[[name, value], ...]`.
 
+use engine::param::ParamId;
+use engine::senses::SignalId;
 use engine::{GainId, Gains, Model};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-/// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains);
-/// serialised as `[[name, value], ...]`.
-pub type GainTable = Vec<(GainId, f64)>;
+/// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains),
+/// then its schedule's non-zero Δ as `(schedule.<gain>.<signal>, Δ)`; serialised as
+/// `[[name, value], ...]`.
+pub type GainTable = Vec<(ParamId, f64)>;
 
 /// The table of `g`.
 pub fn gain_table(g: &Gains) -> GainTable {
-    g.values()
+    let mut t: GainTable = g
+        .values()
         .into_iter()
-        .map(|(id, v)| (id, f64::from(v)))
-        .collect()
+        .map(|(id, v)| (ParamId::Gain(id), f64::from(v)))
+        .collect();
+    for &id in GainId::ALL {
+        for sig in SignalId::ALL {
+            let d = g.schedule.get(id, sig);
+            if d != 0.0 {
+                t.push((ParamId::Schedule(id, sig), f64::from(d)));
+            }
+        }
+    }
+    t
 }
 
-/// The gains of a table: the defaults, with each listed gain set (a gain the table leaves out,
-/// one added after it was written, keeps its default).
+/// The gains of a table: the defaults, with each listed gain and Δ set (a gain the table leaves
+/// out, one added after it was written, keeps its default; a model value is not the table's and
+/// is passed over).
 pub fn gains_of(table: &GainTable) -> Gains {
     let mut g = Gains::default();
     for &(id, v) in table {
-        g.set(id, v as f32);
+        match id {
+            ParamId::Gain(id) => g.set(id, v as f32),
+            ParamId::Schedule(id, sig) => g.schedule.set(id, sig, v as f32),
+            ParamId::Model(_) => {}
+        }
     }
     g
 }
@@ -101,7 +119,13 @@ pub(crate) mod gains_as_table {
     }
 
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Gains, D::Error> {
-        // A name that is not a gain is refused by `GainId`'s own deserialisation.
-        Ok(gains_of(&GainTable::deserialize(d)?))
+        // A name that is neither a gain nor a Δ is refused by `ParamId`'s own deserialisation.
+        let t = GainTable::deserialize(d)?;
+        if let Some((id, _)) = t.iter().find(|(id, _)| id.model().is_some()) {
+            return Err(serde::de::Error::custom(format!(
+                "{id} is a model value, not a gain of the table"
+            )));
+        }
+        Ok(gains_of(&t))
     }
 }
