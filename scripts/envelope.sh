@@ -19,7 +19,8 @@ v = json.load(open("/tmp/quadcpg-envelope.json"))
 print(f"<!-- written by scripts/envelope.sh: {os.environ['CMD']}; commit {os.environ['REV']}; "
       f"{os.environ['MACHINE']}; {v['adapter']}; {v['wall_s']:.0f} s -->")
 print("# The robustness envelope\n")
-print(f"Success (crossed, and still standing 2 s later) of {v['starts']} starts per point, "
+print(f"Success (crossed, and still standing 2 s later; the trunk touching the ground, or a knee "
+      f"resting on it for more than 0.1 s, is a fall) of {v['starts']} starts per point, "
       f"{v['duration_s']:.0f} s episodes, seed {v['seed']}, all reflexes; {v['episodes']} episodes. "
       "An edge is the severity at which the success rate falls below 90% (50%), interpolated "
       "between the grid's points; [its interval] is where the curves of the points' Wilson 95% "

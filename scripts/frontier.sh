@@ -39,7 +39,7 @@ for t in $paper; do
             [ -s "$f" ] && continue
             args=(simulate --terrain "$t" --batch 256 --seed 101 --duration 20 --backend cpu --json)
             [ "$g" = frontier ] && args+=(--gains docs/frontier-best.toml)
-            [ "$k" = knee ] && args+=(--knee-falls)
+            [ "$k" = free ] && args+=(--knees-allowed)
             "$Q" "${args[@]}" > "$f.tmp"
             mv "$f.tmp" "$f"
         done

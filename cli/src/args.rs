@@ -158,10 +158,14 @@ pub struct ExperimentArgs {
     /// push-forward, push-backward, friction, payload); repeat it for more (default: all).
     #[arg(long = "family", value_name = "NAME", action = clap::ArgAction::Append)]
     pub families: Vec<String>,
-    /// envelope: a knee touching the ground is a fall, as the trunk is (what frontier campaigns
-    /// score: kneeling onto a block is not walking over it).
+    /// A knee touching the ground is a fall, as the trunk is: the default (kneeling onto a block
+    /// is not walking over it); kept for scripts written before it was.
     #[arg(long)]
     pub knee_falls: bool,
+    /// A knee on the ground is not a fall: only the trunk touching is (the rule before
+    /// `--knee-falls` became the default; a robot crawling on its knees may then cross).
+    #[arg(long, conflicts_with = "knee_falls")]
+    pub knees_allowed: bool,
     /// envelope: grid points per family, evenly over its default range.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=64))]
     pub points: Option<u64>,
@@ -288,9 +292,14 @@ pub struct SimulateArgs {
     /// Hold the trunk fixed in the air.
     #[arg(long)]
     pub fix_base: bool,
-    /// A knee touching the ground is a fall, as the trunk is (what frontier campaigns score).
+    /// A knee touching the ground is a fall, as the trunk is: the default (kneeling onto a block
+    /// is not walking over it); kept for scripts written before it was.
     #[arg(long)]
     pub knee_falls: bool,
+    /// A knee on the ground is not a fall: only the trunk touching is (the rule before
+    /// `--knee-falls` became the default; a robot crawling on its knees may then cross).
+    #[arg(long, conflicts_with = "knee_falls")]
+    pub knees_allowed: bool,
     /// Push the trunk horizontally: Δv in m/s (negative: backward; the impulse over the whole
     /// robot's mass), over 0.1 s from T s (left out: drawn per instance from [2, 3] s, as the walk
     /// goes on).

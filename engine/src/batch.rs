@@ -120,6 +120,10 @@ pub(crate) fn step_one(
     let view = TerrainView::of(terrains, params.terrain as usize);
     let terrain = TerrainLanes::one(&view);
     let gains = gains.lanes();
+    let params = &InstanceParams {
+        flags: crate::schedule::flags_for(params.flags, &gains.schedule),
+        ..*params
+    };
     let mut report = StepReport::default();
     for _ in 0..steps {
         if state.status & STATUS_FROZEN != 0 {

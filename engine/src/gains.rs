@@ -323,6 +323,24 @@ impl Schedule {
     pub fn set(&mut self, gain: GainId, signal: SignalId, d: f32) {
         self.0[gain as usize][signal as usize] = d;
     }
+    /// The Δ that are not zero (−0 is zero; NaN is not), as (gain, signal, Δ) in table and
+    /// signal order: the one scan that every "has it a schedule?" reads.
+    pub fn deltas(&self) -> impl Iterator<Item = (GainId, SignalId, f32)> + '_ {
+        GainId::ALL
+            .iter()
+            .flat_map(move |&g| SignalId::ALL.map(|s| (g, s, self.get(g, s))))
+            .filter(|&(_, _, d)| d != 0.0)
+    }
+    /// The gains some Δ moves, once each, in table order.
+    pub fn moved_gains(&self) -> Vec<GainId> {
+        let mut out: Vec<GainId> = Vec::new();
+        for (g, _, _) in self.deltas() {
+            if out.last() != Some(&g) {
+                out.push(g);
+            }
+        }
+        out
+    }
 }
 
 /// The gains that cannot be scheduled: switches between two readings of the paper.
@@ -333,7 +351,7 @@ pub const ZERO: Schedule = ScheduleOf([[0.0; NSIGNALS]; NGAINS]);
 
 /// True when no Δ is non-zero (−0 counts as zero).
 pub fn is_zero(s: &Schedule) -> bool {
-    s.0.iter().flatten().all(|d| *d == 0.0)
+    s.deltas().next().is_none()
 }
 
 /// The largest |Δ| of gain `gain` on signal `signal`: the gain's range at the signal's scale.
@@ -345,41 +363,35 @@ pub fn delta_limit(gain: GainId, signal: SignalId) -> f32 {
 /// Checks every Δ: finite, within [`delta_limit`], and not on an [`UNSCHEDULABLE`] gain. The
 /// field is named `schedule.<gain>.<signal>`.
 pub fn validate(s: &Schedule) -> Result<(), ModelError> {
-    for &gain in GainId::ALL {
-        for signal in SignalId::ALL {
-            let d = s.get(gain, signal);
-            if d == 0.0 {
-                continue;
-            }
-            let field = format!("schedule.{gain}.{signal}");
-            if !d.is_finite() {
-                return Err(ModelError {
-                    field,
-                    message: format!("{d} must be a finite number"),
-                });
-            }
-            if UNSCHEDULABLE.contains(&gain) {
-                return Err(ModelError {
-                    field,
-                    message: format!(
-                        "{gain} is a switch between two rules, not a gain that can follow a \
-                         signal; schedulable: every gain but {}",
-                        UNSCHEDULABLE.map(|g| g.name()).join(" and ")
-                    ),
-                });
-            }
-            let limit = delta_limit(gain, signal);
-            if d.abs() > limit {
-                return Err(ModelError {
-                    field,
-                    message: format!(
-                        "{d} is outside [-{limit}, {limit}] (the gain's whole range at \
-                         {signal} = {} {})",
-                        signal.signal().scale,
-                        signal.signal().unit
-                    ),
-                });
-            }
+    for (gain, signal, d) in s.deltas() {
+        let field = format!("schedule.{gain}.{signal}");
+        if !d.is_finite() {
+            return Err(ModelError {
+                field,
+                message: format!("{d} must be a finite number"),
+            });
+        }
+        if UNSCHEDULABLE.contains(&gain) {
+            return Err(ModelError {
+                field,
+                message: format!(
+                    "{gain} is a switch between two rules, not a gain that can follow a \
+                     signal; schedulable: every gain but {}",
+                    UNSCHEDULABLE.map(|g| g.name()).join(" and ")
+                ),
+            });
+        }
+        let limit = delta_limit(gain, signal);
+        if d.abs() > limit {
+            return Err(ModelError {
+                field,
+                message: format!(
+                    "{d} is outside [-{limit}, {limit}] (the gain's whole range at \
+                     {signal} = {} {})",
+                    signal.signal().scale,
+                    signal.signal().unit
+                ),
+            });
         }
     }
     Ok(())

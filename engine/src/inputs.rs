@@ -166,18 +166,13 @@ pub fn load_gains(what: &str, path: Option<&Path>) -> InputResult<Gains> {
 /// Refuses a table with a gain schedule for `tool`, which runs no sensed robot (`why`): the
 /// schedule would be ignored, so the table is refused, naming its first scheduled Δ.
 pub fn without_schedule(what: &str, g: &Gains, tool: &str, why: &str) -> InputResult<()> {
-    use crate::senses::SignalId;
-    for &gain in crate::GainId::ALL {
-        for signal in SignalId::ALL {
-            if g.schedule.get(gain, signal) != 0.0 {
-                return Err(bad(format!(
-                    "{what}: schedule.{gain}.{signal}: {tool} cannot use a [schedule]: {why}; \
-                     give it a table without one"
-                )));
-            }
-        }
+    match g.schedule.deltas().next() {
+        Some((gain, signal, _)) => Err(bad(format!(
+            "{what}: schedule.{gain}.{signal}: {tool} cannot use a [schedule]: {why}; \
+             give it a table without one"
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// A gain table from JSON text (Python's dict form), given as `what`.

@@ -221,7 +221,11 @@ fn run_queue<'t, const N: usize>(
             put_lane(&mut ch.state, N, lane, &state);
             put_lane(&mut ch.neural, N, lane, &neural);
             put_lane(&mut ch.metrics, N, lane, &metrics);
-            put_lane(&mut ch.params, N, lane, &batch.params[i]);
+            let params = crate::InstanceParams {
+                flags: crate::schedule::flags_for(batch.params[i].flags, &batch.gains[i].schedule),
+                ..batch.params[i]
+            };
+            put_lane(&mut ch.params, N, lane, &params);
             put_lane(&mut ch.disturbance, N, lane, &batch.disturbances[i]);
             put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
             let h = &terrains.headers[batch.params[i].terrain as usize];
@@ -534,13 +538,13 @@ mod tests {
         let n = crate::NeuralState {
             u_e: [1.0, 2.0, 3.0, 4.0],
             knee_phase: [5.0, 6.0, 7.0, 8.0],
-            sensed: [9.0, 10.0, 11.0, 12.0],
+            sensed: [9.0, 10.0, 11.0, 12.0, 13.0, 14.0],
             ..Default::default()
         };
-        assert_eq!(n.words().len(), 32);
+        assert_eq!(n.words().len(), 34);
         assert_eq!(n.words()[3], 4.0);
         assert_eq!(n.words()[27], 8.0);
-        assert_eq!(n.words()[31], 12.0);
+        assert_eq!(n.words()[33], 14.0);
     }
 
     #[test]

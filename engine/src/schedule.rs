@@ -24,32 +24,34 @@
 
 use crate::gains::GainLanes;
 use crate::real::{LaneMask, LaneU32, Real};
-use crate::state::NSIGNALS;
+use crate::state::{FLAG_SCHEDULED, NSIGNALS};
 
 pub use crate::gains::{
     Schedule, ScheduleOf, UNSCHEDULABLE, ZERO, delta_limit, is_zero, scheduled, table, validate,
 };
 
-/// The lanes whose schedule has a non-zero Δ (the sign bit aside).
-#[inline(always)]
-pub fn active<R: Real>(s: &ScheduleOf<R>) -> R::Mask {
-    let mut bits = R::U32::splat(0);
-    for d in s.0.iter().flatten() {
-        bits = bits | d.to_bits();
+/// `flags` with [`FLAG_SCHEDULED`] set where `schedule` has a non-zero Δ and cleared where it
+/// has none: what the stepper loads beside an instance's gains.
+pub fn flags_for(flags: u32, schedule: &Schedule) -> u32 {
+    if is_zero(schedule) {
+        flags & !FLAG_SCHEDULED
+    } else {
+        flags | FLAG_SCHEDULED
     }
-    (bits & R::U32::splat(0x7fff_ffff)).nonzero()
 }
 
 /// The gains the controller runs on this step: `g` itself when no lane has a schedule, else
-/// `scratch` with every gain scheduled by `sensed` in the lanes that have one and the table's
-/// own in the others (`scratch`'s schedule is left as it was: the controller does not read it).
+/// `scratch` with every gain scheduled by `sensed` in the lanes that have one (their `flags`
+/// carry [`FLAG_SCHEDULED`]) and the table's own in the others (`scratch`'s schedule is left as
+/// it was: the controller does not read it).
 #[inline(always)]
 pub fn schedule_gains<'a, R: Real>(
     g: &'a GainLanes<R>,
+    flags: R::U32,
     sensed: &[R; NSIGNALS],
     scratch: &'a mut GainLanes<R>,
 ) -> &'a GainLanes<R> {
-    let on = active::<R>(&g.schedule);
+    let on = (flags & R::U32::splat(FLAG_SCHEDULED)).nonzero();
     if !on.any() {
         return g;
     }
@@ -61,7 +63,7 @@ pub fn schedule_gains<'a, R: Real>(
 mod tests {
     use super::*;
     use crate::Gains;
-    use crate::gains::GainId;
+    use crate::gains::{GainId, NGAINS};
     use crate::real::Lanes;
     use crate::senses::SignalId;
 
@@ -69,8 +71,26 @@ mod tests {
     fn a_zero_schedule_gives_the_table_itself() {
         let g = Gains::default().lanes();
         let mut scratch = GainLanes::<f32>::default();
-        let out = schedule_gains(&g, &[0.3, -2.0, 1.0, 0.5], &mut scratch);
+        let flags = flags_for(FLAG_SCHEDULED, &Gains::default().schedule);
+        assert_eq!(
+            flags, 0,
+            "the flag is derived from the gains, not kept from the caller"
+        );
+        let out = schedule_gains(&g, flags, &[0.3, -2.0, 1.0, 0.5, 0.04, 0.01], &mut scratch);
         assert!(std::ptr::eq(out, &g));
+    }
+
+    #[test]
+    fn the_flag_is_set_by_any_nonzero_delta_and_only_by_one() {
+        let mut s = ZERO;
+        assert_eq!(flags_for(5, &s), 5);
+        s.set(GainId::k_tr, SignalId::LoadShift, -0.0);
+        assert_eq!(flags_for(5, &s), 5, "−0 is zero");
+        s.set(GainId::k_tr, SignalId::LoadShift, 1e-30);
+        assert_eq!(flags_for(5, &s), 5 | FLAG_SCHEDULED);
+        s.set(GainId::k_tr, SignalId::LoadShift, 0.0);
+        s.set(GainId::ALL[NGAINS - 1], SignalId::ALL[NSIGNALS - 1], 0.5);
+        assert_eq!(flags_for(0, &s), FLAG_SCHEDULED, "the last word counts too");
     }
 
     #[test]
@@ -82,7 +102,8 @@ mod tests {
             .set(GainId::knee_swing_offset, SignalId::Stumble, 100.0);
         let g = t.lanes();
         let mut scratch = GainLanes::<f32>::default();
-        let out = *schedule_gains(&g, &[0.1, 0.0, 1.5, 0.0], &mut scratch);
+        let flags = flags_for(0, &t.schedule);
+        let out = *schedule_gains(&g, flags, &[0.1, 0.0, 1.5, 0.0, 0.0, 0.0], &mut scratch);
         assert_eq!(out.u0, 8.5 + (-10.0 * 0.1 + 0.0 * 0.0) + 2.0 * 1.5);
         assert_eq!(
             out.knee_swing_offset, 2.0,
@@ -104,14 +125,12 @@ mod tests {
                 dst[w * 4 + lane] = *x;
             }
         }
-        let sensed = [
-            Lanes([0.0; 4]),
-            Lanes([0.0; 4]),
-            Lanes([0.0; 4]),
-            Lanes([0.5; 4]),
-        ];
+        let mut sensed = [Lanes([0.0; 4]); NSIGNALS];
+        sensed[SignalId::LoadShift as usize] = Lanes([0.5; 4]);
         let mut scratch = GainLanes::<Lanes<4>>::default();
-        let out = schedule_gains(&g, &sensed, &mut scratch);
+        let on = FLAG_SCHEDULED;
+        let flags = crate::real::U32Lanes([0, on, 0, on]);
+        let out = schedule_gains(&g, flags, &sensed, &mut scratch);
         assert_eq!(out.k_tr.0, [5.8, 5.8 + 1.5, 5.8, 5.8 + 1.5]);
         assert_eq!(out.u0.0, [8.5; 4]);
     }

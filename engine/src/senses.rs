@@ -12,6 +12,15 @@
 //! | `pitch_rate` | trunk pitch rate, rad/s (the gyro) | 0.05 s |
 //! | `stumble` | flexor-response onsets: each raises it by 1, and it decays | 1 s |
 //! | `load_shift` | (fore legs' − hind legs' vertical ground force) / the robot's weight | 0.5 s |
+//! | `preview_rise` | the ground's height 0.2 m ahead of the leading fore foot, less under it, m | held |
+//! | `preview_rough` | the three heights' (0, 0.1, 0.2 m ahead) spread, less \|rise\|, m | held |
+//!
+//! The two `preview_*` signals are the terrain preview: the planar form of a height scan, the
+//! paper's "vision" (§5: past medium irregularity, adaptation needs the ground ahead). They are
+//! sampled every [`PREVIEW_EVERY`] steps (a camera's 100 Hz at the model's 0.5 ms step) and held
+//! in between, not filtered. A step up reads as rise without roughness, a slope as a rise of
+//! 0.2 m · tan θ without roughness, bumps as roughness; the fewest points that tell the three
+//! apart are three.
 //!
 //! The pitch's τ is most of a gait cycle (0.69 s), so that the trot's own pitching is averaged
 //! out; the stumble memory's outlasts the time the hind legs take to reach an obstacle the fore
@@ -19,10 +28,10 @@
 //! that a stumble is known the step its flexor response fires; the controller reads the signals
 //! of the step before (one step of sensor latency, 0.5 ms).
 
-use crate::contact::ContactForcesOf;
+use crate::contact::{ContactForcesOf, TerrainLanes};
 use crate::kinematics::KinematicsOf;
 use crate::model::{ModelConsts, NLEGS};
-use crate::real::{LaneVec2, Real};
+use crate::real::{LaneMask, LaneU32, LaneVec2, Real};
 use crate::state::NeuralOf;
 
 pub use crate::state::NSIGNALS;
@@ -38,6 +47,10 @@ pub enum SignalId {
     Stumble = 2,
     /// Load shift: fore minus hind vertical ground force over the weight, low-passed.
     LoadShift = 3,
+    /// Terrain preview: the ground's rise ahead of the leading fore foot, m.
+    PreviewRise = 4,
+    /// Terrain preview: the ground's roughness ahead (the heights' spread beyond the rise), m.
+    PreviewRough = 5,
 }
 
 /// What a signal is: its name (as files and traces write it), unit, time constant and scale.
@@ -86,7 +99,33 @@ pub const SIGNALS: [Signal; NSIGNALS] = [
         tau: 0.5,
         scale: 1.0,
     },
+    Signal {
+        id: SignalId::PreviewRise,
+        name: "preview_rise",
+        unit: "m",
+        tau: PREVIEW_HOLD_S,
+        scale: 0.06,
+    },
+    Signal {
+        id: SignalId::PreviewRough,
+        name: "preview_rough",
+        unit: "m",
+        tau: PREVIEW_HOLD_S,
+        scale: 0.05,
+    },
 ];
+
+/// Steps between two terrain previews; each is held until the next.
+pub const PREVIEW_EVERY: u32 = 20;
+/// s a preview is held at the model's default step (its `tau` in [`SIGNALS`]: not a filter's).
+pub const PREVIEW_HOLD_S: f32 = 0.01;
+/// m ahead of the leading fore foot at which the preview reads the ground.
+pub const PREVIEW_AHEAD: [f32; 3] = [0.0, 0.1, 0.2];
+
+/// Whether a signal is a terrain preview's (sampled and held) rather than a low-pass filter's.
+pub const fn is_preview(s: SignalId) -> bool {
+    matches!(s, SignalId::PreviewRise | SignalId::PreviewRough)
+}
 
 impl SignalId {
     /// Every signal, in order.
@@ -95,6 +134,8 @@ impl SignalId {
         SignalId::PitchRate,
         SignalId::Stumble,
         SignalId::LoadShift,
+        SignalId::PreviewRise,
+        SignalId::PreviewRough,
     ];
 
     /// What it is.
@@ -133,12 +174,41 @@ pub fn low_pass<R: Real>(y: R, x: R, dt_over_tau: f32) -> R {
     y + (x - y) * R::splat(dt_over_tau)
 }
 
+/// The terrain preview of the lanes in `due`: (rise, roughness) of the ground at
+/// [`PREVIEW_AHEAD`] of the leading fore foot's x, each lane on its own terrain (`terrains::
+/// height_on`); 0 in the other lanes.
+#[inline(always)]
+pub fn preview<R: Real>(terrain: &TerrainLanes<R>, kin: &KinematicsOf<R>, due: R::Mask) -> (R, R) {
+    let x0 = kin.legs[FORE_LEGS[0]]
+        .foot
+        .x()
+        .max(kin.legs[FORE_LEGS[1]].foot.x());
+    let h = |ahead: f32| {
+        R::from_fn(|l| {
+            if !due.lane(l) {
+                return 0.0;
+            }
+            let first = terrain.vertex_first.lane(l) as usize;
+            let end = terrain.vertex_end.lane(l) as usize;
+            terrains::height_on(&terrain.vertices[first..end], x0.lane(l) + ahead)
+        })
+    };
+    let [h0, h1, h2] = PREVIEW_AHEAD.map(h);
+    let rise = h2 - h0;
+    let spread = h0.max(h1).max(h2) - h0.min(h1).min(h2);
+    (rise, spread - rise.abs())
+}
+
 /// The senses stage: every signal of `neural.sensed` advanced by one step into `next.sensed`,
-/// from this step's kinematics and contact forces, and the flexor responses that started this
-/// step (a leg whose `flexor_timer` was off in `neural` and runs in `next`, the controller's).
+/// from this step's kinematics and contact forces, the flexor responses that started this
+/// step (a leg whose `flexor_timer` was off in `neural` and runs in `next`, the controller's),
+/// and, in the lanes whose `steps` (taken before this one) is a multiple of [`PREVIEW_EVERY`],
+/// the terrain ahead.
 #[inline(always)]
 pub fn senses<R: Real>(
     c: &ModelConsts,
+    terrain: &TerrainLanes<R>,
+    steps: R::U32,
     kin: &KinematicsOf<R>,
     contact: &ContactForcesOf<R>,
     neural: &NeuralOf<R>,
@@ -171,6 +241,17 @@ pub fn senses<R: Real>(
     next.sensed[pr] = low_pass(s[pr], kin.pitch_rate, rate(SignalId::PitchRate));
     next.sensed[st] = s[st] - s[st] * k(rate(SignalId::Stumble)) + onsets;
     next.sensed[ls] = low_pass(s[ls], shift, rate(SignalId::LoadShift));
+    let rise = SignalId::PreviewRise as usize;
+    let rough = SignalId::PreviewRough as usize;
+    let due = R::Mask::from_fn(|l| steps.lane(l) % PREVIEW_EVERY == 0);
+    if due.any() {
+        let (r, g) = preview(terrain, kin, due);
+        next.sensed[rise] = R::select(due, r, s[rise]);
+        next.sensed[rough] = R::select(due, g, s[rough]);
+    } else {
+        next.sensed[rise] = s[rise];
+        next.sensed[rough] = s[rough];
+    }
 }
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ unsafe impl<const N: usize> bytemuck::Zeroable for ParamsOf<crate::real::U32Lane
 unsafe impl<const N: usize> bytemuck::Pod for ParamsOf<crate::real::U32Lanes<N>> {}
 
 /// How many sensed signals there are ([`crate::senses`]).
-pub const NSIGNALS: usize = 4;
+pub const NSIGNALS: usize = 6;
 
 /// Contact slots: one tangential-slip state and one contact bit each.
 pub const NCONTACTS: usize = 16;
@@ -233,6 +233,11 @@ pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
 /// paper's terrains); one that kneels onto a high block, or crawls, has not walked over it (a
 /// kneeling table: 2.3 s on an 8 cm block). Frontier campaigns set it (`scenarios.knee_is_fall`).
 pub const FLAG_KNEE_FALLS: u32 = 4;
+
+/// `InstanceParams::flags` bit: the instance's gains carry a schedule. The stepper derives it
+/// from the gains when it loads an instance ([`crate::schedule::flags_for`]), whatever the
+/// caller set, so that the schedule stage tests one bit per step, not 96 words.
+pub const FLAG_SCHEDULED: u32 = 8;
 
 /// The flags a run carries for "a knee on the ground is a fall" set or not.
 pub const fn knee_fall_flag(on: bool) -> u32 {

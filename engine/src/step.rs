@@ -87,10 +87,14 @@ pub fn step(
     metrics: &mut Metrics,
 ) -> StepReport {
     let mut report = StepReport::default();
+    let params = InstanceParams {
+        flags: crate::schedule::flags_for(params.flags, &gains.schedule),
+        ..*params
+    };
     step_lanes::<f32, true>(
         c,
         &TerrainLanes::one(terrain),
-        params,
+        &params,
         disturbance,
         &gains.lanes(),
         state,
@@ -164,7 +168,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let pushed = push(c, disturbance, state.steps, &mut tau);
     // The report is the controller's scratch too: the neural state before stays where it is,
     // with no copy, for the lanes that will not commit.
-    let g = schedule_gains(gains, &neural.sensed, &mut report.gains);
+    let g = schedule_gains(gains, params.flags, &neural.sensed, &mut report.gains);
     let (command, feeds) = controller(
         c,
         params,
@@ -179,7 +183,15 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     if TRACE && std::ptr::eq(g, gains) {
         report.gains = *gains;
     }
-    senses(c, &kin, contact, neural, &mut report.neural);
+    senses(
+        c,
+        terrain,
+        state.steps,
+        &kin,
+        contact,
+        neural,
+        &mut report.neural,
+    );
     let new_neural = &report.neural;
     let (torque, power) = actuators(c, &command);
     if TRACE {

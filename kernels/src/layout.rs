@@ -26,7 +26,7 @@ use engine::controller::{
 use engine::gains::{GAIN_BOUNDS, NGAINS};
 use engine::kinematics::Body;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
-use engine::senses::{FORE_LEGS, NSIGNALS, SIGNALS, SignalId};
+use engine::senses::{FORE_LEGS, NSIGNALS, PREVIEW_AHEAD, PREVIEW_EVERY, SIGNALS, SignalId};
 use engine::state::{
     FLAG_FIX_BASE, FLAG_KNEE_FALLS, FLAG_STOP_WHEN_DECIDED, KNEE_CONTACT_MASK, KNEE_FALL_TIME,
     NCONTACTS, STATUS_CROSSED, STATUS_DIVERGED, STATUS_FELL, STATUS_FROZEN, STATUS_STOOD,
@@ -484,6 +484,14 @@ pub fn shared_constants() -> String {
         s,
         "const FORE_LEGS = vec2<u32>({}u, {}u);",
         FORE_LEGS[0], FORE_LEGS[1]
+    );
+    u(&mut s, "PREVIEW_EVERY", PREVIEW_EVERY);
+    let ahead: Vec<String> = PREVIEW_AHEAD.iter().map(|&x| f32_literal(x)).collect();
+    let _ = writeln!(
+        s,
+        "const PREVIEW_AHEAD = array<f32, {}>({});",
+        PREVIEW_AHEAD.len(),
+        ahead.join(", ")
     );
     u(&mut s, "NLEGS", NLEGS as u32);
     u(&mut s, "NCONTACTS", NCONTACTS as u32);

@@ -39,18 +39,20 @@ fn one_steps_fixed_loops_are_counted_through_every_call() {
     // 4·(1 + 3·(1 + 3)) + 4·(1 + 3), integrate 2×11, neural_is_finite 4, accumulate_metrics 4,
     // the step loop 1. The IR walk counts both branches of an `if`, so it adds the stand
     // controller's loop (4): an upper bound, as the dispatch sizing needs. Since then: senses 4,
-    // neural_is_finite's signals 4 (the schedule stage is generated without loops).
-    let by_hand = 22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1 + 4 + 4;
+    // neural_is_finite's signals 6 (the schedule stage is generated without loops).
+    let by_hand = 22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1 + 4 + 6;
     assert_eq!(f.fixed_loop_iterations_per_step, by_hand + 4);
-    // Only the terrain walks loop on data: the binary search and the two scans that the
-    // runner's terrain term bounds.
+    // Only the terrain walks loop on data: the binary search, the two scans that the runner's
+    // terrain term bounds, and the preview's scan of a vertical face's vertices (a few, every
+    // PREVIEW_EVERY steps).
     let dd: Vec<&str> = f.data_dependent.iter().map(String::as_str).collect();
     assert_eq!(
         dd,
         [
             "capsule_vs_corners",
             "circle_vs_profile",
-            "first_vertex_at_or_after"
+            "first_vertex_at_or_after",
+            "height_on"
         ]
     );
 }

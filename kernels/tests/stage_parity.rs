@@ -129,7 +129,7 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     }
     end_stage(4u);
 
-    senses(&kin, &contact, &neural, &new_neural);
+    senses(state.steps, &kin, &contact, &neural, &new_neural);
     for (var k = 0u; k < NSIGNALS; k++) { put(new_neural.sensed[k]); }
     end_stage(5u);
 
@@ -224,7 +224,8 @@ fn cpu_probe(
 
     let table = s.gains.lanes();
     let mut scratch = table;
-    let gains = *schedule_gains(&table, &s.neural.sensed, &mut scratch);
+    let flags = engine::schedule::flags_for(s.params.flags, &s.gains.schedule);
+    let gains = *schedule_gains(&table, flags, &s.neural.sensed, &mut scratch);
     out.extend(engine::GainId::ALL.iter().map(|&id| {
         let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&gains));
         words[id as usize]
@@ -257,7 +258,15 @@ fn cpu_probe(
     }
     ends[4] = out.len();
 
-    senses(c, &kin, &contact, &s.neural, &mut neural);
+    senses(
+        c,
+        &terrain,
+        s.state.steps,
+        &kin,
+        &contact,
+        &s.neural,
+        &mut neural,
+    );
     out.extend(neural.sensed);
     ends[5] = out.len();
 
@@ -319,8 +328,19 @@ fn first_failing_stage(source: &str) -> Option<(&'static str, String)> {
     let c = model_consts();
     let set = terrain_set(12);
     let mut d = Draw::new(42);
-    let setups: Vec<_> = (0..192)
-        .map(|_| random_setup(&c, &set, &mut d, 0.01))
+    // Steps taken: half on a terrain preview's step (the senses stage reads the ground), half
+    // between two (it holds), all within the pushes' first windows.
+    let every = engine::senses::PREVIEW_EVERY;
+    let setups: Vec<_> = (0..192u32)
+        .map(|i| {
+            let mut s = random_setup(&c, &set, &mut d, 0.01);
+            s.state.steps = if i % 2 == 0 {
+                every * (i / 2 % 3)
+            } else {
+                1 + i % (every - 1)
+            };
+            s
+        })
         .collect();
     let probe = gpu
         .probe(source, "probe_stages", WORDS, &c, &set, &setups)

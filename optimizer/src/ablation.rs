@@ -67,6 +67,8 @@ pub struct AblationSpec {
     pub duration: f32,
     /// Seed of the starts.
     pub seed: u64,
+    /// A knee on the ground is a fall (`engine::state::FLAG_KNEE_FALLS`; [`Self::new`] sets it).
+    pub knee_is_fall: bool,
 }
 
 /// What an ablation found (the command line's `--json`, less the backend).
@@ -126,6 +128,7 @@ impl AblationSpec {
             starts,
             duration,
             seed,
+            knee_is_fall: true,
         })
     }
 
@@ -160,7 +163,8 @@ impl AblationSpec {
                 let params = InstanceParams {
                     terrain: t as u32,
                     controller: ControllerKind::Cpg as u32,
-                    flags: FLAG_STOP_WHEN_DECIDED,
+                    flags: FLAG_STOP_WHEN_DECIDED
+                        | engine::state::knee_fall_flag(self.knee_is_fall),
                     reflexes: bits,
                 };
                 let offset = offsets[t];

@@ -68,6 +68,16 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
         }
         None => return Err("no \"version\" field".into()),
     }
+    // A campaign written before a knee on the ground was a fall by default said nothing when it
+    // was not one: such a checkpoint resumes under the rule it started with.
+    let mut value = value;
+    if let Some(sc) = value
+        .pointer_mut("/state/campaign/scenarios")
+        .and_then(|v| v.as_object_mut())
+    {
+        sc.entry("knee_is_fall")
+            .or_insert(serde_json::Value::Bool(false));
+    }
     let file: FileIn = match serde_path_to_error::deserialize(value.clone()) {
         Ok(f) => f,
         Err(e) => return Err(crate::error::one_line(&locate(&value, e))),

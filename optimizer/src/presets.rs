@@ -38,6 +38,11 @@ pub const PRESETS: &[Preset] = &[
         text: include_str!("presets/frontier_adaptive.toml"),
     },
     Preset {
+        name: "frontier-preview",
+        summary: "frontier-adaptive and 8 Δ more on the terrain preview: the ground's rise and roughness ahead of the fore feet (about 4 min)",
+        text: include_str!("presets/frontier_preview.toml"),
+    },
+    Preset {
         name: "paper",
         summary: "the paper's terrains up to Table 1's reach, 7 reflex and output gains (the default before the frontier; about 40 s)",
         text: include_str!("presets/paper.toml"),
@@ -137,6 +142,35 @@ mod tests {
         assert_eq!(
             adaptive, frontier,
             "everything else is the default campaign's"
+        );
+    }
+
+    #[test]
+    fn the_preview_preset_is_the_adaptive_one_with_preview_deltas_within_their_limits() {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (adaptive, mut preview) = (load("frontier-adaptive"), load("frontier-preview"));
+        let added: Vec<String> = preview
+            .search
+            .bounds
+            .keys()
+            .filter(|k| k.contains(".preview_"))
+            .cloned()
+            .collect();
+        assert_eq!(added.len(), 8);
+        for k in &added {
+            let [lo, hi] = preview.search.bounds.remove(k).unwrap();
+            assert_eq!(lo, -hi, "{k}: symmetric");
+            let id = engine::param::ParamId::parse(k).unwrap();
+            let engine::param::ParamId::Schedule(g, s) = id else {
+                panic!("{k} is not a Δ")
+            };
+            let limit = f64::from(engine::schedule::delta_limit(g, s));
+            assert!(hi > 0.0 && hi <= limit, "{k}: {hi} against {limit}");
+        }
+        preview.name = adaptive.name.clone();
+        assert_eq!(
+            preview, adaptive,
+            "everything else is the adaptive preset's"
         );
     }
 

@@ -103,6 +103,8 @@ pub struct SensitivitySpec {
     pub duration: f32,
     /// Seed of the starts and of the hypercube.
     pub seed: u64,
+    /// A knee on the ground is a fall (`engine::state::FLAG_KNEE_FALLS`).
+    pub knee_is_fall: bool,
 }
 
 /// What a sensitivity run found (the command line's `--json`, less its files).
@@ -181,7 +183,8 @@ impl SensitivitySpec {
             .map(|s| Profile::from_spec(s).expect("built-in terrain specs are valid"))
             .collect();
         let set = TerrainSet::pack(&profiles);
-        let baseline = run_point(backend, &set, model, gains, &starts, steps)?;
+        let flags = engine::state::knee_fall_flag(self.knee_is_fall);
+        let baseline = run_point(backend, &set, model, gains, &starts, steps, flags)?;
         let span = self.span;
         let factors: Vec<f32> = (-SIDE_POINTS..=SIDE_POINTS)
             .map(|k| 1.0 + span * k as f32 / SIDE_POINTS as f32)
@@ -195,7 +198,7 @@ impl SensitivitySpec {
                     baseline.clone()
                 } else {
                     let (m, g) = engine::unstated::scaled(u, model, gains, f);
-                    run_point(backend, &set, &m, &g, &starts, steps)?
+                    run_point(backend, &set, &m, &g, &starts, steps, flags)?
                 });
             }
             let flat_range = holding_range(&factors, mid, |i| points[i].flat_holds());
@@ -222,7 +225,7 @@ impl SensitivitySpec {
                 let v = u.get(&m, &g);
                 u.set(&mut m, &mut g, v * fi);
             }
-            let result = run_point(backend, &set, &m, &g, &starts, steps)?;
+            let result = run_point(backend, &set, &m, &g, &starts, steps, flags)?;
             lhs.push(LhsSample { factors: f, result });
         }
         Ok(Sensitivity {
@@ -359,6 +362,7 @@ fn run_point(
     gains: &Gains,
     starts: &[Start],
     steps: u32,
+    flags: u32,
 ) -> Result<PointResult, engine::BackendError> {
     if let Err(e) = model.validate().and_then(|()| gains.validate()) {
         return Ok(PointResult {
@@ -373,7 +377,7 @@ fn run_point(
         let params = InstanceParams {
             terrain: t as u32,
             controller: ControllerKind::Cpg as u32,
-            flags: FLAG_STOP_WHEN_DECIDED,
+            flags: FLAG_STOP_WHEN_DECIDED | flags,
             reflexes: REFLEX_ALL,
         };
         setups.extend(engine::episode::standing_setups(

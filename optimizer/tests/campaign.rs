@@ -530,7 +530,8 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     let as_old = |text: &str| {
         let text = text
             .replace(",[\"stumble_literal\",0.0]", "")
-            .replace(",\"stumble_literal\":0.0", "");
+            .replace(",\"stumble_literal\":0.0", "")
+            .replace(",\"knee_is_fall\":false", "");
         let at = text.find("\"checksum\":\"").unwrap() + "\"checksum\":\"".len();
         let end = at + text[at..].find('"').unwrap();
         format!("{}{}", &text[..at], &text[end..])
@@ -538,6 +539,9 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     assert_eq!(as_old(&to_text(&mid)), as_old(&pending));
     assert_eq!(as_old(&to_text(&end)), as_old(&done));
     assert!(to_text(&end).contains("[\"stumble_literal\",0.0]"));
+    // Written before a knee on the ground was a fall by default, the campaign resumes under the
+    // rule it started with.
+    assert!(!mid.config.campaign.scenarios.knee_is_fall);
     // A checkpoint edited after it was written is still refused.
     let edited = done
         .replacen("\"k_tsr\",", "\"k_tsr\", ", 1)

@@ -34,7 +34,7 @@ pub(crate) struct Batch {
 #[pymethods]
 impl Batch {
     #[new]
-    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", push=None, friction=None, payload=None))]
+    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", push=None, friction=None, payload=None, knee_falls=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         terrain: &str,
@@ -50,6 +50,7 @@ impl Batch {
         push: Option<&str>,
         friction: Option<f32>,
         payload: Option<f32>,
+        knee_falls: bool,
     ) -> PyResult<Self> {
         input::at_least_one("batch", batch, "instance").map_err(bad_input)?;
         let model = load_model(model)?.unwrap_or_default();
@@ -71,7 +72,8 @@ impl Batch {
         let params = InstanceParams {
             terrain: 0,
             controller: kind as u32,
-            flags: if fix_base { FLAG_FIX_BASE } else { 0 },
+            flags: if fix_base { FLAG_FIX_BASE } else { 0 }
+                | engine::state::knee_fall_flag(knee_falls),
             reflexes,
         };
         let mut setups =
@@ -270,7 +272,7 @@ pub(crate) fn rows<'py>(
 /// [`Batch::episodes`] with the final `q`, `qd`, `status` and `terrain`; with
 /// `trace=[i, ...]` also `trace`, their trajectories (see [`Batch::step`]).
 #[pyfunction]
-#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None, push=None, friction=None, payload=None))]
+#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None, push=None, friction=None, payload=None, knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -289,6 +291,7 @@ pub(crate) fn simulate<'py>(
     push: Option<&str>,
     friction: Option<f32>,
     payload: Option<f32>,
+    knee_falls: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     if let Some(p) = push
         .map(engine::disturbance::PushSpec::parse)
@@ -306,7 +309,7 @@ pub(crate) fn simulate<'py>(
     }
     let mut b = Batch::new(
         terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd, push,
-        friction, payload,
+        friction, payload, knee_falls,
     )?;
     let steps = input::steps_for("duration", duration, b.dt).map_err(bad_input)?;
     let traced = b.step(py, steps, trace)?;

@@ -25,7 +25,7 @@ use crate::convert::{
 /// edges: the result of `quadcpg experiment envelope --json` (less backend and timing), as a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=false))]
+#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn envelope<'py>(
     py: Python<'py>,
@@ -87,7 +87,7 @@ pub(crate) fn envelope<'py>(
 /// (the paper's when None), `starts` starts per cell. The result of `quadcpg experiment
 /// ablation --json` (less backend and adapter), as a dict.
 #[pyfunction]
-#[pyo3(signature = (terrains=None, reflex_sets=None, gains=None, model=None, starts=16, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[pyo3(signature = (terrains=None, reflex_sets=None, gains=None, model=None, starts=16, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn ablation<'py>(
     py: Python<'py>,
@@ -100,19 +100,23 @@ pub(crate) fn ablation<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::ablation::AblationSpec;
     let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
-    let spec = AblationSpec::new(
-        &terrains.unwrap_or_default(),
-        &reflex_sets.unwrap_or_default(),
-        "terrains",
-        "reflex_sets",
-        input::at_least_one("starts", starts, "").map_err(bad_input)?,
-        duration,
-        seed,
-    )
-    .map_err(bad_input)?;
+    let spec = AblationSpec {
+        knee_is_fall: knee_falls,
+        ..AblationSpec::new(
+            &terrains.unwrap_or_default(),
+            &reflex_sets.unwrap_or_default(),
+            "terrains",
+            "reflex_sets",
+            input::at_least_one("starts", starts, "").map_err(bad_input)?,
+            duration,
+            seed,
+        )
+        .map_err(bad_input)?
+    };
     let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
     let out = on_cpu(py, threads, simd, run, runtime_error)?;
     json_value(py, &out)
@@ -123,7 +127,7 @@ pub(crate) fn ablation<'py>(
 /// hypercube samples, on `starts` starts of flat ground and the course. The result of `quadcpg
 /// experiment sensitivity --json` (less its files), as a dict.
 #[pyfunction]
-#[pyo3(signature = (gains=None, model=None, values=None, span=0.3, lhs=32, starts=16, duration=20.0, seed=0, threads=None, simd="auto"))]
+#[pyo3(signature = (gains=None, model=None, values=None, span=0.3, lhs=32, starts=16, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sensitivity<'py>(
     py: Python<'py>,
@@ -137,6 +141,7 @@ pub(crate) fn sensitivity<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::sensitivity::SensitivitySpec;
     let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
@@ -147,6 +152,7 @@ pub(crate) fn sensitivity<'py>(
         starts: input::at_least_one("starts", starts, "").map_err(bad_input)?,
         duration,
         seed,
+        knee_is_fall: knee_falls,
     };
     let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
     let out = on_cpu(py, threads, simd, run, runtime_error)?;

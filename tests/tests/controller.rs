@@ -470,8 +470,11 @@ fn the_controller_and_the_senses_write_every_word_of_the_next_neural_state_whate
         flexor_timer: [3.0; 4],
         extensor_active: [0.5; 4],
         knee_phase: [9.0; 4],
-        sensed: [f32::NAN; 4],
+        sensed: [f32::NAN; engine::senses::NSIGNALS],
     };
+    let set = quadcpg_tests::terrain("flat");
+    let view = engine::contact::TerrainView::of(&set, 0);
+    let flat = engine::contact::TerrainLanes::one(&view);
     for kind in [
         ControllerKind::None,
         ControllerKind::Stand,
@@ -496,7 +499,7 @@ fn the_controller_and_the_senses_write_every_word_of_the_next_neural_state_whate
                 &n,
                 &mut next,
             );
-            engine::senses::senses(&c, &kin, &contact, &n, &mut next);
+            engine::senses::senses(&c, &flat, 0, &kin, &contact, &n, &mut next);
             (tau, next)
         };
         let (tau, from_garbage) = step(garbage);
@@ -505,7 +508,7 @@ fn the_controller_and_the_senses_write_every_word_of_the_next_neural_state_whate
         assert_eq!(bits(&from_garbage), bits(&from_zero), "{kind:?}");
         assert_eq!(tau, tau2, "{kind:?}");
         let oscillators = |s: &NeuralState| NeuralState {
-            sensed: [0.0; 4],
+            sensed: [0.0; engine::senses::NSIGNALS],
             ..*s
         };
         if kind == ControllerKind::Cpg {

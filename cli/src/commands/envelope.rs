@@ -72,7 +72,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         starts: a.starts_or(DEFAULT_STARTS) as usize,
         duration: a.duration,
         seed: a.seed,
-        knee_is_fall: a.knee_falls,
+        knee_is_fall: !a.knees_allowed,
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;

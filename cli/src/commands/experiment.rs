@@ -73,15 +73,18 @@ fn ablation(a: &ExperimentArgs) -> CliResult<()> {
     let model = load_model(a.model.as_deref(), None)?;
     let gains = load_gains(a.one_gains().map_err(bad)?.as_deref())?;
     let steps = steps_for(a.duration, model.sim.dt)?;
-    let spec = AblationSpec::new(
-        &a.terrains,
-        &a.reflex_sets,
-        "--terrain",
-        "--reflex-set",
-        a.starts_or(16) as usize,
-        a.duration,
-        a.seed,
-    )?;
+    let spec = AblationSpec {
+        knee_is_fall: !a.knees_allowed,
+        ..AblationSpec::new(
+            &a.terrains,
+            &a.reflex_sets,
+            "--terrain",
+            "--reflex-set",
+            a.starts_or(16) as usize,
+            a.duration,
+            a.seed,
+        )?
+    };
     let (mut backend, _) = start_backend(a.device.backend, a.device.threads)?;
     let ablation = spec
         .run(&model, &gains, steps, backend.as_mut())

@@ -32,6 +32,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         starts: a.starts_or(16) as usize,
         duration: a.duration,
         seed: a.seed,
+        knee_is_fall: !a.knees_allowed,
     };
     let dir = a
         .out

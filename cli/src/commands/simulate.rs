@@ -135,7 +135,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         terrain: 0,
         controller: a.controller.kind() as u32,
         flags: if a.fix_base { FLAG_FIX_BASE } else { 0 }
-            | engine::state::knee_fall_flag(a.knee_falls),
+            | engine::state::knee_fall_flag(!a.knees_allowed),
         reflexes,
     };
     let starts = instance_starts(a.seed, n);
@@ -289,15 +289,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
 
 /// The gains of `table` that its schedule moves (a trace shows each as the controller ran it).
 fn scheduled_gains(table: &engine::Gains) -> Vec<engine::GainId> {
-    engine::GainId::ALL
-        .iter()
-        .copied()
-        .filter(|&g| {
-            engine::senses::SignalId::ALL
-                .iter()
-                .any(|&s| table.schedule.get(g, s) != 0.0)
-        })
-        .collect()
+    table.schedule.moved_gains()
 }
 
 /// The CSV header of a trace of a run of `table`.
@@ -471,9 +463,9 @@ mod tests {
         let unique: std::collections::HashSet<_> = cols.iter().collect();
         assert_eq!(unique.len(), cols.len());
         // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
-        // 4 sensed signals.
-        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 4);
-        assert_eq!(cols.last(), Some(&"sensed_load_shift"));
+        // 6 sensed signals.
+        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 6);
+        assert_eq!(cols.last(), Some(&"sensed_preview_rough"));
         // A scheduled gain adds its column, once however many signals move it.
         table
             .schedule
@@ -482,7 +474,7 @@ mod tests {
             .schedule
             .set(engine::GainId::u0, engine::senses::SignalId::Stumble, 1.0);
         let h = trace_header(&table);
-        assert!(h.ends_with(",sensed_load_shift,gain_u0"), "{h}");
+        assert!(h.ends_with(",sensed_preview_rough,gain_u0"), "{h}");
         assert_eq!(cols[1], "q_x");
         assert_eq!(cols[12], "qd_x");
     }

@@ -44,6 +44,32 @@ fn first_vertex_at_or_after(first: u32, count: u32, x: f32) -> u32 {
     return lo;
 }
 
+/// Mirror of `terrains::height_on`: the surface height of the polyline `points[first..first +
+/// count]` at `x`, linear between vertices; at a vertical face the highest vertex at `x`; before
+/// the first / after the last vertex the first / last height; 0 for an empty polyline.
+fn height_on(first: u32, count: u32, x: f32) -> f32 {
+    if count == 0u {
+        return 0.0;
+    }
+    let i = first_vertex_at_or_after(first, count, x);
+    if i == count {
+        return terrain_points[first + count - 1u].z;
+    }
+    let b = terrain_points[first + i];
+    if b.x == x {
+        var z = b.z;
+        for (var j = i + 1u; j < count && terrain_points[first + j].x == x; j++) {
+            z = max(z, terrain_points[first + j].z);
+        }
+        return z;
+    }
+    if i == 0u {
+        return b.z;
+    }
+    let a = terrain_points[first + i - 1u];
+    return a.z + (b.z - a.z) * ((x - a.x) / (b.x - a.x));
+}
+
 /// A circle (centre, radius; radius 0 for a point) against the profile polyline
 /// `points[first..first + n]`: the penetration along the signed distance to the nearest segment.
 /// Inside is the centre below the height of the segment `a.x <= x < b.x` that covers its x; the

@@ -151,7 +151,7 @@ fn step(
     var new_neural = *neural;
     var command: array<vec2<f32>, NLEGS>;
     controller(p, &q, &qd, &kin, &contact, &new_neural, &command);
-    senses(&kin, &contact, neural, &new_neural);
+    senses((*state).steps, &kin, &contact, neural, &new_neural);
     var torque: array<vec2<f32>, NLEGS>;
     let power = actuators(&command, &torque);
     for (var i = 0u; i < NLEGS; i++) {

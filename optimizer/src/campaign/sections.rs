@@ -208,8 +208,8 @@ pub struct ScenarioConfig {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub payload: Option<[f64; 2]>,
     /// A knee touching the ground is a fall, as the trunk is (`engine::state::FLAG_KNEE_FALLS`):
-    /// kneeling onto a block, or crawling, does not count as walking over it.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    /// kneeling onto a block, or crawling, does not count as walking over it. On by default, as
+    /// in `simulate`, `evaluate` and the experiments; `false` is the rule before (the trunk only).
     pub knee_is_fall: bool,
 }
 
@@ -245,7 +245,7 @@ impl Default for ScenarioConfig {
             model_variants: 4,
             friction: None,
             payload: None,
-            knee_is_fall: false,
+            knee_is_fall: true,
         }
     }
 }

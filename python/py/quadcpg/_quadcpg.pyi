@@ -39,9 +39,11 @@ class Batch:
         push: Optional[str] = None,
         friction: Optional[float] = None,
         payload: Optional[float] = None,
+        knee_falls: bool = True,
     ) -> None:
         """``push`` is ``simulate --push DV[@T]`` (Δv in m/s, T drawn per instance from [2, 3] s
-        when left out), ``friction`` the ground's μ, ``payload`` kg at the trunk's centre."""
+        when left out), ``friction`` the ground's μ, ``payload`` kg at the trunk's centre;
+        ``knee_falls=False`` is ``--knees-allowed`` (only the trunk touching is a fall)."""
     def __len__(self) -> int: ...
     @property
     def dt(self) -> float: ...
@@ -81,6 +83,7 @@ def simulate(
     push: Optional[str] = None,
     friction: Optional[float] = None,
     payload: Optional[float] = None,
+    knee_falls: bool = True,
 ) -> dict[str, Any]:
     """A batch run for ``duration`` s: ``Batch.episodes()`` plus q, qd, status, terrain, steps,
     dt_s, and ``trace`` when asked."""
@@ -95,11 +98,11 @@ def envelope(
     seed: int = 0,
     threads: Optional[int] = None,
     simd: str = "auto",
-    knee_falls: bool = False,
+    knee_falls: bool = True,
 ) -> dict[str, Any]:
     """``quadcpg experiment envelope --json`` (its ``curves``, ``starts``, ``duration_s``,
     ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
-    ``knee_falls`` is ``--knee-falls``."""
+    ``knee_falls=False`` is ``--knees-allowed``."""
 
 def ablation(
     terrains: Optional[Sequence[str]] = None,
@@ -111,6 +114,7 @@ def ablation(
     seed: int = 0,
     threads: Optional[int] = None,
     simd: str = "auto",
+    knee_falls: bool = True,
 ) -> dict[str, Any]:
     """``quadcpg experiment ablation --json`` less ``backend`` and ``adapter``, as a dict: each
     reflex set of ``reflex_sets`` on each terrain of ``terrains`` (the paper's when None)."""
@@ -126,6 +130,7 @@ def sensitivity(
     seed: int = 0,
     threads: Optional[int] = None,
     simd: str = "auto",
+    knee_falls: bool = True,
 ) -> dict[str, Any]:
     """``quadcpg experiment sensitivity --json`` less its ``files``, as a dict: each of
     ``values`` (a comma list; all when None) scaled alone over ±``span``, and ``lhs`` Latin
