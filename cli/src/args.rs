@@ -333,7 +333,8 @@ pub struct SimulateArgs {
     #[arg(long, value_name = "FILE.svg")]
     pub animate: Option<PathBuf>,
     /// Write SVG plots of instance 0 into DIR: N_Tr and vertical force per leg with the
-    /// supporting phases shaded, a gait diagram, the terrain with the trunk's path.
+    /// supporting phases shaded, a gait diagram, the terrain with the trunk's path, and the
+    /// sensed signals with each gain the table's schedule moves.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
     /// Print one JSON object on stdout.

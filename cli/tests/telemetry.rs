@@ -254,3 +254,84 @@ fn plot_into_a_path_that_is_a_file_is_bad_input_and_the_file_survives() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "keep me");
 }
+
+#[test]
+fn the_signals_plot_shows_each_signal_and_each_scheduled_gain_as_its_csv_says() {
+    let dir = scratch("plot-signals");
+    let plots = dir.join("plots");
+    let gains = dir.join("scheduled.toml");
+    std::fs::write(
+        &gains,
+        "[schedule]\nu0 = { pitch = 5.0, preview_rise = 20.0 }\nk_tsr = { stumble = 2.0 }\n",
+    )
+    .unwrap();
+    let o = quadcpg(&[
+        "simulate",
+        "--terrain",
+        "step:0.03",
+        "--duration",
+        "3",
+        "--gains",
+        gains.to_str().unwrap(),
+        "--plot",
+        plots.to_str().unwrap(),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(plots.join("signals.svg")).unwrap();
+    let csv = std::fs::read_to_string(plots.join("signals.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    // time, the six signals, then the two gains the schedule moves (once each), in table order.
+    assert_eq!(header.len(), 1 + 6 + 2, "{header:?}");
+    assert_eq!(&header[7..], ["gain_u0", "gain_k_tsr"]);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    for name in ["sensed_pitch", "sensed_preview_rise", "gain_u0"] {
+        let col = header.iter().position(|h| *h == name).unwrap();
+        let plotted = series(&svg, name);
+        assert_eq!(plotted.len(), rows.len(), "{name}");
+        let scale = rows
+            .iter()
+            .map(|r| r[col].abs())
+            .fold(0.0, f64::max)
+            .max(1e-6);
+        for (p, r) in plotted.iter().zip(&rows) {
+            assert!(
+                (p - r[col]).abs() < 2e-3 * scale,
+                "{name}: {p} vs {}",
+                r[col]
+            );
+        }
+    }
+    // The gain follows its signals: u0 = 8.5 + 5·pitch + 20·rise, read one step late (the
+    // controller runs on the step before's signals), so rows where the held preview just changed
+    // are left out.
+    let u0 = header.iter().position(|h| *h == "gain_u0").unwrap();
+    let rise = header
+        .iter()
+        .position(|h| *h == "sensed_preview_rise")
+        .unwrap();
+    let pitch = header.iter().position(|h| *h == "sensed_pitch").unwrap();
+    assert!(
+        rows.iter().any(|r| r[rise] > 0.02),
+        "the 3 cm step is seen ahead"
+    );
+    let mut checked = 0;
+    for w in rows.windows(2) {
+        if w[0][rise] != w[1][rise] {
+            continue;
+        }
+        let r = &w[1];
+        let want = 8.5 + 5.0 * r[pitch] + 20.0 * r[rise];
+        assert!((r[u0] - want).abs() < 1e-2, "u0 {} against {want}", r[u0]);
+        checked += 1;
+    }
+    assert!(checked > rows.len() / 2);
+    assert!(
+        rows.iter().any(|r| r[u0] > 8.5 + 0.3),
+        "the step ahead raised the drive"
+    );
+}

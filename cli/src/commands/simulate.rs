@@ -236,7 +236,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
                     dir.display()
                 ))
             })?;
-            for f in plots(profile, &samples) {
+            for f in plots(profile, &samples, &setups[0].gains) {
                 write_output("--plot", &dir.join(f.name), f.contents.as_bytes())?;
             }
         }

@@ -3,7 +3,9 @@
 //! - `ntr_force.svg`/`.csv`: per leg, N_Tr and the force sensor's vertical force over time with
 //!   the supporting phases shaded (the paper's Figs. 10–11);
 //! - `gait.svg`/`.csv`: the gait diagram, a bar per leg while its foot is on the ground;
-//! - `terrain.svg` and `path.csv`: the terrain with the trunk's path.
+//! - `terrain.svg` and `path.csv`: the terrain with the trunk's path;
+//! - `signals.svg`/`.csv`: the sensed signals over time, and each gain the table's schedule
+//!   moves as the controller ran it (`engine::senses`, `engine::schedule`).
 //!
 //! Every data polyline carries `data-series` and its axis mapping (`data-x0`, `data-xs`, `data-y0`,
 //! `data-ys`: screen = offset + scale·value), so a test can map its points back to the CSV.
@@ -15,7 +17,8 @@ use engine::model::LEG_NAMES;
 use engine::state::foot_slot;
 use engine::terrains::Profile;
 
-use engine::{NeuralState, State, StepReport};
+use engine::senses::SignalId;
+use engine::{Gains, NeuralState, State, StepReport};
 
 use super::chart::{Axis, polyline, range, text};
 
@@ -256,8 +259,101 @@ fn gait(samples: &[Sample]) -> (String, String) {
     (svg, csv)
 }
 
-/// Every plot of one instance.
-pub fn plots(profile: &Profile, samples: &[Sample]) -> Vec<PlotFile> {
+/// The sensed signals and the scheduled gains over time: a panel per signal, then a panel per
+/// gain that `table`'s schedule moves (as the controller ran it, with the table's own value
+/// dashed).
+fn signals(samples: &[Sample], table: &Gains) -> (String, String) {
+    let idx = decimated(samples.len());
+    let t: Vec<f64> = idx
+        .iter()
+        .map(|&i| f64::from(samples[i].state.time))
+        .collect();
+    let moved = table.schedule.moved_gains();
+    let table_words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(table));
+    let mut rows: Vec<(String, String, Vec<f64>, Option<f64>)> = Vec::new();
+    for sig in SignalId::ALL {
+        let v = idx
+            .iter()
+            .map(|&i| f64::from(samples[i].neural.sensed[sig as usize]))
+            .collect();
+        let label = format!("{sig} ({})", sig.signal().unit);
+        rows.push((format!("sensed_{sig}"), label, v, None));
+    }
+    for &g in &moved {
+        let v = idx
+            .iter()
+            .map(|&i| {
+                let words: &[f32] =
+                    bytemuck::cast_slice(std::slice::from_ref(&samples[i].report.gains));
+                f64::from(words[g as usize])
+            })
+            .collect();
+        let base = f64::from(table_words[g as usize]);
+        rows.push((
+            format!("gain_{g}"),
+            format!("{g} (scheduled)"),
+            v,
+            Some(base),
+        ));
+    }
+    let mut csv = String::from("time");
+    for (name, ..) in &rows {
+        let _ = write!(csv, ",{name}");
+    }
+    csv.push('\n');
+    for (k, tk) in t.iter().enumerate() {
+        let _ = write!(csv, "{tk}");
+        for (_, _, v, _) in &rows {
+            let _ = write!(csv, ",{}", v[k]);
+        }
+        csv.push('\n');
+    }
+    let (w, panel_h, gap, left) = (1000.0, 60.0, 26.0, 70.0);
+    let h = 40.0 + rows.len() as f64 * (panel_h + gap);
+    let mut svg = terrains::svg::document(w, h, "");
+    text(
+        &mut svg,
+        left,
+        20.0,
+        "sensed signals, then the gains the schedule moves (dashed: the table's own value)",
+        14,
+    );
+    let trange = range(&t);
+    for (r, (name, label, v, base)) in rows.iter().enumerate() {
+        let top = 40.0 + r as f64 * (panel_h + gap);
+        let mut yr = range(v);
+        if let Some(b) = base {
+            yr = (yr.0.min(*b), yr.1.max(*b));
+        }
+        let axis = Axis::new((left, w - 20.0), (top, top + panel_h), trange, yr);
+        if let Some(b) = base {
+            let _ = writeln!(
+                svg,
+                "<line x1=\"{left}\" x2=\"{:.1}\" y1=\"{y:.2}\" y2=\"{y:.2}\" stroke=\"#888\" stroke-dasharray=\"4 3\"/>",
+                w - 20.0,
+                y = axis.y(*b)
+            );
+        }
+        let color = if base.is_some() { "#c0392b" } else { "#2c3e50" };
+        polyline(&mut svg, name, axis, &t, v, color);
+        text(&mut svg, left, top - 4.0, label, 11);
+        text(&mut svg, 4.0, top + 10.0, &format!("{:.3}", yr.1), 10);
+        text(&mut svg, 4.0, top + panel_h, &format!("{:.3}", yr.0), 10);
+    }
+    text(
+        &mut svg,
+        left,
+        h - 8.0,
+        &format!("time 0–{:.2} s", trange.1),
+        12,
+    );
+    svg.push_str("</svg>\n");
+    (svg, csv)
+}
+
+/// Every plot of one instance, run on the gain table `table`.
+pub fn plots(profile: &Profile, samples: &[Sample], table: &Gains) -> Vec<PlotFile> {
+    let (signals_svg, signals_csv) = signals(samples, table);
     let (ntr_svg, ntr_csv) = ntr_force(samples);
     let (gait_svg, gait_csv) = gait(samples);
     let idx = decimated(samples.len());
@@ -295,6 +391,14 @@ pub fn plots(profile: &Profile, samples: &[Sample]) -> Vec<PlotFile> {
         PlotFile {
             name: "path.csv",
             contents: path_csv,
+        },
+        PlotFile {
+            name: "signals.svg",
+            contents: signals_svg,
+        },
+        PlotFile {
+            name: "signals.csv",
+            contents: signals_csv,
         },
     ]
 }
