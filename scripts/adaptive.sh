@@ -75,7 +75,48 @@ score() { # score NAME FILE: the table's held-out result, OUT/scores/NAME.json
 score table1 "$OUT/table1.toml"
 score frontier-best docs/frontier-best.toml
 while read -r p s dir; do score "$p-seed$s" "$dir/best.toml"; done < "$OUT/runs.txt"
+# The mechanism: the highest-scoring run's signals and scheduled gains over one start on a 6 cm
+# block (simulate --plot's signals.svg), and its success there and on -20 deg beside the fixed
+# table's, 64 starts each (seed 3).
+top=$(python3 - "$OUT" <<'TOP'
+import json, sys
+out = sys.argv[1]
+runs = [l.split() for l in open(f"{out}/runs.txt")]
+best = max(runs, key=lambda r: json.load(open(f"{out}/scores/{r[0]}-seed{r[1]}.json"))["success_rate"])
+print(f"{best[0]}-seed{best[1]} {best[2]}")
+TOP
+)
+read -r top_name top_dir <<< "$top"
+rm -rf "$OUT/plot-step"
+"$Q" simulate --terrain step:0.06 --duration 8 --gains "$top_dir/best.toml" --backend cpu \
+    --plot "$OUT/plot-step" > /dev/null 2>&1
+cp "$OUT/plot-step/signals.svg" docs/src/figures/adaptive-step-signals.svg
+: > "$OUT/mechanism.txt"
+for t in step:0.06 slope:-20; do
+    for g in "$top_name=$top_dir/best.toml" "best fixed=docs/frontier-best.toml"; do
+        rate=$("$Q" simulate --terrain "$t" --batch 64 --seed 3 --duration 20 --gains "${g#*=}" \
+            --backend cpu --json | python3 -c "import json,sys; print(json.load(sys.stdin)['summary']['success_rate'])")
+        echo "$t|${g%%=*}|$rate" >> "$OUT/mechanism.txt"
+    done
+done
+cp "$top_dir/best.toml" "$OUT/top.toml"
+# The highest-scoring run is shipped when it is a preview table: docs/preview-best.toml, with
+# its provenance, and its envelope beside the fixed table's (128 starts per point, seed 0, 8
+# points, a knee on the ground a fall).
 . scripts/stamp.sh
+case "$top_name" in
+frontier-preview*)
+    {
+        echo "# The preview table: gains that follow the robot's pitch, stumbles, load shift and the ground ahead."
+        echo "# Written by scripts/adaptive.sh (commit $rev) from its run $top_name (docs/src/results/adaptive.md"
+        echo "# has its figures: its held-out score on the study's set, its envelope and its mechanism)."
+        cat "$top_dir/best.toml"
+    } > docs/preview-best.toml
+    "$Q" experiment envelope --gains preview=docs/preview-best.toml --gains fixed=docs/frontier-best.toml \
+        --starts 128 --points 8 --duration 20 --seed 0 --backend cpu --json > "$OUT/envelope.json"
+    ;;
+*) rm -f "$OUT/envelope.json" ;;
+esac
 CMD="scripts/adaptive.sh OUT (SEEDS=\"$SEEDS\" EPISODES=$EPISODES HELDOUT_SEED=$HELDOUT_SEED)" \
 REV="$rev" MACHINE="$machine" python3 - "$OUT" > docs/src/results/adaptive.md <<'PY'
 import json, os, sys
@@ -110,5 +151,57 @@ for p, s, d in runs:
     row(f"`{p}`", s, sc(f"{p}-seed{s}"), secs)
 print("\nThe per-family columns are success rates on that family's share of the set "
       f"(about {t1['episodes'] // max(len(fams), 1)} episodes each).")
+print("\n## The mechanism\n")
+top = max(runs, key=lambda r: sc(f"{r[0]}-seed{r[1]}")["success_rate"])
+print(f"The highest-scoring run, `{top[0]}` seed {top[1]}, against the best fixed table on 64 "
+      "starts (seed 3, 20 s, `quadcpg simulate --batch 64 --seed 3`):\n")
+print("| terrain | table | success |")
+print("|---|---|---|")
+for line in open(f"{out}/mechanism.txt"):
+    t, g, r = line.strip().split("|")
+    print(f"| {t} | {g} | {100 * float(r):.0f}% |")
+print("\nIts schedule (`[schedule]` of its best.toml, Δ per unit of each signal):\n")
+print("```toml")
+on = False
+for line in open(f"{out}/top.toml"):
+    if line.startswith("[schedule"):
+        on = True
+    if on:
+        print(line.split("  #")[0].rstrip())
+print("```\n")
+print("One start on a 6 cm block (`quadcpg simulate --terrain step:0.06 --duration 8 --gains "
+      "best.toml --plot DIR`): the signals, and the gains as the controller ran them, the "
+      "table's own value dashed.\n")
+print("![signals and scheduled gains on a 6 cm block](../figures/adaptive-step-signals.svg)")
+if os.path.exists(f"{out}/envelope.json"):
+    v = json.load(open(f"{out}/envelope.json"))
+    print("\n## The shipped table's envelope\n")
+    print("[`docs/preview-best.toml`](../../preview-best.toml) is that run's table. Its 90% and 50% "
+          "edges beside the fixed table's and Table 1's (`quadcpg experiment envelope --gains "
+          "preview=docs/preview-best.toml --gains fixed=docs/frontier-best.toml --starts 128 "
+          f"--points 8 --seed 0`, {v['starts']} starts per point, a knee on the ground a fall). "
+          "An edge's [interval] is where the points' Wilson bounds cross; `≥ x`: the curve "
+          "holds to the grid's end.\n")
+    tables, fams2 = [], []
+    for c in v["curves"]:
+        if c["table"] not in tables:
+            tables.append(c["table"])
+        if c["family"] not in fams2:
+            fams2.append(c["family"])
+    by = {(c["table"], c["family"]): c for c in v["curves"]}
+    def edge(e):
+        b = e.get("beyond")
+        if b == "most-severe":
+            return f"≥ {e['value']:g}"
+        if b == "mildest":
+            return f"< {e['value']:g}"
+        return f"{e['value']:.2f} [{e['interval'][0]:.2f}, {e['interval'][1]:.2f}]"
+    print("| family | unit | " + " | ".join(f"{t}: 90% | {t}: 50%" for t in tables) + " |")
+    print("|---|---|" + "---|---|" * len(tables))
+    for f in fams2:
+        unit = by[(tables[0], f)]["unit"]
+        cells = [f"{edge(by[(t, f)]['edge90'])} | {edge(by[(t, f)]['edge50'])}" for t in tables]
+        print(f"| {f} | {unit} | " + " | ".join(cells) + " |")
+
 PY
 echo "adaptive.sh: wrote docs/src/results/adaptive.md" >&2

@@ -300,16 +300,17 @@ pub struct SimulateArgs {
     /// `--knee-falls` became the default; a robot crawling on its knees may then cross).
     #[arg(long, conflicts_with = "knee_falls")]
     pub knees_allowed: bool,
-    /// Push the trunk horizontally: Δv in m/s (negative: backward; the impulse over the whole
-    /// robot's mass), over 0.1 s from T s (left out: drawn per instance from [2, 3] s, as the walk
-    /// goes on).
+    /// Push the trunk horizontally: Δv in m/s, |Δv| at most 3 (negative: backward; the impulse
+    /// over the whole robot's mass), over 0.1 s from T s (left out: drawn per instance from
+    /// [2, 3] s, as the walk goes on).
     #[arg(long, value_name = "DV[@T]", allow_hyphen_values = true)]
     pub push: Option<String>,
-    /// The ground's friction coefficient μ, for every instance (default: the model's
-    /// contact.friction).
+    /// The ground's friction coefficient μ in [0.01, 2], for every instance (default: the
+    /// model's contact.friction).
     #[arg(long, value_name = "MU", allow_negative_numbers = true)]
     pub friction: Option<f32>,
-    /// kg added at the trunk's centre of mass, its inertia grown with it (negative lightens it).
+    /// kg added at the trunk's centre of mass, its inertia grown with it (negative lightens it),
+    /// from −0.5 to 2 times the trunk's mass.
     #[arg(long, value_name = "KG", allow_negative_numbers = true)]
     pub payload: Option<f32>,
     /// CSV of instance 0, one row per step (time, q, qd, torques, N_Tr, feeds, forces, contacts).

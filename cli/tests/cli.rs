@@ -1207,6 +1207,20 @@ fn bad_pushes_friction_and_payloads_exit_2_naming_the_flag() {
         (vec!["--friction", "0"], vec!["--friction", "positive"]),
         (vec!["--friction", "-0.3"], vec!["--friction", "positive"]),
         (vec!["--payload", "-4"], vec!["--payload", "no mass"]),
+        // A typo of a power of ten is refused, not run: 1e9 for 1.0.
+        (vec!["--push", "1e9"], vec!["--push", "outside [-3, 3] m/s"]),
+        (
+            vec!["--push", "-3.5@2"],
+            vec!["--push", "outside [-3, 3] m/s"],
+        ),
+        (
+            vec!["--friction", "80"],
+            vec!["--friction", "outside [0.01, 2]"],
+        ),
+        (
+            vec!["--payload", "1e6"],
+            vec!["--payload", "outside [", "times the"],
+        ),
     ] {
         let mut a = vec!["simulate"];
         a.extend(args.iter().copied());

@@ -20,6 +20,17 @@ pub struct Push {
 /// How long a push lasts unless said otherwise (s).
 pub const PUSH_DURATION: f32 = 0.1;
 
+/// m/s: the largest |Δv| a push may have. That is six times the gait's speed (about 0.5 m/s),
+/// and past every campaign's pushes (2.35 m/s at the frontier's hardest); no table stands
+/// 1.5 m/s. A larger value is a typo, not a push.
+pub const PUSH_DV_MAX: f32 = 3.0;
+/// The friction coefficients μ the contact model can mean: from nearly none (ice is about 0.05)
+/// to 2 (no dry contact grips harder).
+pub const FRICTION_RANGE: [f32; 2] = [0.01, 2.0];
+/// A payload's mass as a fraction of the trunk's: from −0.5 (half the trunk taken off) to 2
+/// (twice the trunk added on top of it).
+pub const PAYLOAD_TRUNK_FRACTION: [f32; 2] = [-0.5, 2.0];
+
 impl Disturbance {
     /// The model's own ground and robot, no push: the step is bit for bit the undisturbed one.
     pub const NONE: Disturbance = Disturbance {
@@ -84,6 +95,13 @@ impl Push {
                 self.dv
             ));
         }
+        if self.dv.abs() > PUSH_DV_MAX {
+            return bad(format!(
+                "push Δv {} m/s is outside [-{PUSH_DV_MAX}, {PUSH_DV_MAX}] m/s (six times the \
+                 gait's speed; no table stands 1.5 m/s)",
+                self.dv
+            ));
+        }
         if !(self.duration.is_finite() && self.duration > 0.0) {
             return bad(format!(
                 "push duration {} s; expected a positive time in s",
@@ -103,14 +121,20 @@ impl Push {
 
 /// Checks a friction coefficient μ (finite and positive), naming `field`.
 pub fn check_friction(field: &str, mu: f32) -> Result<(), ModelError> {
-    if mu.is_finite() && mu > 0.0 {
-        Ok(())
-    } else {
-        Err(ModelError::new(
+    let [lo, hi] = FRICTION_RANGE;
+    if !(mu.is_finite() && mu > 0.0) {
+        return Err(ModelError::new(
             field,
             format!("friction μ {mu}; expected a positive coefficient, e.g. 0.8"),
-        ))
+        ));
     }
+    if !(lo..=hi).contains(&mu) {
+        return Err(ModelError::new(
+            field,
+            format!("friction μ {mu} is outside [{lo}, {hi}], the coefficients of real ground"),
+        ));
+    }
+    Ok(())
 }
 
 /// Checks that `model` carrying `payload` kg at the trunk's centre (negative lightens it) still
@@ -128,6 +152,16 @@ pub fn check_payload(model: &Model, field: &str, payload: f32) -> Result<(), Mod
             format!(
                 "payload {payload} kg leaves the {} kg trunk no mass; expected more than −{} kg",
                 model.trunk.mass, model.trunk.mass
+            ),
+        ));
+    }
+    let [lo, hi] = PAYLOAD_TRUNK_FRACTION.map(|f| f * model.trunk.mass);
+    if !(lo..=hi).contains(&payload) {
+        return Err(ModelError::new(
+            field,
+            format!(
+                "payload {payload} kg is outside [{lo}, {hi}] kg ({} to {} times the {} kg trunk)",
+                PAYLOAD_TRUNK_FRACTION[0], PAYLOAD_TRUNK_FRACTION[1], model.trunk.mass
             ),
         ));
     }
@@ -250,7 +284,7 @@ impl DisturbanceSpec {
                 duration: p.duration,
             };
             push.check(names[2], duration).map_err(|e| {
-                if p.at.is_none() {
+                if p.at.is_none() && p.dv.is_finite() && p.dv.abs() <= PUSH_DV_MAX {
                     ModelError::new(
                         names[2],
                         format!(

@@ -257,14 +257,16 @@ impl Distribution {
             "m",
         )?;
         if let Some(mu) = self.friction {
-            check_range(&format!("{prefix}.friction"), mu, 0.01, 2.0, "friction μ")?;
+            let [lo, hi] = engine::disturbance::FRICTION_RANGE.map(f64::from);
+            check_range(&format!("{prefix}.friction"), mu, lo, hi, "friction μ")?;
         }
         if let Some(p) = self.payload {
+            let [lo, hi] = engine::disturbance::PAYLOAD_TRUNK_FRACTION.map(f64::from);
             check_range(
                 &format!("{prefix}.payload"),
                 p,
-                -0.5,
-                2.0,
+                lo,
+                hi,
                 "fraction of the trunk's mass",
             )?;
         }

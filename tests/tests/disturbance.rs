@@ -326,7 +326,32 @@ fn bad_disturbances_are_refused_naming_the_field() {
     );
     assert!(push(-1.0).check("--push", 10.0).is_err());
     assert!(check_payload(&m, "--payload", 2.0).is_ok());
-    assert!(check_payload(&m, "--payload", 100.0).is_ok());
+    // Each bound is stated once (engine::disturbance) and holds at its edge, not past it.
+    use engine::disturbance::{FRICTION_RANGE, PAYLOAD_TRUNK_FRACTION, PUSH_DV_MAX};
+    let heaviest = PAYLOAD_TRUNK_FRACTION[1] * m.trunk.mass;
+    assert!(check_payload(&m, "--payload", heaviest).is_ok());
+    let e = check_payload(&m, "--payload", 1.01 * heaviest).unwrap_err();
+    assert!(
+        e.message.contains("outside") && e.message.contains("trunk"),
+        "{}",
+        e.message
+    );
+    assert!(
+        check_payload(&m, "--payload", 100.0).is_err(),
+        "a typo, not a load"
+    );
+    assert!(check_friction("--friction", FRICTION_RANGE[1]).is_ok());
+    let e = check_friction("--friction", 8.0).unwrap_err();
+    assert!(e.message.contains("outside [0.01, 2]"), "{}", e.message);
+    assert!(check_friction("--friction", 0.005).is_err());
+    let dv = |dv: f32| Push {
+        dv,
+        start: 2.0,
+        duration: 0.1,
+    };
+    assert!(dv(-PUSH_DV_MAX).check("--push", 10.0).is_ok());
+    let e = dv(1e9).check("--push", 10.0).unwrap_err();
+    assert!(e.message.contains("outside [-3, 3] m/s"), "{}", e.message);
     let e = check_payload(&m, "--payload", -m.trunk.mass).unwrap_err();
     assert_eq!(e.field, "--payload");
     assert!(e.message.contains("no mass"), "{}", e.message);
