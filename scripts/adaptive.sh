@@ -114,6 +114,12 @@ frontier-preview*)
     } > docs/preview-best.toml
     "$Q" experiment envelope --gains preview=docs/preview-best.toml --gains fixed=docs/frontier-best.toml \
         --starts 128 --points 8 --duration 20 --seed 0 --backend cpu --json > "$OUT/envelope.json"
+    : > "$OUT/paper.txt"
+    for t in flat slope:12 slope:-12 step:0.03 bumps:0.03 course; do
+        rate=$("$Q" simulate --terrain "$t" --batch 64 --seed 3 --duration 20 --gains docs/preview-best.toml \
+            --backend cpu --json | python3 -c "import json,sys; print(json.load(sys.stdin)['summary']['success_rate'])")
+        echo "$t|$rate" >> "$OUT/paper.txt"
+    done
     ;;
 *) rm -f "$OUT/envelope.json" ;;
 esac
@@ -202,6 +208,10 @@ if os.path.exists(f"{out}/envelope.json"):
         unit = by[(tables[0], f)]["unit"]
         cells = [f"{edge(by[(t, f)]['edge90'])} | {edge(by[(t, f)]['edge50'])}" for t in tables]
         print(f"| {f} | {unit} | " + " | ".join(cells) + " |")
+    print("\nOn the paper's terrains (64 starts each, seed 3, 20 s, `quadcpg simulate --batch 64 "
+          "--seed 3 --gains docs/preview-best.toml`): "
+          + ", ".join(f"{l.split('|')[0]} {100 * float(l.split('|')[1]):.0f}%"
+                      for l in open(f"{out}/paper.txt").read().split()) + ".")
 
 PY
 echo "adaptive.sh: wrote docs/src/results/adaptive.md" >&2

@@ -123,6 +123,21 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
         (lambda: quadcpg.simulate(payload=-9.0), "payload"),
         (lambda: quadcpg.envelope(families=["hill"]), "unknown family"),
         (lambda: quadcpg.envelope(points=0), "empty grid"),
+        (lambda: quadcpg.simulate(push="1e9"), "outside [-3, 3] m/s"),
+        (lambda: quadcpg.simulate(friction=80.0), "outside [0.01, 2]"),
+        # A schedule names its field: an unknown signal, a Δ out of range, a switch.
+        (
+            lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pich": 1.0}}}),
+            "schedule.u0.pich",
+        ),
+        (
+            lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pitch": 1e6}}}),
+            "schedule.u0.pitch",
+        ),
+        (
+            lambda: quadcpg.simulate(gains={"schedule": {"knee_touchdown": {"stumble": 0.1}}}),
+            "switch",
+        ),
     ],
 )
 def test_bad_input_raises_value_error_with_one_line(call, message):
