@@ -43,6 +43,11 @@ pub const PRESETS: &[Preset] = &[
         text: include_str!("presets/frontier_preview.toml"),
     },
     Preset {
+        name: "frontier-preview-from-best",
+        summary: "frontier-preview searched from the best fixed table (docs/frontier-best.toml), its gains within ±10%: docs/preview-best.toml's campaign (about 4 min)",
+        text: include_str!("presets/frontier_preview_from_best.toml"),
+    },
+    Preset {
         name: "paper",
         summary: "the paper's terrains up to Table 1's reach, 7 reflex and output gains (the default before the frontier; about 40 s)",
         text: include_str!("presets/paper.toml"),
@@ -172,6 +177,34 @@ mod tests {
             preview, adaptive,
             "everything else is the adaptive preset's"
         );
+    }
+
+    #[test]
+    fn the_preview_from_best_preset_narrows_every_gain_about_the_fixed_best_table() {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (preview, mut from_best) =
+            (load("frontier-preview"), load("frontier-preview-from-best"));
+        let best =
+            engine::Gains::parse(include_str!("../../docs/frontier-best.toml"), false).unwrap();
+        for (k, [lo, hi]) in preview.search.bounds.iter() {
+            let [nlo, nhi] = from_best.search.bounds[k];
+            let engine::param::ParamId::Gain(g) = engine::param::ParamId::parse(k).unwrap() else {
+                assert_eq!([nlo, nhi], [*lo, *hi], "{k}: a Δ keeps its bounds");
+                continue;
+            };
+            let v = f64::from(best.get(g));
+            let w = 0.1 * (hi - lo) + 1e-9;
+            assert!(
+                *lo <= nlo && nhi <= *hi && nlo <= v + 1e-6 && v - 1e-6 <= nhi,
+                "{k}: [{nlo}, {nhi}] within [{lo}, {hi}] about {v}"
+            );
+            assert!(nhi - nlo <= 2.0 * w, "{k}: at most ±10% of the range");
+        }
+        assert_eq!(from_best.search.start, crate::campaign::StartPoint::Center);
+        from_best.search.bounds = preview.search.bounds.clone();
+        from_best.search.start = preview.search.start;
+        from_best.name = preview.name.clone();
+        assert_eq!(from_best, preview, "everything else is frontier-preview's");
     }
 
     #[test]
