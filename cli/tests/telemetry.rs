@@ -159,6 +159,26 @@ fn recording_passes_the_independent_python_reader_with_crc_validation() {
     );
 }
 
+/// Series `name` of `svg`, mapped back, is its CSV column: a point per row, each within 0.2% of
+/// the column's largest magnitude.
+fn assert_plotted_as_in_csv(svg: &str, header: &[&str], rows: &[Vec<f64>], name: &str) {
+    let col = header.iter().position(|h| *h == name).unwrap();
+    let plotted = series(svg, name);
+    assert_eq!(plotted.len(), rows.len(), "{name}");
+    let scale = rows
+        .iter()
+        .map(|r| r[col].abs())
+        .fold(0.0, f64::max)
+        .max(1e-6);
+    for (p, r) in plotted.iter().zip(rows) {
+        assert!(
+            (p - r[col]).abs() < 2e-3 * scale,
+            "{name}: plotted {p} vs csv {}",
+            r[col]
+        );
+    }
+}
+
 /// The values of one `data-series` polyline, mapped back through its data-y0/data-ys.
 fn series(svg: &str, name: &str) -> Vec<f64> {
     let start = svg
@@ -210,21 +230,7 @@ fn plot_svgs_are_well_formed_and_their_series_match_the_csv() {
         .collect();
     assert_eq!(rows.len(), 2000, "4000 steps decimated to 2000 points");
     for name in ["LF_ntr", "RH_fz"] {
-        let col = header.iter().position(|h| *h == name).unwrap();
-        let plotted = series(&svg, name);
-        assert_eq!(plotted.len(), rows.len(), "{name}");
-        let scale = rows
-            .iter()
-            .map(|r| r[col].abs())
-            .fold(0.0, f64::max)
-            .max(1e-6);
-        for (p, r) in plotted.iter().zip(&rows) {
-            assert!(
-                (p - r[col]).abs() < 2e-3 * scale,
-                "{name}: plotted {p} vs csv {}",
-                r[col]
-            );
-        }
+        assert_plotted_as_in_csv(&svg, &header, &rows, name);
     }
     let gait = std::fs::read_to_string(plots.join("gait.csv")).unwrap();
     let gait_svg = std::fs::read_to_string(plots.join("gait.svg")).unwrap();
@@ -290,21 +296,7 @@ fn the_signals_plot_shows_each_signal_and_each_scheduled_gain_as_its_csv_says() 
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
     for name in ["sensed_pitch", "sensed_preview_rise", "gain_u0"] {
-        let col = header.iter().position(|h| *h == name).unwrap();
-        let plotted = series(&svg, name);
-        assert_eq!(plotted.len(), rows.len(), "{name}");
-        let scale = rows
-            .iter()
-            .map(|r| r[col].abs())
-            .fold(0.0, f64::max)
-            .max(1e-6);
-        for (p, r) in plotted.iter().zip(&rows) {
-            assert!(
-                (p - r[col]).abs() < 2e-3 * scale,
-                "{name}: {p} vs {}",
-                r[col]
-            );
-        }
+        assert_plotted_as_in_csv(&svg, &header, &rows, name);
     }
     // The gain follows its signals: u0 = 8.5 + 5·pitch + 20·rise, read one step late (the
     // controller runs on the step before's signals), so rows where the held preview just changed
