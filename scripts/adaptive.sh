@@ -188,26 +188,9 @@ if os.path.exists(f"{out}/envelope.json"):
           f"--points 8 --seed 0`, {v['starts']} starts per point, a knee on the ground a fall). "
           "An edge's [interval] is where the points' Wilson bounds cross; `≥ x`: the curve "
           "holds to the grid's end.\n")
-    tables, fams2 = [], []
-    for c in v["curves"]:
-        if c["table"] not in tables:
-            tables.append(c["table"])
-        if c["family"] not in fams2:
-            fams2.append(c["family"])
-    by = {(c["table"], c["family"]): c for c in v["curves"]}
-    def edge(e):
-        b = e.get("beyond")
-        if b == "most-severe":
-            return f"≥ {e['value']:g}"
-        if b == "mildest":
-            return f"< {e['value']:g}"
-        return f"{e['value']:.2f} [{e['interval'][0]:.2f}, {e['interval'][1]:.2f}]"
-    print("| family | unit | " + " | ".join(f"{t}: 90% | {t}: 50%" for t in tables) + " |")
-    print("|---|---|" + "---|---|" * len(tables))
-    for f in fams2:
-        unit = by[(tables[0], f)]["unit"]
-        cells = [f"{edge(by[(t, f)]['edge90'])} | {edge(by[(t, f)]['edge50'])}" for t in tables]
-        print(f"| {f} | {unit} | " + " | ".join(cells) + " |")
+    sys.path.insert(0, "scripts")
+    from envelope_edges import print_edges
+    print_edges(v, brackets=False)
     print("\nOn the paper's terrains (64 starts each, seed 3, 20 s, `quadcpg simulate --batch 64 "
           "--seed 3 --gains docs/preview-best.toml`): "
           + ", ".join(f"{l.split('|')[0]} {100 * float(l.split('|')[1]):.0f}%"

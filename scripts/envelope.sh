@@ -14,7 +14,7 @@ cmd=(experiment envelope --gains tuned=docs/default-campaign-best.toml --starts 
 "$bin" "${cmd[@]}" > /tmp/quadcpg-envelope.json
 . scripts/stamp.sh
 CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/envelope.md <<'PY'
-import json, os
+import json, os, sys
 v = json.load(open("/tmp/quadcpg-envelope.json"))
 print(f"<!-- written by scripts/envelope.sh: {os.environ['CMD']}; commit {os.environ['REV']}; "
       f"{os.environ['MACHINE']}; {v['adapter']}; {v['wall_s']:.0f} s -->")
@@ -28,29 +28,11 @@ print(f"Success (crossed, and still standing 2 s later; the trunk touching the g
       "`≥ x`: the curve holds to the grid's end.\n")
 print("![envelope](envelope.svg)\n")
 print("## Edges\n")
-tables = []
-for c in v["curves"]:
-    if c["table"] not in tables:
-        tables.append(c["table"])
-fams = []
-for c in v["curves"]:
-    if c["family"] not in fams:
-        fams.append(c["family"])
+sys.path.insert(0, "scripts")
+from envelope_edges import print_edges, tables_and_families
+tables, fams = tables_and_families(v)
 by = {(c["table"], c["family"]): c for c in v["curves"]}
-def edge(e):
-    b = e.get("beyond")
-    if b == "most-severe":
-        return f"≥ {e['value']:g}"
-    if b == "mildest":
-        return f"< {e['value']:g}"
-    return (f"{e['value']:.2f} [{e['interval'][0]:.2f}, {e['interval'][1]:.2f}] "
-            f"({e['bracket'][0]:.3g}–{e['bracket'][1]:.3g})")
-print("| family | unit | " + " | ".join(f"{t}: 90% | {t}: 50%" for t in tables) + " |")
-print("|---|---|" + "---|---|" * len(tables))
-for f in fams:
-    unit = by[(tables[0], f)]["unit"]
-    cells = [f"{edge(by[(t, f)]['edge90'])} | {edge(by[(t, f)]['edge50'])}" for t in tables]
-    print(f"| {f} | {unit} | " + " | ".join(cells) + " |")
+print_edges(v)
 print("\n## Every point: success / fell / stalled, %\n")
 for f in fams:
     pts = by[(tables[0], f)]["points"]
