@@ -52,7 +52,7 @@ if [ ! -x "$Q" ]; then
     cargo build --release -p quadcpg
 fi
 mkdir -p "$OUT/scores"
-"$Q" optimize --print-default > "$OUT/default.toml"
+"$Q" optimize --print-default --preset frontier > "$OUT/default.toml"
 # The held-out distribution is the default's whole; a specialist keeps one family of it, has no
 # envelope or test stage of its own (every table is scored on the shared set instead).
 specialist() { # specialist FAMILY SEED NAME: the campaign searched on FAMILY alone, OUT/NAME

@@ -460,10 +460,14 @@ line and still stands 2 s later; it stops once decided. Search bounds may name m
 DIR receives campaign.toml (the resolved campaign), checkpoint.json (after every batch, written \
 atomically), history.csv, objective.svg/.csv, best.toml, best.json (the bare table, loadable with \
 --gains), best.provenance.json, best.csv, report.md, and best.model.toml when model values were \
-searched. A DIR that is not empty is refused unless --resume is given; --resume continues from \
-checkpoint.json and ends as an uninterrupted run would (on the CPU backend). \
+searched, and run.lock. A DIR that is not empty is refused unless --resume is given; --resume \
+continues from checkpoint.json and ends as an uninterrupted run would (on the CPU backend). One \
+process at a time writes a DIR: while it runs it holds run.lock (the operating system's file lock, \
+released however the process ends, a SIGKILL included), and a second optimize, or a Python \
+Campaign, on the same DIR exits 2 naming the holder's process id. \
 `quadcpg optimize --print-default` prints the default campaign as a template; `--list-presets` \
-names the embedded campaigns (`frontier`, the default, and `paper`, the paper's terrains), and \
+names the embedded campaigns (`frontier-preview-from-best`, the default, a gain schedule searched \
+from the best fixed table; `frontier`, one fixed table; `paper`, the paper's terrains), and \
 `--preset NAME` runs one.";
 
 /// `optimize`.

@@ -38,8 +38,8 @@ pub fn load_init_state(path: &Path, model: &Model) -> CliResult<State> {
 pub type Terrains = BatchTerrains;
 
 /// Builds the terrains for `n` instances from `--terrain SPEC` (given with `flag`).
-pub fn build_terrains(flag: &str, spec: &str, n: usize) -> CliResult<Terrains> {
-    Ok(input::terrains(flag, spec, n)?)
+pub fn build_terrains(flag: &str, spec: &str, n: usize, model: &Model) -> CliResult<Terrains> {
+    Ok(input::terrains(flag, spec, n, model)?)
 }
 
 /// Checks `--backend`: `gpu` needs a GPU adapter (bad input when there is none); `cpu` and

@@ -1221,11 +1221,44 @@ fn bad_pushes_friction_and_payloads_exit_2_naming_the_flag() {
             vec!["--payload", "1e6"],
             vec!["--payload", "outside [", "times the"],
         ),
+        (
+            vec!["--terrain", "step:2"],
+            vec!["--terrain", "outside (0, 0.15] m"],
+        ),
     ] {
         let mut a = vec!["simulate"];
         a.extend(args.iter().copied());
         let o = quadcpg(&a);
         assert_bad_input(&o, &needles);
+    }
+    // Heights against the leg: a 15 cm step is ground for the model's 30 cm leg, not for a
+    // 10 cm one.
+    let dir = scratch("short-leg");
+    let short = dir.join("short.toml");
+    std::fs::write(&short, "[leg]\nthigh_length = 0.05\nshank_length = 0.05\n").unwrap();
+    let short = short.to_str().unwrap();
+    for (terrain, refused) in [
+        ("step:0.15", true),
+        ("drop:0.12", true),
+        ("step:0.08", false),
+    ] {
+        let o = quadcpg(&[
+            "simulate",
+            "--model",
+            short,
+            "--terrain",
+            terrain,
+            "--duration",
+            "0.1",
+        ]);
+        if refused {
+            assert_bad_input(
+                &o,
+                &["--terrain", terrain, "more than the model's leg", "0.1 m"],
+            );
+        } else {
+            assert!(o.status.success(), "{terrain}: {}", stderr(&o));
+        }
     }
 }
 

@@ -410,6 +410,96 @@ fn a_sigkilled_campaign_resumes_to_the_uninterrupted_best_toml() {
     );
 }
 
+fn spawn_optimize(args: &[&str]) -> std::process::Child {
+    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
+        .arg("optimize")
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_second_process_on_a_run_directory_exits_2_naming_the_holder_and_a_sigkilled_holder_blocks_no_resume()
+ {
+    let dir = scratch("lock");
+    // Long enough to be running while the others try (dozens of generations of 8 s episodes).
+    let campaign = write(
+        &dir,
+        "c.toml",
+        &tiny(8, 8.0).replace("evaluations = 15", "evaluations = 400"),
+    );
+    let run = dir.join("run");
+    let mut holder = spawn_optimize(&[&campaign, "--out", &s(&run), "--backend", "cpu"]);
+    let start = Instant::now();
+    while !run.join("checkpoint.json").is_file() && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = holder.id().to_string();
+    assert_eq!(
+        read(&run.join("run.lock")).trim(),
+        pid,
+        "the lock names its holder"
+    );
+    for args in [
+        vec!["--out", &s(&run), "--resume", "--backend", "cpu"],
+        vec![&campaign, "--out", &s(&run), "--resume", "--backend", "cpu"],
+        vec![&campaign, "--out", &s(&run), "--backend", "cpu"],
+    ] {
+        let o = quadcpg(&[&["optimize"][..], &args].concat());
+        assert_bad_input(&o, &["run directory", "is in use by process", &pid]);
+    }
+    assert!(
+        holder.try_wait().unwrap().is_none(),
+        "the holder still runs"
+    );
+    holder.kill().unwrap();
+    holder.wait().unwrap();
+    // The operating system released the killed holder's lock: a resume runs.
+    let o = quadcpg(&[
+        "optimize",
+        "--out",
+        &s(&run),
+        "--resume",
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read(&run.join("run.lock")), "", "released on exit: empty");
+}
+
+#[test]
+fn of_two_fresh_campaigns_started_together_on_one_directory_exactly_one_runs() {
+    let dir = scratch("race");
+    let campaign = write(&dir, "c.toml", &tiny(9, 1.0));
+    let run = dir.join("run");
+    let args = [campaign.as_str(), "--out", &s(&run), "--backend", "cpu"];
+    let (a, b) = (spawn_optimize(&args), spawn_optimize(&args));
+    let ids = [a.id(), b.id()];
+    let outs = [a.wait_with_output().unwrap(), b.wait_with_output().unwrap()];
+    let codes: Vec<_> = outs.iter().map(|o| o.status.code()).collect();
+    assert!(
+        codes == [Some(0), Some(2)] || codes == [Some(2), Some(0)],
+        "{codes:?}"
+    );
+    let loser = codes.iter().position(|c| *c == Some(2)).unwrap();
+    let err = stderr(&outs[loser]);
+    let winner = ids[1 - loser].to_string();
+    // In use (its holder caught before it wrote its id reads "another process"), or already
+    // written to by the winner.
+    assert!(
+        err.contains(&format!("in use by process {winner}"))
+            || err.contains("in use by another process")
+            || err.contains("not empty"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(run.join("best.toml").is_file());
+}
+
 #[test]
 fn a_corrupt_checkpoint_is_refused_and_never_overwritten() {
     let dir = scratch("corrupt");
@@ -539,13 +629,17 @@ fn presets_are_listed_printed_and_run_and_an_unknown_one_is_refused() {
         .lines()
         .map(|l| l.split_whitespace().next().unwrap_or("").to_string())
         .collect();
-    assert_eq!(names[0], "frontier", "the default is listed first");
+    assert_eq!(
+        names[0], "frontier-preview-from-best",
+        "the default is listed first"
+    );
+    assert!(names.contains(&"frontier".to_string()), "{names:?}");
     assert!(names.contains(&"paper".to_string()), "{names:?}");
     let paper = include_str!("../../optimizer/src/presets/paper.toml");
-    let frontier = include_str!("../../optimizer/src/presets/frontier.toml");
+    let default = include_str!("../../optimizer/src/presets/frontier_preview_from_best.toml");
     let o = quadcpg(&["optimize", "--preset", "paper", "--print-default"]);
     assert_eq!(stdout(&o), paper);
-    assert_eq!(stdout(&quadcpg(&["optimize", "--print-default"])), frontier);
+    assert_eq!(stdout(&quadcpg(&["optimize", "--print-default"])), default);
     // One batch of the paper preset: its resolved campaign is the paper file's.
     let dir = scratch("preset");
     let run = dir.join("run");

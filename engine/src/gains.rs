@@ -5,7 +5,7 @@
 //! users load with `--gains FILE` (TOML or JSON), what the optimiser searches and what `export`
 //! writes. It is also the per-instance `#[repr(C)]` block the GPU kernels read.
 
-use crate::model::{ModelError, one_line};
+use crate::model::{ModelError, one_line, printable};
 use crate::real::Real;
 use crate::senses::SignalId;
 use crate::state::NSIGNALS;
@@ -271,7 +271,7 @@ impl Gains {
         let g: Gains = if json {
             let mut de = serde_json::Deserializer::from_str(text);
             serde_path_to_error::deserialize(&mut de).map_err(|e| ModelError {
-                field: e.path().to_string(),
+                field: printable(&e.path().to_string()),
                 message: one_line(&e.inner().to_string()),
             })?
         } else {
@@ -280,7 +280,7 @@ impl Gains {
                 message: one_line(e.message()),
             })?;
             serde_path_to_error::deserialize(de).map_err(|e| ModelError {
-                field: e.path().to_string(),
+                field: printable(&e.path().to_string()),
                 message: one_line(e.inner().message()),
             })?
         };

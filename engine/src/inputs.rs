@@ -182,7 +182,7 @@ pub fn gains_from_json(what: &str, json: &str) -> InputResult<Gains> {
 
 /// A reflex list (`all`, `none` or names joined by commas), given as `what`, as reflex bits.
 pub fn reflexes(what: &str, list: &str) -> InputResult<u32> {
-    parse_reflexes(list).map_err(|m| bad(format!("{what} {list:?}: {m}")))
+    parse_reflexes(list).map_err(|m| bad(format!("{what} {list:?}: {}", one_line(&m))))
 }
 
 /// A controller by name: `cpg`, `stand` or `none`.
@@ -269,9 +269,29 @@ pub fn load_init_state(what: &str, path: &Path, model: &Model) -> InputResult<St
     })
 }
 
-/// The terrains of `n` instances from the spec given as `what` (see [`BatchTerrains`]).
-pub fn terrains(what: &str, spec: &str, n: usize) -> InputResult<BatchTerrains> {
-    BatchTerrains::from_spec(spec, n).map_err(|e| bad(format!("{what}: {e}")))
+/// The terrains of `n` instances from the spec given as `what` (see [`BatchTerrains`]), each
+/// checked against `model`'s leg ([`terrain_fits_leg`]).
+pub fn terrains(what: &str, spec: &str, n: usize, model: &Model) -> InputResult<BatchTerrains> {
+    let t = BatchTerrains::from_spec(spec, n).map_err(|e| bad(format!("{what}: {e}")))?;
+    for p in &t.profiles {
+        terrain_fits_leg(what, p, model)?;
+    }
+    Ok(t)
+}
+
+/// Refuses ground that rises or falls by more than the model's leg (thigh + shank) within a
+/// leg's length of run: a face no foot can reach from the ground below it, so no gait's result
+/// on it means anything.
+pub fn terrain_fits_leg(what: &str, profile: &terrains::Profile, model: &Model) -> InputResult<()> {
+    let leg = model.leg.thigh_length + model.leg.shank_length;
+    let rise = profile.largest_rise(leg);
+    if rise > leg {
+        return Err(bad(format!(
+            "{what}: terrain {}: rises or falls {rise} m within {leg} m of ground, more than the model's leg (thigh + shank, {leg} m); expected heights up to the leg's length",
+            profile.name
+        )));
+    }
+    Ok(())
 }
 
 /// The lane path of `auto`: `QUADCPG_SIMD`'s where it is set (bad input where it names no path
@@ -352,7 +372,7 @@ mod tests {
 
     #[test]
     fn a_random_spec_gives_each_instance_the_next_seed() {
-        let t = terrains("--terrain", "random:5:0.3", 3).unwrap();
+        let t = terrains("--terrain", "random:5:0.3", 3, &Model::default()).unwrap();
         assert!(t.per_instance);
         let names: Vec<_> = t.profiles.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(names, ["random:5:0.3", "random:6:0.3", "random:7:0.3"]);
@@ -365,19 +385,38 @@ mod tests {
 
     #[test]
     fn other_specs_are_shared_by_every_instance() {
-        let t = terrains("--terrain", "step:0.03", 4).unwrap();
+        let t = terrains("--terrain", "step:0.03", 4, &Model::default()).unwrap();
         assert!(!t.per_instance);
         assert_eq!(t.profiles.len(), 1);
         assert_eq!(t.index_of(3), 0);
-        let t = terrains("--terrain", "random:5+flat", 4).unwrap();
+        let t = terrains("--terrain", "random:5+flat", 4, &Model::default()).unwrap();
         assert_eq!(t.profiles.len(), 1);
+    }
+
+    #[test]
+    fn ground_that_rises_more_than_the_leg_within_a_legs_run_is_refused_naming_the_flag() {
+        let mut short = Model::default();
+        (short.leg.thigh_length, short.leg.shank_length) = (0.05, 0.05);
+        let e = terrains("--terrain", "step:0.15", 1, &short).unwrap_err().0;
+        assert!(
+            e.starts_with("--terrain: terrain step:0.15: rises or falls 0.15"),
+            "{e}"
+        );
+        assert!(e.contains("0.1 m") && !e.contains('\n'), "{e}");
+        assert!(terrains("--terrain", "drop:0.12", 1, &short).is_err());
+        assert!(terrains("--terrain", "step:0.09", 1, &short).is_ok());
+        assert!(
+            terrains("--terrain", "slope:30", 1, &short).is_ok(),
+            "a slope rises less than its run"
+        );
+        assert!(terrains("--terrain", "step:0.15", 1, &Model::default()).is_ok());
     }
 
     #[test]
     fn a_random_seed_that_would_overflow_is_bad_input() {
         let spec = format!("random:{}", u64::MAX);
-        assert!(terrains("--terrain", &spec, 2).is_err());
-        assert!(terrains("--terrain", &spec, 1).is_ok());
+        assert!(terrains("--terrain", &spec, 2, &Model::default()).is_err());
+        assert!(terrains("--terrain", &spec, 1, &Model::default()).is_ok());
     }
 
     #[test]

@@ -375,13 +375,31 @@ impl ModelError {
 pub const STABILITY_LIMIT: f32 = 2.0;
 
 /// Joins a message's lines (trimmed, empty ones dropped) with spaces, so it prints as one line
-/// (a TOML/serde error that names its field, say).
+/// (a TOML/serde error that names its field, say). A lone carriage return breaks a line too: it
+/// would overwrite the line on a terminal.
 pub fn one_line(s: &str) -> String {
-    s.lines()
+    s.split(['\n', '\r'])
         .map(str::trim)
         .filter(|l| !l.is_empty())
         .collect::<Vec<_>>()
         .join(" ")
+}
+
+/// A field path or a key as the user typed it, with its control characters (a newline in a
+/// quoted key, say) escaped as `\n`, so that an error naming it stays one line and still names it.
+pub fn printable(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// Lays `given` over `base`: a table into a table field by field, anything else in place of what
@@ -420,7 +438,7 @@ impl Model {
         overlay(&mut full, given);
         let model: Model =
             serde_path_to_error::deserialize(toml::Value::Table(full)).map_err(|e| {
-                let path = e.path().to_string();
+                let path = printable(&e.path().to_string());
                 ModelError::new(&path, one_line(e.inner().message()))
             })?;
         Ok(model)

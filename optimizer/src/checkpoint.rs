@@ -95,8 +95,28 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
             file.checksum
         ));
     }
+    check_finite(&body)?;
     file.state.check()?;
     Ok(file.state)
+}
+
+/// Refuses a state with a number that is not finite, given its JSON as this build writes it
+/// (`body`). A number out of an f32's range (a gain of 3.5e38, say) reads as infinity, which JSON
+/// writes as null: such a state would not read back, and a NaN or infinite gain would reach every
+/// episode of the resumed run; the error names the field (one line).
+fn check_finite(body: &str) -> Result<(), String> {
+    let written: serde_json::Value =
+        serde_json::from_str(body).expect("a run state's own JSON parses");
+    match serde_path_to_error::deserialize::<_, RunState>(written.clone()) {
+        Ok(_) => Ok(()),
+        Err(e) => {
+            let wrapped = serde_json::json!({ "state": written });
+            Err(crate::error::one_line(&format!(
+                "a number that is not finite (out of range, say): {}",
+                locate(&wrapped, e)
+            )))
+        }
+    }
 }
 
 /// The text of the checkpoint's `state` field as written: everything after the top-level

@@ -38,6 +38,7 @@ pub mod report;
 pub mod rng;
 pub mod run;
 pub mod rundir;
+pub mod runlock;
 pub mod scenario;
 pub mod section3;
 pub mod sensitivity;

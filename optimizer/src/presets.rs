@@ -1,6 +1,7 @@
-//! The embedded campaigns (`quadcpg optimize --preset NAME`): the default frontier campaign, a
-//! longer frontier run that `docs/src/results/frontier.md` comes from, the frontier with the hip
-//! motor co-designed, and the paper's.
+//! The embedded campaigns (`quadcpg optimize --preset NAME`): the default (the frontier with a
+//! gain schedule, searched from the best fixed table), the fixed-table frontier, a longer frontier
+//! run that `docs/src/results/frontier.md` comes from, the frontier with the hip motor
+//! co-designed, the adaptive and preview schedules from Table 1, and the paper's.
 
 use crate::error::FieldError;
 
@@ -18,8 +19,13 @@ pub struct Preset {
 /// Every embedded campaign; the first is the default of `quadcpg optimize`.
 pub const PRESETS: &[Preset] = &[
     Preset {
+        name: "frontier-preview-from-best",
+        summary: "the default: the frontier's 19 values within ±10% of the best fixed table (docs/frontier-best.toml) and 20 Δ of a gain schedule on the sensed pitch, stumbles, load shift and the ground ahead (about 4 min on 2 cores)",
+        text: include_str!("presets/frontier_preview_from_best.toml"),
+    },
+    Preset {
         name: "frontier",
-        summary: "the default: 19 controller values on terrains and pushes well past Table 1's reach (about 2 min on 2 cores)",
+        summary: "one fixed table: 19 controller values on terrains and pushes well past Table 1's reach (the default before the schedule; about 2 min on 2 cores)",
         text: include_str!("presets/frontier.toml"),
     },
     Preset {
@@ -43,11 +49,6 @@ pub const PRESETS: &[Preset] = &[
         text: include_str!("presets/frontier_preview.toml"),
     },
     Preset {
-        name: "frontier-preview-from-best",
-        summary: "frontier-preview searched from the best fixed table (docs/frontier-best.toml), its gains within ±10%: docs/preview-best.toml's campaign (about 4 min)",
-        text: include_str!("presets/frontier_preview_from_best.toml"),
-    },
-    Preset {
         name: "paper",
         summary: "the paper's terrains up to Table 1's reach, 7 reflex and output gains (the default before the frontier; about 40 s)",
         text: include_str!("presets/paper.toml"),
@@ -55,7 +56,7 @@ pub const PRESETS: &[Preset] = &[
 ];
 
 /// The name of the default preset.
-pub const DEFAULT_PRESET: &str = "frontier";
+pub const DEFAULT_PRESET: &str = "frontier-preview-from-best";
 
 /// The preset called `name`; the error lists every name.
 pub fn preset(name: &str) -> Result<&'static Preset, FieldError> {

@@ -6,7 +6,9 @@
 //! are the same files.
 //!
 //! Every file is written atomically ([`write_atomic`]): a campaign killed at any moment leaves the
-//! previous checkpoint or the new one, and resumes from it ([`load_resume`]).
+//! previous checkpoint or the new one, and resumes from it ([`load_resume`]). One process at a
+//! time writes a directory: it holds the directory's [`RunLock`] from before it reads the
+//! checkpoint (a resume) or writes the first file (a fresh start) until it ends.
 
 use std::path::{Path, PathBuf};
 
@@ -22,6 +24,7 @@ use crate::report::{
     best_csv, best_json, best_model_toml, best_toml, history_csv, provenance_json, report_md,
 };
 use crate::run::{Progress, RunState, Stage};
+use crate::runlock::{LOCK, RunLock};
 
 /// The checkpoint's file name in the run directory.
 pub const CHECKPOINT: &str = "checkpoint.json";
@@ -60,7 +63,8 @@ pub fn provenance(campaign: &Campaign, backend: &str, adapter: &str) -> Provenan
 }
 
 /// Checks `--out DIR` for a fresh campaign: missing (with an existing parent), or an empty
-/// directory.
+/// directory (a free `run.lock` alone, left by a start killed before its first checkpoint, counts
+/// as empty).
 pub fn check_fresh(dir: &Path) -> Result<(), OptimizerError> {
     if dir.as_os_str().is_empty() {
         return Err(bad(
@@ -87,8 +91,14 @@ pub fn check_fresh(dir: &Path) -> Result<(), OptimizerError> {
             dir.display()
         )));
     }
+    RunLock::check_free(dir)?;
+    nothing_but_the_lock(dir)
+}
+
+/// Refuses a directory that holds anything but its `run.lock`.
+fn nothing_but_the_lock(dir: &Path) -> Result<(), OptimizerError> {
     let mut entries = std::fs::read_dir(dir).map_err(|e| io_error("read the directory", dir, e))?;
-    if entries.next().is_some() {
+    if entries.any(|e| e.map_or(true, |e| e.file_name() != LOCK)) {
         return Err(bad(format!(
             "--out {}: the directory is not empty; pass --resume to continue the campaign in it, or choose another directory",
             dir.display()
@@ -165,9 +175,40 @@ pub enum Opening {
 }
 
 impl Opening {
-    /// Checks `dir` for a resume (`resume`) or a fresh start. `given` is a campaign the user
-    /// named (with how it was named), which a resume must match, as must `model`.
+    /// Checks `dir` for a resume (`resume`) or a fresh start, and writes nothing. `given` is a
+    /// campaign the user named (with how it was named), which a resume must match, as must
+    /// `model`. A directory whose lock another process holds is refused.
     pub fn check(
+        dir: &Path,
+        given: Option<(&str, Campaign)>,
+        model: Option<Model>,
+        resume: bool,
+    ) -> Result<Self, OptimizerError> {
+        if resume {
+            RunLock::check_free(dir)?;
+        }
+        Self::checked(dir, given, model, resume)
+    }
+
+    /// [`Self::check`] for a campaign that will run: a resume takes the directory's lock before
+    /// it reads the checkpoint and returns it held (a fresh start takes it in
+    /// [`RunDir::create`], once its directory exists).
+    pub fn open(
+        dir: &Path,
+        given: Option<(&str, Campaign)>,
+        model: Option<Model>,
+        resume: bool,
+    ) -> Result<(Self, Option<RunLock>), OptimizerError> {
+        let lock = if resume && dir.join(CHECKPOINT).is_file() {
+            Some(RunLock::acquire(dir)?)
+        } else {
+            None
+        };
+        Ok((Self::checked(dir, given, model, resume)?, lock))
+    }
+
+    /// The checks of [`Self::check`] but the lock's.
+    fn checked(
         dir: &Path,
         given: Option<(&str, Campaign)>,
         model: Option<Model>,
@@ -207,17 +248,27 @@ impl Opening {
     }
 }
 
-/// A run directory being written.
-#[derive(Clone, Debug)]
+/// A run directory being written, and its lock while this process holds it.
+#[derive(Debug)]
 pub struct RunDir {
     /// Its path.
     pub path: PathBuf,
+    lock: Option<RunLock>,
 }
 
 impl RunDir {
-    /// A run directory at `path` (nothing is written yet).
-    pub fn new(path: impl Into<PathBuf>) -> Self {
-        Self { path: path.into() }
+    /// A run directory at `path` (nothing is written yet), holding `lock` if given (a resume's,
+    /// from [`Opening::open`]).
+    pub fn new(path: impl Into<PathBuf>, lock: Option<RunLock>) -> Self {
+        Self {
+            path: path.into(),
+            lock,
+        }
+    }
+
+    /// Releases the directory's lock (once the campaign is done; dropping it does the same).
+    pub fn release(&mut self) {
+        self.lock = None;
     }
 
     fn write(&self, name: &str, text: &str) -> Result<(), OptimizerError> {
@@ -229,11 +280,16 @@ impl RunDir {
         })
     }
 
-    /// Starts a fresh campaign: creates the directory and writes `checkpoint.json` and
-    /// `campaign.toml` (the resolved campaign). Check it with [`check_fresh`] first.
-    pub fn create(&self, state: &RunState) -> Result<(), OptimizerError> {
+    /// Starts a fresh campaign: creates the directory, takes its lock, checks again that no
+    /// other process started in it meanwhile, and writes `checkpoint.json` and `campaign.toml`
+    /// (the resolved campaign). Check it with [`check_fresh`] first.
+    pub fn create(&mut self, state: &RunState) -> Result<(), OptimizerError> {
         std::fs::create_dir_all(&self.path)
             .map_err(|e| io_error("create the directory", &self.path, e))?;
+        if self.lock.is_none() {
+            self.lock = Some(RunLock::acquire(&self.path)?);
+        }
+        nothing_but_the_lock(&self.path)?;
         self.checkpoint(state)?;
         self.write("campaign.toml", &state.config.campaign.to_toml())
     }

@@ -280,7 +280,10 @@ impl Distribution {
             ));
         }
         for (path, &r) in &self.randomize_model {
-            let f = format!("{prefix}.randomize_model.{path}");
+            let f = format!(
+                "{prefix}.randomize_model.{}",
+                engine::model::printable(path)
+            );
             let id = match ModelValueId::parse(path) {
                 Some(id) if !id.is_sim() => id,
                 _ => {

@@ -57,7 +57,7 @@ impl Batch {
         let (gains, _) = load_gains(gains)?;
         let reflexes = input::reflexes("reflexes", reflexes).map_err(bad_input)?;
         let kind = input::controller("controller", controller).map_err(bad_input)?;
-        let terrains = input::terrains("terrain", terrain, batch).map_err(bad_input)?;
+        let terrains = input::terrains("terrain", terrain, batch, &model).map_err(bad_input)?;
         let width = lane_width(simd)?;
         let mut pool = rayon::ThreadPoolBuilder::new();
         if let Some(n) = threads {

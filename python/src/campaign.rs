@@ -12,6 +12,7 @@ use optimizer::objective::Outcome;
 use optimizer::report::best_toml;
 use optimizer::run::{RunState, Stage, WorkBatch as Work};
 use optimizer::rundir::{Opening, RunDir};
+use optimizer::runlock::RunLock;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -250,7 +251,8 @@ pub(crate) struct Campaign {
 }
 
 /// The state of a fresh or resumed campaign, every input checked, nothing written; `true` when
-/// fresh (the directory is still to be created).
+/// fresh (the directory is still to be created). With `lock`, a resume holds the directory's
+/// lock, returned with it (a fresh start takes it when its directory is created).
 pub(crate) fn prepare_campaign(
     out: &std::path::Path,
     campaign: Option<PathBuf>,
@@ -258,7 +260,8 @@ pub(crate) fn prepare_campaign(
     model: Option<&Bound<'_, PyAny>>,
     resume: bool,
     adapter: &str,
-) -> PyResult<(RunState, bool)> {
+    lock: bool,
+) -> PyResult<(RunState, bool, Option<RunLock>)> {
     let given = match (&campaign, &campaign_toml) {
         (None, None) => None,
         _ => Some((
@@ -268,14 +271,16 @@ pub(crate) fn prepare_campaign(
             load_campaign(campaign.clone(), campaign_toml.clone())?,
         )),
     };
-    Opening::check(
-        out,
-        given.as_ref().map(|(n, c)| (n.as_str(), c.clone())),
-        load_model(model)?,
-        resume,
-    )
-    .and_then(|o| o.start("cpu", adapter))
-    .map_err(from_optimizer)
+    let given = given.as_ref().map(|(n, c)| (n.as_str(), c.clone()));
+    let model = load_model(model)?;
+    let (opening, held) = if lock {
+        Opening::open(out, given, model, resume)
+    } else {
+        Opening::check(out, given, model, resume).map(|o| (o, None))
+    }
+    .map_err(from_optimizer)?;
+    let (state, fresh) = opening.start("cpu", adapter).map_err(from_optimizer)?;
+    Ok((state, fresh, held))
 }
 
 #[pymethods]
@@ -294,9 +299,9 @@ impl Campaign {
         adapter: Option<String>,
     ) -> PyResult<Self> {
         let adapter = adapter.unwrap_or_else(|| CpuBackend::new().adapter());
-        let (state, fresh) =
-            prepare_campaign(&out, campaign, campaign_toml, model, resume, &adapter)?;
-        let dir = RunDir::new(&out);
+        let (state, fresh, lock) =
+            prepare_campaign(&out, campaign, campaign_toml, model, resume, &adapter, true)?;
+        let mut dir = RunDir::new(&out, lock);
         if fresh {
             dir.create(&state).map_err(from_optimizer)?;
         }
@@ -314,7 +319,7 @@ impl Campaign {
         model: Option<&Bound<'_, PyAny>>,
         resume: bool,
     ) -> PyResult<()> {
-        prepare_campaign(&out, campaign, campaign_toml, model, resume, "").map(|_| ())
+        prepare_campaign(&out, campaign, campaign_toml, model, resume, "", false).map(|_| ())
     }
 
     /// The next batch of work, or None once the campaign is done. Asking again before
@@ -366,6 +371,7 @@ impl Campaign {
                     .map_err(from_optimizer)?;
             }
             self.dir.finish(&mut self.state).map_err(from_optimizer)?;
+            self.dir.release();
         }
         Ok((p.stage.name().to_string(), p.batch, p.episodes))
     }
@@ -391,6 +397,9 @@ impl Campaign {
             dir.drive(state, &mut runner, |_, _| true)
         })
         .map_err(from_optimizer)?;
+        if state.solver.stage == Stage::Done {
+            dir.release();
+        }
         Ok(())
     }
 

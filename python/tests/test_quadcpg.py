@@ -27,8 +27,8 @@ def test_the_package_is_built_from_this_tree(quadcpg_bin):
 def test_the_presets_are_the_command_lines(quadcpg_bin):
     names = run_cli(quadcpg_bin, "optimize", "--list-presets").stdout.split("\n")
     names = [line.split()[0] for line in names if line.strip()]
-    assert sorted(names) == sorted(quadcpg.PRESETS) and names[0] == "frontier"
-    assert quadcpg.PRESETS["frontier"] == quadcpg.DEFAULT_CAMPAIGN
+    assert sorted(names) == sorted(quadcpg.PRESETS) and names[0] == "frontier-preview-from-best"
+    assert quadcpg.PRESETS["frontier-preview-from-best"] == quadcpg.DEFAULT_CAMPAIGN
     for name, text in quadcpg.PRESETS.items():
         out = run_cli(quadcpg_bin, "optimize", "--preset", name, "--print-default").stdout
         assert out == text, name
@@ -125,6 +125,12 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
         (lambda: quadcpg.envelope(points=0), "empty grid"),
         (lambda: quadcpg.simulate(push="1e9"), "outside [-3, 3] m/s"),
         (lambda: quadcpg.simulate(friction=80.0), "outside [0.01, 2]"),
+        (lambda: quadcpg.simulate(terrain="step:2"), "outside (0, 0.15] m"),
+        (
+            lambda: quadcpg.simulate(model={"leg": {"thigh_length": 0.05, "shank_length": 0.05}},
+                                     terrain="step:0.15"),
+            "more than the model's leg",
+        ),
         # A schedule names its field: an unknown signal, a Δ out of range, a switch.
         (
             lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pich": 1.0}}}),
@@ -248,6 +254,27 @@ def test_a_campaign_asked_and_told_writes_the_command_lines_run_directory(cli_ti
                           adapter=worker.adapter)
     c2.run(worker)
     assert run_dir(other)["history.csv"] != run_dir(cli_tiny)["history.csv"]
+
+
+def test_a_campaign_holds_its_directory_against_other_writers_until_done_or_dropped(cli_tiny, quadcpg_bin, tmp_path):
+    out, pid = tmp_path / "held", os.getpid()
+    worker = quadcpg.Worker(threads=1)
+    c = quadcpg.Campaign(out, campaign=TINY, adapter=worker.adapter)
+    batch = c.ask()
+    c.tell(worker.run(batch, 0, len(batch)))
+    assert (out / "run.lock").read_text().strip() == str(pid), "the lock names its holder"
+    for again in (lambda: quadcpg.Campaign(out, resume=True),
+                  lambda: quadcpg.Campaign.check(out, resume=True),
+                  lambda: quadcpg.Campaign(out, campaign=TINY)):
+        with pytest.raises(ValueError, match=f"in use by process {pid}"):
+            again()
+    r = run_cli(quadcpg_bin, "optimize", "--out", out, "--resume", "--backend", "cpu", check=False)
+    assert r.returncode == 2 and f"is in use by process {pid}" in r.stderr, r.stderr
+    del c  # dropped: released
+    c = quadcpg.Campaign(out, resume=True, adapter=worker.adapter)
+    c.run(worker)
+    assert c.done and (out / "run.lock").read_text() == "", "released once done"
+    assert_same_run_dir(cli_tiny, out, resumed=True)
 
 
 def test_a_campaign_refuses_a_used_directory_and_a_different_campaign_on_resume(cli_tiny, tmp_path):

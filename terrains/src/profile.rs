@@ -89,6 +89,25 @@ impl Profile {
             .collect()
     }
 
+    /// The largest change of height (up or down, m) between two points of the surface at most
+    /// `run` apart in x: a step's or a drop's face, a bump's height, a slope's rise over `run`.
+    /// With `run` a leg's length, how far one leg must reach between two footholds.
+    pub fn largest_rise(&self, run: f32) -> f32 {
+        let v = &self.vertices;
+        let mut largest = 0.0f32;
+        for (i, a) in v.iter().enumerate() {
+            // The surface is piecewise linear: the extremes over a window lie where one of its
+            // ends is at a vertex.
+            for b in v[i + 1..].iter().take_while(|b| b.x - a.x <= run) {
+                largest = largest.max((b.z - a.z).abs());
+            }
+            for x in [a.x - run, a.x + run] {
+                largest = largest.max((self.height_at(x) - a.z).abs());
+            }
+        }
+        largest
+    }
+
     /// Check the representation: at least 2 vertices, all coordinates and `goal_x` finite,
     /// x non-decreasing.
     pub fn validate(&self) -> Result<(), TerrainError> {

@@ -283,3 +283,28 @@ fn rough_piece_of_another_length_keeps_its_spacing() {
     assert_eq!(inner, 4);
     assert_close(p.goal_x, 2.0, 1e-6);
 }
+
+#[test]
+fn the_largest_rise_is_a_steps_face_a_bumps_height_and_a_slopes_rise_over_the_run() {
+    let run = 0.3;
+    assert_eq!(spec("flat").largest_rise(run), 0.0);
+    for (s, h) in [
+        ("step:0.03", 0.03),
+        ("drop:0.05", 0.05),
+        ("bumps:0.04", 0.04),
+        ("step:0.15", 0.15),
+    ] {
+        assert_close(spec(s).largest_rise(run), h, 1e-6);
+    }
+    let slope = 0.3 * 12f32.to_radians().tan();
+    assert_close(spec("slope:12").largest_rise(run), slope, 1e-5);
+    assert_close(spec("slope:-12").largest_rise(run), slope, 1e-5);
+    assert_close(spec("course").largest_rise(run), slope, 1e-5);
+    // A shorter run sees less of the slope, and the whole of the block.
+    assert_close(spec("course").largest_rise(0.1), 0.03, 1e-6);
+    let wall = Profile::from_json(
+        r#"{"name": "wall", "vertices": [{"x": -2, "z": 0}, {"x": 1, "z": 0}, {"x": 1, "z": 2}, {"x": 9, "z": 2}], "goal_x": 5}"#,
+    )
+    .unwrap();
+    assert_close(wall.largest_rise(run), 2.0, 1e-6);
+}

@@ -152,8 +152,8 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
     check_backend(a.device.backend)?;
     let n = a.batch as usize;
     let steps = a.steps as u32;
-    let terrains = build_terrains("--terrain", &a.terrain, n)?;
     let model = Model::default();
+    let terrains = build_terrains("--terrain", &a.terrain, n, &model)?;
     let c = ModelConsts::from_model(&model);
     let set = terrains.pack();
     let base = InstanceParams {

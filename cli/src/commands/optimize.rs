@@ -181,7 +181,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
     check_backend(a.device.backend)?;
     let name = given.as_ref().map(|(p, _)| p.display().to_string());
-    let opening = Opening::check(
+    let (opening, lock) = Opening::open(
         &dir,
         name.as_deref().zip(given.map(|(_, c)| c)),
         given_model,
@@ -195,7 +195,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     };
 
     let (mut backend, _threads) = start_backend(a.device.backend, a.device.threads)?;
-    let run_dir = RunDir::new(&dir);
+    let mut run_dir = RunDir::new(&dir, lock);
     let (mut state, fresh) = opening
         .start(backend.name(), &backend.adapter())
         .map_err(from_optimizer)?;

@@ -109,7 +109,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         .map(|p| load_init_state(p, &model))
         .transpose()?;
     let n = a.batch as usize;
-    let terrains = build_terrains("--terrain", &a.terrain, n)?;
+    let terrains = build_terrains("--terrain", &a.terrain, n, &model)?;
     let dt = model.sim.dt;
     let steps = steps_for(a.duration, dt)?;
     let disturbances = parse_disturbances(a.friction, a.payload, a.push.as_deref())?;

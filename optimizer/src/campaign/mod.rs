@@ -112,7 +112,7 @@ impl Campaign {
             FieldError::new(&at, e.message().to_string())
         })?;
         let c: Campaign = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
+            let path = engine::model::printable(&e.path().to_string());
             let path = if path.is_empty() || path == "." {
                 "campaign".to_string()
             } else {

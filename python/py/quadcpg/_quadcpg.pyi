@@ -13,7 +13,7 @@ ModelArg = Union[None, PathLike, dict[str, Any]]
 COORDINATES: list[str]
 REFLEX_ALL: int
 DEFAULT_CAMPAIGN: str
-#: The embedded campaigns by name (`quadcpg optimize --preset NAME`; the default is "frontier").
+#: The embedded campaigns by name (`quadcpg optimize --preset NAME`; the default is "frontier-preview-from-best").
 PRESETS: dict[str, str]
 VERSION: str
 GIT_REVISION: str
@@ -219,7 +219,11 @@ class Worker:
     def run(self, batch: WorkBatch, start: int = 0, stop: Optional[int] = None) -> Outcomes: ...
 
 class Campaign:
-    """A campaign in ask/tell form writing the run directory of ``quadcpg optimize``."""
+    """A campaign in ask/tell form writing the run directory of ``quadcpg optimize``.
+
+    It holds the directory's lock (``run.lock``) from the start until it is done or dropped: a
+    second writer (another ``Campaign`` on it, in this process or another, or ``quadcpg
+    optimize``) raises ``ValueError`` naming the holder's process id."""
 
     def __init__(
         self,
