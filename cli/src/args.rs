@@ -77,6 +77,17 @@ pub enum DocsAction {
         #[arg(value_name = "FILE", required = true)]
         files: Vec<PathBuf>,
     },
+    /// Check the rendered book (`mdbook build docs`): every chapter of SUMMARY.md rendered, every
+    /// relative href and src an existing file, every #anchor an id of its page; every problem as
+    /// PAGE: on stderr, exit 2 if any.
+    Book {
+        /// The rendered book's directory (docs/book).
+        #[arg(value_name = "DIR")]
+        dir: PathBuf,
+        /// The book's sources (default: DIR/../src).
+        #[arg(long, value_name = "DIR")]
+        src: Option<PathBuf>,
+    },
 }
 
 /// Which experiment.

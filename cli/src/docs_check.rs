@@ -324,7 +324,7 @@ fn is_relative_link(dest: &str) -> bool {
 }
 
 /// `%XX` escapes decoded (a bad escape is kept as written).
-fn percent_decode(s: &str) -> String {
+pub(crate) fn percent_decode(s: &str) -> String {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;

@@ -4,6 +4,7 @@
 //! --min-success`), 1 on an internal error.
 
 mod args;
+mod book_check;
 mod commands;
 mod docs_check;
 mod error;

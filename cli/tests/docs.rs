@@ -295,3 +295,65 @@ fn a_bad_campaign_field_fails_the_docs_check() {
     let line = line_of(&page, "episodez");
     assert_one_problem("bad-field", &page, line, "episodez");
 }
+
+#[test]
+fn a_dead_link_a_missing_anchor_and_an_unrendered_chapter_fail_the_book_check() {
+    let dir = scratch("book");
+    let (book, src) = (dir.join("book"), dir.join("src"));
+    std::fs::create_dir_all(book.join("results")).unwrap();
+    std::fs::create_dir_all(&src).unwrap();
+    std::fs::write(
+        src.join("SUMMARY.md"),
+        "# Summary\n\n- [A](a.md)\n- [B](results/b.md)\n- [C](c.md)\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("table.toml"), "").unwrap();
+    let page = |links: &str| format!("<html><body><h1 id=\"top\">T</h1>{links}</body></html>");
+    std::fs::write(
+        book.join("a.html"),
+        page(r##"<a href="results/b.html#here">b</a> <a href="../table.toml">t</a> <a href="https://x.org/">x</a> <a href="#top">up</a>"##),
+    )
+    .unwrap();
+    std::fs::write(book.join("c.html"), page("")).unwrap();
+    let good = page(r##"<p id="here"></p><a href="../a.html#top">a</a><img src="../c.html">"##);
+    std::fs::write(book.join("results/b.html"), &good).unwrap();
+    let run = || quadcpg_in(&dir, &["docs", "book", "book"]);
+    let o = run();
+    assert!(o.status.success(), "a clean book passes: {}", stderr(&o));
+    // Plant one of each fault.
+    std::fs::write(
+        book.join("results/b.html"),
+        good.replace("../a.html#top", "../a.html#gone")
+            .replace("../c.html", "fig.svg"),
+    )
+    .unwrap();
+    std::fs::remove_file(book.join("c.html")).unwrap();
+    let o = run();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    for needle in [
+        "c.html: listed in SUMMARY.md but not rendered",
+        "results/b.html: link \"../a.html#gone\": no id \"gone\" there",
+        "results/b.html: dead link \"fig.svg\"",
+        "docs book: 3 problems",
+    ] {
+        assert!(err.contains(needle), "{needle:?} in {err}");
+    }
+}
+
+#[test]
+fn the_rendered_book_has_every_chapter_and_no_dead_link_or_anchor() {
+    let book = root().join("docs/book");
+    if !book.join("index.html").is_file() {
+        assert!(
+            std::env::var_os("QUADCPG_REQUIRE_BOOK").is_none(),
+            "QUADCPG_REQUIRE_BOOK=1 but docs/book is not built (mdbook build docs)"
+        );
+        eprintln!(
+            "skipped: docs/book is not built (cargo install --locked mdbook; mdbook build docs)"
+        );
+        return;
+    }
+    let o = quadcpg_in(&root(), &["docs", "book", "docs/book"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

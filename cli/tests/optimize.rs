@@ -84,6 +84,33 @@ random_search = true
     )
 }
 
+/// The campaign file `campaign` run uninterrupted into `dir/whole`, the run a resume must match.
+fn uninterrupted(dir: &Path, campaign: &str) -> PathBuf {
+    let whole = dir.join("whole");
+    let o = quadcpg(&[
+        "optimize",
+        campaign,
+        "--out",
+        &s(&whole),
+        "--backend",
+        "cpu",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    whole
+}
+
+/// `--resume` of `run` ends at `whole`'s `best.toml` (timestamps aside); returns it.
+fn assert_resumes_to(run: &Path, whole: &Path) -> String {
+    let o = quadcpg(&["optimize", "--out", &s(run), "--resume", "--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let best = read(&run.join("best.toml"));
+    assert_eq!(
+        without_timestamps(&best),
+        without_timestamps(&read(&whole.join("best.toml")))
+    );
+    best
+}
+
 fn without_timestamps(text: &str) -> String {
     text.lines()
         .filter(|l| !l.contains("_at = "))
@@ -353,19 +380,15 @@ fn a_co_design_campaign_writes_and_exports_its_model() {
 }
 
 #[test]
-fn a_sigkilled_campaign_resumes_to_the_uninterrupted_best_toml() {
+fn a_sigkilled_campaign_with_a_schedule_in_its_search_resumes_to_the_uninterrupted_best_toml() {
     let dir = scratch("sigkill");
-    let campaign = write(&dir, "c.toml", &tiny(5, 3.0));
-    let whole = dir.join("whole");
-    let o = quadcpg(&[
-        "optimize",
-        &campaign,
-        "--out",
-        &s(&whole),
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    // Two Δ of a gain schedule searched beside the gains.
+    let with_schedule = tiny(5, 3.0).replace(
+        "k_er = [0.0, 10.0]",
+        "k_er = [0.0, 10.0]\n\"schedule.u0.pitch\" = [-8.0, 8.0]\n\"schedule.knee_swing_offset.stumble\" = [-0.3, 0.3]",
+    );
+    let campaign = write(&dir, "c.toml", &with_schedule);
+    let whole = uninterrupted(&dir, &campaign);
 
     let part = dir.join("part");
     let mut child = Command::new(env!("CARGO_BIN_EXE_quadcpg"))
@@ -395,18 +418,10 @@ fn a_sigkilled_campaign_resumes_to_the_uninterrupted_best_toml() {
     let text = read(&part.join("checkpoint.json"));
     assert!(!text.contains("\"stage\":\"done\""), "killed mid-run");
     assert!(!part.join("best.toml").exists());
-    let o = quadcpg(&[
-        "optimize",
-        "--out",
-        &s(&part),
-        "--resume",
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(
-        without_timestamps(&read(&part.join("best.toml"))),
-        without_timestamps(&read(&whole.join("best.toml")))
+    let best = assert_resumes_to(&part, &whole);
+    assert!(
+        best.contains("[schedule"),
+        "the tuned table carries its schedule: {best}"
     );
 }
 
@@ -498,6 +513,45 @@ fn of_two_fresh_campaigns_started_together_on_one_directory_exactly_one_runs() {
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(run.join("best.toml").is_file());
+}
+
+#[test]
+fn a_campaign_whose_directory_stops_taking_writes_exits_in_one_line_and_resumes_once_it_does() {
+    // The directory is swapped for a file mid-run: every write fails, as on a directory turned
+    // read-only (which root, as CI runs, would write through) or a full disk.
+    let dir = scratch("unwritable");
+    let campaign = write(&dir, "c.toml", &tiny(7, 3.0));
+    let whole = uninterrupted(&dir, &campaign);
+    let (run, aside) = (dir.join("run"), dir.join("aside"));
+    let child = spawn_optimize(&[&campaign, "--out", &s(&run), "--backend", "cpu"]);
+    let start = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(run.join("checkpoint.json")).unwrap_or_default();
+        if text.contains("\"cma_batches\":1") || start.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    std::fs::rename(&run, &aside).unwrap();
+    std::fs::write(&run, "not a directory").unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert!(
+        !o.status.success(),
+        "a write failed, yet it exited 0: {err}"
+    );
+    // After the progress lines, the error: one line naming the file.
+    let last = err.trim().lines().last().unwrap_or("");
+    assert!(
+        last.contains("cannot write the file") && last.contains(&s(&run)),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let kept = read(&aside.join("checkpoint.json"));
+    assert!(!kept.contains("\"stage\":\"done\""), "stopped mid-run");
+    std::fs::remove_file(&run).unwrap();
+    std::fs::rename(&aside, &run).unwrap();
+    assert_resumes_to(&run, &whole);
 }
 
 #[test]

@@ -92,7 +92,7 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
     if sum != file.checksum && as_written().as_deref() != Some(file.checksum.as_str()) {
         return Err(format!(
             "checksum mismatch (file says {}, content hashes to {sum}): it was modified or damaged",
-            file.checksum
+            engine::model::printable(&file.checksum)
         ));
     }
     check_finite(&body)?;

@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests: build a model and terrain, step one instance while
 //! watching every step.
 
+pub mod fuzz;
+
 use engine::terrains::{Profile, TerrainSet};
 use engine::{
     EpisodeSetup, Gains, InstanceParams, Metrics, Model, ModelConsts, StepReport, TerrainView, step,

@@ -25,6 +25,7 @@ pub fn run(a: &DocsArgs) -> CliResult<()> {
         DocsAction::Cli => print_stdout(&cli_reference()),
         DocsAction::Campaign => print_stdout(&optimizer::presets::reference_markdown()),
         DocsAction::Check { files } => check(files),
+        DocsAction::Book { dir, src } => book(dir, src.as_deref()),
     }
 }
 
@@ -95,6 +96,28 @@ pub fn cli_reference() -> String {
 
 /// `docs check FILE...`: every problem on stderr as `FILE:LINE: what`, then bad input naming how
 /// many; with none, one line of what was checked.
+/// `docs book`: the rendered book's problems on stderr, one per line.
+fn book(dir: &std::path::Path, src: Option<&std::path::Path>) -> CliResult<()> {
+    let src = src.map_or_else(|| dir.join("../src"), std::path::Path::to_path_buf);
+    let problems = crate::book_check::check_book(dir, &src);
+    for p in &problems {
+        eprintln!("{}: {}: {}", dir.display(), p.page, p.message);
+    }
+    if !problems.is_empty() {
+        let s = if problems.len() == 1 { "" } else { "s" };
+        return Err(bad(format!(
+            "docs book: {} problem{s} in {}",
+            problems.len(),
+            dir.display()
+        )));
+    }
+    println!(
+        "docs book: {}: every chapter rendered, every link and anchor resolves",
+        dir.display()
+    );
+    Ok(())
+}
+
 fn check(files: &[PathBuf]) -> CliResult<()> {
     let mut counts = Counts::default();
     let mut problems = 0usize;

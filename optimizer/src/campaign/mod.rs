@@ -228,7 +228,8 @@ impl Campaign {
             ));
         }
         let cma_budget = self.cma_budget();
-        if cma_budget < lambda as u64 * per {
+        // Saturating: a checkpoint's JSON can hold a per_generation near u64::MAX.
+        if cma_budget < (lambda as u64).saturating_mul(per) {
             return Err(FieldError::new(
                 field,
                 format!(
@@ -308,6 +309,23 @@ impl Campaign {
                     ),
                 ));
             }
+        } else {
+            // Unused, but kept in the checkpoint, whose JSON cannot hold a NaN or an infinity.
+            for (field, v) in [
+                ("refine.radius", r.radius),
+                ("refine.min_radius", r.min_radius),
+                ("refine.max_radius", r.max_radius),
+            ] {
+                if !v.is_finite() {
+                    return Err(FieldError::new(
+                        field,
+                        format!(
+                            "{v}: expected a finite number (unused while refine.enabled = false, \
+                             but kept in the checkpoint)"
+                        ),
+                    ));
+                }
+            }
         }
         let o = &self.objective;
         if !(o.cvar_alpha.is_finite() && o.cvar_alpha > 0.0 && o.cvar_alpha <= 1.0) {
@@ -384,7 +402,11 @@ impl Campaign {
             .iter()
             .map(|(k, v)| (k.clone(), *v))
             .collect();
-        SearchSpace::new("search.bounds", &pairs)
+        // A key with a control character in it (a quoted "a\nb") is named escaped, on one line.
+        SearchSpace::new("search.bounds", &pairs).map_err(|e| FieldError {
+            field: engine::model::printable(&e.field),
+            message: e.message,
+        })
     }
 
     /// CMA-ES's population in dimension `n`.
