@@ -168,6 +168,53 @@ fn bad_campaigns_exit_2_naming_the_field_and_write_nothing() {
 }
 
 #[test]
+fn a_family_whose_ground_the_models_leg_cannot_reach_is_refused_naming_it() {
+    let dir = scratch("short-leg");
+    let short = write(
+        &dir,
+        "short.toml",
+        "[leg]\nthigh_length = 0.05\nshank_length = 0.05\n",
+    );
+    let drops = tiny(2, 1.0).replace(
+        "kind = \"slope_down\"",
+        "kind = \"drop\"\ndifficulty = [1.0, 2.0]",
+    );
+    let campaign = write(&dir, "c.toml", &drops);
+    let out = dir.join("run");
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--model",
+        &short,
+        "--out",
+        &s(&out),
+        "--backend",
+        "cpu",
+    ]);
+    assert_bad_input(
+        &o,
+        &[
+            "scenarios.families[1] (drop)",
+            "at difficulty 2",
+            "more than the model's leg",
+        ],
+    );
+    assert!(!out.exists(), "nothing written");
+    // The model's own 30 cm leg reaches a 15.5 cm drop.
+    let o = quadcpg(&[
+        "optimize",
+        &campaign,
+        "--out",
+        &s(&out),
+        "--backend",
+        "cpu",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
 fn a_non_empty_directory_is_refused_without_resume_and_left_alone() {
     let dir = scratch("nonempty");
     let out = dir.join("run");
@@ -423,6 +470,19 @@ fn a_sigkilled_campaign_with_a_schedule_in_its_search_resumes_to_the_uninterrupt
         best.contains("[schedule"),
         "the tuned table carries its schedule: {best}"
     );
+    // The exported CSV and Markdown list each searched Δ, with its bounds.
+    for (format, row) in [("csv", ",true,-8.0,8.0"), ("md", "| [-8.0, 8.0] |")] {
+        let o = quadcpg(&["export", &s(&part), "--format", format]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let line = stdout(&o)
+            .lines()
+            .find(|l| l.contains("schedule.u0.pitch"))
+            .map(str::to_string);
+        assert!(
+            line.as_ref().is_some_and(|l| l.ends_with(row)),
+            "{format}: {line:?}"
+        );
+    }
 }
 
 fn spawn_optimize(args: &[&str]) -> std::process::Child {

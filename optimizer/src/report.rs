@@ -5,7 +5,8 @@
 
 use std::fmt::Write as _;
 
-use engine::{GAIN_BOUNDS, Gains};
+use engine::senses::SignalId;
+use engine::{GAIN_BOUNDS, GainId, Gains};
 
 use crate::objective::Score;
 use crate::run::{RunState, Stage};
@@ -281,6 +282,38 @@ pub fn best_csv(s: &RunState) -> String {
             "{id},{},{},{searched},{lo},{hi}",
             fmt_f32(f64::from(v)),
             fmt_f32(f64::from(t1))
+        );
+    }
+    // The schedule's Δ (engine::schedule): every searched one, then any other the table carries.
+    let mut deltas: Vec<(GainId, SignalId)> = space
+        .params
+        .iter()
+        .filter_map(|p| match p.id {
+            ParamId::Schedule(gid, sig) => Some((gid, sig)),
+            _ => None,
+        })
+        .collect();
+    for (gid, sig, _) in g.schedule.deltas() {
+        if !deltas.contains(&(gid, sig)) {
+            deltas.push((gid, sig));
+        }
+    }
+    for (gid, sig) in deltas {
+        let name = ParamId::Schedule(gid, sig);
+        let (searched, lo, hi) = match space.bounds(name) {
+            Some((lo, hi)) => ("true", lo, hi),
+            None => {
+                let l = f64::from(engine::schedule::delta_limit(gid, sig));
+                ("false", -l, l)
+            }
+        };
+        let _ = writeln!(
+            t,
+            "{name},{},{},{searched},{},{}",
+            fmt_f32(f64::from(g.schedule.get(gid, sig))),
+            fmt_f32(f64::from(table1.schedule.get(gid, sig))),
+            fmt_f32(lo),
+            fmt_f32(hi)
         );
     }
     // Co-designed model values: `table1` holds the campaign's base model value.

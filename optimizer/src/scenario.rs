@@ -139,6 +139,42 @@ pub struct Family {
     pub bump_count: u32,
 }
 
+impl Family {
+    /// The largest change of height (m) of this family's ground at the top of its difficulty
+    /// range within `run` m of ground ([`Profile::largest_rise`]): every feature a pair may
+    /// draw, rough ground on a few seeds.
+    pub fn largest_rise(&self, run: f32) -> f32 {
+        let kinds = match self.kind {
+            FamilyKind::Pair => PAIR_FEATURES.to_vec(),
+            k => vec![k],
+        };
+        let mut largest = 0.0f32;
+        for kind in kinds {
+            for seed in 0..4 {
+                let s = Scenario {
+                    family: 0,
+                    kind,
+                    difficulty: self.difficulty[1],
+                    position_m: self.position_m[0],
+                    slope_run_m: self.slope_run_m,
+                    bump_gap_m: self.bump_gap_m[0],
+                    bump_count: self.bump_count,
+                    phase: 0.0,
+                    start_x_m: 0.0,
+                    pair: None,
+                    model_scale: Vec::new(),
+                    friction: None,
+                    payload: None,
+                    push: None,
+                    rough_seed: Some(seed),
+                };
+                largest = largest.max(s.profile().largest_rise(run));
+            }
+        }
+        largest
+    }
+}
+
 fn default_phase() -> [f64; 2] {
     [0.0, 1.0]
 }
