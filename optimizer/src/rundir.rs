@@ -313,7 +313,14 @@ impl RunDir {
         }
         self.checkpoint(state)?;
         self.write("history.csv", &history_csv(state))?;
-        let (svg, csv) = campaign_plot(&state.archive.records);
+        let samples: Vec<(&str, u64, f64)> = state
+            .archive
+            .records
+            .iter()
+            .filter(|r| r.role == "sample")
+            .map(|r| (r.method.name(), r.batch, r.score.success_rate))
+            .collect();
+        let (svg, csv) = campaign_plot(&samples);
         self.write("objective.svg", &svg)?;
         self.write("objective.csv", &csv)?;
         self.write("report.md", &report_md(state))?;

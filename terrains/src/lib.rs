@@ -23,10 +23,10 @@ pub mod svg;
 
 pub use batch::BatchTerrains;
 pub use error::TerrainError;
-pub use pack::{TerrainHeader, TerrainSet, first_vertex_at_or_after, height_on};
+pub use pack::{TerrainHeader, TerrainSet};
 pub use profile::{
     FEATURE_START_X, GOAL_MARGIN, PIECE_GAP, Piece, Profile, ProfileBuilder, ROUGH_SPACING,
-    RUN_IN_START_X, RUN_OUT_END_X, Vertex,
+    RUN_IN_START_X, RUN_OUT_END_X, Vertex, first_vertex_at_or_after, height_on,
 };
 pub use random::{
     DEFAULT_DIFFICULTY, RandomFamily, RandomFeature, bump_height_for, random_family, random_pieces,

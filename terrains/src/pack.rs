@@ -1,8 +1,7 @@
-//! Flattening a batch of profiles into contiguous arrays for the batch engine and GPU kernels,
-//! and the allocation-free lookups ([`first_vertex_at_or_after`], [`height_on`]) that the
-//! engine's contact stage uses (and the WGSL kernels mirror).
+//! Flattening a batch of profiles into contiguous arrays for the batch engine and GPU kernels;
+//! each terrain's height is read with the profile's allocation-free lookups ([`height_on`]).
 
-use crate::profile::{Profile, Vertex};
+use crate::profile::{Profile, Vertex, height_on};
 
 /// Where one terrain's data lies in a [`TerrainSet`]'s flat arrays (32 bytes, std430-friendly).
 #[repr(C)]
@@ -88,51 +87,4 @@ impl TerrainSet {
     pub fn height_at(&self, i: usize, x: f32) -> f32 {
         height_on(self.vertices_of(i), x)
     }
-}
-
-/// Smallest index `i` with `vertices[i].x >= x`, or `vertices.len()` if none (binary search;
-/// `vertices` sorted by x). A NaN `x` gives 0.
-pub fn first_vertex_at_or_after(vertices: &[Vertex], x: f32) -> usize {
-    let mut lo = 0usize;
-    let mut hi = vertices.len();
-    while lo < hi {
-        let mid = lo + (hi - lo) / 2;
-        if vertices[mid].x < x {
-            lo = mid + 1;
-        } else {
-            hi = mid;
-        }
-    }
-    lo
-}
-
-/// Surface height of the polyline at `x` (m): linear between vertices; at a vertical face
-/// (several vertices at this x) the highest of them; before the first / after the last vertex
-/// the first / last height; 0 for an empty slice. Same as [`Profile::height_at`].
-pub fn height_on(vertices: &[Vertex], x: f32) -> f32 {
-    let n = vertices.len();
-    if n == 0 {
-        return 0.0;
-    }
-    let i = first_vertex_at_or_after(vertices, x);
-    if i == n {
-        return vertices[n - 1].z;
-    }
-    let b = vertices[i];
-    if b.x == x {
-        // Exactly on one or more vertices (a vertical face): the highest of them.
-        let mut z = b.z;
-        let mut j = i + 1;
-        while j < n && vertices[j].x == x {
-            z = z.max(vertices[j].z);
-            j += 1;
-        }
-        return z;
-    }
-    if i == 0 {
-        return b.z;
-    }
-    let a = vertices[i - 1];
-    // Here a.x < x < b.x, so the denominator is positive.
-    a.z + (b.z - a.z) * ((x - a.x) / (b.x - a.x))
 }

@@ -1,8 +1,9 @@
-//! The terrain representation ([`Vertex`], [`Profile`]) and the [`Piece`]-by-piece
-//! [`ProfileBuilder`] every built-in terrain is made with.
+//! The terrain representation ([`Vertex`], [`Profile`]), the allocation-free lookups over its
+//! polyline ([`first_vertex_at_or_after`], [`height_on`]) that the engine's contact stage uses
+//! (and the WGSL kernels mirror), and the [`Piece`]-by-piece [`ProfileBuilder`] every built-in
+//! terrain is made with.
 
 use crate::error::TerrainError;
-use crate::pack::height_on;
 
 /// Where every profile's flat run-in starts (m).
 pub const RUN_IN_START_X: f32 = -2.0;
@@ -42,6 +43,53 @@ impl Vertex {
     pub const fn new(x: f32, z: f32) -> Self {
         Vertex { x, z }
     }
+}
+
+/// Smallest index `i` with `vertices[i].x >= x`, or `vertices.len()` if none (binary search;
+/// `vertices` sorted by x). A NaN `x` gives 0.
+pub fn first_vertex_at_or_after(vertices: &[Vertex], x: f32) -> usize {
+    let mut lo = 0usize;
+    let mut hi = vertices.len();
+    while lo < hi {
+        let mid = lo + (hi - lo) / 2;
+        if vertices[mid].x < x {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Surface height of the polyline at `x` (m): linear between vertices; at a vertical face
+/// (several vertices at this x) the highest of them; before the first / after the last vertex
+/// the first / last height; 0 for an empty slice. Same as [`Profile::height_at`].
+pub fn height_on(vertices: &[Vertex], x: f32) -> f32 {
+    let n = vertices.len();
+    if n == 0 {
+        return 0.0;
+    }
+    let i = first_vertex_at_or_after(vertices, x);
+    if i == n {
+        return vertices[n - 1].z;
+    }
+    let b = vertices[i];
+    if b.x == x {
+        // Exactly on one or more vertices (a vertical face): the highest of them.
+        let mut z = b.z;
+        let mut j = i + 1;
+        while j < n && vertices[j].x == x {
+            z = z.max(vertices[j].z);
+            j += 1;
+        }
+        return z;
+    }
+    if i == 0 {
+        return b.z;
+    }
+    let a = vertices[i - 1];
+    // Here a.x < x < b.x, so the denominator is positive.
+    a.z + (b.z - a.z) * ((x - a.x) / (b.x - a.x))
 }
 
 /// A terrain: the ground is everything below the polyline `vertices` (x non-decreasing; equal

@@ -3,8 +3,8 @@
 
 use std::fmt::Write;
 
-use crate::pack::{first_vertex_at_or_after, height_on};
 use crate::profile::Profile;
+use crate::profile::{first_vertex_at_or_after, height_on};
 
 const WIDTH: f64 = 1000.0;
 const LEFT: f64 = 60.0;

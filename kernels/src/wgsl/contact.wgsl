@@ -1,4 +1,4 @@
-// Mirror of engine/src/contact.rs (and the lookup of terrains/src/pack.rs): geometry queries
+// Mirror of engine/src/contact.rs (and the lookups of terrains/src/profile.rs): geometry queries
 // against the terrain polyline and its convex corners, and the penalty forces.
 
 /// A penetration (the engine's `Option<Penetration>`: `hit` false is `None`).

@@ -153,15 +153,16 @@ pub fn line_chart(title: &str, x_label: &str, y_label: &str, series: &[(&str, Se
     svg
 }
 
-/// A campaign's convergence from its search records: per method and batch (generation), the
-/// best and the median success rate of the candidates it sampled. Returns `(svg, csv)`.
-pub fn campaign_plot(records: &[crate::run::Record]) -> (String, String) {
+/// A campaign's convergence from its sampled candidates, each `(method, batch, success rate)`:
+/// per method and batch (generation), the best and the median success rate. Returns
+/// `(svg, csv)`.
+pub fn campaign_plot(samples: &[(&str, u64, f64)]) -> (String, String) {
     let mut groups: std::collections::BTreeMap<(String, usize), Vec<f64>> = Default::default();
-    for r in records.iter().filter(|r| r.role == "sample") {
+    for &(method, batch, rate) in samples {
         groups
-            .entry((r.method.name().to_string(), r.batch as usize))
+            .entry((method.to_string(), batch as usize))
             .or_default()
-            .push(r.score.success_rate);
+            .push(rate);
     }
     if groups.is_empty() {
         return (
@@ -235,35 +236,13 @@ mod tests {
 
     #[test]
     fn the_convergence_plot_has_whole_generations_and_a_legend_clear_of_the_data() {
-        use crate::objective::Score;
-        use crate::run::{Method, Record};
-        let mut records = Vec::new();
+        let mut samples = Vec::new();
         for g in 0..13u64 {
             for i in 0..4u32 {
-                let rate = 0.5 + 0.03 * f64::from(g as u32 + i);
-                records.push(Record {
-                    method: Method::Cma,
-                    batch: g,
-                    index: i,
-                    evaluation: 4 * g + u64::from(i) + 1,
-                    u: vec![0.5],
-                    values: vec![1.0],
-                    score: Score {
-                        episodes: 20,
-                        successes: (20.0 * rate) as u64,
-                        success_rate: rate,
-                        fell_rate: 0.0,
-                        mean_speed_mps: 0.5,
-                        cvar_time_s: 5.0,
-                        cvar_cot: 1.0,
-                        score: 1.0 - rate,
-                    },
-                    step: 0.1,
-                    role: "sample".into(),
-                });
+                samples.push(("cma", g, 0.5 + 0.03 * f64::from(g as u32 + i)));
             }
         }
-        let (svg, csv) = campaign_plot(&records);
+        let (svg, csv) = campaign_plot(&samples);
         assert_eq!(csv.lines().count(), 1 + 13);
         // The best of generation 12 is its candidate 3: 0.5 + 0.03 * 15.
         assert!(

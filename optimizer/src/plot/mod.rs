@@ -6,17 +6,18 @@
 //! - [`instance`]: one instance's run, from its trace ([`Sample`]s): N_Tr and the vertical force
 //!   per leg (`ntr_force.svg`), the gait diagram (`gait.svg`), the terrain with the trunk's path;
 //! - [`animation`]: the animated SVG of `simulate --animate`;
-//! - [`tornado`]: the basin's tornado chart (`sensitivity.svg`);
-//! - the envelope's curves are [`crate::envelope`]'s `svg`, on these primitives; the terrain's
-//!   picture is [`terrains::svg`], whose escape this is.
+//! - the envelope's curves are [`crate::envelope`]'s `svg`, on these primitives, and the basin's
+//!   tornado chart (`sensitivity.svg`) is [`crate::sensitivity`]'s; the terrain's picture is
+//!   [`terrains::svg`], whose escape this is.
+//!
+//! Plots take plain data (numbers, names), never the campaign's or an experiment's types, so that
+//! nothing here imports what imports it.
 
 pub mod animation;
 pub mod chart;
 pub mod instance;
-pub mod tornado;
 
 pub use animation::{FRAME_S, animation_svg, frame_rows};
 pub use chart::{Axis, Series, campaign_plot, line_chart, polyline, range, text};
 pub use engine::terrains::svg::escape;
 pub use instance::{MAX_POINTS, PlotFile, Sample, plots, supporting};
-pub use tornado::tornado_svg;

@@ -36,9 +36,11 @@ pub mod work;
 pub use cma::{CmaSearch, rank_correlation};
 pub use random::RandomSearch;
 pub use records::{Archive, Candidate, Event, GenerationNote, Method, Record, Stage, Tested};
-pub use refinement::{Refinement, TrustRegion};
+pub use refinement::Refinement;
 pub use stored::{GainTable, StoredModel, gain_table, gains_of, stored_model};
-pub use work::{CmaPlan, Plan, RandomPlan, RefinePlan, SelectPlan, TestPlan, WorkBatch};
+pub use work::{
+    CmaPlan, Plan, RandomPlan, RefinePlan, SelectPlan, TestPlan, TrustRegion, WorkBatch,
+};
 
 use held_out::HeldOut;
 use selection::Selection;

@@ -6,27 +6,12 @@ use serde::{Deserialize, Serialize};
 
 use super::records::{Method, Record};
 use super::solver::{Asked, Context, Flow, Solver};
-use super::work::{RefinePlan, WorkBatch};
+use super::work::{RefinePlan, TrustRegion, WorkBatch};
 use crate::error::OptimizerError;
 use crate::linalg::{distance, norm};
 use crate::objective::{Outcome, Score};
 use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
 use crate::rng::{Purpose, Split, Stream};
-
-/// The trust region's state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrustRegion {
-    /// The incumbent (unit box).
-    pub center: Vec<f64>,
-    /// Trust radius.
-    pub radius: f64,
-    /// Iterations done.
-    pub iterations: u64,
-    /// Model steps accepted.
-    pub accepted: u64,
-    /// Subproblems that failed (reported, not fatal).
-    pub failures: u64,
-}
 
 /// The trust-region refinement's state. The checkpoint writes its fields flat, as `trust`,
 /// `refine_batches`, `refine_evaluations`, `refine_episodes`.

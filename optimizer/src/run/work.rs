@@ -6,7 +6,6 @@ use serde::{Deserialize, Serialize};
 
 use super::Stage;
 use super::records::Candidate;
-use super::refinement::TrustRegion;
 use super::stored::StoredModel;
 use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
@@ -38,6 +37,21 @@ pub struct CmaPlan {
     pub points: Vec<Vec<f64>>,
     /// σ when asked.
     pub sigma: f64,
+}
+
+/// The trust region's state: what a refinement batch is planned from (the refinement keeps it).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrustRegion {
+    /// The incumbent (unit box).
+    pub center: Vec<f64>,
+    /// Trust radius.
+    pub radius: f64,
+    /// Iterations done.
+    pub iterations: u64,
+    /// Model steps accepted.
+    pub accepted: u64,
+    /// Subproblems that failed (reported, not fatal).
+    pub failures: u64,
 }
 
 /// A refinement iteration.

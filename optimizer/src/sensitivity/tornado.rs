@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::sensitivity::{COURSE_HOLDS, FLAT_HOLDS, SIDE_POINTS, ValueSweep};
+use super::{COURSE_HOLDS, FLAT_HOLDS, SIDE_POINTS, ValueSweep};
 
 /// The tornado chart: one row per value, sorted with the narrowest basin on top; per row a bar
 /// for the range of factors over which flat walking holds and one for the course, on an axis of

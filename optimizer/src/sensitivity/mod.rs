@@ -15,6 +15,8 @@ use engine::unstated::{UNSTATED, Unstated, unstated, unstated_names};
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::Serialize;
 
+mod tornado;
+
 /// The share of flat starts that must cross for flat walking to hold.
 pub const FLAT_HOLDS: f32 = 0.9;
 /// The share of course starts that must cross for the course to hold.
@@ -348,9 +350,9 @@ impl Sensitivity {
         summary
     }
 
-    /// `sensitivity.svg`: the tornado chart of the sweep ([`crate::plot::tornado_svg`]).
+    /// `sensitivity.svg`: the tornado chart of the sweep ([`tornado::tornado_svg`]).
     pub fn tornado_svg(&self) -> String {
-        crate::plot::tornado_svg(&self.values, self.span)
+        tornado::tornado_svg(&self.values, self.span)
     }
 }
 
