@@ -7,20 +7,12 @@ use std::fs::{self, File};
 use std::io::Write;
 use std::path::Path;
 
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::run::{
     Archive, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, RunConfig, RunState, SolverState,
 };
 use crate::scenario::fnv1a_hex;
-
-#[derive(Serialize)]
-struct FileOut<'a> {
-    format: &'a str,
-    version: u32,
-    checksum: String,
-    state: &'a RunState,
-}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -31,18 +23,15 @@ struct FileIn {
     state: RunState,
 }
 
-/// The checkpoint text of `state`.
+/// The checkpoint text of `state`: `{"format":..,"version":..,"checksum":..,"state":..}` on one
+/// line, the state serialised once (its checksum is over those very bytes).
 pub fn to_text(state: &RunState) -> String {
     let body = serde_json::to_string(state).expect("a run state always serialises");
-    let out = FileOut {
-        format: CHECKPOINT_FORMAT,
-        version: CHECKPOINT_VERSION,
-        checksum: fnv1a_hex(body.as_bytes()),
-        state,
-    };
-    let mut text = serde_json::to_string(&out).expect("a run state always serialises");
-    text.push('\n');
-    text
+    let format = serde_json::to_string(CHECKPOINT_FORMAT).expect("a string serialises");
+    format!(
+        "{{\"format\":{format},\"version\":{CHECKPOINT_VERSION},\"checksum\":\"{}\",\"state\":{body}}}\n",
+        fnv1a_hex(body.as_bytes())
+    )
 }
 
 /// Reads checkpoint text; the error says what is wrong with it (one line).
@@ -173,4 +162,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         let _ = d.sync_all();
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::campaign::Campaign;
+
+    /// The file as serde writes the struct: what every checkpoint before this one was.
+    #[derive(Serialize)]
+    struct FileOut<'a> {
+        format: &'a str,
+        version: u32,
+        checksum: String,
+        state: &'a RunState,
+    }
+    use serde::Serialize;
+
+    #[test]
+    fn the_text_is_the_structs_serialisation_byte_for_byte_and_reads_back() {
+        let c = Campaign::default();
+        let prov = crate::rundir::provenance(&c, "cpu", "test");
+        let state = RunState::new(c, None, prov).unwrap();
+        let body = serde_json::to_string(&state).unwrap();
+        let out = FileOut {
+            format: CHECKPOINT_FORMAT,
+            version: CHECKPOINT_VERSION,
+            checksum: fnv1a_hex(body.as_bytes()),
+            state: &state,
+        };
+        let text = to_text(&state);
+        assert_eq!(text, format!("{}\n", serde_json::to_string(&out).unwrap()));
+        assert_eq!(from_text(&text).unwrap(), state);
+    }
 }

@@ -336,14 +336,19 @@ pub fn best_csv(s: &RunState) -> String {
 
 /// history.csv: one row per search evaluation.
 pub fn history_csv(s: &RunState) -> String {
-    let mut t = String::new();
     let names = searched(s);
-    let _ = writeln!(
-        t,
-        "method,batch,index,evaluation,role,step,episodes,successes,success_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}",
+    let mut t = format!(
+        "method,batch,index,evaluation,role,step,episodes,successes,success_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}\n",
         names.join(",")
     );
-    for r in &s.archive.records {
+    t.push_str(&history_rows(s, 0));
+    t
+}
+
+/// The rows of `history.csv` from record `from` on: what a batch appends to the file.
+pub fn history_rows(s: &RunState, from: usize) -> String {
+    let mut t = String::new();
+    for r in s.archive.records.iter().skip(from) {
         let sc = &r.score;
         let values: Vec<String> = r.values.iter().map(|v| fmt_f32(*v)).collect();
         let _ = writeln!(

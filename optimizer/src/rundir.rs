@@ -21,7 +21,8 @@ use crate::evaluate::Evaluator;
 use crate::plot::campaign_plot;
 use crate::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
 use crate::report::{
-    best_csv, best_json, best_model_toml, best_toml, history_csv, provenance_json, report_md,
+    best_csv, best_json, best_model_toml, best_toml, history_csv, history_rows, provenance_json,
+    report_md,
 };
 use crate::run::{Progress, RunState, Stage};
 use crate::runlock::{LOCK, RunLock};
@@ -254,6 +255,9 @@ pub struct RunDir {
     /// Its path.
     pub path: PathBuf,
     lock: Option<RunLock>,
+    /// The records `history.csv` holds, once this process wrote it whole (None before: the
+    /// first write is whole, which also mends a file a killed run left short or torn).
+    history_rows: std::cell::Cell<Option<usize>>,
 }
 
 impl RunDir {
@@ -263,6 +267,7 @@ impl RunDir {
         Self {
             path: path.into(),
             lock,
+            history_rows: std::cell::Cell::new(None),
         }
     }
 
@@ -299,10 +304,30 @@ impl RunDir {
         self.write(CHECKPOINT, &to_text(state))
     }
 
-    /// What follows every batch: the checkpoint and `history.csv`.
+    /// What follows every batch: the checkpoint, then the batch's rows appended to
+    /// `history.csv` (the whole file on this process's first write).
     pub fn after_batch(&self, state: &RunState) -> Result<(), OptimizerError> {
         self.checkpoint(state)?;
-        self.write("history.csv", &history_csv(state))
+        let n = state.archive.records.len();
+        match self.history_rows.get() {
+            Some(done) if done <= n => {
+                let path = self.path.join("history.csv");
+                let rows = history_rows(state, done);
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&path)
+                    .and_then(|mut f| std::io::Write::write_all(&mut f, rows.as_bytes()))
+                    .map_err(|e| {
+                        OptimizerError::Io(format!(
+                            "{}: cannot write the file: {e}",
+                            path.display()
+                        ))
+                    })?;
+            }
+            _ => self.write("history.csv", &history_csv(state))?,
+        }
+        self.history_rows.set(Some(n));
+        Ok(())
     }
 
     /// What ends a run (done, or stopped early): the finish time once done, the checkpoint, and
@@ -313,6 +338,7 @@ impl RunDir {
         }
         self.checkpoint(state)?;
         self.write("history.csv", &history_csv(state))?;
+        self.history_rows.set(Some(state.archive.records.len()));
         let samples: Vec<(&str, u64, f64)> = state
             .archive
             .records

@@ -820,3 +820,35 @@ fn a_campaign_with_learning_rate_adaptation_keeps_its_rates_in_the_checkpoint_an
     assert!(!to_text(&fresh()).contains("eta_mean"));
     assert!(!to_text(&fresh()).contains("lr_adapt"));
 }
+
+#[test]
+fn history_csv_appended_batch_by_batch_is_the_whole_file_after_every_batch() {
+    let model = Model::default();
+    let mut backend = CpuBackend::with_threads(2).unwrap();
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("history-append");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut run_dir = optimizer::rundir::RunDir::new(&dir, None);
+    let mut state = fresh();
+    run_dir.create(&state).unwrap();
+    let mut runner = Evaluator::new(&mut backend, &model);
+    let mut checked = 0;
+    state
+        .drive(&mut runner, |s, _| {
+            run_dir.after_batch(s)?;
+            let file = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+            assert_eq!(file, history_csv(s), "after batch {checked}");
+            checked += 1;
+            Ok(true)
+        })
+        .unwrap();
+    assert!(checked > 3, "{checked} batches");
+    // A file a killed run left short is mended by the next process's first write.
+    let text = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    std::fs::write(dir.join("history.csv"), &text[..text.len() / 2]).unwrap();
+    let again = optimizer::rundir::RunDir::new(&dir, None);
+    again.after_batch(&state).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(dir.join("history.csv")).unwrap(),
+        text
+    );
+}
