@@ -1,10 +1,10 @@
 //! `experiment entrainment | leg-length | cpg-period` (the paper's Section 3, Figs. 4–6): the
-//! flags checked, [`optimizer::section3::run`] on the chosen backend, its CSV, SVGs and Markdown
+//! flags checked, [`optimizer::experiments::section3::run`] on the chosen backend, its CSV, SVGs and Markdown
 //! summary written into `--out DIR`.
 
 use std::path::PathBuf;
 
-use optimizer::section3::{Figure, run as run_figure};
+use optimizer::experiments::section3::{Figure, run as run_figure};
 
 use crate::args::{ExperimentArgs, ExperimentName};
 use crate::error::{CliResult, bad};
@@ -66,7 +66,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
             "quadcpg: experiment {name}: --duration {} raised to {} s (the entrained pendulum needs {} s to settle)",
             a.duration,
             out.duration_s,
-            optimizer::section3::ENTRAINMENT_MIN_DURATION
+            optimizer::experiments::section3::ENTRAINMENT_MIN_DURATION
         );
     }
     let mut files = Vec::new();

@@ -151,8 +151,8 @@ impl Curriculum {
 mod tests {
     use super::*;
     use crate::campaign::family as fam;
-    use crate::rng::Split;
     use crate::scenario::FamilyKind;
+    use crate::search::rng::Split;
 
     fn dist() -> Distribution {
         Distribution {

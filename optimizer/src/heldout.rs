@@ -9,8 +9,8 @@ use crate::campaign::Campaign;
 use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
 use crate::objective::{Score, family_scores, wilson95};
-use crate::rng::Split;
 use crate::scenario::scenarios_hash;
+use crate::search::rng::Split;
 
 /// One gain table's held-out result.
 #[derive(Serialize)]

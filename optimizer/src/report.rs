@@ -10,7 +10,7 @@ use engine::{GAIN_BOUNDS, GainId, Gains};
 
 use crate::objective::Score;
 use crate::run::{RunState, Stage};
-use crate::space::{ModelValues, ParamId};
+use crate::search::space::{ModelValues, ParamId};
 
 /// An export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

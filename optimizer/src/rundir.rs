@@ -384,20 +384,20 @@ impl RunDir {
         };
         let base = state.base_model();
         let tuned_model = state.best_model().unwrap_or_else(|| base.clone());
-        let grids = crate::envelope::Grid::defaults_for::<&str>(
+        let grids = crate::experiments::envelope::Grid::defaults_for::<&str>(
             &[],
             cfg.points,
             "report.envelope.families",
             "report.envelope.points",
         )
         .map_err(|e| bad(e.0))?;
-        let mut whole: Option<crate::envelope::Envelope> = None;
+        let mut whole: Option<crate::experiments::envelope::Envelope> = None;
         for (label, gains, model) in [
             ("table1", state.base_gains(), base),
             ("tuned", tuned, &tuned_model),
         ] {
-            let spec = crate::envelope::EnvelopeSpec {
-                tables: vec![crate::envelope::Table {
+            let spec = crate::experiments::envelope::EnvelopeSpec {
+                tables: vec![crate::experiments::envelope::Table {
                     label: label.into(),
                     gains,
                 }],

@@ -19,7 +19,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
-use crate::rng::{Purpose, Split, Stream};
+use crate::search::rng::{Purpose, Split, Stream};
 
 /// A terrain family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -338,7 +338,7 @@ impl Distribution {
             let base = engine::Model::default();
             let v = id.get(&base);
             for k in [1.0 - r, 1.0 + r] {
-                crate::space::set_model_value(&base, id, v * k as f32)
+                crate::search::space::set_model_value(&base, id, v * k as f32)
                     .map_err(|e| FieldError::new(&f, e))?;
             }
         }

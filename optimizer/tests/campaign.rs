@@ -176,7 +176,7 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
     use engine::ModelValueId;
     use engine::controller::REFLEX_ALL;
     use optimizer::report::{best_csv, best_model_toml};
-    use optimizer::space::{ModelValues, apply_model_values};
+    use optimizer::search::space::{ModelValues, apply_model_values};
 
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
@@ -190,10 +190,10 @@ fn model_values_are_co_designed_and_each_candidate_runs_its_own_model() {
         "[scenarios]\nper_generation = 4\n[[scenarios.families]]\nkind = \"flat\"\n",
     )
     .unwrap();
-    let scenarios = c
-        .scenarios
-        .distribution()
-        .sample(3, optimizer::rng::Split::Search, 0, 4);
+    let scenarios =
+        c.scenarios
+            .distribution()
+            .sample(3, optimizer::search::rng::Split::Search, 0, 4);
     let mut runner = Evaluator::new(&mut backend, &model);
     let g = Gains::default();
     let o = runner
@@ -263,7 +263,7 @@ fn alone_on_its_variant(
 fn a_domain_randomised_scenario_runs_exactly_its_scaled_model() {
     use engine::Gains;
     use engine::controller::REFLEX_ALL;
-    use optimizer::rng::Split;
+    use optimizer::search::rng::Split;
 
     let c = Campaign::from_toml(
         "[scenarios]\nper_generation = 8\nmodel_variants = 3\n\
@@ -321,7 +321,7 @@ fn a_randomised_variant_the_integrator_cannot_step_scores_as_failures_and_the_ru
     use engine::Gains;
     use engine::controller::REFLEX_ALL;
     use optimizer::objective::Outcome;
-    use optimizer::rng::Split;
+    use optimizer::search::rng::Split;
 
     // Each range alone is stable on the default model (the campaign is accepted), but a light
     // shank with a stiff contact damper is not: the contact is unstable at dt.
@@ -448,7 +448,7 @@ fn each_outcome_measures_progress_against_its_own_scenario() {
     let set = c
         .scenarios
         .distribution()
-        .sample(5, optimizer::rng::Split::Search, 0, 6);
+        .sample(5, optimizer::search::rng::Split::Search, 0, 6);
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let mut runner = Evaluator::new(&mut backend, &model);
@@ -673,7 +673,7 @@ fn a_candidate_whose_cpg_does_not_oscillate_fails_every_episode_without_being_si
     use engine::Gains;
     use engine::controller::{REFLEX_ALL, cpg_oscillates, free_oscillator};
     use optimizer::objective::Outcome;
-    use optimizer::rng::Split;
+    use optimizer::search::rng::Split;
 
     // Without self-inhibition (β = 0) a Matsuoka pair settles on a fixed point: `quadcpg cpg`
     // says it does not oscillate.

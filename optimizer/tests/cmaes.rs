@@ -1,6 +1,6 @@
 //! CMA-ES against its classic benchmarks, its bounds and its determinism.
 
-use optimizer::cmaes::{Bounds, CmaEs, CmaOptions, Ipop};
+use optimizer::search::cmaes::{Bounds, CmaEs, CmaOptions, Ipop};
 
 fn sphere(x: &[f64]) -> f64 {
     x.iter().map(|v| v * v).sum()
@@ -118,7 +118,7 @@ fn noisy_sphere(lr_adapt: bool, noise: f64, seed: u64, generations: u32) -> (f64
         ..CmaOptions::default()
     };
     let mut cma = CmaEs::new(&[3.0; 10], 1.0, None, options, seed).unwrap();
-    let mut rng = optimizer::rng::Stream::from_seed(seed ^ 0x5eed);
+    let mut rng = optimizer::search::rng::Stream::from_seed(seed ^ 0x5eed);
     for _ in 0..generations {
         let pop = cma.ask();
         let values: Vec<f64> = pop

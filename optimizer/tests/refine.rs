@@ -1,6 +1,6 @@
 //! The clarabel trust-region step against analytic minimisers, and its failures reported.
 
-use optimizer::refine::{Quadratic, RefineError, trust_region_step};
+use optimizer::search::refine::{Quadratic, RefineError, trust_region_step};
 
 fn quad(h: &[f64], g: &[f64]) -> Quadratic {
     Quadratic {

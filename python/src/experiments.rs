@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2};
 use optimizer::Evaluator;
 use optimizer::heldout::{HeldoutRequest, heldout};
 use optimizer::objective::Outcome;
-use optimizer::rng::Split;
+use optimizer::search::rng::Split;
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -40,7 +40,7 @@ pub(crate) fn envelope<'py>(
     simd: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use optimizer::envelope::{EnvelopeSpec, Grid, Table};
+    use optimizer::experiments::envelope::{EnvelopeSpec, Grid, Table};
     let model = load_model(model)?.unwrap_or_default();
     let mut list = vec![Table {
         label: "Table 1".into(),
@@ -76,7 +76,7 @@ pub(crate) fn envelope<'py>(
         simd,
         |b| spec.run(&model, engine::controller::REFLEX_ALL, b),
         |e| match e {
-            optimizer::envelope::EnvelopeError::BadInput(m) => bad(m),
+            optimizer::experiments::envelope::EnvelopeError::BadInput(m) => bad(m),
             e => PyRuntimeError::new_err(e.to_string()),
         },
     )?;
@@ -102,7 +102,7 @@ pub(crate) fn ablation<'py>(
     simd: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use optimizer::ablation::AblationSpec;
+    use optimizer::experiments::ablation::AblationSpec;
     let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
     let spec = AblationSpec {
         knee_is_fall: knee_falls,
@@ -143,7 +143,7 @@ pub(crate) fn sensitivity<'py>(
     simd: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use optimizer::sensitivity::SensitivitySpec;
+    use optimizer::experiments::sensitivity::SensitivitySpec;
     let (gains, model, steps) = gains_model_steps(gains, model, duration)?;
     let spec = SensitivitySpec {
         values: SensitivitySpec::values_from_list("values", values).map_err(bad_input)?,
@@ -176,7 +176,7 @@ pub(crate) fn section3<'py>(
     threads: Option<usize>,
     simd: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    use optimizer::section3::{Figure, run};
+    use optimizer::experiments::section3::{Figure, run};
     let figure = Figure::from_name(name).map_err(|e| bad(format!("name: {e}")))?;
     let (gains, model, _) = gains_model_steps(gains, model, duration)?;
     let starts = input::at_least_one("starts", starts, "").map_err(bad_input)?;

@@ -1,9 +1,9 @@
 //! `quadcpg experiment envelope`: each gain table's success against the severity of each
-//! disturbance family, and where it breaks (the library's `optimizer::envelope` does the work).
+//! disturbance family, and where it breaks (the library's `optimizer::experiments::envelope` does the work).
 
 use std::path::PathBuf;
 
-use optimizer::envelope::{EnvelopeError, EnvelopeSpec, Grid, Table};
+use optimizer::experiments::envelope::{EnvelopeError, EnvelopeSpec, Grid, Table};
 use serde::Serialize;
 
 use crate::args::ExperimentArgs;
@@ -35,7 +35,7 @@ fn labelled(arg: &str) -> (String, PathBuf) {
 #[derive(Serialize)]
 struct EnvelopeOut<'a> {
     #[serde(flatten)]
-    envelope: &'a optimizer::envelope::Envelope,
+    envelope: &'a optimizer::experiments::envelope::Envelope,
     /// Each table's label and where it came from.
     tables: Vec<(String, String)>,
     backend: &'static str,

@@ -1,7 +1,7 @@
 //! `quadcpg experiment ablation`: the paper's claims about which reflexes cross which terrain
 //! (§4), as a table of success rates (crossed, still standing 2 s later) over varied starts.
 
-use optimizer::ablation::{Ablation, AblationSpec};
+use optimizer::experiments::ablation::{Ablation, AblationSpec};
 use serde::Serialize;
 
 use crate::args::{ExperimentArgs, ExperimentName};

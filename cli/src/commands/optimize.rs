@@ -56,7 +56,7 @@ struct OptimizeOut<'a> {
     objective: String,
     best_gains: Option<serde_json::Value>,
     held_out: &'a [optimizer::run::Tested],
-    envelope: Option<&'a optimizer::envelope::Envelope>,
+    envelope: Option<&'a optimizer::experiments::envelope::Envelope>,
     throughput: Throughput,
     provenance: &'a Provenance,
 }

@@ -1,10 +1,10 @@
 //! `quadcpg experiment sensitivity`: how wide the basin of walking is in each model value the
-//! paper does not state (the library's `optimizer::sensitivity` does the work); writes the
+//! paper does not state (the library's `optimizer::experiments::sensitivity` does the work); writes the
 //! sweep's CSVs, the tornado chart and a summary into `--out`.
 
 use std::path::PathBuf;
 
-use optimizer::sensitivity::{Sensitivity, SensitivitySpec};
+use optimizer::experiments::sensitivity::{Sensitivity, SensitivitySpec};
 use serde::Serialize;
 
 use crate::args::ExperimentArgs;

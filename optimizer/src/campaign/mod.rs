@@ -11,7 +11,7 @@ use crate::curriculum::CurriculumConfig;
 use crate::error::FieldError;
 use crate::objective::Objective;
 use crate::scenario::fnv1a_hex;
-use crate::space::SearchSpace;
+use crate::search::space::SearchSpace;
 
 #[cfg(test)]
 pub(crate) use sections::family;

@@ -104,7 +104,7 @@ pub struct NoiseConfig {
     pub high: f64,
     /// Growth (and shrink) factor, > 1.
     pub factor: f64,
-    /// CMA-ES's learning-rate adaptation (LRA-CMA-ES, [`crate::lra`]): the mean's and the
+    /// CMA-ES's learning-rate adaptation (LRA-CMA-ES, [`crate::search::lra`]): the mean's and the
     /// covariance's learning rates follow their updates' signal-to-noise ratio.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub learning_rate_adaptation: bool,

@@ -6,8 +6,8 @@
 //! - [`instance`]: one instance's run, from its trace ([`Sample`]s): N_Tr and the vertical force
 //!   per leg (`ntr_force.svg`), the gait diagram (`gait.svg`), the terrain with the trunk's path;
 //! - [`animation`]: the animated SVG of `simulate --animate`;
-//! - the envelope's curves are [`crate::envelope`]'s `svg`, on these primitives, and the basin's
-//!   tornado chart (`sensitivity.svg`) is [`crate::sensitivity`]'s; the terrain's picture is
+//! - the envelope's curves are [`crate::experiments::envelope`]'s `svg`, on these primitives, and the basin's
+//!   tornado chart (`sensitivity.svg`) is [`crate::experiments::sensitivity`]'s; the terrain's picture is
 //!   [`terrains::svg`], whose escape this is.
 //!
 //! Plots take plain data (numbers, names), never the campaign's or an experiment's types, so that

@@ -9,13 +9,13 @@ use super::records::{GenerationNote, Method, Record};
 use super::solver::{Asked, Context, Flow, Solver};
 use super::work::{CmaPlan, WorkBatch};
 use crate::campaign::{Campaign, StartPoint};
-use crate::cmaes::{Bounds, CmaOptions, Ipop};
 use crate::curriculum::Curriculum;
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, Score};
-use crate::rng::{Purpose, Split, stream_seed};
 use crate::scenario::Scenario;
-use crate::space::SearchSpace;
+use crate::search::cmaes::{Bounds, CmaOptions, Ipop};
+use crate::search::rng::{Purpose, Split, stream_seed};
+use crate::search::space::SearchSpace;
 
 /// CMA-ES with IPOP restarts, its noise treatment and its curriculum. The checkpoint writes its
 /// fields flat, as `ipop`, `cma_batches`, …, `curriculum`.

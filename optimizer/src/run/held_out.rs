@@ -8,8 +8,8 @@ use super::solver::{Asked, Context, Flow, Solver};
 use super::work::{TestPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, family_scores, wilson95};
-use crate::rng::Split;
-use crate::space::ModelValues;
+use crate::search::rng::Split;
+use crate::search::space::ModelValues;
 
 /// The held-out test. Its results are the archive's `tested`; it keeps no state of its own.
 pub(crate) struct HeldOut;

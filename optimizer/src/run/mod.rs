@@ -19,9 +19,9 @@ use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
 use crate::objective::Outcome;
 use crate::provenance::Provenance;
-use crate::rng::Split;
 use crate::scenario::scenarios_hash;
-use crate::space::{SearchSpace, apply_model_values, set_model_value};
+use crate::search::rng::Split;
+use crate::search::space::{SearchSpace, apply_model_values, set_model_value};
 
 pub mod cma;
 pub mod held_out;

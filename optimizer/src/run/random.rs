@@ -8,7 +8,7 @@ use super::solver::{Asked, Context, Flow, Solver};
 use super::work::{RandomPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::Outcome;
-use crate::rng::{Purpose, Split, Stream};
+use crate::search::rng::{Purpose, Split, Stream};
 
 /// Random search's state. The checkpoint writes its fields flat, as `random_batches`,
 /// `random_evaluations`, `random_episodes`.

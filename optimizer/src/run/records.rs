@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::stored::gains_as_table;
 use crate::objective::Score;
-use crate::space::ModelValues;
+use crate::search::space::ModelValues;
 
 /// Where a campaign stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -173,5 +173,5 @@ pub struct Archive {
     pub episodes: u64,
     /// The envelope of the tuned table against Table 1, once run (`[report.envelope]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub envelope: Option<crate::envelope::Envelope>,
+    pub envelope: Option<crate::experiments::envelope::Envelope>,
 }

@@ -1,5 +1,5 @@
 //! The refinement stage: a trust region around the best point CMA-ES found, each iteration the
-//! incumbent, the step a convex quadratic fit proposes ([`crate::refine`]) and exploration points
+//! incumbent, the step a convex quadratic fit proposes ([`crate::search::refine`]) and exploration points
 //! on one fresh common scenario set.
 
 use serde::{Deserialize, Serialize};
@@ -8,10 +8,10 @@ use super::records::{Method, Record};
 use super::solver::{Asked, Context, Flow, Solver};
 use super::work::{RefinePlan, TrustRegion, WorkBatch};
 use crate::error::OptimizerError;
-use crate::linalg::{distance, norm};
 use crate::objective::{Outcome, Score};
-use crate::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
-use crate::rng::{Purpose, Split, Stream};
+use crate::search::linalg::{distance, norm};
+use crate::search::refine::{convexify, fit_quadratic, quadratic_terms, trust_region_step};
+use crate::search::rng::{Purpose, Split, Stream};
 
 /// The trust-region refinement's state. The checkpoint writes its fields flat, as `trust`,
 /// `refine_batches`, `refine_evaluations`, `refine_episodes`.

@@ -8,10 +8,10 @@ use super::records::{Candidate, Method, Record};
 use super::solver::{Asked, Context, Flow, Solver};
 use super::work::{SelectPlan, WorkBatch};
 use crate::error::OptimizerError;
-use crate::linalg::distance;
 use crate::objective::{Outcome, Score};
-use crate::rng::Split;
-use crate::space::ModelValues;
+use crate::search::linalg::distance;
+use crate::search::rng::Split;
+use crate::search::space::ModelValues;
 
 /// The selection. Its results (the candidates with their validation scores and each method's
 /// choice) are the archive's; it keeps no state of its own.

@@ -11,9 +11,9 @@ use super::{Archive, RunConfig, SolverState};
 use crate::campaign::Campaign;
 use crate::error::OptimizerError;
 use crate::objective::{Objective, Outcome};
-use crate::rng::Split;
 use crate::scenario::Scenario;
-use crate::space::{ModelValues, SearchSpace};
+use crate::search::rng::Split;
+use crate::search::space::{ModelValues, SearchSpace};
 
 /// A stage of the campaign: CMA-ES, refinement, random search, the selection, the held-out test.
 pub(crate) trait Solver {

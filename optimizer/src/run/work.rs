@@ -11,7 +11,7 @@ use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
 use crate::objective::Outcome;
 use crate::scenario::Scenario;
-use crate::space::{ModelValues, assign_model_values};
+use crate::search::space::{ModelValues, assign_model_values};
 
 /// What a batch's tell needs besides the outcomes: the points asked, and the stage's own
 /// context. Each stage has its own plan type; the checkpoint writes `{"<stage>": {...}}`.

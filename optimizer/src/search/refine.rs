@@ -16,7 +16,7 @@ use clarabel::solver::{
     SupportedConeT::SecondOrderConeT,
 };
 
-use crate::linalg::{least_squares, sym_eigen};
+use crate::search::linalg::{least_squares, sym_eigen};
 
 /// Why a refinement step could not be made.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

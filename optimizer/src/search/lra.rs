@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::linalg::sym_eigen;
+use crate::search::linalg::sym_eigen;
 
 /// The target SNR per unit learning rate.
 const ALPHA: f64 = 1.4;

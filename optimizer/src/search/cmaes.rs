@@ -17,14 +17,14 @@
 //! periods after each update, which changes no phenotype.
 //!
 //! Randomness: generation `g` of restart `r` draws its normals from the stream
-//! `(seed, r, g)` (see [`crate::rng`]), so the state is a few vectors and counters, and a state
+//! `(seed, r, g)` (see [`crate::search::rng`]), so the state is a few vectors and counters, and a state
 //! restored from JSON continues exactly as the original would have.
 
 use serde::{Deserialize, Serialize};
 
-use crate::linalg::{norm, sym_eigen};
-use crate::lra::{Before, LrAdaptation};
-use crate::rng::{Purpose, Stream, stream_seed};
+use crate::search::linalg::{norm, sym_eigen};
+use crate::search::lra::{Before, LrAdaptation};
+use crate::search::rng::{Purpose, Stream, stream_seed};
 
 /// Why the CMA-ES state cannot be built or updated.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -118,7 +118,7 @@ pub struct CmaOptions {
     pub tolupsigma: f64,
     /// `maxiter` (0: `100 + 150 (n + 3)² / √λ`).
     pub maxiter: u64,
-    /// Learning-rate adaptation ([`crate::lra`], LRA-CMA-ES) on the mean's and covariance's
+    /// Learning-rate adaptation ([`crate::search::lra`], LRA-CMA-ES) on the mean's and covariance's
     /// updates.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub lr_adapt: bool,
