@@ -257,7 +257,7 @@ pub struct RunDir {
     lock: Option<RunLock>,
     /// The records `history.csv` holds, once this process wrote it whole (None before: the
     /// first write is whole, which also mends a file a killed run left short or torn).
-    history_rows: std::cell::Cell<Option<usize>>,
+    history_rows: std::sync::Mutex<Option<usize>>,
 }
 
 impl RunDir {
@@ -267,7 +267,7 @@ impl RunDir {
         Self {
             path: path.into(),
             lock,
-            history_rows: std::cell::Cell::new(None),
+            history_rows: std::sync::Mutex::new(None),
         }
     }
 
@@ -309,7 +309,11 @@ impl RunDir {
     pub fn after_batch(&self, state: &RunState) -> Result<(), OptimizerError> {
         self.checkpoint(state)?;
         let n = state.archive.records.len();
-        match self.history_rows.get() {
+        let mut written = self
+            .history_rows
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        match *written {
             Some(done) if done <= n => {
                 let path = self.path.join("history.csv");
                 let rows = history_rows(state, done);
@@ -326,7 +330,7 @@ impl RunDir {
             }
             _ => self.write("history.csv", &history_csv(state))?,
         }
-        self.history_rows.set(Some(n));
+        *written = Some(n);
         Ok(())
     }
 
@@ -338,7 +342,10 @@ impl RunDir {
         }
         self.checkpoint(state)?;
         self.write("history.csv", &history_csv(state))?;
-        self.history_rows.set(Some(state.archive.records.len()));
+        *self
+            .history_rows
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(state.archive.records.len());
         let samples: Vec<(&str, u64, f64)> = state
             .archive
             .records
