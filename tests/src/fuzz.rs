@@ -698,10 +698,20 @@ pub fn run(target: &Target, seed: u64, budget: Budget) -> Report {
         if to_worker.send(Arc::clone(&input)).is_err() {
             break;
         }
-        let (finding, stuck) = match outcomes.recv_timeout(GIVE_UP_AFTER) {
+        let (mut finding, mut stuck) = match outcomes.recv_timeout(GIVE_UP_AFTER) {
             Ok(outcome) => (judge(outcome, &mut report), false),
             Err(_) => (Some(FindingKind::Hang(GIVE_UP_AFTER)), true),
         };
+        // A slow input is timed once more: the parsers are deterministic, so a second slow run
+        // is the parser, a fast one was the machine (another process, a page fault).
+        if !stuck && matches!(finding, Some(FindingKind::Hang(_))) {
+            let _ = to_worker.send(Arc::clone(&input));
+            match outcomes.recv_timeout(GIVE_UP_AFTER) {
+                Ok((_, dt)) if dt <= HANG_LIMIT => finding = None,
+                Ok((_, dt)) => finding = Some(FindingKind::Hang(dt)),
+                Err(_) => stuck = true,
+            }
+        }
         if let Some(kind) = finding {
             report.finding_count += 1;
             if report.findings.len() < MAX_KEPT {
