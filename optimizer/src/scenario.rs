@@ -140,15 +140,14 @@ pub struct Family {
 }
 
 impl Family {
-    /// The largest change of height (m) of this family's ground at the top of its difficulty
-    /// range within `run` m of ground ([`Profile::largest_rise`]): every feature a pair may
-    /// draw, rough ground on a few seeds.
-    pub fn largest_rise(&self, run: f32) -> f32 {
+    /// This family's ground at the top of its difficulty range: every feature a pair may draw,
+    /// rough ground on a few seeds (what a check against the leg reads).
+    pub fn hardest_grounds(&self) -> Vec<Profile> {
         let kinds = match self.kind {
             FamilyKind::Pair => PAIR_FEATURES.to_vec(),
             k => vec![k],
         };
-        let mut largest = 0.0f32;
+        let mut grounds = Vec::new();
         for kind in kinds {
             for seed in 0..4 {
                 let s = Scenario {
@@ -168,10 +167,10 @@ impl Family {
                     push: None,
                     rough_seed: Some(seed),
                 };
-                largest = largest.max(s.profile().largest_rise(run));
+                grounds.push(s.profile());
             }
         }
-        largest
+        grounds
     }
 }
 

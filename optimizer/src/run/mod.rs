@@ -177,16 +177,16 @@ impl RunState {
                 })?;
             }
         }
-        // Ground the leg cannot reach means nothing (engine::inputs::terrain_fits_leg).
-        let leg = base.leg.thigh_length + base.leg.shank_length;
+        // Ground the leg cannot reach means nothing: the check `simulate` makes.
         for (i, f) in campaign.scenarios.families.iter().enumerate() {
-            let rise = f.largest_rise(leg);
-            if rise > leg {
-                return Err(OptimizerError::Input(format!(
-                    "scenarios.families[{i}] ({}): at difficulty {} its ground rises or falls {rise} m within {leg} m, more than the model's leg (thigh + shank, {leg} m); expected a difficulty range whose heights the leg reaches",
-                    f.kind.name(),
-                    f.difficulty[1]
-                )));
+            let what = format!(
+                "scenarios.families[{i}] ({}) at difficulty {}",
+                f.kind.name(),
+                f.difficulty[1]
+            );
+            for ground in f.hardest_grounds() {
+                engine::inputs::terrain_fits_leg(&what, &ground, &base)
+                    .map_err(|e| OptimizerError::Input(e.0))?;
             }
         }
         let cma = CmaSearch::new(&campaign, &space, &base)?;
