@@ -152,7 +152,7 @@ fn the_runner_reports_a_panic_a_nan_accepted_a_multi_line_or_empty_error_and_a_s
 fn a_seed_names_a_run_exactly() {
     let corpus = fuzz::target("model-toml").expect("model-toml").corpus;
     let draw = |seed| {
-        let mut rng = fuzz::SplitMix64::new(seed);
+        let mut rng = fuzz::FuzzRng::new(seed);
         (0..200)
             .map(|_| fuzz::next_input(&mut rng, &corpus))
             .collect::<Vec<_>>()
