@@ -614,6 +614,78 @@ fn a_campaign_whose_directory_stops_taking_writes_exits_in_one_line_and_resumes_
     assert_resumes_to(&run, &whole);
 }
 
+/// A tmpfs mounted for one test, unmounted when dropped (a failed assertion included).
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    /// A tmpfs of `bytes` at `at`, or why not (mounting needs root, or CAP_SYS_ADMIN).
+    fn mount(at: &Path, bytes: u64) -> Result<Tmpfs, String> {
+        std::fs::create_dir_all(at).unwrap();
+        let o = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs", &s(at)])
+            .output()
+            .map_err(|e| format!("mount: {e}"))?;
+        if o.status.success() {
+            Ok(Tmpfs(at.to_path_buf()))
+        } else {
+            Err(String::from_utf8_lossy(&o.stderr).trim().to_string())
+        }
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+fn dir_bytes(dir: &Path) -> u64 {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().metadata().unwrap().len())
+        .sum()
+}
+
+#[test]
+fn a_campaign_on_a_full_disk_stops_in_one_line_and_its_directory_copied_out_resumes() {
+    // Issue 38: on a tmpfs of half a finished run's size, `optimize` stops with "No space left on
+    // device", and the directory, copied out, resumes to the uninterrupted run's `best.toml`.
+    // Mounting needs root; `.ci/run` sets QUADCPG_REQUIRE_TMPFS=1 where it can mount, so a
+    // skip there is a failure.
+    let dir = scratch("full-disk");
+    let campaign = write(&dir, "c.toml", &tiny(7, 3.0));
+    let whole = uninterrupted(&dir, &campaign);
+    let half = dir_bytes(&whole) / 2;
+    let disk = match Tmpfs::mount(&dir.join("disk"), half) {
+        Ok(disk) => disk,
+        Err(why) if std::env::var_os("QUADCPG_REQUIRE_TMPFS").is_none() => {
+            eprintln!("skipped: cannot mount a tmpfs here ({why}); QUADCPG_REQUIRE_TMPFS=1 makes this a failure");
+            return;
+        }
+        Err(why) => panic!("QUADCPG_REQUIRE_TMPFS is set but a tmpfs will not mount: {why}"),
+    };
+    let run = disk.0.join("run");
+    let o = quadcpg(&["optimize", &campaign, "--out", &s(&run), "--backend", "cpu"]);
+    let err = stderr(&o);
+    assert!(!o.status.success(), "the disk filled, yet it exited 0: {err}");
+    let last = err.trim().lines().last().unwrap_or("");
+    assert!(
+        last.contains("No space left on device") && last.contains(&s(&run)),
+        "the last line names the file and the cause: {err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let kept = read(&run.join("checkpoint.json"));
+    assert!(!kept.contains("\"stage\":\"done\""), "it stopped mid-run");
+    let out = dir.join("copied");
+    std::fs::create_dir_all(&out).unwrap();
+    for e in std::fs::read_dir(&run).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), out.join(e.file_name())).unwrap();
+    }
+    drop(disk);
+    assert_resumes_to(&out, &whole);
+}
+
 #[test]
 fn a_corrupt_checkpoint_is_refused_and_never_overwritten() {
     let dir = scratch("corrupt");
