@@ -42,72 +42,49 @@ pub fn build_terrains(flag: &str, spec: &str, n: usize, model: &Model) -> CliRes
     Ok(input::terrains(flag, spec, n, model)?)
 }
 
-/// Checks `--backend`: `gpu` needs a GPU adapter (bad input when there is none); `cpu` and
-/// `auto` always pass (`auto` falls back to the CPU in [`start_backend`]).
-pub fn check_backend(choice: BackendChoice) -> CliResult<()> {
-    match choice {
-        BackendChoice::Gpu => kernels::probe_adapter()
-            .map(|_| ())
-            .map_err(|why| bad(format!("--backend gpu: no GPU adapter found: {why}"))),
-        BackendChoice::Cpu | BackendChoice::Auto => Ok(()),
+/// `--backend` as the library's choice.
+fn choice(c: BackendChoice) -> kernels::choice::BackendChoice {
+    match c {
+        BackendChoice::Cpu => kernels::choice::BackendChoice::Cpu,
+        BackendChoice::Gpu => kernels::choice::BackendChoice::Gpu,
+        BackendChoice::Auto => kernels::choice::BackendChoice::Auto,
     }
 }
 
-/// The backend to run on, once every input is checked, and how many CPU threads it uses: `gpu`
-/// the GPU backend (one host thread drives it); `cpu` the CPU backend (with `--threads`, its
-/// own pool); `auto` the GPU when an adapter exists, else the CPU, saying so in one line on
-/// stderr.
-pub fn start_backend(
-    choice: BackendChoice,
-    threads: Option<u64>,
-) -> CliResult<(Box<dyn Backend>, usize)> {
-    check_backend(choice)?;
-    if choice != BackendChoice::Cpu {
-        match kernels::GpuBackend::new() {
-            // `auto` takes a real GPU only: on a software adapter (Mesa's llvmpipe, say) the
-            // rayon CPU backend is faster and is the reference, so `auto` stays on the CPU.
-            Ok(gpu) if choice == BackendChoice::Auto && gpu.is_software() => {
-                note(&format!(
-                    "--backend auto: the only GPU adapter is a software one ({}), so this runs on the CPU; --backend gpu uses it anyway",
-                    gpu.adapter()
-                ));
-            }
-            Ok(gpu) => return Ok((Box::new(gpu), 1)),
-            Err(e) if choice == BackendChoice::Gpu => {
-                return Err(match e {
-                    engine::BackendError::Unavailable(_, why) => {
-                        bad(format!("--backend gpu: no GPU adapter found: {why}"))
-                    }
-                    e => anyhow::Error::new(e)
-                        .context("starting the GPU backend")
-                        .into(),
-                });
-            }
-            Err(e) => {
-                let why = match e {
-                    engine::BackendError::Unavailable(_, why) => why,
-                    e => e.to_string(),
-                };
-                note(&format!(
-                    "--backend auto: no usable GPU ({}), so this runs on the CPU",
-                    one_line(&why)
-                ));
-            }
+fn start_error(e: kernels::choice::StartError) -> crate::error::CliError {
+    match e {
+        kernels::choice::StartError::NoAdapter(_) => bad(e.message("--backend gpu")),
+        kernels::choice::StartError::Device(e) => {
+            anyhow::Error::new(e).context("starting the backend").into()
         }
     }
-    let (backend, threads) = start_cpu(threads, auto_simd()?)?;
-    Ok((Box::new(backend), threads))
+}
+
+/// Checks `--backend` ([`kernels::choice::check`]): `gpu` needs a GPU adapter (bad input when
+/// there is none); `cpu` and `auto` always pass.
+pub fn check_backend(c: BackendChoice) -> CliResult<()> {
+    kernels::choice::check(choice(c)).map_err(start_error)
+}
+
+/// The backend to run on, once every input is checked, and how many CPU threads it uses
+/// ([`kernels::choice::start`]): `auto`'s fallback to the CPU is said in one line on stderr.
+pub fn start_backend(
+    c: BackendChoice,
+    threads: Option<u64>,
+) -> CliResult<(Box<dyn Backend>, usize)> {
+    let s = kernels::choice::start(choice(c), threads.map(|n| n as usize), auto_simd()?)
+        .map_err(start_error)?;
+    if let Some(n) = &s.note {
+        note(&one_line(n));
+    }
+    Ok((s.backend, s.threads))
 }
 
 /// The CPU backend on `threads` threads (default: all cores) stepping `lanes` instances side by
 /// side; returns it with its thread count.
 pub fn start_cpu(threads: Option<u64>, lanes: engine::LaneWidth) -> CliResult<(CpuBackend, usize)> {
-    let backend = match threads {
-        Some(n) => CpuBackend::with_threads(n as usize).map_err(anyhow::Error::new)?,
-        None => CpuBackend::new(),
-    };
-    let threads = threads.map_or_else(rayon::current_num_threads, |n| n as usize);
-    Ok((backend.with_lanes(lanes), threads))
+    kernels::choice::start_cpu(threads.map(|n| n as usize), lanes)
+        .map_err(|e| anyhow::Error::new(e).into())
 }
 
 /// `--simd auto`'s path (see [`input::auto_lane_width`]).

@@ -622,7 +622,14 @@ impl Tmpfs {
     fn mount(at: &Path, bytes: u64) -> Result<Tmpfs, String> {
         std::fs::create_dir_all(at).unwrap();
         let o = Command::new("mount")
-            .args(["-t", "tmpfs", "-o", &format!("size={bytes}"), "tmpfs", &s(at)])
+            .args([
+                "-t",
+                "tmpfs",
+                "-o",
+                &format!("size={bytes}"),
+                "tmpfs",
+                &s(at),
+            ])
             .output()
             .map_err(|e| format!("mount: {e}"))?;
         if o.status.success() {
@@ -659,7 +666,9 @@ fn a_campaign_on_a_full_disk_stops_in_one_line_and_its_directory_copied_out_resu
     let disk = match Tmpfs::mount(&dir.join("disk"), half) {
         Ok(disk) => disk,
         Err(why) if std::env::var_os("QUADCPG_REQUIRE_TMPFS").is_none() => {
-            eprintln!("skipped: cannot mount a tmpfs here ({why}); QUADCPG_REQUIRE_TMPFS=1 makes this a failure");
+            eprintln!(
+                "skipped: cannot mount a tmpfs here ({why}); QUADCPG_REQUIRE_TMPFS=1 makes this a failure"
+            );
             return;
         }
         Err(why) => panic!("QUADCPG_REQUIRE_TMPFS is set but a tmpfs will not mount: {why}"),
@@ -667,7 +676,10 @@ fn a_campaign_on_a_full_disk_stops_in_one_line_and_its_directory_copied_out_resu
     let run = disk.0.join("run");
     let o = quadcpg(&["optimize", &campaign, "--out", &s(&run), "--backend", "cpu"]);
     let err = stderr(&o);
-    assert!(!o.status.success(), "the disk filled, yet it exited 0: {err}");
+    assert!(
+        !o.status.success(),
+        "the disk filled, yet it exited 0: {err}"
+    );
     let last = err.trim().lines().last().unwrap_or("");
     assert!(
         last.contains("No space left on device") && last.contains(&s(&run)),

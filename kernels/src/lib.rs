@@ -19,6 +19,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod choice;
 pub mod layout;
 pub mod reflect;
 mod runner;

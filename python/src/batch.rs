@@ -4,7 +4,7 @@ use engine::inputs as input;
 use engine::starts::instance_starts;
 use engine::state::{FLAG_FIX_BASE, STATUS_FROZEN};
 use engine::terrains::TerrainSet;
-use engine::{Episode, InstanceParams, LaneWidth, ModelConsts, NDOF};
+use engine::{Episode, EpisodeSetup, InstanceParams, LaneWidth, ModelConsts, NDOF};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3};
 use pyo3::exceptions::PyRuntimeError;
@@ -130,13 +130,7 @@ impl Batch {
         steps: u32,
         record: Option<Vec<usize>>,
     ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
-        let n = self.batch.len();
-        if let Some(bad_index) = record.as_ref().and_then(|r| r.iter().find(|&&i| i >= n)) {
-            return Err(bad(format!(
-                "record: instance {bad_index} but the batch has {n} instances (0..{})",
-                n - 1
-            )));
-        }
+        self.check_record("record", record.as_deref())?;
         let Self {
             consts,
             set,
@@ -256,6 +250,86 @@ impl Batch {
     }
 }
 
+impl Batch {
+    /// The batch's size, once every index in `record` (given as `what`) is one of its instances.
+    fn check_record(&self, what: &str, record: Option<&[usize]>) -> PyResult<usize> {
+        let n = self.batch.len();
+        match record.and_then(|r| r.iter().find(|&&i| i >= n)) {
+            Some(i) => Err(bad(format!(
+                "{what}: instance {i} but the batch has {n} instances (0..{})",
+                n - 1
+            ))),
+            None => Ok(n),
+        }
+    }
+
+    /// Runs the fresh batch `steps` steps on `backend` ([`crate::convert::start_backend`]), as
+    /// `quadcpg simulate --backend` does (its `run`, and its `trace` for each instance in
+    /// `record`), leaving the final states and metrics in place of the CPU's: what
+    /// [`Batch::step`] gives, from the device that ran it.
+    fn run_on<'py>(
+        &mut self,
+        py: Python<'py>,
+        backend: &str,
+        threads: Option<usize>,
+        simd: &str,
+        steps: u32,
+        record: Option<Vec<usize>>,
+    ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
+        let n = self.check_record("trace", record.as_deref())?;
+        let mut device = crate::convert::start_backend(py, backend, threads, simd)?;
+        let b = &self.batch;
+        let setups: Vec<EpisodeSetup> = (0..n)
+            .map(|i| EpisodeSetup {
+                params: b.params[i],
+                disturbance: b.disturbances[i],
+                gains: b.gains[i],
+                state: b.states[i],
+                neural: b.neural[i],
+            })
+            .collect();
+        let (consts, set) = (&self.consts, &self.set);
+        let record = record.unwrap_or_default();
+        let (results, traces) = py
+            .detach(|| -> Result<_, engine::BackendError> {
+                let results = device.run(consts, set, &setups, steps)?;
+                let traces = record
+                    .iter()
+                    .map(|&i| device.trace(consts, set, &setups[i], steps, 1))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok((results, traces))
+            })
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        for (i, r) in results.into_iter().enumerate() {
+            self.batch.states[i] = r.state;
+            self.batch.neural[i] = r.neural;
+            self.batch.metrics[i] = r.metrics;
+        }
+        if record.is_empty() {
+            return Ok(None);
+        }
+        // Row 0 is the start; a run that froze early holds its last state, as the CPU's does.
+        let cols = 1 + 2 * NDOF;
+        let rows = steps as usize + 1;
+        let mut out = vec![0f32; rows * record.len() * cols];
+        for (k, (&i, snaps)) in record.iter().zip(&traces).enumerate() {
+            for row in 0..rows {
+                let s = match row {
+                    0 => &setups[i].state,
+                    r => &snaps[(r - 1).min(snaps.len() - 1)].state,
+                };
+                let at = (row * record.len() + k) * cols;
+                out[at] = s.time;
+                out[at + 1..at + 1 + NDOF].copy_from_slice(&s.q);
+                out[at + 1 + NDOF..at + cols].copy_from_slice(&s.qd);
+            }
+        }
+        let a = numpy::ndarray::Array3::from_shape_vec((rows, record.len(), cols), out)
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(Some(a.into_pyarray(py)))
+    }
+}
+
 pub(crate) fn rows<'py>(
     py: Python<'py>,
     it: impl Iterator<Item = Vec<f32>>,
@@ -272,7 +346,7 @@ pub(crate) fn rows<'py>(
 /// [`Batch::episodes`] with the final `q`, `qd`, `status` and `terrain`; with
 /// `trace=[i, ...]` also `trace`, their trajectories (see [`Batch::step`]).
 #[pyfunction]
-#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None, push=None, friction=None, payload=None, knee_falls=true))]
+#[pyo3(signature = (terrain="flat", batch=1, duration=20.0, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", trace=None, push=None, friction=None, payload=None, knee_falls=true, backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
@@ -292,6 +366,7 @@ pub(crate) fn simulate<'py>(
     friction: Option<f32>,
     payload: Option<f32>,
     knee_falls: bool,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     if let Some(p) = push
         .map(engine::disturbance::PushSpec::parse)
@@ -312,7 +387,11 @@ pub(crate) fn simulate<'py>(
         friction, payload, knee_falls,
     )?;
     let steps = input::steps_for("duration", duration, b.dt).map_err(bad_input)?;
-    let traced = b.step(py, steps, trace)?;
+    let traced = if backend == "cpu" {
+        b.step(py, steps, trace)?
+    } else {
+        b.run_on(py, backend, threads, simd, steps, trace)?
+    };
     let d = b.episodes(py)?;
     d.set_item("q", b.q(py))?;
     d.set_item("qd", b.qd(py))?;

@@ -19,6 +19,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{
     bad, cpu_backend, from_optimizer, json_value, load_campaign, load_model, named_table,
+    start_backend,
 };
 
 /// One batch of a campaign's work: every candidate on every scenario. Item `k` is candidate
@@ -200,20 +201,20 @@ impl Outcomes {
     }
 }
 
-/// The engine on this process: runs the items of work batches on the CPU backend (SIMD lanes,
-/// `threads` rayon threads, all cores by default).
+/// The engine on this process: runs the items of work batches on its backend (`cpu`: SIMD lanes
+/// on `threads` rayon threads, all cores by default; `gpu`; or `auto`).
 #[pyclass(module = "quadcpg._quadcpg")]
 pub(crate) struct Worker {
-    backend: CpuBackend,
+    backend: Box<dyn Backend + Send + Sync>,
 }
 
 #[pymethods]
 impl Worker {
     #[new]
-    #[pyo3(signature = (threads=None, simd="auto"))]
-    fn new(threads: Option<usize>, simd: &str) -> PyResult<Self> {
+    #[pyo3(signature = (threads=None, simd="auto", backend="cpu"))]
+    fn new(py: Python<'_>, threads: Option<usize>, simd: &str, backend: &str) -> PyResult<Self> {
         Ok(Self {
-            backend: cpu_backend(threads, simd)?,
+            backend: start_backend(py, backend, threads, simd)?,
         })
     }
 
@@ -221,6 +222,12 @@ impl Worker {
     #[getter]
     fn adapter(&self) -> String {
         self.backend.adapter()
+    }
+
+    /// `cpu` or `gpu`: the backend it runs (what `auto` chose).
+    #[getter]
+    fn backend(&self) -> &'static str {
+        self.backend.name()
     }
 
     /// The outcomes of items `start .. stop` (default: all) of `batch`, with the GIL released.
@@ -234,7 +241,7 @@ impl Worker {
     ) -> PyResult<Outcomes> {
         let stop = stop.unwrap_or(batch.work.len());
         let work = &batch.work;
-        let backend = &mut self.backend;
+        let backend = self.backend.as_mut();
         let outcomes = py
             .detach(|| work.run(backend, start..stop))
             .map_err(from_optimizer)?;
@@ -259,7 +266,7 @@ pub(crate) fn prepare_campaign(
     campaign_toml: Option<String>,
     model: Option<&Bound<'_, PyAny>>,
     resume: bool,
-    adapter: &str,
+    (backend, adapter): (&str, &str),
     lock: bool,
 ) -> PyResult<(RunState, bool, Option<RunLock>)> {
     let given = match (&campaign, &campaign_toml) {
@@ -279,7 +286,7 @@ pub(crate) fn prepare_campaign(
         Opening::check(out, given, model, resume).map(|o| (o, None))
     }
     .map_err(from_optimizer)?;
-    let (state, fresh) = opening.start("cpu", adapter).map_err(from_optimizer)?;
+    let (state, fresh) = opening.start(backend, adapter).map_err(from_optimizer)?;
     Ok((state, fresh, held))
 }
 
@@ -287,9 +294,10 @@ pub(crate) fn prepare_campaign(
 impl Campaign {
     /// A fresh campaign into the empty or missing directory `out`, or with `resume=True` the
     /// one whose checkpoint is in `out` (a campaign or model given again must be the same).
-    /// `adapter` is the device provenance records (this process's CPU by default).
+    /// `backend` (`cpu` or `gpu`: what the workers run, a [`Worker`]'s `backend`) and `adapter`
+    /// are the device provenance records (this process's CPU by default).
     #[new]
-    #[pyo3(signature = (out, campaign=None, campaign_toml=None, model=None, resume=false, adapter=None))]
+    #[pyo3(signature = (out, campaign=None, campaign_toml=None, model=None, resume=false, adapter=None, backend="cpu"))]
     fn new(
         out: PathBuf,
         campaign: Option<PathBuf>,
@@ -297,10 +305,23 @@ impl Campaign {
         model: Option<&Bound<'_, PyAny>>,
         resume: bool,
         adapter: Option<String>,
+        backend: &str,
     ) -> PyResult<Self> {
+        if !matches!(backend, "cpu" | "gpu") {
+            return Err(bad(format!(
+                "backend: {backend:?}; expected cpu or gpu, the backend the workers run (a Worker's backend)"
+            )));
+        }
         let adapter = adapter.unwrap_or_else(|| CpuBackend::new().adapter());
-        let (state, fresh, lock) =
-            prepare_campaign(&out, campaign, campaign_toml, model, resume, &adapter, true)?;
+        let (state, fresh, lock) = prepare_campaign(
+            &out,
+            campaign,
+            campaign_toml,
+            model,
+            resume,
+            (backend, &adapter),
+            true,
+        )?;
         let mut dir = RunDir::new(&out, lock);
         if fresh {
             dir.create(&state).map_err(from_optimizer)?;
@@ -319,7 +340,16 @@ impl Campaign {
         model: Option<&Bound<'_, PyAny>>,
         resume: bool,
     ) -> PyResult<()> {
-        prepare_campaign(&out, campaign, campaign_toml, model, resume, "", false).map(|_| ())
+        prepare_campaign(
+            &out,
+            campaign,
+            campaign_toml,
+            model,
+            resume,
+            ("cpu", ""),
+            false,
+        )
+        .map(|_| ())
     }
 
     /// The next batch of work, or None once the campaign is done. Asking again before
@@ -387,13 +417,13 @@ impl Campaign {
                 &mut borrowed
             }
             None => {
-                own = Worker::new(None, "auto")?;
+                own = Worker::new(py, None, "auto", "cpu")?;
                 &mut own
             }
         };
         let Self { state, dir } = self;
         py.detach(|| {
-            let mut runner = Evaluator::new(&mut w.backend, state.base_model());
+            let mut runner = Evaluator::new(w.backend.as_mut(), state.base_model());
             dir.drive(state, &mut runner, |_, _| true)
         })
         .map_err(from_optimizer)?;

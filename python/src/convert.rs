@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use engine::inputs::{self as input, BadInput};
-use engine::{CpuBackend, Gains, LaneWidth, Model};
+use engine::{Backend, CpuBackend, Gains, LaneWidth, Model};
 use optimizer::OptimizerError;
 use optimizer::campaign::{Campaign as CampaignFile, DEFAULT_CAMPAIGN};
 use optimizer::run::gain_table;
@@ -129,16 +129,51 @@ pub(crate) fn lane_width(simd: &str) -> PyResult<LaneWidth> {
     input::lane_width("simd", simd).map_err(bad_input)
 }
 
-/// `f` on a CPU backend of `threads` and `simd`, run without the GIL; its error mapped by `err`.
-pub(crate) fn on_cpu<T: Send, E: Send>(
+/// `f` on the backend `backend` (`cpu`, `gpu` or `auto`; [`start_backend`]), run without the
+/// GIL; its error mapped by `err`.
+pub(crate) fn on_backend<T: Send, E: Send>(
     py: Python<'_>,
+    backend: &str,
     threads: Option<usize>,
     simd: &str,
-    f: impl FnOnce(&mut CpuBackend) -> Result<T, E> + Send,
+    f: impl FnOnce(&mut dyn Backend) -> Result<T, E> + Send,
     err: impl FnOnce(E) -> PyErr,
 ) -> PyResult<T> {
-    let mut backend = cpu_backend(threads, simd)?;
-    py.detach(|| f(&mut backend)).map_err(err)
+    let mut b = start_backend(py, backend, threads, simd)?;
+    py.detach(|| f(b.as_mut())).map_err(err)
+}
+
+/// The backend `backend` names ([`kernels::choice::start`]): `cpu` on `threads` threads and
+/// `simd` lanes, `gpu` on the first adapter (no adapter: `ValueError` naming the driver), or
+/// `auto` (a hardware GPU, else the CPU, with a `UserWarning` saying why).
+pub(crate) fn start_backend(
+    py: Python<'_>,
+    backend: &str,
+    threads: Option<usize>,
+    simd: &str,
+) -> PyResult<Box<dyn Backend + Send + Sync>> {
+    use kernels::choice::{BackendChoice, StartError, start};
+    let choice = BackendChoice::parse(backend).map_err(|m| bad(format!("backend: {m}")))?;
+    let width = lane_width(simd)?;
+    if let Some(n) = threads {
+        input::at_least_one("threads", n, "").map_err(bad_input)?;
+    }
+    let started = start(choice, threads, width).map_err(|e| match e {
+        StartError::NoAdapter(_) => bad(e.message(&format!("backend={backend:?}"))),
+        StartError::Device(e) => PyRuntimeError::new_err(e.to_string()),
+    })?;
+    if let Some(n) = started.note {
+        let n = n
+            .replace("--backend gpu", "backend=\"gpu\"")
+            .replace("--backend auto", "backend=\"auto\"");
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &std::ffi::CString::new(n).unwrap_or_default(),
+            1,
+        )?;
+    }
+    Ok(started.backend)
 }
 
 pub(crate) fn cpu_backend(threads: Option<usize>, simd: &str) -> PyResult<CpuBackend> {

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use engine::inputs as input;
-use engine::{CpuBackend, Gains};
+use engine::{Backend, Gains};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use optimizer::Evaluator;
@@ -17,7 +17,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::convert::{
     bad, bad_input, from_optimizer, gains_model_steps, json_value, load_campaign, load_gains,
-    load_model, on_cpu,
+    load_model, on_backend,
 };
 
 /// The robustness envelope: Table 1's and each of `tables`' (a dict of label to gain table, a
@@ -25,7 +25,7 @@ use crate::convert::{
 /// edges: the result of `quadcpg experiment envelope --json` (less backend and timing), as a
 /// dict.
 #[pyfunction]
-#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
+#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", backend="cpu", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn envelope<'py>(
     py: Python<'py>,
@@ -38,6 +38,7 @@ pub(crate) fn envelope<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::experiments::envelope::{EnvelopeSpec, Grid, Table};
@@ -70,8 +71,9 @@ pub(crate) fn envelope<'py>(
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;
-    let out = on_cpu(
+    let out = on_backend(
         py,
+        backend,
         threads,
         simd,
         |b| spec.run(&model, engine::controller::REFLEX_ALL, b),
@@ -87,7 +89,7 @@ pub(crate) fn envelope<'py>(
 /// (the paper's when None), `starts` starts per cell. The result of `quadcpg experiment
 /// ablation --json` (less backend and adapter), as a dict.
 #[pyfunction]
-#[pyo3(signature = (terrains=None, reflex_sets=None, gains=None, model=None, starts=16, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
+#[pyo3(signature = (terrains=None, reflex_sets=None, gains=None, model=None, starts=16, duration=20.0, seed=0, threads=None, simd="auto", backend="cpu", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn ablation<'py>(
     py: Python<'py>,
@@ -100,6 +102,7 @@ pub(crate) fn ablation<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::experiments::ablation::AblationSpec;
@@ -117,8 +120,8 @@ pub(crate) fn ablation<'py>(
         )
         .map_err(bad_input)?
     };
-    let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
-    let out = on_cpu(py, threads, simd, run, runtime_error)?;
+    let run = |b: &mut dyn Backend| spec.run(&model, &gains, steps, b);
+    let out = on_backend(py, backend, threads, simd, run, runtime_error)?;
     json_value(py, &out)
 }
 
@@ -127,7 +130,7 @@ pub(crate) fn ablation<'py>(
 /// hypercube samples, on `starts` starts of flat ground and the course. The result of `quadcpg
 /// experiment sensitivity --json` (less its files), as a dict.
 #[pyfunction]
-#[pyo3(signature = (gains=None, model=None, values=None, span=0.3, lhs=32, starts=16, duration=20.0, seed=0, threads=None, simd="auto", knee_falls=true))]
+#[pyo3(signature = (gains=None, model=None, values=None, span=0.3, lhs=32, starts=16, duration=20.0, seed=0, threads=None, simd="auto", backend="cpu", knee_falls=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn sensitivity<'py>(
     py: Python<'py>,
@@ -141,6 +144,7 @@ pub(crate) fn sensitivity<'py>(
     seed: u64,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
     knee_falls: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::experiments::sensitivity::SensitivitySpec;
@@ -154,8 +158,8 @@ pub(crate) fn sensitivity<'py>(
         seed,
         knee_is_fall: knee_falls,
     };
-    let run = |b: &mut CpuBackend| spec.run(&model, &gains, steps, b);
-    let out = on_cpu(py, threads, simd, run, runtime_error)?;
+    let run = |b: &mut dyn Backend| spec.run(&model, &gains, steps, b);
+    let out = on_backend(py, backend, threads, simd, run, runtime_error)?;
     json_value(py, &out)
 }
 
@@ -164,7 +168,7 @@ pub(crate) fn sensitivity<'py>(
 /// --json`, as a dict, with `files` as {file name: contents} (the CSV, the SVGs and
 /// `summary.md`, which the command writes into `--out`) and `summary`.
 #[pyfunction]
-#[pyo3(signature = (name, gains=None, model=None, starts=16, duration=20.0, threads=None, simd="auto"))]
+#[pyo3(signature = (name, gains=None, model=None, starts=16, duration=20.0, threads=None, simd="auto", backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn section3<'py>(
     py: Python<'py>,
@@ -175,13 +179,14 @@ pub(crate) fn section3<'py>(
     duration: f32,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::experiments::section3::{Figure, run};
     let figure = Figure::from_name(name).map_err(|e| bad(format!("name: {e}")))?;
     let (gains, model, _) = gains_model_steps(gains, model, duration)?;
     let starts = input::at_least_one("starts", starts, "").map_err(bad_input)?;
-    let figure_of = |b: &mut CpuBackend| run(figure, b, &model, &gains, starts, duration);
-    let out = on_cpu(py, threads, simd, figure_of, runtime_error)?;
+    let figure_of = |b: &mut dyn Backend| run(figure, b, &model, &gains, starts, duration);
+    let out = on_backend(py, backend, threads, simd, figure_of, runtime_error)?;
     let mut v = out.json;
     v["files"] = out
         .files
@@ -196,7 +201,7 @@ pub(crate) fn section3<'py>(
 /// A gain table's held-out success rate beside Table 1's: the result of `quadcpg evaluate
 /// --json`, as a dict.
 #[pyfunction]
-#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=2000, seed=0, table1=true, min_success=None, threads=None, simd="auto"))]
+#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=2000, seed=0, table1=true, min_success=None, threads=None, simd="auto", backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate<'py>(
     py: Python<'py>,
@@ -210,6 +215,7 @@ pub(crate) fn evaluate<'py>(
     min_success: Option<f64>,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let (gains, label) = load_gains(gains)?;
     let model = load_model(model)?.unwrap_or_default();
@@ -225,7 +231,14 @@ pub(crate) fn evaluate<'py>(
         table1,
         min_success,
     };
-    let out = on_cpu(py, threads, simd, |b| heldout(b, &request), from_optimizer)?;
+    let out = on_backend(
+        py,
+        backend,
+        threads,
+        simd,
+        |b| heldout(b, &request),
+        from_optimizer,
+    )?;
     json_value(py, &out)
 }
 
@@ -238,7 +251,7 @@ pub(crate) fn evaluate<'py>(
 /// scenario its `family` and `difficulty`, and `score`, the campaign objective's score per table
 /// (lower is better) with `success_rate`.
 #[pyfunction]
-#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=100, seed=0, split="heldout", generation=0, threads=None, simd="auto"))]
+#[pyo3(signature = (gains=None, model=None, campaign=None, campaign_toml=None, episodes=100, seed=0, split="heldout", generation=0, threads=None, simd="auto", backend="cpu"))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn episodes<'py>(
     py: Python<'py>,
@@ -252,6 +265,7 @@ pub(crate) fn episodes<'py>(
     generation: u64,
     threads: Option<usize>,
     simd: &str,
+    backend: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let tables: Vec<Gains> = match gains {
         Some(list) if list.is_instance_of::<PyList>() => list
@@ -273,11 +287,11 @@ pub(crate) fn episodes<'py>(
         .distribution()
         .sample(seed, split, generation, episodes);
     let (duration, reflexes) = (campaign.scenarios.duration_s, campaign.reflex_bits());
-    let run = |b: &mut CpuBackend| {
+    let run = |b: &mut dyn Backend| {
         Evaluator::new(b, &model)
             .outcomes_with_models(&tables, None, &scenarios, duration, reflexes)
     };
-    let outcomes = on_cpu(py, threads, simd, run, from_optimizer)?;
+    let outcomes = on_backend(py, backend, threads, simd, run, from_optimizer)?;
     let (t, n) = (tables.len(), scenarios.len());
     let grid = |f: &dyn Fn(&Outcome) -> f64| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = outcomes.iter().flatten().map(f).collect();

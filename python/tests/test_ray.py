@@ -69,6 +69,27 @@ def test_ray_workers_write_the_single_process_run_directory(cluster, cli_tiny, t
     assert_same_run_dir(cli_tiny, out)
 
 
+def test_ray_workers_on_the_gpu_write_the_command_lines_gpu_run_directory(cluster, quadcpg_bin, tmp_path):
+    import quadcpg
+
+    try:
+        quadcpg.Worker(backend="gpu")
+    except ValueError as e:
+        if os.environ.get("QUADCPG_REQUIRE_GPU") == "1":
+            pytest.fail(f"QUADCPG_REQUIRE_GPU=1 but {e}")
+        pytest.skip(str(e))
+    from conftest import run_cli
+
+    cli = tmp_path / "cli"
+    run_cli(quadcpg_bin, "optimize", TINY, "--out", cli, "--backend", "gpu")
+    out = tmp_path / "ray-gpu"
+    r = subprocess.run(_driver(cluster, out, 3, "--backend", "gpu", "--json"),
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["finished"]
+    assert_same_run_dir(cli, out)
+
+
 def _first_generation_told(out):
     """Whether the run directory's checkpoint holds at least one told CMA-ES generation."""
     ck = out / "checkpoint.json"

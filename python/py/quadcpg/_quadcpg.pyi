@@ -1,7 +1,7 @@
 """Type stubs of quadcpg's native module."""
 
 import os
-from typing import Any, Optional, Sequence, Union
+from typing import Any, Literal, Optional, Sequence, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -9,6 +9,9 @@ import numpy.typing as npt
 PathLike = Union[str, "os.PathLike[str]"]
 GainsArg = Union[None, PathLike, dict[str, float]]
 ModelArg = Union[None, PathLike, dict[str, Any]]
+# "cpu": the rayon CPU backend, the reference; "gpu": the WGSL backend on the first adapter
+# (ValueError naming the driver when there is none); "auto": a hardware GPU, else the CPU.
+Backend = Literal["cpu", "gpu", "auto"]
 
 COORDINATES: list[str]
 REFLEX_ALL: int
@@ -84,6 +87,7 @@ def simulate(
     friction: Optional[float] = None,
     payload: Optional[float] = None,
     knee_falls: bool = True,
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """A batch run for ``duration`` s: ``Batch.episodes()`` plus q, qd, status, terrain, steps,
     dt_s, and ``trace`` when asked."""
@@ -99,6 +103,7 @@ def envelope(
     threads: Optional[int] = None,
     simd: str = "auto",
     knee_falls: bool = True,
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """``quadcpg experiment envelope --json`` (its ``curves``, ``starts``, ``duration_s``,
     ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
@@ -115,6 +120,7 @@ def ablation(
     threads: Optional[int] = None,
     simd: str = "auto",
     knee_falls: bool = True,
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """``quadcpg experiment ablation --json`` less ``backend`` and ``adapter``, as a dict: each
     reflex set of ``reflex_sets`` on each terrain of ``terrains`` (the paper's when None)."""
@@ -131,6 +137,7 @@ def sensitivity(
     threads: Optional[int] = None,
     simd: str = "auto",
     knee_falls: bool = True,
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """``quadcpg experiment sensitivity --json`` less its ``files``, as a dict: each of
     ``values`` (a comma list; all when None) scaled alone over ±``span``, and ``lhs`` Latin
@@ -144,6 +151,7 @@ def section3(
     duration: float = 20.0,
     threads: Optional[int] = None,
     simd: str = "auto",
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """``quadcpg experiment NAME --json`` for ``name`` in entrainment, leg-length, cpg-period
     (the paper's Figs. 4-6, the tonic stretch reflex alone), as a dict; ``files`` maps each file
@@ -161,6 +169,7 @@ def evaluate(
     min_success: Optional[float] = None,
     threads: Optional[int] = None,
     simd: str = "auto",
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """``quadcpg evaluate --json`` as a dict."""
 
@@ -175,6 +184,7 @@ def episodes(
     generation: int = 0,
     threads: Optional[int] = None,
     simd: str = "auto",
+    backend: Backend = "cpu",
 ) -> dict[str, Any]:
     """Per-episode outcomes, arrays of shape (tables, episodes), of each table on the same
     scenarios of the campaign's distribution (split: search, validation, test or heldout), with
@@ -211,11 +221,15 @@ class Outcomes:
     def from_json(text: str) -> "Outcomes": ...
 
 class Worker:
-    """The engine on this process (CPU backend, SIMD lanes)."""
+    """The engine on this process: the CPU backend (SIMD lanes), or ``backend="gpu"``."""
 
-    def __init__(self, threads: Optional[int] = None, simd: str = "auto") -> None: ...
+    def __init__(
+        self, threads: Optional[int] = None, simd: str = "auto", backend: Backend = "cpu"
+    ) -> None: ...
     @property
     def adapter(self) -> str: ...
+    @property
+    def backend(self) -> Literal["cpu", "gpu"]: ...
     def run(self, batch: WorkBatch, start: int = 0, stop: Optional[int] = None) -> Outcomes: ...
 
 class Campaign:
@@ -233,6 +247,7 @@ class Campaign:
         model: ModelArg = None,
         resume: bool = False,
         adapter: Optional[str] = None,
+        backend: Literal["cpu", "gpu"] = "cpu",
     ) -> None: ...
     @staticmethod
     def check(

@@ -2,6 +2,7 @@
 
     python -m quadcpg.ray_campaign [CAMPAIGN.toml] --out DIR [--resume] [--model FILE]
                                    [--address ADDR] [--workers N] [--threads-per-worker T]
+                                   [--backend cpu|gpu|auto]
 
 The driver holds the campaign (``quadcpg.Campaign``) and writes its run directory; each actor
 holds the Rust engine (``quadcpg.Worker``). Every generation's work items are cut into shards,
@@ -49,6 +50,13 @@ def _parse(argv):
     )
     p.add_argument("--workers", type=int, default=2, help="actors (default 2)")
     p.add_argument(
+        "--backend",
+        choices=["cpu", "gpu", "auto"],
+        default="cpu",
+        help="each actor's engine: cpu (the reference), gpu (its first adapter) or auto "
+        "(default cpu)",
+    )
+    p.add_argument(
         "--threads-per-worker", type=int, default=1, help="engine threads per actor (default 1)"
     )
     p.add_argument(
@@ -82,17 +90,21 @@ def _shards(n: int, k: int):
 class _Pool:
     """Ray actors holding the engine; replaces any that die."""
 
-    def __init__(self, ray, workers: int, threads: int):
+    def __init__(self, ray, workers: int, threads: int, backend: str = "cpu"):
         self.ray = ray
         self.threads = threads
+        self.backend = backend
 
         @ray.remote(num_cpus=threads, max_restarts=0)
         class EngineWorker:
-            def __init__(self, threads):
-                self.worker = quadcpg.Worker(threads=threads)
+            def __init__(self, threads, backend):
+                self.worker = quadcpg.Worker(threads=threads, backend=backend)
 
             def adapter(self):
                 return self.worker.adapter
+
+            def backend(self):
+                return self.worker.backend
 
             def pid(self):
                 return os.getpid()
@@ -105,10 +117,13 @@ class _Pool:
         self.replaced = 0
 
     def _new(self):
-        return self.cls.remote(self.threads)
+        return self.cls.remote(self.threads, self.backend)
 
     def adapters(self):
         return sorted(set(self.ray.get([a.adapter.remote() for a in self.actors])))
+
+    def backends(self):
+        return sorted(set(self.ray.get([a.backend.remote() for a in self.actors])))
 
     def replace(self, i: int):
         try:
@@ -190,10 +205,21 @@ def main(argv=None) -> int:
             log_to_driver=False,
         )
     try:
-        pool = _Pool(ray, a.workers, a.threads_per_worker)
-        adapter = "; ".join(pool.adapters())
+        pool = _Pool(ray, a.workers, a.threads_per_worker, a.backend)
         try:
-            campaign = quadcpg.Campaign(a.out, adapter=adapter, **kwargs)
+            adapter = "; ".join(pool.adapters())
+        except Exception as e:  # an actor's engine did not start (no GPU adapter, say)
+            why = [line for line in str(e).splitlines() if "Error:" in line or "rror" in line]
+            print(f"quadcpg: --backend {a.backend}: a worker could not start its engine: "
+                  f"{(why or [str(e)])[-1].strip()}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        backends = pool.backends()
+        if len(backends) != 1:
+            print(f"quadcpg: --backend {a.backend}: the workers chose different backends "
+                  f"({', '.join(backends)}); name one", file=sys.stderr)
+            return EXIT_BAD_INPUT
+        try:
+            campaign = quadcpg.Campaign(a.out, adapter=adapter, backend=backends[0], **kwargs)
         except ValueError as e:
             print(f"quadcpg: {e}", file=sys.stderr)
             return EXIT_BAD_INPUT
