@@ -101,10 +101,10 @@ pub fn check_book(book: &Path, src: &Path) -> Vec<BookProblem> {
             let p = e.path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "html") {
-                if let Ok(text) = std::fs::read_to_string(&p) {
-                    pages.insert(p, text);
-                }
+            } else if p.extension().is_some_and(|x| x == "html")
+                && let Ok(text) = std::fs::read_to_string(&p)
+            {
+                pages.insert(p, text);
             }
         }
     }
@@ -171,10 +171,10 @@ pub fn check_book(book: &Path, src: &Path) -> Vec<BookProblem> {
                 } else {
                     file
                 };
-                if let Some(ids) = ids.get(&file) {
-                    if !ids.contains(a) {
-                        problems.push(problem(&page, format!("link {link:?}: no id {a:?} there")));
-                    }
+                if let Some(ids) = ids.get(&file)
+                    && !ids.contains(a)
+                {
+                    problems.push(problem(&page, format!("link {link:?}: no id {a:?} there")));
                 }
             }
         }
