@@ -80,7 +80,11 @@ fn the_command_line_and_python_sit_on_top() {
         assert!(cli.contains(c), "the command line lacks {c}");
     }
     let python = dependencies("python");
-    assert_eq!(own(&python), ["quadcpg-engine", "quadcpg-optimizer"]);
+    // Python takes the kernels for `backend="gpu"` (and the rule that picks a backend).
+    assert_eq!(
+        own(&python),
+        ["quadcpg-engine", "quadcpg-kernels", "quadcpg-optimizer"]
+    );
     for lib in ["terrains", "engine", "kernels", "optimizer", "tests"] {
         let deps = dependencies(lib);
         for top in ["quadcpg", "quadcpg-python"] {
