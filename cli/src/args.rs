@@ -477,8 +477,9 @@ process at a time writes a DIR: while it runs it holds run.lock (the operating s
 released however the process ends, a SIGKILL included), and a second optimize, or a Python \
 Campaign, on the same DIR exits 2 naming the holder's process id. \
 `quadcpg optimize --print-default` prints the default campaign as a template; `--list-presets` \
-names the embedded campaigns (`frontier-preview-from-best`, the default, a gain schedule searched \
-from the best fixed table; `frontier`, one fixed table; `paper`, the paper's terrains), and \
+names the embedded campaigns (`frontier-preview-round2`, the default, a gain schedule searched \
+again from the shipped preview table; `frontier-preview-from-best`, its first round from the best \
+fixed table; `frontier`, one fixed table; `paper`, the paper's terrains), and \
 `--preset NAME` runs one.";
 
 /// `optimize`.

@@ -828,13 +828,13 @@ fn presets_are_listed_printed_and_run_and_an_unknown_one_is_refused() {
         .map(|l| l.split_whitespace().next().unwrap_or("").to_string())
         .collect();
     assert_eq!(
-        names[0], "frontier-preview-from-best",
+        names[0], "frontier-preview-round2",
         "the default is listed first"
     );
     assert!(names.contains(&"frontier".to_string()), "{names:?}");
     assert!(names.contains(&"paper".to_string()), "{names:?}");
     let paper = include_str!("../../optimizer/src/presets/paper.toml");
-    let default = include_str!("../../optimizer/src/presets/frontier_preview_from_best.toml");
+    let default = include_str!("../../optimizer/src/presets/frontier_preview_round2.toml");
     let o = quadcpg(&["optimize", "--preset", "paper", "--print-default"]);
     assert_eq!(stdout(&o), paper);
     assert_eq!(stdout(&quadcpg(&["optimize", "--print-default"])), default);

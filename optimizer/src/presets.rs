@@ -1,5 +1,6 @@
 //! The embedded campaigns (`quadcpg optimize --preset NAME`): the default (the frontier with a
-//! gain schedule, searched from the best fixed table), the fixed-table frontier, a longer frontier
+//! gain schedule, searched again from the shipped preview table), its first round (from the best
+//! fixed table), the fixed-table frontier, a longer frontier
 //! run that `docs/src/results/frontier.md` comes from, the frontier with the hip motor
 //! co-designed, the adaptive and preview schedules from Table 1, and the paper's.
 
@@ -19,8 +20,13 @@ pub struct Preset {
 /// Every embedded campaign; the first is the default of `quadcpg optimize`.
 pub const PRESETS: &[Preset] = &[
     Preset {
+        name: "frontier-preview-round2",
+        summary: "the default: the frontier's 19 values and 20 Δ of a gain schedule on the sensed pitch, stumbles, load shift and the ground ahead, each within ±10% of the shipped preview table (docs/preview-best.toml) (about 1.5 min on 2 cores)",
+        text: include_str!("presets/frontier_preview_round2.toml"),
+    },
+    Preset {
         name: "frontier-preview-from-best",
-        summary: "the default: the frontier's 19 values within ±10% of the best fixed table (docs/frontier-best.toml) and 20 Δ of a gain schedule on the sensed pitch, stumbles, load shift and the ground ahead (about 4 min on 2 cores)",
+        summary: "the first round: the frontier's 19 values within ±10% of the best fixed table (docs/frontier-best.toml) and 20 Δ of a gain schedule from zero (the default before the second round; about 4 min)",
         text: include_str!("presets/frontier_preview_from_best.toml"),
     },
     Preset {
@@ -56,7 +62,7 @@ pub const PRESETS: &[Preset] = &[
 ];
 
 /// The name of the default preset.
-pub const DEFAULT_PRESET: &str = "frontier-preview-from-best";
+pub const DEFAULT_PRESET: &str = "frontier-preview-round2";
 
 /// The preset called `name`; the error lists every name.
 pub fn preset(name: &str) -> Result<&'static Preset, FieldError> {
@@ -206,6 +212,37 @@ mod tests {
         from_best.search.start = preview.search.start;
         from_best.name = preview.name.clone();
         assert_eq!(from_best, preview, "everything else is frontier-preview's");
+    }
+
+    #[test]
+    fn the_round2_preset_narrows_every_value_and_delta_about_the_preview_table() {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (preview, mut round2) = (load("frontier-preview"), load("frontier-preview-round2"));
+        let table =
+            engine::Gains::parse(include_str!("../../docs/preview-best.toml"), false).unwrap();
+        for (k, [lo, hi]) in preview.search.bounds.iter() {
+            let [nlo, nhi] = round2.search.bounds[k];
+            let v = match engine::param::ParamId::parse(k).unwrap() {
+                engine::param::ParamId::Gain(g) => f64::from(table.get(g)),
+                engine::param::ParamId::Schedule(g, s) => f64::from(table.schedule.get(g, s)),
+                other => panic!("{k}: {other:?} is not searched by frontier-preview"),
+            };
+            let w = 0.1 * (hi - lo) + 1e-9;
+            assert!(
+                *lo <= nlo && nhi <= *hi && nlo <= v + 1e-6 && v - 1e-6 <= nhi,
+                "{k}: [{nlo}, {nhi}] within [{lo}, {hi}] about {v}"
+            );
+            assert!(nhi - nlo <= 2.0 * w, "{k}: at most ±10% of the range");
+            assert!(
+                ((nlo + nhi) / 2.0 - v).abs() < 1e-6 * (1.0 + v.abs()),
+                "{k}: the search starts at the table's value {v}"
+            );
+        }
+        assert_eq!(round2.search.start, crate::campaign::StartPoint::Center);
+        round2.search.bounds = preview.search.bounds.clone();
+        round2.search.start = preview.search.start;
+        round2.name = preview.name.clone();
+        assert_eq!(round2, preview, "everything else is frontier-preview's");
     }
 
     #[test]

@@ -27,8 +27,8 @@ def test_the_package_is_built_from_this_tree(quadcpg_bin):
 def test_the_presets_are_the_command_lines(quadcpg_bin):
     names = run_cli(quadcpg_bin, "optimize", "--list-presets").stdout.split("\n")
     names = [line.split()[0] for line in names if line.strip()]
-    assert sorted(names) == sorted(quadcpg.PRESETS) and names[0] == "frontier-preview-from-best"
-    assert quadcpg.PRESETS["frontier-preview-from-best"] == quadcpg.DEFAULT_CAMPAIGN
+    assert sorted(names) == sorted(quadcpg.PRESETS) and names[0] == "frontier-preview-round2"
+    assert quadcpg.PRESETS["frontier-preview-round2"] == quadcpg.DEFAULT_CAMPAIGN
     for name, text in quadcpg.PRESETS.items():
         out = run_cli(quadcpg_bin, "optimize", "--preset", name, "--print-default").stdout
         assert out == text, name

@@ -4,6 +4,7 @@
 
 use crate::pack::TerrainSet;
 use crate::profile::Profile;
+use crate::error::one_line;
 
 /// The terrains of a batch.
 #[derive(Clone, Debug, PartialEq)]
@@ -41,13 +42,14 @@ impl BatchTerrains {
         let mut profiles = Vec::with_capacity(n);
         profiles.push(first);
         for i in 1..n {
+            // The spec as given may hold line breaks that its parser trims: never echo them.
             let s = seed.checked_add(i as u64).ok_or_else(|| {
-                format!(
+                one_line(format!(
                     "{spec}: SEED {seed} + instance index {i} overflows a u64; use a smaller SEED"
-                )
+                ))
             })?;
             let p = Profile::from_spec(&format!("{kind}:{s}:{d}"))
-                .map_err(|e| format!("{spec}: instance {i}: {e}"))?;
+                .map_err(|e| one_line(format!("{spec}: instance {i}: {e}")))?;
             profiles.push(p);
         }
         Ok(Self {
@@ -69,5 +71,20 @@ impl BatchTerrains {
     /// The packed set for the engine.
     pub fn pack(&self) -> TerrainSet {
         TerrainSet::pack(&self.profiles)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_seed_that_overflows_is_refused_on_one_line_even_from_a_spec_with_line_breaks() {
+        // Found by the fuzzer: the spec's parser trims a leading newline, the message echoed it.
+        let spec = "\nrough:18446744073709551615:0.02\r";
+        let e = BatchTerrains::from_spec(spec, 2).err().expect("refused");
+        assert!(e.contains("overflows a u64"), "{e}");
+        assert!(!e.contains(['\n', '\r']), "{e:?}");
+        assert!(BatchTerrains::from_spec("rough:18446744073709551614:0.02", 2).is_ok());
     }
 }

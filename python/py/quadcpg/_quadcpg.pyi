@@ -16,7 +16,7 @@ Backend = Literal["cpu", "gpu", "auto"]
 COORDINATES: list[str]
 REFLEX_ALL: int
 DEFAULT_CAMPAIGN: str
-#: The embedded campaigns by name (`quadcpg optimize --preset NAME`; the default is "frontier-preview-from-best").
+#: The embedded campaigns by name (`quadcpg optimize --preset NAME`; the default is "frontier-preview-round2").
 PRESETS: dict[str, str]
 VERSION: str
 GIT_REVISION: str
