@@ -92,6 +92,12 @@ for t in flat slope:12 slope:-12 step:0.03 bumps:0.03 course step:0.06 bumps:0.0
         echo "$t|${g%%=*}|$rate" >> "$OUT/terrains.txt"
     done
 done
+# The climb: one start up 20° (instance 0 of `simulate --terrain slope:20`), each table's trace,
+# summarised over 1.5–3.5 s, on the slope before either table falls or reaches the top.
+for g in round2=docs/preview-round2.toml "preview-best=$FROM"; do
+    "$Q" simulate --terrain slope:20 --duration 10 --gains "${g#*=}" --backend cpu \
+        --trace "$OUT/climb-${g%%=*}.csv" > /dev/null
+done
 if [ "$ENVELOPE" = 1 ] && [ ! -s "$OUT/envelope.json" ]; then
     "$Q" experiment envelope --gains round2=docs/preview-round2.toml --gains "preview=$FROM" \
         --starts 128 --points 8 --duration 20 --seed 0 --backend cpu --json > "$OUT/envelope.tmp"
@@ -149,6 +155,30 @@ print("|---|" + "---|" * len(labels))
 for t in dict.fromkeys(r[0] for r in rows):
     cells = {r[1]: r[2] for r in rows if r[0] == t}
     print(f"| {t} | " + " | ".join(f"{100 * float(cells[l]):.0f}%" for l in labels) + " |")
+print("\n## The climb\n")
+print("One start up 20° (`quadcpg simulate --terrain slope:20 --duration 10 --gains FILE --trace "
+      "T.csv`, instance 0), each table's signals and scheduled gains as the controller ran them, "
+      "averaged over 1.5–3.5 s, on the slope before either table falls or reaches the top; "
+      "\"hips at the limit\" counts the samples where a hip's torque is within 0.01 N·m of the "
+      "model's 2 N·m:\n")
+import csv
+keys = [("speed m/s", "qd_x"), ("pitch rad", "sensed_pitch"), ("rise m", "sensed_preview_rise"),
+        ("u0", "gain_u0"), ("τ s", "gain_tau"), ("p_e N·m", "gain_p_e"), ("k_tsr", "gain_k_tsr"),
+        ("knee swing gain", "gain_knee_swing_gain"), ("knee swing offset", "gain_knee_swing_offset")]
+print("| table | " + " | ".join(k for k, _ in keys) + " | hips at the limit | the run |")
+print("|---|" + "---|" * (len(keys) + 2))
+for label in ["round2", "preview-best"]:
+    rows = list(csv.DictReader(open(f"{out}/climb-{label}.csv")))
+    win = [r for r in rows if 1.5 <= float(r["time"]) <= 3.5]
+    mean = lambda k: sum(float(r[k]) for r in win) / len(win)
+    hips = [h for h in rows[0] if h.endswith("_hip_torque")]
+    sat = sum(abs(float(r[h])) >= 1.99 for r in win for h in hips) / (len(win) * len(hips))
+    end = rows[-1]
+    fate = (f"up to x = {float(end['q_x']):.2f} m in 10 s" if float(end["time"]) >= 9.99
+            else f"falls at {float(end['time']):.2f} s, x = {float(end['q_x']):.2f} m")
+    fmt = lambda v: f"{v:.3f}" if abs(v) < 1 else f"{v:.2f}"
+    print(f"| {label} | " + " | ".join(fmt(mean(k)) for _, k in keys)
+          + f" | {100 * sat:.0f}% | {fate} |")
 if os.path.exists(f"{out}/envelope.json"):
     v = json.load(open(f"{out}/envelope.json"))
     print("\n## Envelope\n")
