@@ -487,7 +487,7 @@ pub fn report_md(s: &RunState) -> String {
     let table1 = s.base_gains();
     let base = s.base_model();
     let model_values = tuned_model_values(s);
-    for p in s.space().params {
+    for p in &s.space().params {
         let (tuned, paper) = match p.id {
             ParamId::Model(id) => (
                 model_values

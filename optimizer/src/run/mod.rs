@@ -94,14 +94,44 @@ pub struct RunConfig {
     /// ([`RunConfig::base_gains`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub base_gains: Option<GainTable>,
+    /// The campaign's search space, built from its bounds on first use and kept (never
+    /// serialised: it follows from `campaign`, which nothing changes once the run starts).
+    #[serde(skip)]
+    pub(crate) space: Derived<SearchSpace>,
+}
+
+/// A value derived from the rest of its struct: computed on first use, kept, never serialised,
+/// and equal to any other (it follows from the fields that are compared).
+#[derive(Clone, Debug)]
+pub struct Derived<T>(std::sync::OnceLock<T>);
+
+impl<T> Default for Derived<T> {
+    fn default() -> Self {
+        Self(std::sync::OnceLock::new())
+    }
+}
+
+impl<T> Derived<T> {
+    /// Already computed: `value`.
+    pub fn with(value: T) -> Self {
+        Self(std::sync::OnceLock::from(value))
+    }
+}
+
+impl<T> PartialEq for Derived<T> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
 }
 
 impl RunConfig {
-    /// The search space (valid: checked when the state was made or loaded).
-    pub fn space(&self) -> SearchSpace {
-        self.campaign
-            .space()
-            .expect("the campaign was validated when the state was built")
+    /// The search space (valid: checked when the state was made or loaded), built once.
+    pub fn space(&self) -> &SearchSpace {
+        self.space.0.get_or_init(|| {
+            self.campaign
+                .space()
+                .expect("the campaign was validated when the state was built")
+        })
     }
 
     /// The gain table the campaign's candidates start from (see [`RunConfig::base_gains`]).
@@ -202,6 +232,7 @@ impl RunState {
                 model: StoredModel::new(base),
                 provenance,
                 base_gains: Some(gain_table(&Gains::default())),
+                space: Derived::with(space),
             },
             archive: Archive {
                 records: Vec::new(),
@@ -229,8 +260,8 @@ impl RunState {
         self.config.base_gains()
     }
 
-    /// The search space (valid: checked when the state was made or loaded).
-    pub fn space(&self) -> SearchSpace {
+    /// The search space (valid: checked when the state was made or loaded), built once.
+    pub fn space(&self) -> &SearchSpace {
         self.config.space()
     }
 

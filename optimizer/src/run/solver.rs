@@ -95,7 +95,7 @@ pub(crate) struct Context<'a> {
     /// The campaign.
     pub campaign: &'a Campaign,
     /// Its search space.
-    pub space: SearchSpace,
+    pub space: &'a SearchSpace,
     /// The gain table every candidate starts from.
     pub base_gains: Gains,
     /// What the campaign has recorded.

@@ -103,10 +103,19 @@ pub struct SearchSpace {
     pub params: Vec<Param>,
 }
 
+/// How many search spaces this process has built from bounds ([`SearchSpace::new`]): what a
+/// test reads to hold that a campaign builds its space once, not once per batch.
+pub fn spaces_built() -> usize {
+    SPACES_BUILT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+static SPACES_BUILT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
 impl SearchSpace {
     /// A space from `(name, [lo, hi])` pairs (any order; kept in table order). `field` prefixes
     /// the field names in errors (e.g. `search.bounds`).
     pub fn new(field: &str, bounds: &[(String, [f64; 2])]) -> Result<Self, FieldError> {
+        SPACES_BUILT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         if bounds.is_empty() {
             return Err(FieldError::new(
                 field,
