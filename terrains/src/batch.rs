@@ -82,7 +82,9 @@ mod tests {
     fn a_seed_that_overflows_is_refused_on_one_line_even_from_a_spec_with_line_breaks() {
         // Found by the fuzzer: the spec's parser trims a leading newline, the message echoed it.
         let spec = "\nrough:18446744073709551615:0.02\r";
-        let e = BatchTerrains::from_spec(spec, 2).err().expect("refused");
+        let Err(e) = BatchTerrains::from_spec(spec, 2) else {
+            panic!("a seed that overflows is refused")
+        };
         assert!(e.contains("overflows a u64"), "{e}");
         assert!(!e.contains(['\n', '\r']), "{e:?}");
         assert!(BatchTerrains::from_spec("rough:18446744073709551614:0.02", 2).is_ok());
