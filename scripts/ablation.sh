@@ -34,12 +34,6 @@ import json, math, os
 tmp = os.environ["TMP"]
 def load(name):
     return json.load(open(os.path.join(tmp, name)))
-def wilson(k, n, z=1.959963984540054):
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z / d * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
-    return max(0.0, c - h), min(1.0, c + h)
 first = load("ablation-16-5.json")
 print(f"<!-- written by scripts/ablation.sh; commit {os.environ['REV']}; {os.environ['MACHINE']}; "
       f"{first['adapter']} -->")
@@ -78,7 +72,7 @@ for foot, label in (("ankle", "ankle"), ("round", "round foot")):
             if k == n:
                 cells.append(f"{k}")
             else:
-                lo, hi = wilson(k, n)
+                lo, hi = r["ci95"]  # the library's Wilson interval (optimizer::objective)
                 cells.append(f"{k} ({100 * k / n:.0f}%) [{lo:.2f}, {hi:.2f}]")
         print(f"| {label}, seed {seed} | " + " | ".join(cells) + " |")
 print()

@@ -801,6 +801,9 @@ fn experiment_ablation_takes_its_rows_and_columns_and_each_cell_is_simulates_bat
             f("success_rate"),
             "{r}"
         );
+        // One Wilson interval: simulate reports the ablation's, count and bounds alike.
+        assert_eq!(sim["summary"]["successes"], r["successes"], "{r}");
+        assert_eq!(sim["summary"]["ci95"], r["ci95"], "{r}");
         // And the crossing times, which differ between any two terrains a start could walk (a
         // random column gives start i its own terrain, as simulate does). The ablation stops an
         // episode once it is decided, so distances and late falls are not compared.

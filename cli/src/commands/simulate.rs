@@ -65,6 +65,10 @@ struct InstanceOut<'a> {
 struct SummaryOut<'a> {
     #[serde(flatten)]
     summary: Summary,
+    /// Instances that succeeded, and the Wilson 95% interval of `success_rate`
+    /// ([`optimizer::objective::wilson95`], the one every command reports).
+    successes: usize,
+    ci95: [f64; 2],
     backend: &'static str,
     adapter: String,
     threads: usize,
@@ -244,6 +248,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
 
     let episodes: Vec<Episode> = results.iter().map(|r| r.episode(&c)).collect();
     let summary = Summary::of(&episodes);
+    let successes = episodes.iter().filter(|e| e.success).count();
     let instances: Vec<InstanceOut> = episodes
         .into_iter()
         .enumerate()
@@ -259,6 +264,8 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         instances,
         summary: SummaryOut {
             summary,
+            successes,
+            ci95: optimizer::objective::wilson95(successes as u64, n as u64),
             backend: backend.name(),
             adapter: backend.adapter(),
             threads,
