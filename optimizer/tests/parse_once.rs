@@ -87,8 +87,14 @@ fn a_campaign_builds_its_search_space_once_not_once_per_batch() {
     assert!(state.solver.stage == optimizer::run::Stage::Done);
     let built = spaces_built() - before;
     eprintln!("{batches} batches, {built} search spaces built");
-    assert!(batches >= 10, "enough batches to tell once from per batch: {batches}");
+    assert!(
+        batches >= 10,
+        "enough batches to tell once from per batch: {batches}"
+    );
     // The checkpoint read back validates its campaign (one build) and builds the space it
     // keeps (one more); the batches build none.
-    assert!(built <= 2, "{built} search spaces built over {batches} batches");
+    assert!(
+        built <= 2,
+        "{built} search spaces built over {batches} batches"
+    );
 }

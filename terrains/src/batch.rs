@@ -2,9 +2,9 @@
 //! profile per instance: instance i on `random:(SEED+i):D`, or on `rough:(SEED+i):A`. The command
 //! line's `--terrain` and the Python package's `terrain=` both read specs through it.
 
+use crate::error::one_line;
 use crate::pack::TerrainSet;
 use crate::profile::Profile;
-use crate::error::one_line;
 
 /// The terrains of a batch.
 #[derive(Clone, Debug, PartialEq)]
