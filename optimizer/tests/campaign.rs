@@ -6,7 +6,6 @@ use engine::{CpuBackend, Model};
 use optimizer::Evaluator;
 use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
-use optimizer::provenance::Provenance;
 use optimizer::report::{best_toml, history_csv, report_md};
 use optimizer::run::{RunState, Stage, StoredModel};
 
@@ -50,22 +49,8 @@ test_episodes = 4
 random_search = true
 "#;
 
-fn provenance(c: &Campaign) -> Provenance {
-    Provenance {
-        version: "test".into(),
-        git_revision: "unknown".into(),
-        git_dirty: None,
-        backend: "cpu".into(),
-        adapter: "test".into(),
-        master_seed: c.seed,
-        scenario_hash: c.scenario_hash(),
-        budget: "tiny".into(),
-        objective: c.objective_line(),
-        started_at: "2000-01-01T00:00:00Z".into(),
-        finished_at: None,
-        resumes: vec![],
-    }
-}
+mod common;
+use common::provenance;
 
 fn fresh() -> RunState {
     let c = Campaign::from_toml(TINY).unwrap();

@@ -6,7 +6,7 @@ use engine::{CpuBackend, Model};
 use optimizer::Evaluator;
 use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
-use optimizer::provenance::Provenance;
+mod common;
 use optimizer::run::RunState;
 use optimizer::search::space::spaces_built;
 
@@ -50,20 +50,7 @@ random_search = true
 #[test]
 fn a_campaign_builds_its_search_space_once_not_once_per_batch() {
     let c = Campaign::from_toml(TINY).unwrap();
-    let p = Provenance {
-        version: "test".into(),
-        git_revision: "unknown".into(),
-        git_dirty: None,
-        backend: "cpu".into(),
-        adapter: "test".into(),
-        master_seed: c.seed,
-        scenario_hash: c.scenario_hash(),
-        budget: "tiny".into(),
-        objective: c.objective_line(),
-        started_at: "2000-01-01T00:00:00Z".into(),
-        finished_at: None,
-        resumes: vec![],
-    };
+    let p = common::provenance(&c);
     let mut state = RunState::new(c, None, p).unwrap();
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(1).unwrap();
