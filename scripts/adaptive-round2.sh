@@ -28,27 +28,7 @@ for s in $SEEDS; do
     [ -s "$dir/best.toml" ] && continue
     "$Q" optimize --print-default --preset frontier-preview | sed -e "s/^seed = .*/seed = $s/" \
         > "$dir.toml"
-    python3 - "$dir.toml" "$FROM" <<'NARROW'
-import re, sys, tomllib
-camp, table = sys.argv[1], sys.argv[2]
-t = tomllib.load(open(table, "rb"))
-vals = {k: v for k, v in t.items() if isinstance(v, (int, float))}
-for g, sig in t.get("schedule", {}).items():
-    for s, v in sig.items():
-        vals[f"schedule.{g}.{s}"] = v
-out = []
-for line in open(camp):
-    m = re.match(r'^("?)([a-z_0-9.]+)"? = \[([-0-9.e]+), ([-0-9.e]+)\]', line)
-    if line.startswith("start = "):
-        line = 'start = "center"\n'
-    elif m and (m.group(2) in vals or m.group(2).startswith("schedule.")):
-        k, lo, hi = m.group(2), float(m.group(3)), float(m.group(4))
-        v, r = vals.get(k, 0.0), hi - lo
-        w = max(min(0.1 * r, v - lo, hi - v), 0.01 * r)
-        line = f"{m.group(1)}{k}{m.group(1)} = [{max(lo, v - w)!r}, {min(hi, v + w)!r}]\n"
-    out.append(line)
-open(camp, "w").write("".join(out))
-NARROW
+    python3 scripts/narrow.py "$dir.toml" "$FROM" --schedule
     rm -rf "$dir"
     start=$(date +%s)
     "$Q" optimize "$dir.toml" --out "$dir" --backend cpu --json > "$dir.json"

@@ -36,27 +36,7 @@ for p in $PRESETS; do
         [ -s "$dir/best.toml" ] && continue
         "$Q" optimize --print-default --preset "$p" | sed -e "s/^seed = .*/seed = $s/" > "$dir.toml"
         if [ "$FROM" = best ]; then
-            python3 - "$dir.toml" docs/frontier-best.toml <<'NARROW'
-import re, sys
-camp, table = sys.argv[1], sys.argv[2]
-vals = {}
-for line in open(table):
-    m = re.match(r"^([a-z_0-9]+) = ([-0-9.e]+)", line)
-    if m:
-        vals[m.group(1)] = float(m.group(2))
-out = []
-for line in open(camp):
-    m = re.match(r"^([a-z_0-9]+) = \[([-0-9.e]+), ([-0-9.e]+)\]", line)
-    if line.startswith("start = "):
-        line = 'start = "center"\n'
-    elif m and m.group(1) in vals:
-        lo, hi, v = float(m.group(2)), float(m.group(3)), vals[m.group(1)]
-        r = hi - lo
-        w = max(min(0.1 * r, v - lo, hi - v), 0.01 * r)
-        line = f"{m.group(1)} = [{max(lo, v - w)!r}, {min(hi, v + w)!r}]\n"
-    out.append(line)
-open(camp, "w").write("".join(out))
-NARROW
+            python3 scripts/narrow.py "$dir.toml" docs/frontier-best.toml
         fi
         rm -rf "$dir"
         start=$(date +%s)
