@@ -25,7 +25,11 @@ print(f"Success (crossed, and still standing 2 s later; the trunk touching the g
       "An edge is the severity at which the success rate falls below 90% (50%), interpolated "
       "between the grid's points; [its interval] is where the curves of the points' Wilson 95% "
       "bounds cross, and (a–b) the grid points around it, the edge's resolution. "
-      "`≥ x`: the curve holds to the grid's end.\n")
+      "Where a curve still holds 50% at the end of its family's grid, the grid is widened "
+      "(its span doubled, at its spacing) until every curve falls below 50% or the family's "
+      "limit is reached; `≥ x (limit)`: the curve holds at that limit (the most the inputs "
+      "take: 15 cm steps and drops, 30°, 10 cm bumps and rough ground, 3 m/s, μ 0.01, +200%), "
+      "beyond the range.\n")
 print("![envelope](envelope.svg)\n")
 print("## Edges\n")
 sys.path.insert(0, "scripts")
@@ -35,13 +39,16 @@ by = {(c["table"], c["family"]): c for c in v["curves"]}
 print_edges(v)
 print("\n## Every point: success / fell / stalled, %\n")
 for f in fams:
-    pts = by[(tables[0], f)]["points"]
+    # A widened grid only appends points, so the longest curve's are every curve's.
+    pts = max((by[(t, f)]["points"] for t in tables), key=len)
     print(f"### {f} ({by[(tables[0], f)]['unit']})\n")
     print("| table | " + " | ".join(f"{p['value']:.3g}" for p in pts) + " |")
     print("|---|" + "---|" * len(pts))
     for t in tables:
-        row = [f"{100*p['success_rate']:.0f} / {100*p['fell_rate']:.0f} / {100*p['stalled_rate']:.0f}"
-               for p in by[(t, f)]["points"]]
+        have = {p["value"]: p for p in by[(t, f)]["points"]}
+        row = [f"{100*have[p['value']]['success_rate']:.0f} / {100*have[p['value']]['fell_rate']:.0f} / "
+               f"{100*have[p['value']]['stalled_rate']:.0f}" if p["value"] in have else "-"
+               for p in pts]
         print(f"| {t} | " + " | ".join(row) + " |")
     print()
 PY

@@ -15,9 +15,12 @@ def tables_and_families(v):
 
 
 def edge(e, brackets=True):
-    """One edge: `≥ x` or `< x` past the grid, else value [interval] and, with `brackets`, the
-    grid points around it (a–b)."""
+    """One edge: `≥ x (limit)` holding to the family's limit, `≥ x` to a fixed grid's end, `< x`
+    failing at its mildest point, else value [interval] and, with `brackets`, the grid points
+    around it (a–b)."""
     b = e.get("beyond")
+    if b == "limit":
+        return f"≥ {e['value']:g} (limit)"
     if b == "most-severe":
         return f"≥ {e['value']:g}"
     if b == "mildest":

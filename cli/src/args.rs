@@ -180,6 +180,10 @@ pub struct ExperimentArgs {
     /// envelope: grid points per family, evenly over its default range.
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(0..=64))]
     pub points: Option<u64>,
+    /// envelope: keep each family's default grid; without it a grid whose curves still hold
+    /// 50% at its end is widened (its span doubled, at its spacing) up to the family's limit.
+    #[arg(long)]
+    pub fixed_grid: bool,
     /// envelope: write one CSV row per table, family and point.
     #[arg(long, value_name = "FILE.csv")]
     pub csv: Option<PathBuf>,

@@ -1,5 +1,6 @@
 //! `quadcpg experiment envelope`: its points are `simulate`'s on the same starts, the same on any
-//! thread count, and bad input is one line and exit 2 before anything runs.
+//! thread count; a grid that still holds at its end is widened to the edge or the family's
+//! limit; bad input is one line and exit 2 before anything runs.
 
 use std::process::{Command, Output};
 
@@ -26,7 +27,9 @@ fn json_of(args: &[&str]) -> Value {
 const STARTS: &str = "6";
 const DURATION: &str = "8";
 
-fn envelope(families: &[&str], extra: &[&str]) -> Value {
+/// `experiment envelope --json` of `families` on 2-point default grids, `STARTS` starts of
+/// `duration` s each.
+fn envelope_args<'a>(families: &[&'a str], duration: &'a str) -> Vec<&'a str> {
     let mut a = vec![
         "experiment",
         "envelope",
@@ -35,14 +38,21 @@ fn envelope(families: &[&str], extra: &[&str]) -> Value {
         "--points",
         "2",
         "--duration",
-        DURATION,
+        duration,
         "--backend",
         "cpu",
         "--json",
     ];
     for f in families {
-        a.extend(["--family", f]);
+        a.extend(["--family", *f]);
     }
+    a
+}
+
+/// The envelope of `families` on 2-point default grids, kept fixed (`--fixed-grid`).
+fn envelope(families: &[&str], extra: &[&str]) -> Value {
+    let mut a = envelope_args(families, DURATION);
+    a.push("--fixed-grid");
     a.extend(extra);
     json_of(&a)
 }
@@ -177,7 +187,92 @@ fn a_second_table_is_labelled_and_its_curves_follow_table_1s() {
         svg.contains("data-paper=\"3\""),
         "the paper's 3 cm obstacle is marked"
     );
+    // Each curve's 90% edge is marked on it, with its value as the JSON gives it.
+    for c in v["curves"].as_array().unwrap() {
+        let series = format!("{}/step", c["table"].as_str().unwrap());
+        let e = &c["edge90"];
+        let mark = format!(
+            "data-edge=\"{series}\" data-threshold=\"90\" data-value=\"{}\"",
+            e["value"].as_f64().unwrap()
+        );
+        assert!(svg.contains(&mark), "{mark} in the SVG");
+    }
     std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_grid_still_holding_at_its_end_widens_to_the_edge_or_to_the_familys_limit() {
+    let best = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/frontier-best.toml");
+    // 20 s: a robot carrying +150 % walks slower, and must cross in time.
+    const DURATION: &str = "20";
+    let base = envelope_args(&["payload"], DURATION);
+    let mut a = base.clone();
+    let arg = format!("best={best}");
+    a.extend(["--gains", &arg]);
+    let v = json_of(&a);
+    let curves = v["curves"].as_array().unwrap();
+    let values = |c: &Value| -> Vec<f64> {
+        c["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["value"].as_f64().unwrap())
+            .collect()
+    };
+    // 0 and 150 %, both holding for the shipped table: one more point, at the +200 % limit.
+    for c in curves {
+        assert_eq!(values(c), [0.0, 150.0, 200.0], "{}", c["table"]);
+    }
+    let (t1, best) = (&curves[0], &curves[1]);
+    assert_eq!(
+        t1["edge50"]["beyond"],
+        Value::Null,
+        "Table 1's edge is found"
+    );
+    assert!(t1["points"][2]["success_rate"].as_f64().unwrap() < 0.5);
+    assert_eq!(best["edge90"]["beyond"], "limit", "{}", best["edge90"]);
+    assert_eq!(
+        v["episodes"].as_u64().unwrap(),
+        2 * 3 * STARTS.parse::<u64>().unwrap()
+    );
+    // The widened point is simulate's at that payload, on the same starts.
+    let kg = t1["points"][2]["disturbance"]["payload"].as_f64().unwrap();
+    let s = json_of(&[
+        "simulate",
+        "--batch",
+        STARTS,
+        "--duration",
+        DURATION,
+        "--payload",
+        &format!("{}", kg as f32),
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let successes = s["instances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|i| i["success"] == true)
+        .count();
+    assert_eq!(
+        t1["points"][2]["successes"].as_u64(),
+        Some(successes as u64)
+    );
+    // The terminal table says where the range ends: at the limit.
+    let mut t = base.clone();
+    t.retain(|a| *a != "--json");
+    t.extend(["--gains", &arg]);
+    let o = quadcpg(&t);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("≥ 200 (limit)"), "{out}");
+    // With --fixed-grid, the grid is the default's two points, and the edge is not the limit.
+    let mut f = base.clone();
+    f.extend(["--gains", &arg, "--fixed-grid"]);
+    let fixed = json_of(&f);
+    let c = &fixed["curves"][1];
+    assert_eq!(values(c), [0.0, 150.0]);
+    assert_eq!(c["edge90"]["beyond"], "most-severe");
 }
 
 #[test]
@@ -219,6 +314,7 @@ fn on_the_gpu_the_new_families_rates_are_the_cpus_within_chaotic_noise() {
         let mut a = vec![
             "experiment",
             "envelope",
+            "--fixed-grid",
             "--starts",
             "16",
             "--points",

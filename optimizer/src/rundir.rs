@@ -413,6 +413,7 @@ impl RunDir {
                 duration: cfg.duration_s as f32,
                 seed: state.config.campaign.seed,
                 knee_is_fall: state.config.campaign.scenarios.knee_is_fall,
+                extend: cfg.extend,
             };
             let e = spec
                 .run(model, state.config.campaign.reflex_bits(), backend)

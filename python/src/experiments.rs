@@ -23,9 +23,9 @@ use crate::convert::{
 /// The robustness envelope: Table 1's and each of `tables`' (a dict of label to gain table, a
 /// dict or a file) success against the severity of each family, and each curve's 90% and 50%
 /// edges: the result of `quadcpg experiment envelope --json` (less backend and timing), as a
-/// dict.
+/// dict. `extend=False` keeps each family's default grid (the CLI's `--fixed-grid`).
 #[pyfunction]
-#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", backend="cpu", knee_falls=true))]
+#[pyo3(signature = (tables=None, model=None, families=None, points=6, starts=64, duration=20.0, seed=0, threads=None, simd="auto", backend="cpu", knee_falls=true, extend=true))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn envelope<'py>(
     py: Python<'py>,
@@ -40,6 +40,7 @@ pub(crate) fn envelope<'py>(
     simd: &str,
     backend: &str,
     knee_falls: bool,
+    extend: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     use optimizer::experiments::envelope::{EnvelopeSpec, Grid, Table};
     let model = load_model(model)?.unwrap_or_default();
@@ -68,6 +69,7 @@ pub(crate) fn envelope<'py>(
         duration,
         seed,
         knee_is_fall: knee_falls,
+        extend,
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;

@@ -386,6 +386,22 @@ def test_envelope_gives_the_command_lines_curves(quadcpg_bin, tmp_path):
     assert len(set(rates)) > 1, "the severities change the outcomes"
 
 
+def test_envelope_widens_a_grid_that_holds_to_its_end_as_the_command_line_does(quadcpg_bin):
+    args = dict(families=["payload"], points=2, starts=4, duration=20.0, seed=1, threads=2)
+    py = quadcpg.envelope(**args)
+    cli = json.loads(
+        run_cli(quadcpg_bin, "experiment", "envelope", "--family", "payload", "--points", 2,
+                "--starts", 4, "--duration", 20, "--seed", 1, "--backend", "cpu", "--threads", 2,
+                "--json").stdout
+    )
+    assert py["curves"] == cli["curves"]
+    values = [p["value"] for p in py["curves"][0]["points"]]
+    assert values == [0.0, 150.0, 200.0], "Table 1 holds +150%: widened to the +200% limit"
+    fixed = quadcpg.envelope(extend=False, **args)
+    assert [p["value"] for p in fixed["curves"][0]["points"]] == [0.0, 150.0]
+    assert fixed["curves"][0]["edge90"]["beyond"] == "most-severe"
+
+
 def test_a_push_and_friction_in_a_batch_are_the_command_lines():
     plain = quadcpg.simulate(batch=3, duration=4.0, seed=5)
     pushed = quadcpg.simulate(batch=3, duration=4.0, seed=5, push="-0.6")

@@ -73,6 +73,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         duration: a.duration,
         seed: a.seed,
         knee_is_fall: !a.knees_allowed,
+        extend: !a.fixed_grid,
     };
     spec.check(&model)
         .map_err(|e| bad(format!("experiment envelope: {e}")))?;

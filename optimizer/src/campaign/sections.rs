@@ -315,6 +315,9 @@ pub struct EnvelopeConfig {
     pub points: usize,
     /// s per episode.
     pub duration_s: f64,
+    /// Widen a family's grid past its end, up to the family's limit, until both curves fall
+    /// below 50% (`experiment envelope` without `--fixed-grid`).
+    pub extend: bool,
 }
 
 impl Default for EnvelopeConfig {
@@ -323,6 +326,7 @@ impl Default for EnvelopeConfig {
             starts: 64,
             points: 6,
             duration_s: 20.0,
+            extend: true,
         }
     }
 }

@@ -104,10 +104,12 @@ def envelope(
     simd: str = "auto",
     knee_falls: bool = True,
     backend: Backend = "cpu",
+    extend: bool = True,
 ) -> dict[str, Any]:
     """``quadcpg experiment envelope --json`` (its ``curves``, ``starts``, ``duration_s``,
     ``seed``, ``episodes``) as a dict: Table 1 and each labelled table of ``tables``;
-    ``knee_falls=False`` is ``--knees-allowed``."""
+    ``knee_falls=False`` is ``--knees-allowed``; ``extend=False`` is ``--fixed-grid`` (a grid
+    still holding at its end is otherwise widened to the edge or the family's limit)."""
 
 def ablation(
     terrains: Optional[Sequence[str]] = None,

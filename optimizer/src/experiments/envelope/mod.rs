@@ -2,10 +2,15 @@
 //! and the severity at which it breaks. One batch holds every table, family, grid point and start,
 //! so a backend steps them together; every point's starts are the same for every table.
 
-use engine::disturbance::{DisturbanceSpec, PUSH_DURATION, PushSpec};
+use engine::disturbance::{
+    DisturbanceSpec, FRICTION_RANGE, PAYLOAD_TRUNK_FRACTION, PUSH_DURATION, PUSH_DV_MAX, PushSpec,
+};
 use engine::episode::EpisodeSetup;
 use engine::state::{FLAG_STOP_WHEN_DECIDED, STATUS_FELL, STATUS_STOOD};
 use engine::terrains::BatchTerrains;
+use engine::terrains::{
+    MAX_BUMP_HEIGHT, MAX_DROP_HEIGHT, MAX_ROUGH_AMPLITUDE, MAX_SLOPE_DEG, MAX_STEP_HEIGHT,
+};
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::{Deserialize, Serialize};
 
@@ -96,16 +101,18 @@ impl Family {
         }
     }
 
-    /// The default grid's mildest and most severe values (friction falls from 1.0 to 0.3).
+    /// The default grid's mildest and most severe values: past where Table 1 and the shipped
+    /// tables fail (friction falls from 1.0 to 0.1); `EnvelopeSpec::extend` widens a grid whose
+    /// curves still hold at its end.
     pub fn default_range(self) -> [f64; 2] {
         match self {
             Family::Step | Family::Drop => [1.0, 10.0],
             Family::SlopeUp | Family::SlopeDown => [2.0, 30.0],
             Family::Bumps => [1.0, 6.0],
-            Family::Rough => [0.5, 4.0],
+            Family::Rough => [0.5, 10.0],
             Family::PushForward | Family::PushBackward => [0.0, 1.2],
-            Family::Friction => [1.0, 0.3],
-            Family::Payload => [0.0, 60.0],
+            Family::Friction => [1.0, 0.1],
+            Family::Payload => [0.0, 150.0],
         }
     }
 
@@ -119,26 +126,41 @@ impl Family {
         }
     }
 
-    /// The smallest severity a grid may hold (a terrain feature needs a positive size).
+    /// The smallest severity a grid may hold (a terrain feature needs a positive size; μ as
+    /// `engine::disturbance::FRICTION_RANGE` allows).
     fn least(self) -> f64 {
         match self {
             Family::Step | Family::Drop | Family::Bumps | Family::Rough => 1e-3,
             Family::SlopeUp | Family::SlopeDown => 0.0,
             Family::PushForward | Family::PushBackward => 0.0,
-            Family::Friction => 1e-3,
+            Family::Friction => tidy(f64::from(FRICTION_RANGE[0])),
             Family::Payload => 0.0,
         }
     }
 
-    /// The largest severity a grid may hold (the terrain specs' own bounds, 2 m/s, μ 2, +200%).
+    /// The largest severity a grid may hold: the bound the terrain specs and the disturbances
+    /// themselves put on it (`terrains::spec`'s maxima, `engine::disturbance`'s ranges).
     fn most(self) -> f64 {
+        let cm = |m: f32| tidy(f64::from(m) * 100.0);
         match self {
-            Family::Step | Family::Drop => 15.0,
-            Family::Bumps | Family::Rough => 10.0,
-            Family::SlopeUp | Family::SlopeDown => 30.0,
-            Family::PushForward | Family::PushBackward => 2.0,
-            Family::Friction => 2.0,
-            Family::Payload => 200.0,
+            Family::Step => cm(MAX_STEP_HEIGHT),
+            Family::Drop => cm(MAX_DROP_HEIGHT),
+            Family::Bumps => cm(MAX_BUMP_HEIGHT),
+            Family::Rough => cm(MAX_ROUGH_AMPLITUDE),
+            Family::SlopeUp | Family::SlopeDown => tidy(f64::from(MAX_SLOPE_DEG)),
+            Family::PushForward | Family::PushBackward => tidy(f64::from(PUSH_DV_MAX)),
+            Family::Friction => tidy(f64::from(FRICTION_RANGE[1])),
+            Family::Payload => cm(PAYLOAD_TRUNK_FRACTION[1]),
+        }
+    }
+
+    /// The most severe value the model takes in this family: the end of `least()..=most()`
+    /// the family grows toward (μ falls, every other severity rises). A curve that still holds
+    /// there is beyond the range.
+    pub fn limit(self) -> f64 {
+        match self {
+            Family::Friction => self.least(),
+            _ => self.most(),
         }
     }
 
@@ -184,6 +206,11 @@ impl Family {
             _ => DisturbanceSpec::default(),
         }
     }
+}
+
+/// `v` to the micro-unit a grid's values keep (an f32 bound read as f64, 0.15 m as 15 cm).
+fn tidy(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
 }
 
 /// One family's grid: its name and the severities, mild to severe.
@@ -243,11 +270,43 @@ impl Grid {
                     lo + (hi - lo) * k as f64 / (points - 1) as f64
                 }
             })
-            .map(|v| (v * 1e6).round() / 1e6)
+            .map(tidy)
             .collect();
         let g = Self { family, values };
         g.check()?;
         Ok(g)
+    }
+
+    /// The points that double this grid's span beyond its most severe end, at its last spacing,
+    /// stopped at the family's limit; `None` at the limit, or for a grid of one point.
+    pub fn widening(&self) -> Option<Grid> {
+        let f = self.family;
+        let (first, last) = (*self.values.first()?, *self.values.last()?);
+        let n = self.values.len();
+        if n < 2 {
+            return None;
+        }
+        let spacing = (last - self.values[n - 2]).abs();
+        let limit = f.limit();
+        let room = (limit - last).abs();
+        if spacing <= 0.0 || room <= 1e-9 * limit.abs().max(1.0) {
+            return None;
+        }
+        let toward = (limit - last).signum();
+        let span = ((last - first).abs()).min(room);
+        let end = last + toward * span;
+        let count = ((span / spacing) - 1e-9).ceil().max(1.0) as usize;
+        let values = (1..=count)
+            .map(|k| {
+                if k == count {
+                    end
+                } else {
+                    last + toward * span * k as f64 / count as f64
+                }
+            })
+            .map(tidy)
+            .collect();
+        Some(Grid { family: f, values })
     }
 
     /// Checks every value is finite and within what the family can build.
@@ -298,6 +357,10 @@ pub struct EnvelopeSpec {
     pub seed: u64,
     /// A knee on the ground is a fall (`engine::state::FLAG_KNEE_FALLS`).
     pub knee_is_fall: bool,
+    /// Widen each grid, doubling its span at its spacing up to the family's limit, until every
+    /// table's curve has fallen below 50% or the limit is reached: so an edge is found, not
+    /// bounded, wherever the model allows one.
+    pub extend: bool,
 }
 
 /// One point of one table's curve.
@@ -334,13 +397,16 @@ pub struct Edge {
     pub threshold: f64,
     /// The interpolated severity (the grid's end when `beyond` says so).
     pub value: f64,
-    /// The severities where the curves of the Wilson lower and upper bounds cross.
+    /// The severities where the curves of the Wilson lower and upper bounds cross, the smaller
+    /// first (μ falls as friction grows severe, so its lower bound crosses at the larger μ).
     pub interval: [f64; 2],
     /// The grid's points around the crossing: the last at or above the threshold and the first
     /// below it (the grid's end twice when `beyond` says so). The edge's resolution.
     pub bracket: [f64; 2],
-    /// `"mildest"` when even the mildest point is below the threshold, `"most-severe"` when the
-    /// most severe point still holds it; absent when the curve crosses inside the grid.
+    /// `"mildest"` when even the mildest point is below the threshold; `"most-severe"` when the
+    /// most severe point still holds it, and `"limit"` when that point is also the family's
+    /// limit (`Family::limit`: beyond the range the model takes); absent when the curve crosses
+    /// inside the grid.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub beyond: Option<String>,
 }
@@ -411,7 +477,7 @@ pub fn edge(points: &[Point], threshold: f64) -> Edge {
     Edge {
         threshold,
         value,
-        interval: [a, b],
+        interval: [a.min(b), a.max(b)],
         bracket,
         beyond: beyond.map(str::to_string),
     }
@@ -464,7 +530,9 @@ impl EnvelopeSpec {
         Ok(())
     }
 
-    /// Runs every table over every grid on `backend`, the model `model`, reflexes `reflexes`.
+    /// Runs every table over every grid on `backend`, the model `model`, reflexes `reflexes`;
+    /// with `extend`, then widens each grid whose curves do not all fall below 50% by its end
+    /// (below).
     pub fn run(
         &self,
         model: &Model,
@@ -472,13 +540,68 @@ impl EnvelopeSpec {
         backend: &mut dyn Backend,
     ) -> Result<Envelope, EnvelopeError> {
         self.check(model)?;
+        let mut grids = self.grids.clone();
+        let mut points = self.run_points(model, reflexes, backend, &grids)?;
+        let mut episodes =
+            self.tables.len() * self.starts * grids.iter().map(|g| g.values.len()).sum::<usize>();
+        while self.extend {
+            // Each grid's widening, where one is due, and which grid it widens.
+            let wider: Vec<(usize, Grid)> = grids
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| points.iter().any(|t| holds_to_the_end(&t[*k], 0.5)))
+                .filter_map(|(k, g)| g.widening().map(|w| (k, w)))
+                .collect();
+            if wider.is_empty() {
+                break;
+            }
+            let new_grids: Vec<Grid> = wider.iter().map(|(_, g)| g.clone()).collect();
+            for g in &new_grids {
+                g.check().map_err(EnvelopeError::BadInput)?;
+            }
+            let more = self.run_points(model, reflexes, backend, &new_grids)?;
+            episodes += self.tables.len()
+                * self.starts
+                * new_grids.iter().map(|g| g.values.len()).sum::<usize>();
+            for (j, (k, g)) in wider.iter().enumerate() {
+                grids[*k].values.extend_from_slice(&g.values);
+                for (t, m) in points.iter_mut().zip(&more) {
+                    t[*k].extend(m[j].iter().cloned());
+                }
+            }
+        }
+        let mut curves = Vec::new();
+        for (table, per_grid) in self.tables.iter().zip(points) {
+            for (g, points) in grids.iter().zip(per_grid) {
+                curves.push(Curve::of(&table.label, g.family, points));
+            }
+        }
+        Ok(Envelope {
+            curves,
+            starts: self.starts,
+            duration_s: self.duration,
+            seed: self.seed,
+            episodes,
+        })
+    }
+
+    /// Every table's points over `grids`, stepped in one batch: `[table][grid][point]`. A
+    /// point's starts, terrain and disturbance depend only on its value and the seed, so a
+    /// point is the same whichever batch runs it.
+    fn run_points(
+        &self,
+        model: &Model,
+        reflexes: u32,
+        backend: &mut dyn Backend,
+        grids: &[Grid],
+    ) -> Result<Vec<Vec<Vec<Point>>>, EnvelopeError> {
         let c = ModelConsts::from_model(model);
         let starts = engine::starts::instance_starts(self.seed, self.starts);
         // Every (family, point)'s terrains, packed in one set; each table's batch indexes it.
         let mut profiles = Vec::new();
         let mut first_profile = Vec::new();
         let mut per_start = Vec::new();
-        for g in &self.grids {
+        for g in grids {
             for &v in &g.values {
                 let spec = g.family.terrain(v, self.seed);
                 let t = BatchTerrains::from_spec(&spec, self.starts)
@@ -498,7 +621,7 @@ impl EnvelopeSpec {
         let mut setups: Vec<EpisodeSetup> = Vec::new();
         for table in &self.tables {
             let mut point = 0;
-            for g in &self.grids {
+            for g in grids {
                 for &v in &g.values {
                     let (first, each) = (first_profile[point], per_start[point]);
                     let mut s = engine::episode::standing_setups(
@@ -523,10 +646,11 @@ impl EnvelopeSpec {
         }
         let steps = engine::model::steps_in(f64::from(self.duration), f64::from(c.dt)) as u32;
         let results = backend.run(&c, &set, &setups, steps)?;
-        let mut curves = Vec::new();
         let mut at = 0;
-        for table in &self.tables {
-            for g in &self.grids {
+        let mut out = Vec::with_capacity(self.tables.len());
+        for _ in &self.tables {
+            let mut per_grid = Vec::with_capacity(grids.len());
+            for g in grids {
                 let mut points = Vec::with_capacity(g.values.len());
                 for &v in &g.values {
                     let rs = &results[at..at + self.starts];
@@ -534,23 +658,40 @@ impl EnvelopeSpec {
                     let d = g.family.disturbance(v, model.trunk.mass);
                     points.push(point_of(v, g.family.terrain(v, self.seed), d, rs));
                 }
-                curves.push(Curve {
-                    table: table.label.clone(),
-                    family: g.family,
-                    unit: g.family.unit().to_string(),
-                    edge90: edge(&points, 0.9),
-                    edge50: edge(&points, 0.5),
-                    points,
-                });
+                per_grid.push(points);
             }
+            out.push(per_grid);
         }
-        Ok(Envelope {
-            curves,
-            starts: self.starts,
-            duration_s: self.duration,
-            seed: self.seed,
-            episodes: setups.len(),
-        })
+        Ok(out)
+    }
+}
+
+/// Whether the curve of `points` is at or above `threshold` at its most severe point.
+fn holds_to_the_end(points: &[Point], threshold: f64) -> bool {
+    points.last().is_some_and(|p| p.success_rate >= threshold)
+}
+
+impl Curve {
+    /// The curve of `table` over `family` through `points` (mild to severe), with its edges; an
+    /// edge past a grid that reaches the family's limit is `beyond = "limit"`.
+    pub fn of(table: &str, family: Family, points: Vec<Point>) -> Curve {
+        let at_limit = points.last().is_some_and(|p| {
+            (p.value - family.limit()).abs() <= 1e-9 * family.limit().abs().max(1.0)
+        });
+        let mark = |mut e: Edge| {
+            if at_limit && e.beyond.as_deref() == Some("most-severe") {
+                e.beyond = Some("limit".into());
+            }
+            e
+        };
+        Curve {
+            table: table.to_string(),
+            family,
+            unit: family.unit().to_string(),
+            edge90: mark(edge(&points, 0.9)),
+            edge50: mark(edge(&points, 0.5)),
+            points,
+        }
     }
 }
 
@@ -643,6 +784,56 @@ mod tests {
     }
 
     #[test]
+    fn a_grid_widens_by_its_span_at_its_spacing_and_stops_at_the_familys_limit() {
+        // Payload 0..150 % in 8 points (spacing 21.4): 50 % of room left, so three points.
+        let g = Grid::default_of(Family::Payload, 8).unwrap();
+        let w = g.widening().unwrap();
+        assert_eq!(w.values, vec![166.666667, 183.333333, 200.0]);
+        assert_eq!(Family::Payload.limit(), 200.0);
+        let at_limit = Grid::even(Family::Payload, 0.0, 200.0, 3).unwrap();
+        assert_eq!(at_limit.widening(), None, "nothing past the limit");
+        // Friction widens downward, to μ 0.01.
+        let f = Grid::even(Family::Friction, 1.0, 0.8, 2).unwrap();
+        assert_eq!(f.widening().unwrap().values, vec![0.6]);
+        let f = Grid::default_of(Family::Friction, 8).unwrap();
+        assert_eq!(f.widening().unwrap().values, vec![0.01]);
+        // A step grid 1..4 cm at 1 cm doubles to 7 cm in three points.
+        let s = Grid::even(Family::Step, 1.0, 4.0, 4).unwrap();
+        assert_eq!(s.widening().unwrap().values, vec![5.0, 6.0, 7.0]);
+        assert_eq!(
+            Grid::even(Family::Step, 4.0, 4.0, 1).unwrap().widening(),
+            None
+        );
+        for f in Family::ALL {
+            let mut g = Grid::default_of(f, 5).unwrap();
+            let mut rounds = 0;
+            while let Some(w) = g.widening() {
+                w.check().unwrap();
+                g.values.extend(w.values);
+                rounds += 1;
+                assert!(
+                    rounds < 20,
+                    "{}: widening never reaches the limit",
+                    f.name()
+                );
+            }
+            assert_eq!(g.values.last(), Some(&f.limit()), "{}", f.name());
+        }
+    }
+
+    #[test]
+    fn a_curve_holding_at_the_familys_limit_is_beyond_the_range_and_short_of_it_is_not() {
+        let holds = |v: f64| vec![pt(0.0, 64, 64), pt(v, 64, 64)];
+        let c = Curve::of("t", Family::Payload, holds(200.0));
+        assert_eq!(c.edge90.beyond.as_deref(), Some("limit"));
+        assert_eq!(c.edge50.beyond.as_deref(), Some("limit"));
+        let c = Curve::of("t", Family::Payload, holds(150.0));
+        assert_eq!(c.edge90.beyond.as_deref(), Some("most-severe"));
+        let falls = vec![pt(0.0, 64, 64), pt(200.0, 10, 64)];
+        assert_eq!(Curve::of("t", Family::Payload, falls).edge90.beyond, None);
+    }
+
+    #[test]
     fn grids_refuse_empty_and_out_of_range_and_families_parse_by_name() {
         assert!(
             Grid::even(Family::Step, 1.0, 10.0, 0)
@@ -657,7 +848,7 @@ mod tests {
         assert!(Grid::even(Family::Friction, 0.0, 1.0, 3).is_err());
         let g = Grid::default_of(Family::Friction, 8).unwrap();
         assert_eq!(g.values.first(), Some(&1.0));
-        assert_eq!(g.values.last(), Some(&0.3));
+        assert_eq!(g.values.last(), Some(&0.1));
         for f in Family::ALL {
             assert_eq!(Family::parse(f.name()), Ok(f));
             Grid::default_of(f, 6).unwrap();

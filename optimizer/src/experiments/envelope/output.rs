@@ -133,20 +133,22 @@ impl Envelope {
                 let _ = write!(s, " {:>16}", truncate(t, 16));
             }
             s.push('\n');
-            for (k, p) in curves[0].points.iter().enumerate() {
-                let _ = write!(s, "{:<14} {:>8}", "", format!("{}", p.value));
+            for v in severities(&curves) {
+                let _ = write!(s, "{:<14} {:>8}", "", format!("{v}"));
                 for c in &curves {
-                    let q = &c.points[k];
-                    let _ = write!(
-                        s,
-                        " {:>16}",
-                        format!(
-                            "{:.0}% [{:.0},{:.0}]",
-                            100.0 * q.success_rate,
-                            100.0 * q.ci95[0],
-                            100.0 * q.ci95[1]
-                        )
-                    );
+                    let cell = c
+                        .points
+                        .iter()
+                        .find(|p| p.value == v)
+                        .map_or("-".into(), |q| {
+                            format!(
+                                "{:.0}% [{:.0},{:.0}]",
+                                100.0 * q.success_rate,
+                                100.0 * q.ci95[0],
+                                100.0 * q.ci95[1]
+                            )
+                        });
+                    let _ = write!(s, " {cell:>16}");
                 }
                 s.push('\n');
             }
@@ -180,7 +182,7 @@ impl Envelope {
             20.0,
             22.0,
             &format!(
-                "Robustness envelope: success (crossed, standing {} s on) against severity; {} starts per point, Wilson 95% bands",
+                "Robustness envelope: success (crossed, standing {} s on) against severity; {} starts per point, Wilson 95% bands; dots: 90% edges, bars: their intervals, open: holds to the grid's end",
                 2, self.starts
             ),
             13,
@@ -206,8 +208,7 @@ impl Envelope {
             let (x0, y0) = (30.0 + col as f64 * pw, 60.0 + row as f64 * ph);
             let (left, top, right, bottom) = (x0 + 30.0, y0 + 20.0, x0 + pw - 15.0, y0 + ph - 35.0);
             let curves: Vec<&Curve> = self.family(*f).collect();
-            let xs: Vec<f64> = curves[0].points.iter().map(|p| p.value).collect();
-            let (xlo, xhi) = xs
+            let (xlo, xhi) = severities(&curves)
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                     (a.min(v), b.max(v))
@@ -266,15 +267,11 @@ impl Envelope {
                     svg,
                     "<polygon points=\"{band}\" fill=\"{color}\" fill-opacity=\"0.15\" stroke=\"none\"/>"
                 );
+                let xs: Vec<f64> = c.points.iter().map(|p| p.value).collect();
                 let ys: Vec<f64> = c.points.iter().map(|p| p.success_rate).collect();
-                polyline(
-                    &mut svg,
-                    &escape(&format!("{}/{}", c.table, f.name())),
-                    axis,
-                    &xs,
-                    &ys,
-                    color,
-                );
+                let series = escape(&format!("{}/{}", c.table, f.name()));
+                polyline(&mut svg, &series, axis, &xs, &ys, color);
+                edge_mark(&mut svg, &series, axis, &c.edge90, color);
             }
         }
         svg.push_str("</svg>\n");
@@ -282,8 +279,43 @@ impl Envelope {
     }
 }
 
+/// The 90% edge of the curve `series` marked on it: a dot at the edge on the 90% line and a bar
+/// over its interval; past the grid, an open dot at its end (a triangle pointing past it).
+fn edge_mark(svg: &mut String, series: &str, axis: Axis, e: &Edge, color: &str) {
+    let (x, y) = (axis.x(e.value), axis.y(e.threshold));
+    let [a, b] = e.interval.map(|v| axis.x(v));
+    let pct = 100.0 * e.threshold;
+    match e.beyond.as_deref() {
+        None => {
+            let _ = writeln!(
+                svg,
+                "<g data-edge=\"{series}\" data-threshold=\"{pct}\" data-value=\"{}\" data-interval=\"{} {}\"><line x1=\"{a:.2}\" y1=\"{y:.2}\" x2=\"{b:.2}\" y2=\"{y:.2}\" stroke=\"{color}\" stroke-width=\"3\" stroke-opacity=\"0.6\"/><circle cx=\"{x:.2}\" cy=\"{y:.2}\" r=\"3.5\" fill=\"{color}\"/></g>",
+                e.value, e.interval[0], e.interval[1]
+            );
+        }
+        Some(beyond) => {
+            let _ = writeln!(
+                svg,
+                "<g data-edge=\"{series}\" data-threshold=\"{pct}\" data-value=\"{}\" data-beyond=\"{beyond}\"><circle cx=\"{x:.2}\" cy=\"{y:.2}\" r=\"3.5\" fill=\"white\" stroke=\"{color}\" stroke-width=\"1.5\"/></g>",
+                e.value
+            );
+        }
+    }
+}
+
+/// The severities of a family's curves, mild to severe: the longest curve's (a widened grid
+/// only appends to the family's grid, so every curve's points are a prefix of it).
+fn severities(curves: &[&Curve]) -> Vec<f64> {
+    curves
+        .iter()
+        .max_by_key(|c| c.points.len())
+        .map(|c| c.points.iter().map(|p| p.value).collect())
+        .unwrap_or_default()
+}
+
 fn edge_text(e: &Edge) -> String {
     match e.beyond.as_deref() {
+        Some("limit") => format!("≥ {} (limit)", e.value),
         Some("most-severe") => format!("≥ {}", e.value),
         Some(_) => format!("< {}", e.value),
         None => format!("{:.2}", e.value),
