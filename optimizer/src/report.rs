@@ -11,6 +11,7 @@ use engine::{GAIN_BOUNDS, GainId, Gains};
 use crate::objective::Score;
 use crate::run::{RunState, Stage};
 use crate::search::space::{ModelValues, ParamId};
+use crate::plot::Csv;
 
 /// An export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -264,7 +265,7 @@ pub fn best_csv(s: &RunState) -> String {
     for (k, v) in provenance_lines(s) {
         let _ = writeln!(t, "# {k}: {v}");
     }
-    let _ = writeln!(t, "gain,value,table1,searched,low,high");
+    let mut csv = Csv::new(["gain", "value", "table1", "searched", "low", "high"]);
     let g = best_or_table1(s);
     let table1 = s.base_gains();
     let space = s.space();
@@ -277,12 +278,14 @@ pub fn best_csv(s: &RunState) -> String {
                 ("false", fmt_f32(f64::from(lo)), fmt_f32(f64::from(hi)))
             }
         };
-        let _ = writeln!(
-            t,
-            "{id},{},{},{searched},{lo},{hi}",
+        csv.row([
+            id.to_string(),
             fmt_f32(f64::from(v)),
-            fmt_f32(f64::from(t1))
-        );
+            fmt_f32(f64::from(t1)),
+            searched.into(),
+            lo,
+            hi,
+        ]);
     }
     // The schedule's Δ (engine::schedule): every searched one, then any other the table carries.
     let mut deltas: Vec<(GainId, SignalId)> = space
@@ -307,14 +310,14 @@ pub fn best_csv(s: &RunState) -> String {
                 ("false", -l, l)
             }
         };
-        let _ = writeln!(
-            t,
-            "{name},{},{},{searched},{},{}",
+        csv.row([
+            name.to_string(),
             fmt_f32(f64::from(g.schedule.get(gid, sig))),
             fmt_f32(f64::from(table1.schedule.get(gid, sig))),
+            searched.into(),
             fmt_f32(lo),
-            fmt_f32(hi)
-        );
+            fmt_f32(hi),
+        ]);
     }
     // Co-designed model values: `table1` holds the campaign's base model value.
     let base = s.base_model();
@@ -322,56 +325,67 @@ pub fn best_csv(s: &RunState) -> String {
         let b = id.get(base);
         let name = ParamId::Model(id);
         let (lo, hi) = space.bounds(name).unwrap_or((f64::NAN, f64::NAN));
-        let _ = writeln!(
-            t,
-            "{name},{},{},true,{},{}",
+        csv.row([
+            name.to_string(),
             fmt_f32(v),
             fmt_f32(f64::from(b)),
+            "true".into(),
             fmt_f32(lo),
-            fmt_f32(hi)
-        );
+            fmt_f32(hi),
+        ]);
     }
+    t.push_str(&csv.text());
     t
 }
 
 /// history.csv: one row per search evaluation.
 pub fn history_csv(s: &RunState) -> String {
     let names = searched(s);
-    let mut t = format!(
-        "method,batch,index,evaluation,role,step,episodes,successes,success_rate,fell_rate,mean_speed_mps,cvar_time_s,cvar_cot,score,{}\n",
-        names.join(",")
-    );
+    let header = [
+        "method",
+        "batch",
+        "index",
+        "evaluation",
+        "role",
+        "step",
+        "episodes",
+        "successes",
+        "success_rate",
+        "fell_rate",
+        "mean_speed_mps",
+        "cvar_time_s",
+        "cvar_cot",
+        "score",
+    ];
+    let mut t = Csv::new(header.iter().map(|h| h.to_string()).chain(names)).text();
     t.push_str(&history_rows(s, 0));
     t
 }
 
 /// The rows of `history.csv` from record `from` on: what a batch appends to the file.
 pub fn history_rows(s: &RunState, from: usize) -> String {
-    let mut t = String::new();
+    let mut t = Csv::rows_only();
     for r in s.archive.records.iter().skip(from) {
         let sc = &r.score;
-        let values: Vec<String> = r.values.iter().map(|v| fmt_f32(*v)).collect();
-        let _ = writeln!(
-            t,
-            "{},{},{},{},{},{:.6},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.8},{}",
-            r.method.name(),
-            r.batch,
-            r.index,
-            r.evaluation,
-            r.role,
-            r.step,
-            sc.episodes,
-            sc.successes,
-            sc.success_rate,
-            sc.fell_rate,
-            sc.mean_speed_mps,
-            sc.cvar_time_s,
-            sc.cvar_cot,
-            sc.score,
-            values.join(",")
-        );
+        let row = [
+            r.method.name().to_string(),
+            r.batch.to_string(),
+            r.index.to_string(),
+            r.evaluation.to_string(),
+            r.role.to_string(),
+            format!("{:.6}", r.step),
+            sc.episodes.to_string(),
+            sc.successes.to_string(),
+            format!("{:.6}", sc.success_rate),
+            format!("{:.6}", sc.fell_rate),
+            format!("{:.6}", sc.mean_speed_mps),
+            format!("{:.6}", sc.cvar_time_s),
+            format!("{:.6}", sc.cvar_cot),
+            format!("{:.8}", sc.score),
+        ];
+        t.row(row.into_iter().chain(r.values.iter().map(|v| fmt_f32(*v))));
     }
-    t
+    t.text()
 }
 
 fn score_cells(sc: &Score) -> String {

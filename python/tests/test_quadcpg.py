@@ -463,3 +463,40 @@ def test_ablation_gives_the_command_lines_json(quadcpg_bin):
         ("tsr", "flat"), ("tsr", "step:0.03"), ("all", "flat"), ("all", "step:0.03")]
     with pytest.raises(ValueError, match="reflex_sets \"tsr,nope\""):
         quadcpg.ablation(reflex_sets=["tsr,nope"])
+
+
+def _csv_rows(path):
+    """The rows of a CSV quadcpg wrote, read by Python's csv module (best.csv's `#` provenance
+    lines are comments)."""
+    import csv
+
+    lines = [ln for ln in path.read_text().splitlines(keepends=True) if not ln.startswith("#")]
+    return list(csv.reader(lines))
+
+
+def test_every_csv_round_trips_through_pythons_csv_module(quadcpg_bin, tmp_path, cli_tiny):
+    label = 'a, "b"'
+    env = tmp_path / "envelope.csv"
+    run_cli(quadcpg_bin, "experiment", "envelope", "--family", "step", "--points", 2, "--starts",
+            2, "--duration", 4, "--backend", "cpu", "--gains",
+            f"{label}={Path(__file__).parents[2] / 'docs' / 'frontier-best.toml'}", "--csv", env)
+    rows = _csv_rows(env)
+    assert rows[0][:2] == ["table", "family"]
+    assert {r[0] for r in rows[1:]} == {"Table 1", label}, "the comma and the quotes survive"
+    run_cli(quadcpg_bin, "simulate", "--batch", 1, "--duration", 2, "--backend", "cpu",
+            "--gains", Path(__file__).parents[2] / "docs" / "preview-round2.toml",
+            "--trace", tmp_path / "trace.csv", "--plot", tmp_path / "plot")
+    run_cli(quadcpg_bin, "experiment", "sensitivity", "--values", "hip_motor.damping", "--lhs",
+            2, "--starts", 2, "--duration", 3, "--backend", "cpu", "--out", tmp_path / "sens")
+    files = [env, tmp_path / "trace.csv", *sorted((tmp_path / "plot").glob("*.csv")),
+             *sorted((tmp_path / "sens").glob("*.csv")), *sorted(cli_tiny.glob("*.csv"))]
+    names = {f.name for f in files}
+    for want in ["trace.csv", "signals.csv", "gait.csv", "ntr_force.csv", "path.csv",
+                 "sensitivity.csv", "lhs.csv", "history.csv", "best.csv", "objective.csv"]:
+        assert want in names, f"{want} written"
+    for f in files:
+        rows = _csv_rows(f)
+        assert len(rows) >= 2, f"{f}: a header and rows"
+        widths = {len(r) for r in rows}
+        assert widths == {len(rows[0])}, f"{f}: every row as wide as its header ({widths})"
+        assert len(set(rows[0])) == len(rows[0]), f"{f}: each column named once"

@@ -4,9 +4,8 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use engine::controller::reflex_list;
-use engine::model::{COORDINATE_NAMES, LEG_NAMES};
 use engine::state::FLAG_FIX_BASE;
-use engine::{Episode, InstanceParams, ModelConsts, NLEGS, Summary};
+use engine::{Episode, InstanceParams, ModelConsts, Summary};
 use serde::Serialize;
 
 use crate::args::SimulateArgs;
@@ -19,7 +18,6 @@ use crate::output::{check_output_path, note, opt, print_json, print_stdout, writ
 use crate::provenance::provenance;
 use crate::telemetry::{samples_of, write_mcap};
 use engine::starts::instance_starts;
-use optimizer::plot::Sample;
 use optimizer::plot::plots;
 
 /// `--plot DIR`: DIR is created if missing, but its parent must exist and DIR must not be a file.
@@ -183,7 +181,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
             write_output(
                 "--trace",
                 path,
-                trace_csv(&samples, &setups[0].gains).as_bytes(),
+                optimizer::plot::trace_csv(&samples, &setups[0].gains).as_bytes(),
             )?;
         }
         let profile = &terrains.profiles[terrains.index_of(0)];
@@ -294,89 +292,6 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
     }
 }
 
-/// The gains of `table` that its schedule moves (a trace shows each as the controller ran it).
-fn scheduled_gains(table: &engine::Gains) -> Vec<engine::GainId> {
-    table.schedule.moved_gains()
-}
-
-/// The CSV header of a trace of a run of `table`.
-fn trace_header(table: &engine::Gains) -> String {
-    let mut cols: Vec<String> = vec!["time".into()];
-    cols.extend(COORDINATE_NAMES.iter().map(|n| format!("q_{n}")));
-    cols.extend(COORDINATE_NAMES.iter().map(|n| format!("qd_{n}")));
-    for leg in LEG_NAMES {
-        cols.push(format!("{leg}_hip_torque"));
-        cols.push(format!("{leg}_knee_torque"));
-    }
-    for suffix in ["ntr", "feed_e", "feed_f", "fx", "fz"] {
-        cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_{suffix}")));
-    }
-    cols.push("contacts".into());
-    cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
-    cols.push("push_force".into());
-    cols.extend(
-        engine::senses::SignalId::ALL
-            .iter()
-            .map(|s| format!("sensed_{s}")),
-    );
-    cols.extend(scheduled_gains(table).iter().map(|g| format!("gain_{g}")));
-    cols.join(",")
-}
-
-/// The trace CSV of instance 0: one row per step taken: time, q, qd, delivered hip and knee
-/// torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the contact bit mask and the
-/// feet's contact bits, the push's force on the trunk (N), the sensed signals after the step
-/// (`sensed_<signal>`), and each gain the table's schedule moves as the controller ran it
-/// (`gain_<name>`).
-fn trace_csv(samples: &[Sample], table: &engine::Gains) -> String {
-    let mut csv = trace_header(table);
-    let scheduled = scheduled_gains(table);
-    csv.push('\n');
-    for sample in samples {
-        let (state, r) = (&sample.state, &sample.report);
-        let mut row = String::with_capacity(1024);
-        let _ = write!(row, "{}", state.time);
-        for v in state.q.iter().chain(state.qd.iter()) {
-            let _ = write!(row, ",{v}");
-        }
-        for t in &r.torque {
-            let _ = write!(row, ",{},{}", t[0], t[1]);
-        }
-        for v in r
-            .feeds
-            .ntr
-            .iter()
-            .chain(r.feeds.extensor.iter())
-            .chain(r.feeds.flexor.iter())
-        {
-            let _ = write!(row, ",{v}");
-        }
-        let forces: Vec<_> = (0..NLEGS).map(|i| r.contact.leg_force(i)).collect();
-        for f in &forces {
-            let _ = write!(row, ",{}", f.x);
-        }
-        for f in &forces {
-            let _ = write!(row, ",{}", f.y);
-        }
-        let _ = write!(row, ",{}", r.contact.contacts);
-        for i in 0..NLEGS {
-            let bit = r.contact.contacts >> engine::state::foot_slot(i) & 1;
-            let _ = write!(row, ",{bit}");
-        }
-        let _ = write!(row, ",{}", r.push_force);
-        for v in &r.neural.sensed {
-            let _ = write!(row, ",{v}");
-        }
-        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&r.gains));
-        for g in &scheduled {
-            let _ = write!(row, ",{}", words[*g as usize]);
-        }
-        row.push('\n');
-        csv.push_str(&row);
-    }
-    csv
-}
-
 /// The human table and summary.
 fn human(out: &SimulateOut) -> String {
     let s = &out.summary;
@@ -456,33 +371,4 @@ fn human(out: &SimulateOut) -> String {
         let _ = writeln!(t, "trace of instance 0 written to {trace}");
     }
     t
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_trace_header_names_every_column_once() {
-        let mut table = engine::Gains::default();
-        let h = trace_header(&table);
-        let cols: Vec<&str> = h.split(',').collect();
-        let unique: std::collections::HashSet<_> = cols.iter().collect();
-        assert_eq!(unique.len(), cols.len());
-        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
-        // 6 sensed signals.
-        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 6);
-        assert_eq!(cols.last(), Some(&"sensed_preview_rough"));
-        // A scheduled gain adds its column, once however many signals move it.
-        table
-            .schedule
-            .set(engine::GainId::u0, engine::senses::SignalId::Pitch, 1.0);
-        table
-            .schedule
-            .set(engine::GainId::u0, engine::senses::SignalId::Stumble, 1.0);
-        let h = trace_header(&table);
-        assert!(h.ends_with(",sensed_preview_rough,gain_u0"), "{h}");
-        assert_eq!(cols[1], "q_x");
-        assert_eq!(cols[12], "qd_x");
-    }
 }

@@ -3,7 +3,6 @@
 //! returns its rows (as `--json` prints them), the files it writes (a CSV, its SVGs and a
 //! Markdown summary) and the summary.
 
-use std::fmt::Write as _;
 
 use engine::controller::{REFLEX_TSR, reflex_list};
 use engine::experiments::{
@@ -13,7 +12,7 @@ use engine::experiments::{
 use engine::{Backend, BackendError, Gains, Model};
 use serde::Serialize;
 
-use crate::plot::line_chart;
+use crate::plot::{Csv, line_chart};
 
 /// The §3 experiments use the CPG with the tonic stretch reflex alone, as the paper's do.
 pub const SECTION3_REFLEXES: u32 = REFLEX_TSR;
@@ -103,21 +102,23 @@ pub fn run(
         Figure::Entrainment => {
             let duration = duration.max(ENTRAINMENT_MIN_DURATION);
             let rows = entrainment(backend, model, gains, &ENTRAINMENT_K, duration)?;
-            let mut csv = String::from(
-                "k_tsr,half_period_s,natural_half_period_s,free_cpg_half_period_s,amplitude_rad\n",
-            );
+            let mut csv = Csv::new([
+                "k_tsr",
+                "half_period_s",
+                "natural_half_period_s",
+                "free_cpg_half_period_s",
+                "amplitude_rad",
+            ]);
             for r in &rows {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{}",
-                    r.k_tsr,
+                csv.row([
+                    r.k_tsr.to_string(),
                     opt(r.half_period_s),
-                    r.natural_half_period_s,
-                    r.free_cpg_half_period_s,
-                    r.amplitude_rad
-                );
+                    r.natural_half_period_s.to_string(),
+                    r.free_cpg_half_period_s.to_string(),
+                    r.amplitude_rad.to_string(),
+                ]);
             }
-            files.push(("entrainment.csv".into(), csv));
+            files.push(("entrainment.csv".into(), csv.text()));
             let pts = |f: fn(&EntrainmentRow) -> Option<f32>| {
                 rows.iter()
                     .map(|r| (f64::from(r.k_tsr), f(r).map(f64::from)))
@@ -211,24 +212,29 @@ pub fn run(
                     f64::from(r.free_cpg_half_period_s)
                 }
             };
-            let mut csv = String::from(
-                "leg_length_m,free_cpg_half_period_s,natural_half_period_s,walking_half_period_s,stance_free_duration_s,stable_rate,joule_per_m,speed_mps\n",
-            );
+            let mut csv = Csv::new([
+                "leg_length_m",
+                "free_cpg_half_period_s",
+                "natural_half_period_s",
+                "walking_half_period_s",
+                "stance_free_duration_s",
+                "stable_rate",
+                "joule_per_m",
+                "speed_mps",
+            ]);
             for r in &rows {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{},{},{}",
-                    r.leg_length_m,
-                    r.free_cpg_half_period_s,
-                    r.natural_half_period_s,
+                csv.row([
+                    r.leg_length_m.to_string(),
+                    r.free_cpg_half_period_s.to_string(),
+                    r.natural_half_period_s.to_string(),
                     opt(r.walking_half_period_s),
                     opt(r.stance_free_duration_s),
-                    r.stable_rate,
+                    r.stable_rate.to_string(),
                     opt(r.joule_per_m),
-                    opt(r.speed_mps)
-                );
+                    opt(r.speed_mps),
+                ]);
             }
-            files.push((format!("{name}.csv"), csv));
+            files.push((format!("{name}.csv"), csv.text()));
             let pts = |f: &dyn Fn(&WalkRow) -> Option<f32>| {
                 rows.iter()
                     .map(|r| (x(r), f(r).map(f64::from)))

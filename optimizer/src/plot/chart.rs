@@ -7,6 +7,8 @@ use std::fmt::Write as _;
 
 use engine::terrains::svg::ticks;
 
+use super::csv_text::Csv;
+
 /// One series of a line chart: `(x, y)` points, a missing y breaking the line.
 pub type Series = Vec<(f64, Option<f64>)>;
 
@@ -175,7 +177,12 @@ pub fn campaign_plot(samples: &[(&str, u64, f64)]) -> (String, String) {
             String::new(),
         );
     }
-    let mut csv = String::from("method,generation,best_success_rate,median_success_rate\n");
+    let mut csv = Csv::new([
+        "method",
+        "generation",
+        "best_success_rate",
+        "median_success_rate",
+    ]);
     let mut series: Vec<(String, Series)> = Vec::new();
     let methods: Vec<String> = {
         let mut v: Vec<String> = groups.keys().map(|k| k.0.clone()).collect();
@@ -199,7 +206,12 @@ pub fn campaign_plot(samples: &[(&str, u64, f64)]) -> (String, String) {
             } else {
                 0.5 * (v[v.len() / 2 - 1] + v[v.len() / 2])
             };
-            let _ = writeln!(csv, "{method},{batch},{top},{mid}");
+            csv.row([
+                method.clone(),
+                batch.to_string(),
+                top.to_string(),
+                mid.to_string(),
+            ]);
             best.push((*batch as f64, Some(top)));
             median.push((*batch as f64, Some(mid)));
         }
@@ -217,7 +229,7 @@ pub fn campaign_plot(samples: &[(&str, u64, f64)]) -> (String, String) {
             "success rate",
             &named,
         ),
-        csv,
+        csv.text(),
     )
 }
 

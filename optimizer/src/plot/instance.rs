@@ -16,11 +16,13 @@ use engine::NLEGS;
 use engine::model::LEG_NAMES;
 use engine::state::foot_slot;
 use engine::terrains::Profile;
+use engine::model::COORDINATE_NAMES;
 
 use engine::senses::SignalId;
 use engine::{Gains, NeuralState, State, StepReport};
 
 use super::chart::{Axis, polyline, range, text};
+use super::csv_text::Csv;
 
 /// One recorded step: the state after it and what it measured.
 #[derive(Clone, Copy, Debug)]
@@ -64,25 +66,28 @@ fn ntr_force(samples: &[Sample]) -> (String, String) {
         .iter()
         .map(|&i| f64::from(samples[i].state.time))
         .collect();
-    let mut csv = String::from("time");
+    let mut header = vec!["time".to_string()];
     for leg in LEG_NAMES {
-        let _ = write!(csv, ",{leg}_ntr,{leg}_fz,{leg}_supporting");
+        header.extend([
+            format!("{leg}_ntr"),
+            format!("{leg}_fz"),
+            format!("{leg}_supporting"),
+        ]);
     }
-    csv.push('\n');
+    let mut csv = Csv::new(header);
     for (k, &i) in idx.iter().enumerate() {
-        let _ = write!(csv, "{}", t[k]);
+        let s = &samples[i];
+        let mut row = vec![t[k].to_string()];
         for leg in 0..NLEGS {
-            let s = &samples[i];
-            let _ = write!(
-                csv,
-                ",{},{},{}",
-                s.report.feeds.ntr[leg],
-                s.report.contact.leg_force(leg).y,
-                supporting(s, leg) as u8
-            );
+            row.extend([
+                s.report.feeds.ntr[leg].to_string(),
+                s.report.contact.leg_force(leg).y.to_string(),
+                u8::from(supporting(s, leg)).to_string(),
+            ]);
         }
-        csv.push('\n');
+        csv.row(row);
     }
+    let csv = csv.text();
     let (w, panel_h, gap, left) = (1000.0, 90.0, 30.0, 70.0);
     let h = 40.0 + NLEGS as f64 * 2.0 * (panel_h + gap);
     let mut svg = terrains::svg::document(w, h, "");
@@ -194,7 +199,7 @@ fn ntr_force(samples: &[Sample]) -> (String, String) {
 
 /// The gait diagram: per leg, the intervals its foot is on the ground.
 fn gait(samples: &[Sample]) -> (String, String) {
-    let mut csv = String::from("leg,start_s,end_s\n");
+    let mut csv = Csv::new(["leg", "start_s", "end_s"]);
     let mut bars: Vec<(usize, f64, f64)> = Vec::new();
     for leg in 0..NLEGS {
         let mut start: Option<f64> = None;
@@ -215,8 +220,9 @@ fn gait(samples: &[Sample]) -> (String, String) {
         }
     }
     for (leg, a, b) in &bars {
-        let _ = writeln!(csv, "{},{a},{b}", LEG_NAMES[*leg]);
+        csv.row([LEG_NAMES[*leg].to_string(), a.to_string(), b.to_string()]);
     }
+    let csv = csv.text();
     let t_end = samples.last().map_or(1.0, |s| f64::from(s.state.time));
     let (w, row, left) = (1000.0, 30.0, 50.0);
     let h = 60.0 + NLEGS as f64 * row;
@@ -296,18 +302,13 @@ fn signals(samples: &[Sample], table: &Gains) -> (String, String) {
             Some(base),
         ));
     }
-    let mut csv = String::from("time");
-    for (name, ..) in &rows {
-        let _ = write!(csv, ",{name}");
-    }
-    csv.push('\n');
+    let header = rows.iter().map(|(name, ..)| name.to_string());
+    let mut csv = Csv::new(std::iter::once("time".to_string()).chain(header));
     for (k, tk) in t.iter().enumerate() {
-        let _ = write!(csv, "{tk}");
-        for (_, _, v, _) in &rows {
-            let _ = write!(csv, ",{}", v[k]);
-        }
-        csv.push('\n');
+        let values = rows.iter().map(|(_, _, v, _)| v[k].to_string());
+        csv.row(std::iter::once(tk.to_string()).chain(values));
     }
+    let csv = csv.text();
     let (w, panel_h, gap, left) = (1000.0, 60.0, 26.0, 70.0);
     let h = 40.0 + rows.len() as f64 * (panel_h + gap);
     let mut svg = terrains::svg::document(w, h, "");
@@ -361,10 +362,11 @@ pub fn plots(profile: &Profile, samples: &[Sample], table: &Gains) -> Vec<PlotFi
         .iter()
         .map(|&i| (samples[i].state.q[0], samples[i].state.q[1]))
         .collect();
-    let mut path_csv = String::from("x_m,z_m\n");
+    let mut path_csv = Csv::new(["x_m", "z_m"]);
     for (x, z) in &path {
-        let _ = writeln!(path_csv, "{x},{z}");
+        path_csv.row([x.to_string(), z.to_string()]);
     }
+    let path_csv = path_csv.text();
     let x_hi = path.iter().map(|p| p.0).fold(profile.goal_x, f32::max) + 0.5;
     let terrain_svg = engine::terrains::profile_svg(profile, (-0.5, x_hi), Some(&path));
     vec![
@@ -401,4 +403,84 @@ pub fn plots(profile: &Profile, samples: &[Sample], table: &Gains) -> Vec<PlotFi
             contents: signals_csv,
         },
     ]
+}
+
+/// The CSV header of a trace of a run of `table` (`simulate --trace`).
+pub fn trace_header(table: &Gains) -> Vec<String> {
+    let mut cols: Vec<String> = vec!["time".into()];
+    cols.extend(COORDINATE_NAMES.iter().map(|n| format!("q_{n}")));
+    cols.extend(COORDINATE_NAMES.iter().map(|n| format!("qd_{n}")));
+    for leg in LEG_NAMES {
+        cols.push(format!("{leg}_hip_torque"));
+        cols.push(format!("{leg}_knee_torque"));
+    }
+    for suffix in ["ntr", "feed_e", "feed_f", "fx", "fz"] {
+        cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_{suffix}")));
+    }
+    cols.push("contacts".into());
+    cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
+    cols.push("push_force".into());
+    cols.extend(SignalId::ALL.iter().map(|s| format!("sensed_{s}")));
+    cols.extend(table.schedule.moved_gains().iter().map(|g| format!("gain_{g}")));
+    cols
+}
+
+/// The trace CSV of one instance (`simulate --trace`): one row per step taken: time, q, qd,
+/// delivered hip and knee torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the
+/// contact bit mask and the feet's contact bits, the push's force on the trunk (N), the sensed
+/// signals after the step (`sensed_<signal>`), and each gain the table's schedule moves as the
+/// controller ran it (`gain_<name>`).
+pub fn trace_csv(samples: &[Sample], table: &Gains) -> String {
+    let mut csv = Csv::new(trace_header(table));
+    let scheduled = table.schedule.moved_gains();
+    for sample in samples {
+        let (state, r) = (&sample.state, &sample.report);
+        let mut row: Vec<String> = Vec::with_capacity(96);
+        row.push(state.time.to_string());
+        row.extend(state.q.iter().chain(state.qd.iter()).map(f32::to_string));
+        for t in &r.torque {
+            row.extend([t[0].to_string(), t[1].to_string()]);
+        }
+        let feeds = r.feeds.ntr.iter().chain(&r.feeds.extensor).chain(&r.feeds.flexor);
+        row.extend(feeds.map(f32::to_string));
+        let forces: Vec<_> = (0..NLEGS).map(|i| r.contact.leg_force(i)).collect();
+        row.extend(forces.iter().map(|f| f.x.to_string()));
+        row.extend(forces.iter().map(|f| f.y.to_string()));
+        row.push(r.contact.contacts.to_string());
+        row.extend((0..NLEGS).map(|i| (r.contact.contacts >> foot_slot(i) & 1).to_string()));
+        row.push(r.push_force.to_string());
+        row.extend(r.neural.sensed.iter().map(f32::to_string));
+        let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&r.gains));
+        row.extend(scheduled.iter().map(|g| words[*g as usize].to_string()));
+        csv.row(row);
+    }
+    csv.text()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_trace_header_names_every_column_once() {
+        let mut table = Gains::default();
+        let cols = trace_header(&table);
+        let unique: std::collections::HashSet<_> = cols.iter().collect();
+        assert_eq!(unique.len(), cols.len());
+        // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
+        // 6 sensed signals.
+        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 6);
+        assert_eq!(cols.last().map(String::as_str), Some("sensed_preview_rough"));
+        // A scheduled gain adds its column, once however many signals move it.
+        table
+            .schedule
+            .set(engine::GainId::u0, SignalId::Pitch, 1.0);
+        table
+            .schedule
+            .set(engine::GainId::u0, SignalId::Stumble, 1.0);
+        let h = trace_header(&table).join(",");
+        assert!(h.ends_with(",sensed_preview_rough,gain_u0"), "{h}");
+        assert_eq!(cols[1], "q_x");
+        assert_eq!(cols[12], "qd_x");
+    }
 }

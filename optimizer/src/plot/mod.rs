@@ -6,6 +6,7 @@
 //! - [`instance`]: one instance's run, from its trace ([`Sample`]s): N_Tr and the vertical force
 //!   per leg (`ntr_force.svg`), the gait diagram (`gait.svg`), the terrain with the trunk's path;
 //! - [`animation`]: the animated SVG of `simulate --animate`;
+//! - [`csv_text`]: every CSV beside them, through the `csv` crate (one quoting rule);
 //! - the envelope's curves are [`crate::experiments::envelope`]'s `svg`, on these primitives, and the basin's
 //!   tornado chart (`sensitivity.svg`) is [`crate::experiments::sensitivity`]'s; the terrain's picture is
 //!   [`terrains::svg`], whose escape this is.
@@ -15,9 +16,11 @@
 
 pub mod animation;
 pub mod chart;
+pub mod csv_text;
 pub mod instance;
 
 pub use animation::{FRAME_S, animation_svg, frame_rows};
 pub use chart::{Axis, Series, campaign_plot, line_chart, polyline, range, text};
+pub use csv_text::Csv;
 pub use engine::terrains::svg::escape;
-pub use instance::{MAX_POINTS, PlotFile, Sample, plots, supporting};
+pub use instance::{MAX_POINTS, PlotFile, Sample, plots, supporting, trace_csv, trace_header};

@@ -3,7 +3,7 @@
 use std::fmt::Write as _;
 
 use super::{Curve, Edge, Envelope, Family};
-use crate::plot::{Axis, escape, polyline, text};
+use crate::plot::{Axis, Csv, escape, polyline, text};
 
 impl Envelope {
     /// The curves of one family, in table order.
@@ -59,31 +59,41 @@ impl Envelope {
 
     /// One CSV row per table, family and point.
     pub fn csv(&self) -> String {
-        let mut s = String::from(
-            "table,family,unit,value,terrain,starts,successes,success_rate,ci95_low,ci95_high,fell_rate,stalled_rate,mean_time_s\n",
-        );
+        let mut csv = Csv::new([
+            "table",
+            "family",
+            "unit",
+            "value",
+            "terrain",
+            "starts",
+            "successes",
+            "success_rate",
+            "ci95_low",
+            "ci95_high",
+            "fell_rate",
+            "stalled_rate",
+            "mean_time_s",
+        ]);
         for c in &self.curves {
             for p in &c.points {
-                let _ = writeln!(
-                    s,
-                    "{},{},{},{},{},{},{},{},{},{},{},{},{}",
-                    csv_field(&c.table),
-                    c.family.name(),
-                    c.unit,
-                    p.value,
-                    p.terrain,
-                    p.starts,
-                    p.successes,
-                    p.success_rate,
-                    p.ci95[0],
-                    p.ci95[1],
-                    p.fell_rate,
-                    p.stalled_rate,
-                    p.mean_time_s.map_or(String::new(), |t| format!("{t}"))
-                );
+                csv.row([
+                    c.table.clone(),
+                    c.family.name().to_string(),
+                    c.unit.clone(),
+                    p.value.to_string(),
+                    p.terrain.clone(),
+                    p.starts.to_string(),
+                    p.successes.to_string(),
+                    p.success_rate.to_string(),
+                    p.ci95[0].to_string(),
+                    p.ci95[1].to_string(),
+                    p.fell_rate.to_string(),
+                    p.stalled_rate.to_string(),
+                    p.mean_time_s.map_or(String::new(), |t| t.to_string()),
+                ]);
             }
         }
-        s
+        csv.text()
     }
 
     /// The table of edges: per family, each table's 90% and 50% edges.
@@ -324,12 +334,4 @@ fn edge_text(e: &Edge) -> String {
 
 fn truncate(s: &str, n: usize) -> String {
     s.chars().take(n).collect()
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }

@@ -15,6 +15,8 @@ use engine::unstated::{UNSTATED, Unstated, unstated, unstated_names};
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::Serialize;
 
+use crate::plot::Csv;
+
 mod tornado;
 
 /// The share of flat starts that must cross for flat walking to hold.
@@ -250,48 +252,42 @@ impl SensitivitySpec {
 impl Sensitivity {
     /// `sensitivity.csv`: one row per value and factor of the one-at-a-time sweep.
     pub fn csv(&self) -> String {
-        let mut csv = String::from("value,default,factor,flat_rate,course_rate,refused\n");
+        let mut csv = Csv::new([
+            "value",
+            "default",
+            "factor",
+            "flat_rate",
+            "course_rate",
+            "refused",
+        ]);
         for s in &self.values {
             for (f, p) in s.factors.iter().zip(&s.points) {
-                let _ = writeln!(
-                    csv,
-                    "{},{},{},{},{},{}",
-                    s.name,
-                    s.default,
-                    f,
-                    p.flat_rate,
-                    p.course_rate,
-                    p.refused
-                        .as_deref()
-                        .map_or(String::new(), |r| format!("\"{}\"", r.replace('"', "'")))
-                );
+                csv.row([
+                    s.name.to_string(),
+                    s.default.to_string(),
+                    f.to_string(),
+                    p.flat_rate.to_string(),
+                    p.course_rate.to_string(),
+                    p.refused.clone().unwrap_or_default(),
+                ]);
             }
         }
-        csv
+        csv.text()
     }
 
     /// `lhs.csv`: one row per hypercube sample, its factor on each value and what it did.
     pub fn lhs_csv(&self) -> String {
-        let mut csv = self
-            .values
-            .iter()
-            .map(|v| v.name)
-            .collect::<Vec<_>>()
-            .join(",");
-        csv.push_str(",flat_rate,course_rate,refused\n");
+        let header = self.values.iter().map(|v| v.name.to_string());
+        let mut csv = Csv::new(header.chain(["flat_rate", "course_rate", "refused"].map(String::from)));
         for s in &self.lhs {
-            for f in &s.factors {
-                let _ = write!(csv, "{f},");
-            }
-            let _ = writeln!(
-                csv,
-                "{},{},{}",
-                s.result.flat_rate,
-                s.result.course_rate,
-                u8::from(s.result.refused.is_some())
-            );
+            let factors = s.factors.iter().map(f32::to_string);
+            csv.row(factors.chain([
+                s.result.flat_rate.to_string(),
+                s.result.course_rate.to_string(),
+                u8::from(s.result.refused.is_some()).to_string(),
+            ]));
         }
-        csv
+        csv.text()
     }
 
     /// `summary.md`: the basin of each value and the hypercube's share that holds.
