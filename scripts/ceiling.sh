@@ -151,7 +151,8 @@ for f in $SHIP; do
             [ "$s" = "$SEED" ] && name=specialist-$f
             rate=$("$Q" simulate --terrain "$f:$h" --gains "$OUT/$name/best.toml" --batch 512 \
                 --seed 7 --duration 20 --backend cpu --knee-falls --json |
-                python3 -c "import json, sys; print(json.load(sys.stdin)['summary']['success_rate'])")
+                python3 -c "import json, sys; s = json.load(sys.stdin)['summary']
+print(s['success_rate'], *s['ci95'])")
             echo "$f $s $h $rate" >> "$OUT/fine.txt"
         done
     done
@@ -201,9 +202,9 @@ for f in $SHIP; do
     } > "docs/specialists/$f-best.toml"
 done
 budget=$(grep -m1 '^episodes = ' "$OUT/specialist-${FAMILIES%% *}.toml" | cut -d' ' -f3)
-python3 - "$OUT" "$FAMILIES" "$rev" "$machine" "$budget" "$EPISODES" "$HELDOUT_SEED" "$SEED" \
+Q="$Q" python3 - "$OUT" "$FAMILIES" "$rev" "$machine" "$budget" "$EPISODES" "$HELDOUT_SEED" "$SEED" \
     "$*" "$STARTS" "$SHIP" "$REPEAT_SEEDS" "$PAIRS" > "$PAGE.tmp" <<'EOF'
-import json, math, sys
+import json, os, subprocess, sys
 out, families, rev, machine, budget, episodes, hseed, seed, args, starts, ship, repeat, pairs = sys.argv[1:14]
 families = families.split()
 names = [line.split(" ", 1) for line in open(f"{out}/tables.txt").read().splitlines()]
@@ -217,11 +218,10 @@ rate = {n: {r["family"]: r["success_rate"] for r in s["families"]} for n, s in s
 generalists = [n for n, _ in names if n.startswith("table-")]
 
 def wilson(k, n):
-    z = 1.96
-    p = k / n
-    c = (p + z * z / (2 * n)) / (1 + z * z / n)
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return c - h, c + h
+    """The tool's own Wilson 95% interval (`quadcpg docs wilson`), as every table reports it."""
+    out = subprocess.run([os.environ["Q"], "docs", "wilson", str(k), str(n)], check=True,
+                         capture_output=True, text=True).stdout
+    return tuple(json.loads(out)["ci95"])
 
 def pct(x):
     return f"{100 * x:.1f}%"
@@ -317,8 +317,8 @@ if fine:
     print()
     print("| specialist | master seed | terrain | success (512 starts) | Wilson 95% |")
     print("| --- | --- | --- | --- | --- |")
-    for f, sd, h, r in fine:
-        lo, hi = wilson(round(float(r) * 512), 512)
+    for f, sd, h, r, lo, hi in fine:
+        lo, hi = float(lo), float(hi)
         print(f"| {f} | {sd} | `{f}:{h}` ({100 * float(h):.2f} cm) | {pct(float(r))} | "
               f"[{lo:.3f}, {hi:.3f}] |")
 EOF

@@ -88,6 +88,17 @@ pub enum DocsAction {
         #[arg(long, value_name = "DIR")]
         src: Option<PathBuf>,
     },
+    /// The Wilson 95% interval of SUCCESSES in N, as every table of the tool gives it
+    /// (`optimizer::objective::wilson95`), as one JSON object: for scripts that count successes
+    /// themselves.
+    Wilson {
+        /// Successes.
+        #[arg(value_name = "SUCCESSES")]
+        successes: u64,
+        /// Trials (at least SUCCESSES).
+        #[arg(value_name = "N")]
+        n: u64,
+    },
 }
 
 /// Which experiment.

@@ -1312,3 +1312,41 @@ fn an_animation_draws_the_push_while_it_acts_and_not_otherwise() {
             .contains("id=\"push\"")
     );
 }
+
+#[test]
+fn docs_wilson_is_the_interval_every_table_reports() {
+    // Known values of the Wilson score interval at z = 1.96 (Newcombe 1998, Table I: 0/10 and
+    // 5/10), clamped to [0, 1].
+    let v = json_of(&["docs", "wilson", "5", "10"]);
+    let ci: Vec<f64> = serde_json::from_value(v["ci95"].clone()).unwrap();
+    assert!(
+        (ci[0] - 0.2366).abs() < 1e-4 && (ci[1] - 0.7634).abs() < 1e-4,
+        "{v}"
+    );
+    let v = json_of(&["docs", "wilson", "0", "10"]);
+    assert_eq!(v["ci95"][0].as_f64(), Some(0.0));
+    assert!(
+        (v["ci95"][1].as_f64().unwrap() - 0.2775).abs() < 1e-4,
+        "{v}"
+    );
+    // The same interval simulate gives its count.
+    let sim = json_of(&[
+        "simulate",
+        "--batch",
+        "6",
+        "--duration",
+        "6",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let k = sim["summary"]["successes"].as_u64().unwrap().to_string();
+    let w = json_of(&["docs", "wilson", &k, "6"]);
+    assert_eq!(w["ci95"], sim["summary"]["ci95"]);
+    for bad in [["3", "2"], ["1", "0"]] {
+        assert_bad_input(
+            &quadcpg(&["docs", "wilson", bad[0], bad[1]]),
+            &["docs wilson", "SUCCESSES <= N"],
+        );
+    }
+}

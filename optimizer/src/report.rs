@@ -9,9 +9,9 @@ use engine::senses::SignalId;
 use engine::{GAIN_BOUNDS, GainId, Gains};
 
 use crate::objective::Score;
+use crate::plot::Csv;
 use crate::run::{RunState, Stage};
 use crate::search::space::{ModelValues, ParamId};
-use crate::plot::Csv;
 
 /// An export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -1,6 +1,7 @@
 //! `quadcpg docs` (hidden): the book's generated reference pages (`cli`: every command's help;
 //! `campaign`: the campaign-file reference from the embedded presets), and `check`, which holds
-//! Markdown files' links, command lines and campaign blocks against the files and the CLI.
+//! Markdown files' links, command lines and campaign blocks against the files and the CLI;
+//! `wilson`, the tool's one Wilson interval for scripts that count successes themselves.
 //! `scripts/reference.sh` writes the pages; `cli/tests/docs.rs` checks that they are current.
 
 use std::path::PathBuf;
@@ -26,7 +27,24 @@ pub fn run(a: &DocsArgs) -> CliResult<()> {
         DocsAction::Campaign => print_stdout(&optimizer::presets::reference_markdown()),
         DocsAction::Check { files } => check(files),
         DocsAction::Book { dir, src } => book(dir, src.as_deref()),
+        DocsAction::Wilson { successes, n } => wilson(*successes, *n),
     }
+}
+
+/// `docs wilson K N`: `{"successes": K, "n": N, "rate": K/N, "ci95": [lo, hi]}`.
+fn wilson(successes: u64, n: u64) -> CliResult<()> {
+    if n == 0 || successes > n {
+        return Err(bad(format!(
+            "docs wilson {successes} {n}: expected 0 <= SUCCESSES <= N and N >= 1"
+        )));
+    }
+    let v = serde_json::json!({
+        "successes": successes,
+        "n": n,
+        "rate": successes as f64 / n as f64,
+        "ci95": optimizer::objective::wilson95(successes, n),
+    });
+    print_stdout(&format!("{v}\n"))
 }
 
 /// The command line as clap defines it, help at a fixed width.

@@ -3,7 +3,6 @@
 //! returns its rows (as `--json` prints them), the files it writes (a CSV, its SVGs and a
 //! Markdown summary) and the summary.
 
-
 use engine::controller::{REFLEX_TSR, reflex_list};
 use engine::experiments::{
     ENTRAINMENT_K, EntrainmentRow, LEG_LENGTHS, WalkRow, cpg_half_periods, cpg_period_sweep,

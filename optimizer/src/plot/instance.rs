@@ -13,10 +13,10 @@
 use std::fmt::Write as _;
 
 use engine::NLEGS;
+use engine::model::COORDINATE_NAMES;
 use engine::model::LEG_NAMES;
 use engine::state::foot_slot;
 use engine::terrains::Profile;
-use engine::model::COORDINATE_NAMES;
 
 use engine::senses::SignalId;
 use engine::{Gains, NeuralState, State, StepReport};
@@ -421,7 +421,13 @@ pub fn trace_header(table: &Gains) -> Vec<String> {
     cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
     cols.push("push_force".into());
     cols.extend(SignalId::ALL.iter().map(|s| format!("sensed_{s}")));
-    cols.extend(table.schedule.moved_gains().iter().map(|g| format!("gain_{g}")));
+    cols.extend(
+        table
+            .schedule
+            .moved_gains()
+            .iter()
+            .map(|g| format!("gain_{g}")),
+    );
     cols
 }
 
@@ -441,7 +447,12 @@ pub fn trace_csv(samples: &[Sample], table: &Gains) -> String {
         for t in &r.torque {
             row.extend([t[0].to_string(), t[1].to_string()]);
         }
-        let feeds = r.feeds.ntr.iter().chain(&r.feeds.extensor).chain(&r.feeds.flexor);
+        let feeds = r
+            .feeds
+            .ntr
+            .iter()
+            .chain(&r.feeds.extensor)
+            .chain(&r.feeds.flexor);
         row.extend(feeds.map(f32::to_string));
         let forces: Vec<_> = (0..NLEGS).map(|i| r.contact.leg_force(i)).collect();
         row.extend(forces.iter().map(|f| f.x.to_string()));
@@ -470,11 +481,12 @@ mod tests {
         // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
         // 6 sensed signals.
         assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 6);
-        assert_eq!(cols.last().map(String::as_str), Some("sensed_preview_rough"));
+        assert_eq!(
+            cols.last().map(String::as_str),
+            Some("sensed_preview_rough")
+        );
         // A scheduled gain adds its column, once however many signals move it.
-        table
-            .schedule
-            .set(engine::GainId::u0, SignalId::Pitch, 1.0);
+        table.schedule.set(engine::GainId::u0, SignalId::Pitch, 1.0);
         table
             .schedule
             .set(engine::GainId::u0, SignalId::Stumble, 1.0);

@@ -544,7 +544,10 @@ impl EnvelopeSpec {
         let mut points = self.run_points(model, reflexes, backend, &grids)?;
         let mut episodes =
             self.tables.len() * self.starts * grids.iter().map(|g| g.values.len()).sum::<usize>();
-        while self.extend {
+        loop {
+            if !self.extend {
+                break;
+            }
             // Each grid's widening, where one is due, and which grid it widens.
             let wider: Vec<(usize, Grid)> = grids
                 .iter()

@@ -278,7 +278,8 @@ impl Sensitivity {
     /// `lhs.csv`: one row per hypercube sample, its factor on each value and what it did.
     pub fn lhs_csv(&self) -> String {
         let header = self.values.iter().map(|v| v.name.to_string());
-        let mut csv = Csv::new(header.chain(["flat_rate", "course_rate", "refused"].map(String::from)));
+        let mut csv =
+            Csv::new(header.chain(["flat_rate", "course_rate", "refused"].map(String::from)));
         for s in &self.lhs {
             let factors = s.factors.iter().map(f32::to_string);
             csv.row(factors.chain([
