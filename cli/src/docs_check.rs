@@ -4,8 +4,9 @@
 //!   `[label]: path` and HTML `<img src>` / `<a href>` names an existing file or directory,
 //!   relative to the page's own directory (a symlinked page: the link's directory, not its
 //!   target's). `#anchor` and `?query` are cut off; URLs (`http:`, `mailto:`, any scheme) and
-//!   pure anchors are not checked. Links in code (fenced blocks, inline spans) and in HTML
-//!   comments are not links.
+//!   pure anchors are not checked. Links in code (fenced and indented blocks, inline spans) and
+//!   in HTML comments are not links. The page is parsed by `pulldown-cmark`, the parser mdBook
+//!   renders it with.
 //! - **Commands**: every `quadcpg …` command line parses as the binary would parse it: in a fenced
 //!   block whose info is `sh`, `bash`, `shell`, `console` (there only lines after a `$ ` prompt),
 //!   `text` or nothing, and in inline code spans. A line may start with a `$ ` prompt and
@@ -90,34 +91,38 @@ struct Fence {
     lines: Vec<(usize, String)>,
 }
 
-/// Splits `text` into its fenced code blocks and the rest (the prose: the same lines, with every
-/// fence line left empty).
-fn split_fences(text: &str) -> (Vec<Fence>, String) {
-    let mut fences = Vec::new();
-    let mut prose = String::with_capacity(text.len());
-    // (fence character, its run length, indentation, the block so far)
-    let mut open: Option<(char, usize, usize, Fence)> = None;
-    for (i, line) in text.lines().enumerate() {
-        let n = i + 1;
-        let indent = line.len() - line.trim_start().len();
-        let t = line.trim_start();
-        if let Some((ch, len, fence_indent, fence)) = &mut open {
-            let run = t.chars().take_while(|c| c == ch).count();
-            if run >= *len && t[run..].trim().is_empty() {
-                fences.push(std::mem::take(fence));
-                open = None;
-            } else {
-                let strip = indent.min(*fence_indent);
-                fence.lines.push((n, line[strip..].to_string()));
-            }
-            prose.push('\n');
-            continue;
-        }
-        let ch = t.chars().next().unwrap_or(' ');
-        let run = t.chars().take_while(|&c| c == ch).count();
-        if matches!(ch, '`' | '~') && run >= 3 {
-            let info = t[run..].trim();
-            if ch == '~' || !info.contains('`') {
+/// What a page holds, as pulldown-cmark parses it: its fenced code blocks, its inline code
+/// spans and its link destinations, each with its line. Indented code blocks are code (neither
+/// commands nor links); HTML comments are not links.
+#[derive(Debug, Default, PartialEq, Eq)]
+struct Page {
+    fences: Vec<Fence>,
+    spans: Vec<(usize, String)>,
+    links: Vec<(usize, String)>,
+}
+
+/// Parses `text` (CommonMark with tables, footnotes and strikethrough, as mdBook renders it).
+fn parse_page(text: &str) -> Page {
+    use pulldown_cmark::{CodeBlockKind, Event, LinkType, Options, Parser, Tag, TagEnd};
+    let starts = line_starts(text);
+    let line = |at: usize| line_at(&starts, at);
+    let options =
+        Options::ENABLE_TABLES | Options::ENABLE_FOOTNOTES | Options::ENABLE_STRIKETHROUGH;
+    let parser = Parser::new_ext(text, options);
+    let mut page = Page::default();
+    // Reference definitions, `[label]: destination`, at their own line (a link that uses one
+    // is checked there, once).
+    for (_, def) in parser.reference_definitions().iter() {
+        page.links
+            .push((line(def.span.start), def.dest.to_string()));
+    }
+    // The fenced block being read: the block and its text so far.
+    let mut open: Option<(Fence, String)> = None;
+    let mut in_indented = false;
+    for (event, range) in parser.into_offset_iter() {
+        match event {
+            Event::Start(Tag::CodeBlock(CodeBlockKind::Fenced(info))) => {
+                let info = info.trim().to_string();
                 let lang = info
                     .split(|c: char| c.is_whitespace() || c == ',' || c == '{')
                     .next()
@@ -125,22 +130,59 @@ fn split_fences(text: &str) -> (Vec<Fence>, String) {
                     .to_lowercase();
                 let fence = Fence {
                     lang,
-                    info: info.to_string(),
-                    open_line: n,
+                    info,
+                    open_line: line(range.start),
                     lines: Vec::new(),
                 };
-                open = Some((ch, run, indent, fence));
-                prose.push('\n');
-                continue;
+                open = Some((fence, String::new()));
             }
+            Event::Start(Tag::CodeBlock(CodeBlockKind::Indented)) => in_indented = true,
+            Event::Text(t) if open.is_some() => {
+                if let Some((_, body)) = &mut open {
+                    body.push_str(&t);
+                }
+            }
+            Event::End(TagEnd::CodeBlock) => {
+                in_indented = false;
+                if let Some((mut fence, body)) = open.take() {
+                    let first = fence.open_line + 1;
+                    fence.lines = body
+                        .lines()
+                        .enumerate()
+                        .map(|(k, l)| (first + k, l.to_string()))
+                        .collect();
+                    page.fences.push(fence);
+                }
+            }
+            Event::Code(c) if !in_indented => {
+                page.spans.push((line(range.start), c.trim().to_string()));
+            }
+            Event::Start(Tag::Link {
+                link_type,
+                dest_url,
+                ..
+            })
+            | Event::Start(Tag::Image {
+                link_type,
+                dest_url,
+                ..
+            }) if matches!(link_type, LinkType::Inline) => {
+                // The destination's own line: a link's text may span lines before it.
+                let at = text[range.clone()]
+                    .rfind("](")
+                    .map_or(range.start, |k| range.start + k);
+                page.links.push((line(at), dest_url.to_string()));
+            }
+            Event::Html(h) | Event::InlineHtml(h) => {
+                for (k, dest) in html_links(&h) {
+                    page.links.push((line(range.start + k), dest));
+                }
+            }
+            _ => {}
         }
-        prose.push_str(line);
-        prose.push('\n');
     }
-    if let Some((_, _, _, fence)) = open {
-        fences.push(fence);
-    }
-    (fences, prose)
+    page.links.sort_by_key(|l| l.0);
+    page
 }
 
 /// Where each line starts in `text`, for [`line_at`].
@@ -155,155 +197,47 @@ fn line_at(starts: &[usize], at: usize) -> usize {
     starts.partition_point(|&s| s <= at)
 }
 
-/// Where the paragraph around `from` ends: the next line holding only whitespace, or the end.
-fn paragraph_end(text: &str, from: usize) -> usize {
-    let mut at = from;
-    while let Some(nl) = text[at..].find('\n') {
-        let next = at + nl + 1;
-        let line_end = text[next..].find('\n').map_or(text.len(), |e| next + e);
-        if text[next..line_end].trim().is_empty() {
-            return next;
-        }
-        at = next;
-    }
-    text.len()
-}
-
-/// The prose's inline code spans (line, content) and the prose with every code span and HTML
-/// comment blanked out (so that what is left holds the links).
-fn code_spans(prose: &str) -> (Vec<(usize, String)>, String) {
-    let starts = line_starts(prose);
-    let b = prose.as_bytes();
-    let mut masked = b.to_vec();
-    let blank = |masked: &mut Vec<u8>, from: usize, to: usize| {
-        for c in &mut masked[from..to] {
-            if *c != b'\n' {
-                *c = b' ';
-            }
-        }
-    };
-    let mut spans = Vec::new();
-    let mut i = 0;
-    while i < b.len() {
-        match b[i] {
-            b'\\' if b.get(i + 1).is_some_and(u8::is_ascii_punctuation) => i += 2,
-            b'<' if prose[i..].starts_with("<!--") => {
-                let end = prose[i + 4..]
-                    .find("-->")
-                    .map_or(b.len(), |e| i + 4 + e + 3);
-                blank(&mut masked, i, end);
-                i = end;
-            }
-            b'`' => {
-                let run = b[i..].iter().take_while(|&&c| c == b'`').count();
-                let limit = paragraph_end(prose, i);
-                let mut j = i + run;
-                let mut close = None;
-                while j < limit {
-                    if b[j] == b'`' {
-                        let r = b[j..limit].iter().take_while(|&&c| c == b'`').count();
-                        if r == run {
-                            close = Some(j);
-                            break;
-                        }
-                        j += r;
-                    } else {
-                        j += 1;
-                    }
-                }
-                match close {
-                    Some(j) => {
-                        let content = prose[i + run..j].replace('\n', " ");
-                        spans.push((line_at(&starts, i), content.trim().to_string()));
-                        blank(&mut masked, i, j + run);
-                        i = j + run;
-                    }
-                    None => i += run,
-                }
-            }
-            _ => i += 1,
-        }
-    }
-    let masked = String::from_utf8(masked).expect("only ASCII bytes were replaced, by spaces");
-    (spans, masked)
-}
-
-/// Every link destination in the masked prose, with its line.
-fn links(masked: &str) -> Vec<(usize, String)> {
-    let starts = line_starts(masked);
+/// The `src` of `<img>` and the `href` of `<a>` tags in an HTML fragment, with their byte offsets
+/// (HTML comments skipped).
+fn html_links(html: &str) -> Vec<(usize, String)> {
+    let lower = html.to_ascii_lowercase();
     let mut out = Vec::new();
-    // Inline links and images: `](destination "title")`.
-    for (at, _) in masked.match_indices("](") {
-        let from = at + 2;
-        let rest = &masked[from..];
-        let skipped = rest.len() - rest.trim_start().len();
-        let rest = rest.trim_start();
-        let dest = if let Some(r) = rest.strip_prefix('<') {
-            r.find('>').map(|e| r[..e].to_string())
-        } else {
-            let mut depth = 0usize;
-            let end = rest
-                .char_indices()
-                .find(|&(_, c)| {
-                    if c == '(' {
-                        depth += 1;
-                    } else if c == ')' {
-                        if depth == 0 {
-                            return true;
-                        }
-                        depth -= 1;
-                    }
-                    c.is_whitespace()
-                })
-                .map_or(rest.len(), |(e, _)| e);
-            Some(rest[..end].to_string())
-        };
-        if let Some(d) = dest {
-            out.push((line_at(&starts, from + skipped), d));
-        }
-    }
-    // Reference definitions: `[label]: destination`.
-    for (i, line) in masked.lines().enumerate() {
-        let Some(r) = line.trim_start().strip_prefix('[') else {
-            continue;
-        };
-        let Some(close) = r.find("]:") else {
-            continue;
-        };
-        if r.starts_with('^') || r[..close].contains('[') {
+    let mut at = 0;
+    while at < lower.len() {
+        if lower[at..].starts_with("<!--") {
+            at = lower[at + 4..]
+                .find("-->")
+                .map_or(lower.len(), |e| at + 4 + e + 3);
             continue;
         }
-        if let Some(d) = r[close + 2..].split_whitespace().next() {
-            let d = d.trim_start_matches('<').trim_end_matches('>');
-            out.push((i + 1, d.to_string()));
-        }
-    }
-    // HTML: `<img src="…">`, `<a href="…">`.
-    let lower = masked.to_ascii_lowercase();
-    for tag in ["<img", "<a "] {
-        for (at, _) in lower.match_indices(tag) {
-            let end = lower[at..].find('>').map_or(lower.len(), |e| at + e);
-            let inside = &lower[at..end];
-            for attr in ["src=", "href="] {
-                let mut search = 0;
-                while let Some(p) = inside[search..].find(attr) {
-                    let a = search + p;
-                    search = a + attr.len();
-                    if a > 0 && !inside.as_bytes()[a - 1].is_ascii_whitespace() {
-                        continue;
-                    }
-                    let v = at + a + attr.len();
-                    let raw = &masked[v..end];
-                    let value = match raw.chars().next() {
-                        Some(q @ ('"' | '\'')) => raw[1..].split(q).next().unwrap_or(""),
-                        _ => raw.split_whitespace().next().unwrap_or(""),
-                    };
-                    out.push((line_at(&starts, v), value.to_string()));
+        let tag = ["<img", "<a "]
+            .into_iter()
+            .find(|t| lower[at..].starts_with(t));
+        let Some(tag) = tag else {
+            at += lower[at..].chars().next().map_or(1, char::len_utf8);
+            continue;
+        };
+        let end = lower[at..].find('>').map_or(lower.len(), |e| at + e);
+        let inside = &lower[at + tag.len()..end];
+        for attr in ["src=", "href="] {
+            let mut search = 0;
+            while let Some(p) = inside[search..].find(attr) {
+                let a = search + p;
+                search = a + attr.len();
+                if a > 0 && !inside.as_bytes()[a - 1].is_ascii_whitespace() {
+                    continue;
                 }
+                let v = at + tag.len() + a + attr.len();
+                let raw = &html[v..end];
+                let value = match raw.chars().next() {
+                    Some(q @ ('"' | '\'')) => raw[1..].split(q).next().unwrap_or(""),
+                    _ => raw.split_whitespace().next().unwrap_or(""),
+                };
+                out.push((v, value.to_string()));
             }
         }
+        at = end;
     }
-    out.sort_by_key(|l| l.0);
     out
 }
 
@@ -352,6 +286,9 @@ fn link_target(dir: &Path, dest: &str) -> PathBuf {
 
 /// `s` split into words as a POSIX shell would (single and double quotes, backslash), up to the
 /// first unquoted `|`, `;`, `&`, `<`, `>` (with a `2>`'s digit) or a word starting `#`.
+/// Hand-written, not the `shell-words` crate: that crate splits words but reads `|`, `>` and
+/// `;` as ordinary characters, so finding where the command ends would still need this scan of
+/// the quotes.
 pub fn shell_words(s: &str) -> Vec<String> {
     let mut words = Vec::new();
     let mut cur = String::new();
@@ -623,9 +560,8 @@ pub fn check_markdown(path: &Path, text: &str) -> Report {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let (fences, prose) = split_fences(text);
-    let (spans, masked) = code_spans(&prose);
-    for (line, dest) in links(&masked) {
+    let page = parse_page(text);
+    for (line, dest) in &page.links {
         let dest = dest.trim();
         if !is_relative_link(dest) {
             continue;
@@ -634,16 +570,16 @@ pub fn check_markdown(path: &Path, text: &str) -> Report {
         let target = link_target(&dir, dest);
         if !target.exists() {
             report.problem(
-                line,
+                *line,
                 format!("dead link {dest}: {} does not exist", target.display()),
             );
         }
     }
-    for (line, span) in &spans {
+    for (line, span) in &page.spans {
         let t = span.strip_prefix("$ ").unwrap_or(span);
         check_command(&mut report, *line, t, Strictness::Mention);
     }
-    for fence in &fences {
+    for fence in &page.fences {
         if SHELL_LANGS.contains(&fence.lang.as_str()) {
             check_shell_block(&mut report, fence);
         } else if fence.info == "toml" {
@@ -729,20 +665,25 @@ mod tests {
 
     #[test]
     fn code_spans_may_span_lines_and_hide_their_links() {
-        let (spans, masked) =
-            code_spans("a `quadcpg cpg\n--json` b [x](y.md)\n\n`[z](w.md)` <!-- [c](d) -->\n");
-        assert_eq!(spans[0], (1, "quadcpg cpg --json".to_string()));
-        assert_eq!(spans[1], (4, "[z](w.md)".to_string()));
-        assert_eq!(links(&masked), [(2, "y.md".to_string())]);
-        let (spans, _) = code_spans("`a\n\nb`");
-        assert!(spans.is_empty(), "a span ends at its paragraph");
+        let page =
+            parse_page("a `quadcpg cpg\n--json` b [x](y.md)\n\n`[z](w.md)` <!-- [c](d) -->\n");
+        assert_eq!(page.spans[0], (1, "quadcpg cpg --json".to_string()));
+        assert_eq!(page.spans[1], (4, "[z](w.md)".to_string()));
+        assert_eq!(page.links, [(2, "y.md".to_string())]);
+        let page = parse_page("`a\n\nb`");
+        assert!(page.spans.is_empty(), "a span ends at its paragraph");
+        let page = parse_page("text\n\n    [i](indented.md) `quadcpg nosuch`\n");
+        assert!(
+            page.links.is_empty() && page.spans.is_empty(),
+            "indented code is code"
+        );
     }
 
     #[test]
     fn links_of_every_form_are_found() {
-        let text = "[a](one.md#x) ![b](<two words.svg> \"t\") [c](http://x) [d](#y)\n\
-                    [ref]: three.md\n<img src=\"four.png\" alt=\"\"> <a href='five.md'>f</a>\n";
-        let found: Vec<String> = links(text).into_iter().map(|(_, d)| d).collect();
+        let text = "[a](one.md#x) ![b](<two words.svg> \"t\") [c](http://x) [d](#y) [e][ref]\n\n\
+                    [ref]: three.md\n\n<img src=\"four.png\" alt=\"\"> <a href='five.md'>f</a>\n";
+        let found: Vec<String> = parse_page(text).links.into_iter().map(|(_, d)| d).collect();
         assert_eq!(
             found,
             [
@@ -763,14 +704,16 @@ mod tests {
 
     #[test]
     fn fences_are_split_from_the_prose() {
-        let (fences, prose) =
-            split_fences("a\n```sh\nquadcpg cpg\n```\n  ~~~toml x\n  k = 1\n  ~~~\nb\n");
+        let page =
+            parse_page("a\n```sh\nquadcpg cpg\n```\n  ~~~toml x\n  k = 1\n  ~~~\nb [l](m.md)\n");
+        let fences = &page.fences;
         assert_eq!(fences.len(), 2);
         assert_eq!(fences[0].lang, "sh");
+        assert_eq!(fences[0].open_line, 2);
         assert_eq!(fences[0].lines, [(3, "quadcpg cpg".to_string())]);
         assert_eq!(fences[1].lang, "toml");
         assert_eq!(fences[1].info, "toml x");
         assert_eq!(fences[1].lines, [(6, "k = 1".to_string())]);
-        assert_eq!(prose, "a\n\n\n\n\n\n\nb\n");
+        assert_eq!(page.links, [(8, "m.md".to_string())]);
     }
 }
