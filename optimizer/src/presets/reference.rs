@@ -42,118 +42,101 @@ impl SectionText {
     }
 }
 
-/// A dotted TOML key (`a.b`, `"model.hip_motor.damping"`) split into its parts, unquoted; `None`
-/// if `text` is not a key.
-fn key_parts(text: &str) -> Option<Vec<String>> {
-    let mut parts = Vec::new();
-    let mut rest = text.trim();
-    loop {
-        let (part, after) = if let Some(r) = rest.strip_prefix('"') {
-            let end = r.find('"')?;
-            (r[..end].to_string(), &r[end + 1..])
-        } else if let Some(r) = rest.strip_prefix('\'') {
-            let end = r.find('\'')?;
-            (r[..end].to_string(), &r[end + 1..])
-        } else {
-            let end = rest.find(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '-'));
-            let end = end.unwrap_or(rest.len());
-            if end == 0 {
-                return None;
+/// The comment block directly above an item, from its decor's prefix (the text between the line
+/// before and the item): the `#` lines after the prefix's last blank line, without their `#`.
+/// In the document's first item (`first`), the lines before the first blank line are the file's
+/// opening comment, which describes the file, and are left out.
+fn comment_above(prefix: Option<&toml_edit::RawString>, first: bool) -> Vec<String> {
+    let text = prefix.and_then(toml_edit::RawString::as_str).unwrap_or("");
+    // The last piece is the item's own indentation, on its line.
+    let mut lines: Vec<&str> = text.split('\n').collect();
+    lines.pop();
+    let mut block = Vec::new();
+    let mut preamble = first;
+    for line in lines {
+        let t = line.trim();
+        if t.is_empty() {
+            block.clear();
+            preamble = false;
+        } else if let Some(c) = t.strip_prefix('#') {
+            if !preamble {
+                block.push(c.trim().to_string());
             }
-            (rest[..end].to_string(), &rest[end..])
-        };
-        parts.push(part);
-        let after = after.trim_start();
-        if after.is_empty() {
-            return Some(parts);
         }
-        rest = after.strip_prefix('.')?.trim_start();
+    }
+    block
+}
+
+/// Every table with a header in `table` (a `[path]` or each `[[path]]` occurrence), below
+/// `path`: (its place in the document, its path, whether an array of tables, the table).
+fn headed_tables<'a>(
+    table: &'a toml_edit::Table,
+    path: &[String],
+    out: &mut Vec<(isize, Vec<String>, bool, &'a toml_edit::Table)>,
+) {
+    for (key, item) in table.iter() {
+        let mut p = path.to_vec();
+        p.push(key.to_string());
+        if let Some(t) = item.as_table() {
+            if !t.is_implicit() && !t.is_dotted() {
+                out.push((t.position().unwrap_or(isize::MAX), p.clone(), false, t));
+            }
+            headed_tables(t, &p, out);
+        } else if let Some(array) = item.as_array_of_tables() {
+            for t in array.iter() {
+                out.push((t.position().unwrap_or(isize::MAX), p.clone(), true, t));
+                headed_tables(t, &p, out);
+            }
+        }
     }
 }
 
-/// The key of a `key = value` line, if it is one.
-fn key_of_line(line: &str) -> Option<Vec<String>> {
-    // The first `=` outside quotes ends the key.
-    let mut quote = None;
-    for (i, c) in line.char_indices() {
-        match (quote, c) {
-            (None, '"' | '\'') => quote = Some(c),
-            (Some(q), _) if c == q => quote = None,
-            (None, '=') => return key_parts(&line[..i]),
-            _ => {}
-        }
-    }
-    None
-}
-
-/// The path of a `[table]` or `[[array]]` header line, and whether it is an array.
-fn header_of_line(line: &str) -> Option<(Vec<String>, bool)> {
-    let (inner, array) = if let Some(r) = line.strip_prefix("[[") {
-        (r.split_once("]]")?.0, true)
-    } else {
-        (line.strip_prefix('[')?.split_once(']')?.0, false)
-    };
-    Some((key_parts(inner)?, array))
-}
-
-/// The tables of a preset's text in order of appearance, with their comments: a comment block
+/// The tables of a preset's text in order of appearance, with their comments (read by
+/// `toml_edit`, which keeps each key's and header's comments as its decor): a comment block
 /// directly above a key (no blank line between) is the key's; above a table header, the table's
 /// paragraph (for an array of tables: its last line is that occurrence's note, the lines before it
 /// the paragraph). The file's opening comment block describes the file and is left out.
 fn layout(text: &str) -> Vec<SectionText> {
+    let doc: toml_edit::DocumentMut = text.parse().expect("an embedded preset is valid TOML");
+    let root = doc.as_table();
+    let mut tables = Vec::new();
+    headed_tables(root, &[], &mut tables);
+    tables.sort_by_key(|t| t.0);
     let mut sections = vec![SectionText::default()];
-    let mut current = 0;
-    let mut comment: Vec<String> = Vec::new();
-    let mut preamble = true;
-    for line in text.lines() {
-        let t = line.trim();
-        if t.is_empty() {
-            comment.clear();
-            preamble = false;
-            continue;
-        }
-        if let Some(c) = t.strip_prefix('#') {
-            if !preamble {
-                comment.push(c.trim().to_string());
-            }
-            continue;
-        }
-        preamble = false;
-        if t.starts_with('[') {
-            if let Some((path, array)) = header_of_line(t) {
-                current = match sections.iter().position(|s| s.path == path) {
-                    Some(i) => i,
-                    None => {
-                        sections.push(SectionText {
-                            path,
-                            array,
-                            ..SectionText::default()
-                        });
-                        sections.len() - 1
-                    }
-                };
-                let s = &mut sections[current];
-                let mut above = std::mem::take(&mut comment);
-                if array {
-                    s.notes.push(above.pop().unwrap_or_default());
-                }
-                if s.paragraph.is_empty() {
-                    s.paragraph = above;
-                }
-            }
-            comment.clear();
-            continue;
-        }
-        if let Some(key) = key_of_line(t) {
-            let above = std::mem::take(&mut comment);
-            let s = &mut sections[current];
+    let mut first = true;
+    let add_keys = |s: &mut SectionText, table: &toml_edit::Table, first: &mut bool| {
+        for (keys, _) in table.get_values() {
+            let key: Vec<String> = keys.iter().map(|k| k.get().to_string()).collect();
+            let above = comment_above(keys[0].leaf_decor().prefix(), std::mem::take(first));
             match s.key_mut(&key) {
                 Some((_, c)) if c.is_empty() => *c = above,
                 Some(_) => {}
                 None => s.keys.push((key, above)),
             }
         }
-        comment.clear();
+    };
+    add_keys(&mut sections[0], root, &mut first);
+    for (_, path, array, table) in tables {
+        let current = match sections.iter().position(|s| s.path == path) {
+            Some(i) => i,
+            None => {
+                sections.push(SectionText {
+                    path,
+                    array,
+                    ..SectionText::default()
+                });
+                sections.len() - 1
+            }
+        };
+        let s = &mut sections[current];
+        let mut above = comment_above(table.decor().prefix(), std::mem::take(&mut first));
+        if array {
+            s.notes.push(above.pop().unwrap_or_default());
+        }
+        if s.paragraph.is_empty() {
+            s.paragraph = above;
+        }
+        add_keys(s, table, &mut first);
     }
     sections
 }
@@ -636,5 +619,23 @@ mod tests {
         assert_eq!(l[2].notes, vec!["one".to_string(), "two".to_string()]);
         assert_eq!(l[2].paragraph, vec!["p".to_string()]);
         assert_eq!(l[2].keys.len(), 2);
+        // A comment inside a multi-line array is not the next key's; a `#` in a string is not
+        // a comment; `[x]` in a string is not a header.
+        let text = "# file\n\nb = [\n  # inside\n  1,\n]\nnext = \"a # b [x]\"\n# real\nk = 1\n";
+        let l = layout(text);
+        assert_eq!(l.len(), 1);
+        let keys: Vec<(String, Vec<String>)> = l[0]
+            .keys
+            .iter()
+            .map(|(k, c)| (k.join("."), c.clone()))
+            .collect();
+        assert_eq!(
+            keys,
+            [
+                ("b".to_string(), vec![]),
+                ("next".to_string(), vec![]),
+                ("k".to_string(), vec!["real".to_string()])
+            ]
+        );
     }
 }
