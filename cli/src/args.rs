@@ -78,8 +78,9 @@ pub enum DocsAction {
         files: Vec<PathBuf>,
     },
     /// Check the rendered book (`mdbook build docs`): every chapter of SUMMARY.md rendered, every
-    /// relative href and src an existing file, every #anchor an id of its page; every problem as
-    /// PAGE: on stderr, exit 2 if any.
+    /// relative href and src an existing file, every #anchor an id of its page, every figure
+    /// loading (an SVG well-formed with an <svg> root, a PNG/JPEG/GIF with its signature); every
+    /// problem as PAGE: on stderr, exit 2 if any.
     Book {
         /// The rendered book's directory (docs/book).
         #[arg(value_name = "DIR")]

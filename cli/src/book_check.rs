@@ -2,7 +2,9 @@
 //! its sources: every chapter of `SUMMARY.md` rendered, and in every page every relative `href`
 //! and `src` naming an existing file (relative to the page; a link out of the book into the
 //! repository, such as `../frontier-best.toml`, counts where it lands) and every `#anchor` an
-//! `id` of its target page. URLs with a scheme and `javascript:` are not checked.
+//! `id` of its target page; every figure (`src` of an SVG, PNG, JPEG or GIF) loads: an SVG
+//! parses whole as XML with an `<svg>` root (xml-rs), a raster image has its format's signature.
+//! URLs with a scheme and `javascript:` are not checked.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Component, Path, PathBuf};
@@ -14,6 +16,43 @@ pub struct BookProblem {
     pub page: String,
     /// What was wrong, on one line.
     pub message: String,
+}
+
+/// Why the figure at `file` would not load in a browser, if it would not: an SVG that is not
+/// well-formed XML with an `<svg>` root, or a PNG, JPEG or GIF without its signature. Other
+/// files are not figures.
+fn figure_problem(file: &Path) -> Option<String> {
+    let ext = file.extension()?.to_str()?.to_ascii_lowercase();
+    let bytes = match std::fs::read(file) {
+        Ok(b) => b,
+        Err(e) => return Some(format!("cannot read it: {e}")),
+    };
+    let signature: &[u8] = match ext.as_str() {
+        "png" => b"\x89PNG\r\n\x1a\n",
+        "jpg" | "jpeg" => b"\xff\xd8\xff",
+        "gif" => b"GIF8",
+        "svg" => {
+            use xml::reader::{EventReader, XmlEvent};
+            let mut root = None;
+            for event in EventReader::new(bytes.as_slice()) {
+                match event {
+                    Ok(XmlEvent::StartElement { name, .. }) if root.is_none() => {
+                        root = Some(name.local_name);
+                    }
+                    Ok(_) => {}
+                    Err(e) => return Some(format!("not well-formed SVG: {e}")),
+                }
+            }
+            return match root.as_deref() {
+                Some("svg") => None,
+                Some(r) => Some(format!("an SVG whose root element is <{r}>, not <svg>")),
+                None => Some("an SVG with no element".into()),
+            };
+        }
+        _ => return None,
+    };
+    (!bytes.starts_with(signature))
+        .then(|| format!("not a {} image (no signature)", ext.to_uppercase()))
 }
 
 /// The values of every `NAME="..."` (or `'...'`) attribute in `html`, in order.
@@ -139,10 +178,12 @@ pub fn check_book(book: &Path, src: &Path) -> Vec<BookProblem> {
             .to_string();
         let dir = path.parent().unwrap_or(book);
         let mut seen = BTreeSet::new();
+        let sources: BTreeSet<&str> = attributes(text, "src").into_iter().collect();
         for link in attributes(text, "href")
             .into_iter()
             .chain(attributes(text, "src"))
         {
+            let is_src = sources.contains(link);
             let link = link.trim();
             let scheme = link
                 .split_once(':')
@@ -164,6 +205,12 @@ pub fn check_book(book: &Path, src: &Path) -> Vec<BookProblem> {
             if !file.exists() {
                 problems.push(problem(&page, format!("dead link {link:?}")));
                 continue;
+            }
+            if is_src && let Some(why) = figure_problem(&file) {
+                problems.push(problem(
+                    &page,
+                    format!("figure {link:?} does not load: {why}"),
+                ));
             }
             if let Some(a) = anchor.filter(|a| !a.is_empty()) {
                 let file = if file.is_dir() {

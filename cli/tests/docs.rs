@@ -297,7 +297,7 @@ fn a_bad_campaign_field_fails_the_docs_check() {
 }
 
 #[test]
-fn a_dead_link_a_missing_anchor_and_an_unrendered_chapter_fail_the_book_check() {
+fn a_dead_link_a_missing_anchor_an_unrendered_chapter_and_a_broken_figure_fail_the_book_check() {
     let dir = scratch("book");
     let (book, src) = (dir.join("book"), dir.join("src"));
     std::fs::create_dir_all(book.join("results")).unwrap();
@@ -315,8 +315,12 @@ fn a_dead_link_a_missing_anchor_and_an_unrendered_chapter_fail_the_book_check() 
     )
     .unwrap();
     std::fs::write(book.join("c.html"), page("")).unwrap();
-    let good = page(r##"<p id="here"></p><a href="../a.html#top">a</a><img src="../c.html">"##);
+    let good = page(
+        r##"<p id="here"></p><a href="../a.html#top">a</a><img src="../c.html"><img src="ok.svg">"##,
+    );
     std::fs::write(book.join("results/b.html"), &good).unwrap();
+    let svg = "<?xml version=\"1.0\"?>\n<svg xmlns=\"http://www.w3.org/2000/svg\"><g/></svg>\n";
+    std::fs::write(book.join("results/ok.svg"), svg).unwrap();
     let run = || quadcpg_in(&dir, &["docs", "book", "book"]);
     let o = run();
     assert!(o.status.success(), "a clean book passes: {}", stderr(&o));
@@ -328,6 +332,8 @@ fn a_dead_link_a_missing_anchor_and_an_unrendered_chapter_fail_the_book_check() 
     )
     .unwrap();
     std::fs::remove_file(book.join("c.html")).unwrap();
+    // A figure cut short, as a failed write leaves it.
+    std::fs::write(book.join("results/ok.svg"), &svg[..svg.len() / 2]).unwrap();
     let o = run();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -335,7 +341,8 @@ fn a_dead_link_a_missing_anchor_and_an_unrendered_chapter_fail_the_book_check() 
         "c.html: listed in SUMMARY.md but not rendered",
         "results/b.html: link \"../a.html#gone\": no id \"gone\" there",
         "results/b.html: dead link \"fig.svg\"",
-        "docs book: 3 problems",
+        "results/b.html: figure \"ok.svg\" does not load: not well-formed SVG",
+        "docs book: 4 problems",
     ] {
         assert!(err.contains(needle), "{needle:?} in {err}");
     }

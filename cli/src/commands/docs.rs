@@ -130,7 +130,7 @@ fn book(dir: &std::path::Path, src: Option<&std::path::Path>) -> CliResult<()> {
         )));
     }
     println!(
-        "docs book: {}: every chapter rendered, every link and anchor resolves",
+        "docs book: {}: every chapter rendered, every link and anchor resolves, every figure loads",
         dir.display()
     );
     Ok(())
