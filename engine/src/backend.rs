@@ -7,6 +7,7 @@ pub use crate::episode::EpisodeResult;
 use crate::episode::{EpisodeSetup, step_episode};
 use crate::lanes::{LaneWidth, step_batch_lanes};
 use crate::model::ModelConsts;
+use crate::state::Metrics;
 use rayon::prelude::*;
 use terrains::TerrainSet;
 
@@ -55,6 +56,27 @@ pub trait Backend {
             model,
             terrains,
             setups,
+            metrics: None,
+        };
+        let mut out = self.run_batches(&[one], steps)?;
+        Ok(out.pop().expect("one result list per batch"))
+    }
+    /// [`Backend::run`] for episodes already under way: each setup's state and neural state as
+    /// they stand, and `metrics` (one per setup) as they stand, stepped `steps` more steps. What a
+    /// batch stepped in pieces gives: the same as one run of all the pieces' steps.
+    fn run_continuing(
+        &mut self,
+        model: &ModelConsts,
+        terrains: &TerrainSet,
+        setups: &[EpisodeSetup],
+        metrics: &[Metrics],
+        steps: u32,
+    ) -> Result<Vec<EpisodeResult>, BackendError> {
+        let one = BatchRun {
+            model,
+            terrains,
+            setups,
+            metrics: Some(metrics),
         };
         let mut out = self.run_batches(&[one], steps)?;
         Ok(out.pop().expect("one result list per batch"))
@@ -93,13 +115,26 @@ pub struct BatchRun<'a> {
     pub terrains: &'a TerrainSet,
     /// The episodes.
     pub setups: &'a [EpisodeSetup],
+    /// Where each episode's metrics stand, one per setup, for a run that continues episodes
+    /// already under way (`Batch` stepped a piece at a time); `None`: fresh, counted from each
+    /// setup's start ([`EpisodeSetup::fresh_metrics`]).
+    pub metrics: Option<&'a [Metrics]>,
 }
 
 /// Checks every batch's set-ups ([`check_setups`]).
 pub fn check_batches(batches: &[BatchRun<'_>]) -> Result<(), BackendError> {
-    batches
-        .iter()
-        .try_for_each(|b| check_setups(b.terrains, b.setups))
+    batches.iter().try_for_each(|b| {
+        if let Some(m) = b.metrics
+            && m.len() != b.setups.len()
+        {
+            return Err(BackendError::BadInput(format!(
+                "{} metrics for {} setups; expected one per setup",
+                m.len(),
+                b.setups.len()
+            )));
+        }
+        check_setups(b.terrains, b.setups)
+    })
 }
 
 /// Checks that every setup's terrain index exists.
@@ -211,6 +246,9 @@ impl Backend for CpuBackend {
                 .par_iter()
                 .map(|b| {
                     let mut batch = Batch::from_setups(b.setups);
+                    if let Some(m) = b.metrics {
+                        batch.metrics.copy_from_slice(m);
+                    }
                     step_batch_lanes(b.model, b.terrains, &mut batch, steps, width);
                     batch.results()
                 })

@@ -142,16 +142,19 @@ fn batches_stepped_in_shared_rounds_are_bitwise_each_batch_run_alone() {
             model: &models[0],
             terrains: &set_a,
             setups: &setups_a[..40],
+            metrics: None,
         },
         engine::BatchRun {
             model: &models[1],
             terrains: &set_b,
             setups: &setups_b,
+            metrics: None,
         },
         engine::BatchRun {
             model: &models[2],
             terrains: &set_a,
             setups: &setups_a[40..130],
+            metrics: None,
         },
     ];
     let steps = 300;
@@ -173,4 +176,52 @@ fn batches_stepped_in_shared_rounds_are_bitwise_each_batch_run_alone() {
     for (a, t) in alone.iter().zip(&split) {
         same(a, t);
     }
+}
+
+/// A run continued in pieces, each from where the last left its states, neural states and
+/// metrics, on the GPU and on the CPU alike.
+fn in_pieces(
+    backend: &mut dyn Backend,
+    c: &engine::ModelConsts,
+    set: &TerrainSet,
+    setups: &[engine::EpisodeSetup],
+    pieces: &[u32],
+) -> Vec<EpisodeResult> {
+    let mut now: Vec<engine::EpisodeSetup> = setups.to_vec();
+    let mut metrics: Vec<engine::Metrics> = setups
+        .iter()
+        .map(engine::EpisodeSetup::fresh_metrics)
+        .collect();
+    let mut last = Vec::new();
+    for &steps in pieces {
+        last = backend
+            .run_continuing(c, set, &now, &metrics, steps)
+            .unwrap();
+        for ((s, m), r) in now.iter_mut().zip(&mut metrics).zip(&last) {
+            s.state = r.state;
+            s.neural = r.neural;
+            *m = r.metrics;
+        }
+    }
+    last
+}
+
+#[test]
+fn a_run_continued_in_pieces_is_bitwise_one_run() {
+    let c = model_consts();
+    let (set, setups) = setups_on_many_terrains(40);
+    let pieces = [1, 120, 79, 100];
+    let mut cpu = engine::CpuBackend::new();
+    let whole = cpu.run(&c, &set, &setups, 300).unwrap();
+    same(&whole, &in_pieces(&mut cpu, &c, &set, &setups, &pieces));
+    let Some(mut gpu) = gpu_or_skip() else {
+        return;
+    };
+    let whole = gpu.run(&c, &set, &setups, 300).unwrap();
+    same(&whole, &in_pieces(&mut gpu, &c, &set, &setups, &pieces));
+    // Metrics of the wrong length are refused, not read past.
+    let e = gpu
+        .run_continuing(&c, &set, &setups, &[setups[0].fresh_metrics()], 1)
+        .unwrap_err();
+    assert!(e.to_string().contains("1 metrics for 40 setups"), "{e}");
 }

@@ -202,6 +202,7 @@ impl<'a> Evaluator<'a> {
                 model: &prepared[*g].consts,
                 terrains: &prepared[*g].set,
                 setups: &prepared[*g].setups[r.clone()],
+                metrics: None,
             })
             .collect();
         let steps = self.steps(duration_s);

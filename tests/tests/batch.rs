@@ -270,6 +270,7 @@ fn batches_run_side_by_side_give_what_each_gives_alone() {
             model: &models[b % 2],
             terrains: &sets[b % 2],
             setups: s,
+            metrics: None,
         })
         .collect();
     let steps = 6000;

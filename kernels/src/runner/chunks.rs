@@ -126,25 +126,30 @@ impl GpuBackend {
         terrains: &TerrainSet,
         global: Option<&(wgpu::Buffer, wgpu::Buffer)>,
         setups: &[EpisodeSetup],
+        metrics: Option<&[Metrics]>,
     ) -> Result<Chunk, BackendError> {
         self.upload_chunk_with(
             model,
             terrains,
             global,
             setups,
+            metrics,
             (&self.facts.bindings, &self.bind_layout),
             None,
         )
     }
 
     /// [`Self::upload_chunk`] for a pipeline of other bindings; `probe` is the buffer bound to a
-    /// `probe` variable (the per-stage parity tests').
+    /// `probe` variable (the per-stage parity tests'). `metrics`: where each episode's metrics
+    /// stand (`None`: fresh).
+    #[allow(clippy::too_many_arguments)]
     pub(super) fn upload_chunk_with(
         &self,
         model: &ModelConsts,
         terrains: &TerrainSet,
         global: Option<&(wgpu::Buffer, wgpu::Buffer)>,
         setups: &[EpisodeSetup],
+        metrics: Option<&[Metrics]>,
         (bindings, layout): (&[crate::reflect::Binding], &wgpu::BindGroupLayout),
         probe: Option<&wgpu::Buffer>,
     ) -> Result<Chunk, BackendError> {
@@ -181,7 +186,10 @@ impl GpuBackend {
         let disturbances: Vec<Disturbance> = setups.iter().map(|s| s.disturbance).collect();
         let states: Vec<State> = setups.iter().map(|s| s.state).collect();
         let neural: Vec<NeuralState> = setups.iter().map(|s| s.neural).collect();
-        let metrics: Vec<Metrics> = setups.iter().map(EpisodeSetup::fresh_metrics).collect();
+        let metrics: Vec<Metrics> = match metrics {
+            Some(m) => m.to_vec(),
+            None => setups.iter().map(EpisodeSetup::fresh_metrics).collect(),
+        };
         let model_buf = self.uniform("model", &uniform_bytes(model));
         let run_buf = self.uniform("run", &uniform_bytes(&RunParams::default()));
         let params_buf = self.storage("params", bytemuck::cast_slice(&params), false);

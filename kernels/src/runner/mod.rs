@@ -201,7 +201,7 @@ impl Backend for GpuBackend {
         check_setups(terrains, setups)?;
         let every = every.max(1);
         let global = self.global_terrain(terrains)?;
-        let chunk = self.upload_chunk(model, terrains, global.as_ref(), setups)?;
+        let chunk = self.upload_chunk(model, terrains, global.as_ref(), setups, None)?;
         let per_dispatch = self.steps_per_dispatch(model, terrains);
         let mut out = Vec::new();
         let mut done = 0;
@@ -249,8 +249,13 @@ impl Backend for GpuBackend {
                     resident_n = 0;
                 }
                 resident_n += range.len();
-                let chunk =
-                    self.upload_chunk(b.model, b.terrains, global.as_ref(), &b.setups[range])?;
+                let chunk = self.upload_chunk(
+                    b.model,
+                    b.terrains,
+                    global.as_ref(),
+                    &b.setups[range.clone()],
+                    b.metrics.map(|m| &m[range]),
+                )?;
                 resident.push((k, chunk, per_dispatch));
             }
             globals.push(global);

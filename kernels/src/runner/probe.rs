@@ -56,6 +56,7 @@ impl GpuBackend {
             terrains,
             global.as_ref(),
             setups,
+            None,
             (&facts.bindings, &layout),
             Some(&probe),
         )?;
