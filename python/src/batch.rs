@@ -29,14 +29,18 @@ pub(crate) struct Batch {
     x_starts: Vec<f32>,
     pool: rayon::ThreadPool,
     width: LaneWidth,
+    /// The device that steps the batch when it is not this process's CPU lanes (`backend=`
+    /// "gpu", or "auto" finding one): each `step` runs there, from where the batch stands.
+    device: Option<Box<dyn engine::Backend + Send + Sync>>,
 }
 
 #[pymethods]
 impl Batch {
     #[new]
-    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", push=None, friction=None, payload=None, knee_falls=true))]
+    #[pyo3(signature = (terrain="flat", batch=1, seed=0, gains=None, model=None, reflexes="all", controller="cpg", fix_base=false, threads=None, simd="auto", push=None, friction=None, payload=None, knee_falls=true, backend="cpu"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         terrain: &str,
         batch: usize,
         seed: u64,
@@ -51,6 +55,7 @@ impl Batch {
         friction: Option<f32>,
         payload: Option<f32>,
         knee_falls: bool,
+        backend: &str,
     ) -> PyResult<Self> {
         input::at_least_one("batch", batch, "instance").map_err(bad_input)?;
         let model = load_model(model)?.unwrap_or_default();
@@ -94,7 +99,15 @@ impl Batch {
         {
             s.disturbance = d;
         }
+        // The CPU lanes here are the reference; another device only where one was asked for
+        // and found.
+        let device = match backend {
+            "cpu" => None,
+            _ => Some(crate::convert::start_backend(py, backend, threads, simd)?)
+                .filter(|d| d.name() != "cpu"),
+        };
         Ok(Self {
+            device,
             consts,
             dt: model.sim.dt,
             terrain_names: (0..batch)
@@ -119,6 +132,12 @@ impl Batch {
         self.dt
     }
 
+    /// Which backend steps the batch: `cpu` (this process's lanes) or `gpu`.
+    #[getter]
+    fn backend(&self) -> &'static str {
+        self.device.as_ref().map_or("cpu", |d| d.name())
+    }
+
     /// Steps every instance `steps` times (fallen, diverged and stopped instances stay as they
     /// are), with the GIL released. With `record=[i, ...]`, returns the trajectory of those
     /// instances: an array `(steps + 1, len(record), 1 + 2·11)` of time, q and q̇ before the
@@ -131,6 +150,11 @@ impl Batch {
         record: Option<Vec<usize>>,
     ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
         self.check_record("record", record.as_deref())?;
+        if let Some(mut device) = self.device.take() {
+            let out = self.run_on(py, device.as_mut(), steps, record);
+            self.device = Some(device);
+            return out;
+        }
         let Self {
             consts,
             set,
@@ -263,21 +287,18 @@ impl Batch {
         }
     }
 
-    /// Runs the fresh batch `steps` steps on `backend` ([`crate::convert::start_backend`]), as
-    /// `quadcpg simulate --backend` does (its `run`, and its `trace` for each instance in
-    /// `record`), leaving the final states and metrics in place of the CPU's: what
-    /// [`Batch::step`] gives, from the device that ran it.
+    /// Steps the batch `steps` steps on `device`, from where it stands (its `run_continuing`, and
+    /// its `trace` for each instance in `record`, as `quadcpg simulate --backend` does), leaving
+    /// the states and metrics in place of the CPU's: what [`Batch::step`] gives, from the device
+    /// that ran it.
     fn run_on<'py>(
         &mut self,
         py: Python<'py>,
-        backend: &str,
-        threads: Option<usize>,
-        simd: &str,
+        device: &mut (dyn engine::Backend + Send + Sync),
         steps: u32,
         record: Option<Vec<usize>>,
     ) -> PyResult<Option<Bound<'py, PyArray3<f32>>>> {
-        let n = self.check_record("trace", record.as_deref())?;
-        let mut device = crate::convert::start_backend(py, backend, threads, simd)?;
+        let n = self.check_record("record", record.as_deref())?;
         let b = &self.batch;
         let setups: Vec<EpisodeSetup> = (0..n)
             .map(|i| EpisodeSetup {
@@ -288,11 +309,11 @@ impl Batch {
                 neural: b.neural[i],
             })
             .collect();
-        let (consts, set) = (&self.consts, &self.set);
+        let (consts, set, metrics) = (&self.consts, &self.set, &self.batch.metrics);
         let record = record.unwrap_or_default();
         let (results, traces) = py
             .detach(|| -> Result<_, engine::BackendError> {
-                let results = device.run(consts, set, &setups, steps)?;
+                let results = device.run_continuing(consts, set, &setups, metrics, steps)?;
                 let traces = record
                     .iter()
                     .map(|&i| device.trace(consts, set, &setups[i], steps, 1))
@@ -383,15 +404,12 @@ pub(crate) fn simulate<'py>(
             .map_err(|e| bad(input::field_message(&e)))?;
     }
     let mut b = Batch::new(
-        terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd, push,
-        friction, payload, knee_falls,
+        py, terrain, batch, seed, gains, model, reflexes, controller, fix_base, threads, simd,
+        push, friction, payload, knee_falls, backend,
     )?;
     let steps = input::steps_for("duration", duration, b.dt).map_err(bad_input)?;
-    let traced = if backend == "cpu" {
-        b.step(py, steps, trace)?
-    } else {
-        b.run_on(py, backend, threads, simd, steps, trace)?
-    };
+    b.check_record("trace", trace.as_deref())?;
+    let traced = b.step(py, steps, trace)?;
     let d = b.episodes(py)?;
     d.set_item("q", b.q(py))?;
     d.set_item("qd", b.qd(py))?;

@@ -107,11 +107,37 @@ def test_a_campaign_on_a_gpu_worker_writes_the_command_lines_gpu_run_directory(g
     assert '"backend": "gpu"' in (cli / "best.provenance.json").read_text()
 
 
+def test_a_batch_stepped_on_the_gpu_in_pieces_is_simulates_gpu_run(gpu):
+    args = dict(terrain="step:0.03", batch=6, seed=4)
+    whole = quadcpg.simulate(**args, duration=1.5, backend="gpu", trace=[2])
+    b = quadcpg.Batch(**args, backend="gpu")
+    assert b.backend == "gpu"
+    assert quadcpg.Batch(**args).backend == "cpu"
+    steps = round(1.5 / b.dt)
+    first = b.step(1000, record=[2])
+    b.step(steps - 1500)
+    last = b.step(500, record=[2])
+    # Bit for bit the one run: states, and metrics carried across the pieces.
+    np.testing.assert_array_equal(b.q, whole["q"])
+    np.testing.assert_array_equal(b.qd, whole["qd"])
+    eps = b.episodes()
+    for key in ["distance_m", "speed_mps", "joule_loss_j", "t_cross_s", "time_s", "success"]:
+        np.testing.assert_array_equal(eps[key], whole[key], err_msg=key)
+    np.testing.assert_array_equal(first, whole["trace"][:1001])
+    np.testing.assert_array_equal(last, whole["trace"][-501:])
+    # And near the CPU's batch, not equal: the GPU ran.
+    c = quadcpg.Batch(**args)
+    c.step(steps)
+    np.testing.assert_allclose(b.q, c.q, atol=2e-2)
+    assert not np.array_equal(b.q, c.q)
+
+
 def test_without_a_vulkan_driver_gpu_raises_value_error_in_one_line():
     # The Vulkan loader finds no driver where its list names none.
     code = (
         "import quadcpg\n"
         "for f in (lambda: quadcpg.simulate(batch=1, duration=0.1, backend='gpu'),\n"
+        "          lambda: quadcpg.Batch(batch=1, backend='gpu'),\n"
         "          lambda: quadcpg.Worker(backend='gpu')):\n"
         "    try:\n"
         "        f()\n"
@@ -123,7 +149,7 @@ def test_without_a_vulkan_driver_gpu_raises_value_error_in_one_line():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert r.returncode == 0, r.stderr
     lines = r.stdout.splitlines()
-    assert len(lines) == 2, r.stdout + r.stderr
+    assert len(lines) == 3, r.stdout + r.stderr
     for line in lines:
         assert line.startswith('backend="gpu": no GPU adapter found'), line
         assert "mesa-vulkan-drivers" in line, line

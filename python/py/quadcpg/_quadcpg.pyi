@@ -43,13 +43,19 @@ class Batch:
         friction: Optional[float] = None,
         payload: Optional[float] = None,
         knee_falls: bool = True,
+        backend: Backend = "cpu",
     ) -> None:
         """``push`` is ``simulate --push DV[@T]`` (Δv in m/s, T drawn per instance from [2, 3] s
         when left out), ``friction`` the ground's μ, ``payload`` kg at the trunk's centre;
-        ``knee_falls=False`` is ``--knees-allowed`` (only the trunk touching is a fall)."""
+        ``knee_falls=False`` is ``--knees-allowed`` (only the trunk touching is a fall).
+        ``backend="gpu"`` steps the batch on the GPU (each ``step`` from where it stands; the
+        same as one run of all the steps); ``"auto"`` a hardware GPU where there is one."""
     def __len__(self) -> int: ...
     @property
     def dt(self) -> float: ...
+    @property
+    def backend(self) -> str:
+        """``cpu`` or ``gpu``: which device steps the batch."""
     def step(
         self, steps: int = 1, record: Optional[Sequence[int]] = None
     ) -> Optional[npt.NDArray[np.float32]]:
