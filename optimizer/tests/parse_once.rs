@@ -10,42 +10,7 @@ mod common;
 use optimizer::run::RunState;
 use optimizer::search::space::spaces_built;
 
-const TINY: &str = r#"
-name = "tiny"
-seed = 5
-
-[search]
-population = 4
-
-[search.bounds]
-k_tsr = [4.0, 12.0]
-k_er = [0.0, 10.0]
-"schedule.u0.pitch" = [-8.0, 8.0]
-
-[budget]
-evaluations = 24
-
-[refine]
-enabled = true
-evaluations = 3
-batch = 3
-
-[scenarios]
-per_generation = 2
-duration_s = 0.5
-
-[[scenarios.families]]
-kind = "step"
-difficulty = [0.1, 0.3]
-
-[selection]
-candidates = 2
-scenarios = 2
-
-[report]
-test_episodes = 2
-random_search = true
-"#;
+use common::TINY;
 
 #[test]
 fn a_campaign_builds_its_search_space_once_not_once_per_batch() {

@@ -37,7 +37,7 @@ pub use cma::{CmaSearch, rank_correlation};
 pub use random::RandomSearch;
 pub use records::{Archive, Candidate, Event, GenerationNote, Method, Record, Stage, Tested};
 pub use refinement::Refinement;
-pub use stored::{GainTable, StoredModel, gain_table, gains_of, stored_model};
+pub use stored::{GainTable, StoredModel, gain_table, gains_of, models_parsed, stored_model};
 pub use work::{
     CmaPlan, Plan, RandomPlan, RefinePlan, SelectPlan, TestPlan, TrustRegion, WorkBatch,
 };

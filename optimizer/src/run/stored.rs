@@ -5,6 +5,8 @@ use engine::param::ParamId;
 use engine::senses::SignalId;
 use engine::{GainId, Gains, Model};
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Mutex, PoisonError};
 
 /// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains),
 /// then its schedule's non-zero Δ as `(schedule.<gain>.<signal>, Δ)`; serialised as
@@ -44,14 +46,36 @@ pub fn gains_of(table: &GainTable) -> Gains {
     g
 }
 
+/// Model texts parsed by [`stored_model`] in this process (a test counts them: a worker parses
+/// its campaign's model once, not once per work batch).
+static MODELS_PARSED: AtomicUsize = AtomicUsize::new(0);
+
+/// The last model text this process parsed, and its model: every work batch of a campaign
+/// carries the same text, so a worker (a Ray actor) reads it once.
+static LAST_PARSED: Mutex<Option<(String, Model)>> = Mutex::new(None);
+
+/// How many model texts [`stored_model`] has parsed in this process.
+pub fn models_parsed() -> usize {
+    MODELS_PARSED.load(Ordering::Relaxed)
+}
+
 /// The one meaning of a stored model (a checkpoint's or a work batch's `model_toml`): the TOML,
 /// or for a checkpoint that names none, [`Model::before_ankle`], the built-in model of the builds
-/// that wrote such checkpoints.
+/// that wrote such checkpoints. The text this process parsed last is not parsed again.
 pub fn stored_model(model_toml: Option<&str>) -> Result<Model, engine::ModelError> {
-    match model_toml {
-        Some(t) => Model::from_toml_str(t),
-        None => Ok(Model::before_ankle()),
+    let Some(t) = model_toml else {
+        return Ok(Model::before_ankle());
+    };
+    let mut last = LAST_PARSED.lock().unwrap_or_else(PoisonError::into_inner);
+    if let Some((text, model)) = last.as_ref()
+        && text == t
+    {
+        return Ok(model.clone());
     }
+    MODELS_PARSED.fetch_add(1, Ordering::Relaxed);
+    let model = Model::from_toml_str(t)?;
+    *last = Some((t.to_string(), model.clone()));
+    Ok(model)
 }
 
 /// A campaign's model, parsed once when it is made or read ([`stored_model`]), and written back
