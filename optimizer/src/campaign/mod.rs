@@ -17,8 +17,17 @@ use crate::search::space::SearchSpace;
 pub(crate) use sections::family;
 pub use sections::{
     BudgetConfig, DEFAULT_EPISODES, EnvelopeConfig, NoiseConfig, ObjectiveConfig, RefineConfig,
-    ReportConfig, ScenarioConfig, SearchConfig, SelectionConfig, StartPoint,
+    ReportConfig, ScenarioConfig, SearchConfig, SelectionConfig, StartPoint, distributions_built,
 };
+
+/// Reflex sets parsed by [`Campaign::reflex_bits`] in this process.
+static REFLEX_SETS_PARSED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many reflex sets [`Campaign::reflex_bits`] has parsed in this process (a test counts
+/// them: a run parses its set once, [`crate::run::RunConfig::reflexes`]).
+pub fn reflex_sets_parsed() -> usize {
+    REFLEX_SETS_PARSED.load(std::sync::atomic::Ordering::Relaxed)
+}
 
 /// The embedded default campaign (what `quadcpg optimize` runs with no file): the first preset.
 pub const DEFAULT_CAMPAIGN: &str = crate::presets::PRESETS[0].text;
@@ -444,8 +453,9 @@ impl Campaign {
         }
     }
 
-    /// Reflex bits.
+    /// Reflex bits (a run parses them once: [`crate::run::RunConfig::reflexes`]).
     pub fn reflex_bits(&self) -> u32 {
+        REFLEX_SETS_PARSED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         parse_reflexes(&self.search.reflexes).unwrap_or(engine::controller::REFLEX_ALL)
     }
 

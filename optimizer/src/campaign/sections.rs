@@ -250,14 +250,25 @@ impl Default for ScenarioConfig {
     }
 }
 
+/// Distributions built from scenario sections in this process.
+static DISTRIBUTIONS_BUILT: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+
+/// How many distributions [`ScenarioConfig::distribution`] has built in this process (a test
+/// counts them: a run builds one, not one per batch).
+pub fn distributions_built() -> usize {
+    DISTRIBUTIONS_BUILT.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 impl ScenarioConfig {
     /// The instance flags its episodes carry beside `FLAG_STOP_WHEN_DECIDED`.
     pub fn flags(&self) -> u32 {
         engine::state::knee_fall_flag(self.knee_is_fall)
     }
 
-    /// The distribution part.
+    /// The distribution part (a run builds it once: [`crate::run::RunConfig::distribution`];
+    /// [`distributions_built`] counts the builds).
     pub fn distribution(&self) -> Distribution {
+        DISTRIBUTIONS_BUILT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         Distribution {
             families: self.families.clone(),
             phase: self.phase,

@@ -87,9 +87,12 @@ impl CmaSearch {
     fn scenario_set(&self, cx: &Context<'_>, batch: u64, n: usize) -> Vec<Scenario> {
         let c = cx.campaign;
         match &self.curriculum {
-            Some(cur) => cur
-                .distribution(&c.curriculum, &c.scenarios.distribution())
-                .sample(c.seed, Split::Search, batch, n),
+            Some(cur) => cur.distribution(&c.curriculum, cx.distribution).sample(
+                c.seed,
+                Split::Search,
+                batch,
+                n,
+            ),
             None => cx.search_set(batch, n),
         }
     }

@@ -19,7 +19,7 @@ use crate::error::OptimizerError;
 use crate::evaluate::Evaluator;
 use crate::objective::Outcome;
 use crate::provenance::Provenance;
-use crate::scenario::scenarios_hash;
+use crate::scenario::{Distribution, scenarios_hash};
 use crate::search::rng::Split;
 use crate::search::space::{SearchSpace, apply_model_values, set_model_value};
 
@@ -98,6 +98,11 @@ pub struct RunConfig {
     /// serialised: it follows from `campaign`, which nothing changes once the run starts).
     #[serde(skip)]
     pub(crate) space: Derived<SearchSpace>,
+    /// The campaign's scenario distribution and reflex set, likewise built on first use and kept.
+    #[serde(skip)]
+    pub(crate) distribution: Derived<Distribution>,
+    #[serde(skip)]
+    pub(crate) reflexes: Derived<u32>,
 }
 
 /// A value derived from the rest of its struct: computed on first use, kept, never serialised,
@@ -125,6 +130,18 @@ impl<T> PartialEq for Derived<T> {
 }
 
 impl RunConfig {
+    /// The scenario distribution, built once.
+    pub fn distribution(&self) -> &Distribution {
+        self.distribution
+            .0
+            .get_or_init(|| self.campaign.scenarios.distribution())
+    }
+
+    /// The reflexes the campaign's episodes run with (`REFLEX_*` bits), parsed once.
+    pub fn reflexes(&self) -> u32 {
+        *self.reflexes.0.get_or_init(|| self.campaign.reflex_bits())
+    }
+
     /// The search space (valid: checked when the state was made or loaded), built once.
     pub fn space(&self) -> &SearchSpace {
         self.space.0.get_or_init(|| {
@@ -233,6 +250,8 @@ impl RunState {
                 provenance,
                 base_gains: Some(gain_table(&Gains::default())),
                 space: Derived::with(space),
+                distribution: Derived::default(),
+                reflexes: Derived::default(),
             },
             archive: Archive {
                 records: Vec::new(),
@@ -458,7 +477,7 @@ impl RunState {
             model: self.config.model.clone(),
             scenarios: a.scenarios,
             duration_s: c.scenarios.duration_s,
-            reflexes: c.reflex_bits(),
+            reflexes: self.config.reflexes(),
             knee_is_fall: c.scenarios.knee_is_fall,
             plan: a.plan,
         }
@@ -540,7 +559,7 @@ impl RunState {
     /// The hash of the held-out test set.
     pub fn test_set_hash(&self) -> String {
         let c = &self.config.campaign;
-        scenarios_hash(&c.scenarios.distribution().sample(
+        scenarios_hash(&self.config.distribution().sample(
             c.seed,
             Split::Test,
             0,

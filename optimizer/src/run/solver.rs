@@ -11,7 +11,7 @@ use super::{Archive, RunConfig, SolverState};
 use crate::campaign::Campaign;
 use crate::error::OptimizerError;
 use crate::objective::{Objective, Outcome};
-use crate::scenario::Scenario;
+use crate::scenario::{Distribution, Scenario};
 use crate::search::rng::Split;
 use crate::search::space::{ModelValues, SearchSpace};
 
@@ -96,6 +96,8 @@ pub(crate) struct Context<'a> {
     pub campaign: &'a Campaign,
     /// Its search space.
     pub space: &'a SearchSpace,
+    /// Its scenario distribution.
+    pub distribution: &'a Distribution,
     /// The gain table every candidate starts from.
     pub base_gains: Gains,
     /// What the campaign has recorded.
@@ -116,6 +118,7 @@ impl<'a> Context<'a> {
         Self {
             campaign: &config.campaign,
             space: config.space(),
+            distribution: config.distribution(),
             base_gains: config.base_gains(),
             archive,
             stage,
@@ -143,18 +146,13 @@ impl<'a> Context<'a> {
 
     /// Search-set `batch` of the campaign's distribution, `n` scenarios.
     pub fn search_set(&self, batch: u64, n: usize) -> Vec<Scenario> {
-        self.campaign
-            .scenarios
-            .distribution()
+        self.distribution
             .sample(self.campaign.seed, Split::Search, batch, n)
     }
 
     /// A set of `split` (the validation or the test set), `n` scenarios.
     pub fn set_of(&self, split: Split, n: usize) -> Vec<Scenario> {
-        self.campaign
-            .scenarios
-            .distribution()
-            .sample(self.campaign.seed, split, 0, n)
+        self.distribution.sample(self.campaign.seed, split, 0, n)
     }
 
     /// Notes an event of this stage.
