@@ -58,8 +58,7 @@ pub trait Backend {
             setups,
             metrics: None,
         };
-        let mut out = self.run_batches(&[one], steps)?;
-        Ok(out.pop().expect("one result list per batch"))
+        run_one(self, one, steps)
     }
     /// [`Backend::run`] for episodes already under way: each setup's state and neural state as
     /// they stand, and `metrics` (one per setup) as they stand, stepped `steps` more steps. What a
@@ -78,8 +77,7 @@ pub trait Backend {
             setups,
             metrics: Some(metrics),
         };
-        let mut out = self.run_batches(&[one], steps)?;
-        Ok(out.pop().expect("one result list per batch"))
+        run_one(self, one, steps)
     }
     /// Runs several batches, each on its own model and terrains, for `steps` steps each, and
     /// returns each batch's results, in order; instances never read each other's data, so a
@@ -119,6 +117,16 @@ pub struct BatchRun<'a> {
     /// already under way (`Batch` stepped a piece at a time); `None`: fresh, counted from each
     /// setup's start ([`EpisodeSetup::fresh_metrics`]).
     pub metrics: Option<&'a [Metrics]>,
+}
+
+/// The results of the one batch `one` on `backend` ([`Backend::run_batches`] of one).
+fn run_one<B: Backend + ?Sized>(
+    backend: &mut B,
+    one: BatchRun<'_>,
+    steps: u32,
+) -> Result<Vec<EpisodeResult>, BackendError> {
+    let mut out = backend.run_batches(&[one], steps)?;
+    Ok(out.pop().expect("one result list per batch"))
 }
 
 /// Checks every batch's set-ups ([`check_setups`]).

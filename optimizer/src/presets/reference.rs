@@ -58,10 +58,10 @@ fn comment_above(prefix: Option<&toml_edit::RawString>, first: bool) -> Vec<Stri
         if t.is_empty() {
             block.clear();
             preamble = false;
-        } else if let Some(c) = t.strip_prefix('#') {
-            if !preamble {
-                block.push(c.trim().to_string());
-            }
+        } else if let Some(c) = t.strip_prefix('#')
+            && !preamble
+        {
+            block.push(c.trim().to_string());
         }
     }
     block
