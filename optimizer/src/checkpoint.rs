@@ -48,18 +48,19 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
         Some(f) => return Err(format!("format {f:?}; expected {CHECKPOINT_FORMAT:?}")),
         None => return Err(format!("no \"format\": {CHECKPOINT_FORMAT:?} field")),
     }
+    let mut value = value;
     match value.get("version").and_then(|v| v.as_u64()) {
         Some(v) if v == u64::from(CHECKPOINT_VERSION) => {}
+        Some(2) => from_version_2(&mut value),
         Some(v) => {
             return Err(format!(
-                "format version {v}; this quadcpg reads version {CHECKPOINT_VERSION}"
+                "format version {v}; this quadcpg reads versions 2 and {CHECKPOINT_VERSION}"
             ));
         }
         None => return Err("no \"version\" field".into()),
     }
     // A campaign written before a knee on the ground was a fall by default said nothing when it
     // was not one: such a checkpoint resumes under the rule it started with.
-    let mut value = value;
     if let Some(sc) = value
         .pointer_mut("/state/campaign/scenarios")
         .and_then(|v| v.as_object_mut())
@@ -87,6 +88,67 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
     check_finite(&body)?;
     file.state.check()?;
     Ok(file.state)
+}
+
+/// The solvers' fields of a version-2 checkpoint, which wrote them flat beside the rest of the
+/// state: CMA-ES's, refinement's and random search's, each in the stage it belongs to.
+const VERSION_2_SOLVERS: [(&str, &[&str]); 3] = [
+    (
+        "cma",
+        &[
+            "ipop",
+            "cma_batches",
+            "cma_evaluations",
+            "cma_episodes",
+            "cma_per_candidate",
+            "generations",
+            "curriculum",
+        ],
+    ),
+    (
+        "refine",
+        &[
+            "trust",
+            "refine_batches",
+            "refine_evaluations",
+            "refine_episodes",
+        ],
+    ),
+    (
+        "random",
+        &["random_batches", "random_evaluations", "random_episodes"],
+    ),
+];
+
+/// Reads a version-2 checkpoint as version 3: the flat solver fields move into `solvers`, one
+/// object per stage the campaign runs (refinement only when enabled, random search only when
+/// the report runs it), each as that solver serialises itself. The checksum stays over the
+/// state as written.
+fn from_version_2(value: &mut serde_json::Value) {
+    let campaign = value.pointer("/state/campaign");
+    let flag = |path: &str| {
+        campaign
+            .and_then(|c| c.pointer(path))
+            .and_then(serde_json::Value::as_bool)
+            .unwrap_or(false)
+    };
+    let runs = [true, flag("/refine/enabled"), flag("/report/random_search")];
+    let Some(state) = value.get_mut("state").and_then(|s| s.as_object_mut()) else {
+        return;
+    };
+    let mut solvers = serde_json::Map::new();
+    for ((stage, fields), runs) in VERSION_2_SOLVERS.iter().zip(runs) {
+        let mut own = serde_json::Map::new();
+        for f in *fields {
+            if let Some(v) = state.remove(*f) {
+                own.insert((*f).to_string(), v);
+            }
+        }
+        if runs {
+            solvers.insert((*stage).to_string(), serde_json::Value::Object(own));
+        }
+    }
+    state.insert("solvers".into(), serde_json::Value::Object(solvers));
 }
 
 /// Refuses a state with a number that is not finite, given its JSON as this build writes it

@@ -10,7 +10,7 @@ use engine::{GAIN_BOUNDS, GainId, Gains};
 
 use crate::objective::Score;
 use crate::plot::Csv;
-use crate::run::{RunState, Stage};
+use crate::run::{CmaSearch, Progress, Record, Refinement, RunState, Stage, kind};
 use crate::search::space::{ModelValues, ParamId};
 
 /// An export format.
@@ -77,6 +77,55 @@ pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
     v
 }
 
+/// One line of progress after batch `p`: the search's episodes and best so far (with what its
+/// solver adds, [`crate::run::Solver::progress`]), random search's against it, or the final
+/// stages'.
+pub fn progress_line(s: &RunState, p: &Progress) -> String {
+    let (tuned, random) = s.best_scores();
+    let best = |r: Option<&Record>| {
+        r.map_or("-".to_string(), |r| {
+            format!(
+                "{:.1}% success (CVaR time {:.1} s)",
+                100.0 * r.score.success_rate,
+                r.score.cvar_time_s
+            )
+        })
+    };
+    let budget = s.config.campaign.search_episodes();
+    let solver = s.solver.solvers.by_stage(p.stage);
+    match (p.stage, solver.and_then(|v| kind(v.name()))) {
+        (stage, Some(k)) if k.tuned() => format!(
+            "{} batch {}: episodes {}/{budget}{}, best {}",
+            stage.name(),
+            p.batch,
+            s.tuned_episodes(),
+            solver.map_or(String::new(), |v| v.progress()),
+            best(tuned)
+        ),
+        (stage, Some(_)) => format!(
+            "{} batch {}: episodes {}/{}, best {}",
+            if stage == Stage::RANDOM {
+                "random search"
+            } else {
+                stage.name()
+            },
+            p.batch,
+            s.solver.spent(stage).episodes,
+            s.tuned_episodes(),
+            best(random)
+        ),
+        (Stage::SELECT, None) => format!(
+            "selection: {} candidates and Table 1 on {} validation scenarios",
+            s.archive.candidates.len(),
+            s.config.campaign.selection.scenarios
+        ),
+        _ => format!(
+            "held-out test: {} episodes per gain table",
+            s.config.campaign.report.test_episodes
+        ),
+    }
+}
+
 /// The budget actually used, in words.
 pub fn budget_line(s: &RunState) -> String {
     let c = &s.config.campaign;
@@ -86,16 +135,17 @@ pub fn budget_line(s: &RunState) -> String {
         s.tuned_episodes(),
         c.search_episodes(),
         c.scenarios.duration_s,
-        s.solver.cma.episodes,
-        s.solver.cma.evaluations,
-        s.solver.refinement.episodes,
-        s.solver.refinement.evaluations,
+        s.solver.spent(Stage::CMA).episodes,
+        s.solver.spent(Stage::CMA).evaluations,
+        s.solver.spent(Stage::REFINE).episodes,
+        s.solver.spent(Stage::REFINE).evaluations,
     );
     if c.report.random_search {
         let _ = write!(
             line,
             "; random search {} episodes in {} evaluations",
-            s.solver.random.episodes, s.solver.random.evaluations
+            s.solver.spent(Stage::RANDOM).episodes,
+            s.solver.spent(Stage::RANDOM).evaluations
         );
     }
     let _ = write!(line, "; {} episodes in all", s.archive.episodes);
@@ -406,7 +456,7 @@ pub fn report_md(s: &RunState) -> String {
     let c = &s.config.campaign;
     let mut t = String::new();
     let _ = writeln!(t, "# quadcpg campaign `{}`\n", c.name);
-    if s.solver.stage != Stage::Done {
+    if s.solver.stage != Stage::DONE {
         let _ = writeln!(
             t,
             "**Unfinished** (stage {}): resume with `quadcpg optimize --out DIR --resume`.\n",
@@ -557,8 +607,13 @@ pub fn report_md(s: &RunState) -> String {
         }
         let _ = writeln!(t);
     }
-    if !s.solver.cma.generations.is_empty() {
-        let g = &s.solver.cma.generations;
+    let generations = s
+        .solver
+        .solvers
+        .get::<CmaSearch>()
+        .map_or(&[][..], |c| &c.generations[..]);
+    if !generations.is_empty() {
+        let g = generations;
         let per: Vec<usize> = g.iter().map(|n| n.per_candidate).collect();
         let rho: Vec<f64> = g.iter().map(|n| n.rank_correlation).collect();
         let _ = writeln!(
@@ -629,12 +684,13 @@ pub fn report_md(s: &RunState) -> String {
         i = j;
     }
     let _ = writeln!(t);
-    if let Some(tr) = &s.solver.refinement.trust {
+    let refinement = s.solver.solvers.get::<Refinement>();
+    if let Some((tr, r)) = refinement.and_then(|r| r.trust.as_ref().map(|t| (t, r))) {
         let _ = writeln!(
             t,
             "## Refinement\n\n{} trust-region iterations ({} evaluations): {} model steps accepted, {} \
              subproblems failed; final radius {:.4}.\n",
-            tr.iterations, s.solver.refinement.evaluations, tr.accepted, tr.failures, tr.radius
+            tr.iterations, r.evaluations, tr.accepted, tr.failures, tr.radius
         );
     }
     if !s.archive.events.is_empty() {

@@ -148,7 +148,7 @@ pub fn load_resume(
 /// Notes in a resumed campaign's provenance (unless it is done) when, where and on which build
 /// it continues.
 pub fn record_resume(state: &mut RunState, backend: &str, adapter: &str) {
-    if state.solver.stage != Stage::Done {
+    if state.solver.stage != Stage::DONE {
         state.config.provenance.resumes.push(Resume {
             at: now_utc(),
             stage: state.solver.stage.name().into(),
@@ -337,7 +337,7 @@ impl RunDir {
     /// What ends a run (done, or stopped early): the finish time once done, the checkpoint, and
     /// every output (`best.*` once done).
     pub fn finish(&self, state: &mut RunState) -> Result<(), OptimizerError> {
-        if state.solver.stage == Stage::Done && state.config.provenance.finished_at.is_none() {
+        if state.solver.stage == Stage::DONE && state.config.provenance.finished_at.is_none() {
             state.config.provenance.finished_at = Some(now_utc());
         }
         self.checkpoint(state)?;
@@ -357,7 +357,7 @@ impl RunDir {
         self.write("objective.svg", &svg)?;
         self.write("objective.csv", &csv)?;
         self.write("report.md", &report_md(state))?;
-        if state.solver.stage == Stage::Done {
+        if state.solver.stage == Stage::DONE {
             self.write("best.toml", &best_toml(state))?;
             self.write("best.json", &best_json(state))?;
             let prov = serde_json::to_string_pretty(&provenance_json(state))
@@ -383,7 +383,7 @@ impl RunDir {
         let Some(cfg) = state.config.campaign.report.envelope.clone() else {
             return Ok(());
         };
-        if state.solver.stage != Stage::Done || state.archive.envelope.is_some() {
+        if state.solver.stage != Stage::DONE || state.archive.envelope.is_some() {
             return Ok(());
         }
         let Some(tuned) = state.best_gains() else {

@@ -7,7 +7,7 @@ use optimizer::Evaluator;
 use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
 use optimizer::report::{best_toml, history_csv, report_md};
-use optimizer::run::{RunState, Stage, StoredModel};
+use optimizer::run::{CmaSearch, RunState, Stage, StoredModel};
 
 const TINY: &str = r#"
 name = "tiny"
@@ -85,17 +85,26 @@ fn a_campaign_stopped_after_k_batches_and_resumed_from_its_checkpoint_ends_ident
             Ok(true)
         })
         .unwrap();
-    assert_eq!(whole.solver.stage, Stage::Done);
+    assert_eq!(whole.solver.stage, Stage::DONE);
     // 2 CMA-ES generations of 4, 1 refinement iteration of 3, random search 11 in batches of 4
     // (4, 4, 3), the selection and the test.
     assert_eq!(batches, 2 + 1 + 3 + 1 + 1);
-    assert_eq!(whole.solver.cma.evaluations, 8);
-    assert_eq!(whole.solver.refinement.evaluations, 3);
-    assert_eq!(whole.solver.random.evaluations, 11);
+    assert_eq!(whole.solver.spent(Stage::CMA).evaluations, 8);
+    assert_eq!(whole.solver.spent(Stage::REFINE).evaluations, 3);
+    assert_eq!(whole.solver.spent(Stage::RANDOM).evaluations, 11);
     // One account of episodes: 33 for the search, exactly as many for random search.
     assert_eq!(whole.tuned_episodes(), 33);
-    assert_eq!(whole.solver.random.episodes, 33);
-    assert_eq!(whole.solver.cma.generations.len(), 2);
+    assert_eq!(whole.solver.spent(Stage::RANDOM).episodes, 33);
+    assert_eq!(
+        whole
+            .solver
+            .solvers
+            .get::<CmaSearch>()
+            .unwrap()
+            .generations
+            .len(),
+        2
+    );
     assert_eq!(whole.archive.tested.len(), 3);
 
     assert_resumes_to(&whole, fresh, &[1, 3, 5], &mut backend, &model);
@@ -150,7 +159,7 @@ fn a_corrupt_checkpoint_is_refused_with_a_reason() {
     assert!(e.contains("checksum mismatch"), "{e}");
     let e = from_text("{\"format\": \"something else\"}").unwrap_err();
     assert!(e.contains("format"), "{e}");
-    let other = text.replacen("\"version\":2", "\"version\":99", 1);
+    let other = text.replacen("\"version\":3", "\"version\":99", 1);
     let e = from_text(&other).unwrap_err();
     assert!(e.contains("version 99"), "{e}");
 }
@@ -494,10 +503,11 @@ fn a_checkpoint_whose_candidate_names_an_unknown_gain_is_refused() {
 
 /// Checkpoints written by the build before candidates, work batches and scenarios carried typed
 /// ids (`fixtures/codesign_*.json`, from f9c5805 running `fixtures/codesign.toml`: a gain and
-/// two model values searched, two model values randomised), and before the gain table had
-/// `stumble_literal`: they load (the new gain at its default), write back the same but for the
-/// new gain and the checksum, and the one stopped with a batch pending resumes to exactly the
-/// state the old build finished with.
+/// two model values searched, two model values randomised), before the gain table had
+/// `stumble_literal`, and in checkpoint version 2 (the solvers' fields flat beside the rest):
+/// they load (the new gain at its default, each solver's fields in its own object), write back
+/// as version 3 with the same content, and the one stopped with a batch pending resumes to
+/// exactly the state the old build finished with.
 #[test]
 fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same() {
     let fixture = |name: &str| {
@@ -510,19 +520,51 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     );
     let mid = from_text(&pending).unwrap();
     let end = from_text(&done).unwrap();
-    // What this build writes, less what it added since: the new gain's entries, and the checksum
-    // (over the state with them).
-    let as_old = |text: &str| {
-        let text = text
-            .replace(",[\"stumble_literal\",0.0]", "")
-            .replace(",\"stumble_literal\":0.0", "")
-            .replace(",\"knee_is_fall\":false", "");
-        let at = text.find("\"checksum\":\"").unwrap() + "\"checksum\":\"".len();
-        let end = at + text[at..].find('"').unwrap();
-        format!("{}{}", &text[..at], &text[end..])
+    // Version 2 wrote the solvers' fields flat; version 3 writes each solver's under its stage:
+    // the same values, every field accounted for.
+    let state_of = |text: &str| -> serde_json::Value {
+        serde_json::from_str::<serde_json::Value>(text).unwrap()["state"].clone()
     };
-    assert_eq!(as_old(&to_text(&mid)), as_old(&pending));
-    assert_eq!(as_old(&to_text(&end)), as_old(&done));
+    for (old, new) in [(&pending, &mid), (&done, &end)] {
+        let (old, new) = (state_of(old), state_of(&to_text(new)));
+        let solvers = new["solvers"].as_object().unwrap();
+        let names: Vec<&str> = solvers.keys().map(String::as_str).collect();
+        // The fixture's campaign runs no refinement: its state, all defaults, is dropped.
+        assert_eq!(names, ["cma", "random"]);
+        for field in [
+            "trust",
+            "refine_batches",
+            "refine_evaluations",
+            "refine_episodes",
+        ] {
+            assert!(
+                old[field].is_null() || old[field] == 0,
+                "{field}: {}",
+                old[field]
+            );
+            assert!(new.get(field).is_none(), "{field}");
+        }
+        for (stage, fields) in solvers {
+            for (field, value) in fields.as_object().unwrap() {
+                assert_eq!(&old[field], value, "{stage}.{field}");
+            }
+        }
+        for (field, value) in old.as_object().unwrap() {
+            let moved = solvers.values().any(|f| f.get(field).is_some());
+            if !moved && !field.starts_with("refine_") && field != "trust" {
+                let value = value.to_string().replace(",[\"stumble_literal\",0.0]", "");
+                let now = new[field]
+                    .to_string()
+                    .replace(",[\"stumble_literal\",0.0]", "");
+                let now = now.replace(",\"stumble_literal\":0.0", "");
+                let now = now.replace(",\"knee_is_fall\":false", "");
+                assert_eq!(now, value, "{field}");
+            }
+        }
+    }
+    // What this build writes reads back to the same state.
+    assert_eq!(from_text(&to_text(&mid)).unwrap(), mid);
+    assert_eq!(from_text(&to_text(&end)).unwrap(), end);
     assert!(to_text(&end).contains("[\"stumble_literal\",0.0]"));
     // Written before a knee on the ground was a fall by default, the campaign resumes under the
     // rule it started with.
@@ -553,7 +595,7 @@ fn checkpoints_written_before_the_typed_ids_load_write_back_and_resume_the_same(
     let mut resumed = mid;
     resumed.drive(&mut runner, |_, _| Ok(true)).unwrap();
     assert_eq!(resumed, end);
-    assert_eq!(as_old(&to_text(&resumed)), as_old(&done));
+    assert_eq!(to_text(&resumed), to_text(&end));
 }
 
 #[test]
@@ -649,7 +691,7 @@ fn a_campaign_over_the_new_disturbances_resumes_from_its_checkpoint_to_the_same_
     let model = Model::default();
     let mut backend = CpuBackend::with_threads(2).unwrap();
     let whole = run_to_done(state(), &mut backend, &model);
-    assert_eq!(whole.solver.stage, Stage::Done);
+    assert_eq!(whole.solver.stage, Stage::DONE);
     assert_resumes_to(&whole, state, &[1, 4], &mut backend, &model);
 }
 
@@ -734,8 +776,16 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
     let mut test_span = (f64::INFINITY, 0.0f64);
     while let Some(work) = whole.ask().unwrap() {
         let steps = work.scenarios.iter().filter(|s| s.family == 0);
-        if work.stage == Stage::Cma {
-            let level = whole.solver.cma.curriculum.as_ref().unwrap().levels[0];
+        if work.stage == Stage::CMA {
+            let level = whole
+                .solver
+                .solvers
+                .get::<CmaSearch>()
+                .unwrap()
+                .curriculum
+                .as_ref()
+                .unwrap()
+                .levels[0];
             let [lo, hi] = [f64::from(level) * 0.5, f64::from(level + 1) * 0.5];
             for s in steps {
                 assert!(
@@ -744,7 +794,7 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
                     s.difficulty
                 );
             }
-        } else if work.stage == Stage::Test {
+        } else if work.stage == Stage::TEST {
             for s in steps {
                 test_span = (test_span.0.min(s.difficulty), test_span.1.max(s.difficulty));
             }
@@ -756,7 +806,7 @@ fn a_curriculum_moves_its_levels_draws_the_search_from_them_and_resumes_exactly(
         test_span.1 - test_span.0 > 0.5,
         "wider than a band: {test_span:?}"
     );
-    let notes = &whole.solver.cma.generations;
+    let notes = &whole.solver.solvers.get::<CmaSearch>().unwrap().generations;
     assert_eq!(
         notes[0].levels,
         vec![0, 0],
@@ -792,7 +842,9 @@ fn a_campaign_with_learning_rate_adaptation_keeps_its_rates_in_the_checkpoint_an
     let whole = run_to_done(state(), &mut backend, &model);
     let lra = whole
         .solver
-        .cma
+        .solvers
+        .get::<CmaSearch>()
+        .unwrap()
         .ipop
         .cma
         .lra
@@ -801,7 +853,17 @@ fn a_campaign_with_learning_rate_adaptation_keeps_its_rates_in_the_checkpoint_an
     assert!(lra.eta_mean < 1.0 && lra.eta_sigma < 1.0, "{lra:?}");
     assert!(to_text(&whole).contains("\"eta_mean\":"));
     assert_resumes_to(&whole, state, &[1, 2], &mut backend, &model);
-    assert!(fresh().solver.cma.ipop.cma.lra.is_none());
+    assert!(
+        fresh()
+            .solver
+            .solvers
+            .get::<CmaSearch>()
+            .unwrap()
+            .ipop
+            .cma
+            .lra
+            .is_none()
+    );
     assert!(!to_text(&fresh()).contains("eta_mean"));
     assert!(!to_text(&fresh()).contains("lr_adapt"));
 }

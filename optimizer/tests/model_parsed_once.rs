@@ -25,7 +25,7 @@ fn a_worker_parses_the_campaigns_model_once_not_once_per_batch() {
         state.tell(outcomes).unwrap();
         batches += 1;
     }
-    assert!(state.solver.stage == Stage::Done);
+    assert!(state.solver.stage == Stage::DONE);
     let parsed = models_parsed() - before;
     eprintln!("{batches} work batches shipped, {parsed} model texts parsed");
     assert!(

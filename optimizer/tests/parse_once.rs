@@ -39,7 +39,7 @@ fn a_campaign_builds_its_search_space_distribution_and_reflex_set_once_not_once_
             Ok(true)
         })
         .unwrap();
-    assert!(state.solver.stage == optimizer::run::Stage::Done);
+    assert!(state.solver.stage == optimizer::run::Stage::DONE);
     let built = spaces_built() - before;
     let dists = distributions_built() - dist_before;
     let reflexes = reflex_sets_parsed() - reflex_before;

@@ -391,7 +391,7 @@ impl Campaign {
         let outcomes: Vec<Outcome> = parts.into_iter().flat_map(|p| p.outcomes).collect();
         let p = self.state.tell(outcomes).map_err(from_optimizer)?;
         self.dir.after_batch(&self.state).map_err(from_optimizer)?;
-        if self.state.solver.stage == Stage::Done {
+        if self.state.solver.stage == Stage::DONE {
             if self.state.config.campaign.report.envelope.is_some() {
                 // The report's envelope runs here, on this process's CPU (as the command line's
                 // does on its backend: the CPU results are the same on any thread count).
@@ -427,7 +427,7 @@ impl Campaign {
             dir.drive(state, &mut runner, |_, _| true)
         })
         .map_err(from_optimizer)?;
-        if state.solver.stage == Stage::Done {
+        if state.solver.stage == Stage::DONE {
             dir.release();
         }
         Ok(())
@@ -442,7 +442,7 @@ impl Campaign {
     /// Whether the campaign is done.
     #[getter]
     fn done(&self) -> bool {
-        self.state.solver.stage == Stage::Done
+        self.state.solver.stage == Stage::DONE
     }
 
     /// Where it stands: cma, refine, random, select, test or done.
@@ -476,7 +476,7 @@ impl Campaign {
 
     /// best.toml's text, once done.
     fn best_toml(&self) -> Option<String> {
-        (self.state.solver.stage == Stage::Done).then(|| best_toml(&self.state))
+        (self.state.solver.stage == Stage::DONE).then(|| best_toml(&self.state))
     }
 
     /// The held-out results (once done): a list of dicts with `label`, `success_rate`, `ci95`,

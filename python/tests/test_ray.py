@@ -93,7 +93,7 @@ def test_ray_workers_on_the_gpu_write_the_command_lines_gpu_run_directory(cluste
 def _first_generation_told(out):
     """Whether the run directory's checkpoint holds at least one told CMA-ES generation."""
     ck = out / "checkpoint.json"
-    return ck.exists() and json.loads(ck.read_text())["state"]["cma_batches"] >= 1
+    return ck.exists() and json.loads(ck.read_text())["state"]["solvers"]["cma"]["cma_batches"] >= 1
 
 
 def _worker_pids():

@@ -29,7 +29,7 @@ pub fn run(a: &ExportArgs) -> CliResult<()> {
     })?;
     let state = from_text(&text)
         .map_err(|e| bad(format!("{}: corrupt checkpoint: {e}", path.display())))?;
-    if state.solver.stage != Stage::Done {
+    if state.solver.stage != Stage::DONE {
         return Err(bad(format!(
             "RUN_DIR {}: the campaign is not finished (stage {}); continue it with quadcpg optimize --out {} --resume",
             dir.display(),

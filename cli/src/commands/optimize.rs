@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use optimizer::campaign::{Campaign, DEFAULT_CAMPAIGN};
 use optimizer::provenance::Provenance;
 use optimizer::report::budget_line;
-use optimizer::run::{Progress, RunState, Stage, gain_table};
+use optimizer::run::{Stage, gain_table};
 use optimizer::rundir::{CHECKPOINT, Opening, RunDir};
 use optimizer::{Evaluator, OptimizerError};
 use serde::Serialize;
@@ -101,55 +101,6 @@ fn fmt_eta(secs: f64) -> String {
     }
 }
 
-/// One line of progress.
-fn progress_line(s: &RunState, p: &Progress) -> String {
-    let (tuned, random) = s.best_scores();
-    let best = |r: Option<&optimizer::run::Record>| {
-        r.map_or("-".to_string(), |r| {
-            format!(
-                "{:.1}% success (CVaR time {:.1} s)",
-                100.0 * r.score.success_rate,
-                r.score.cvar_time_s
-            )
-        })
-    };
-    let budget = s.config.campaign.search_episodes();
-    match p.stage {
-        Stage::Cma | Stage::Refine => format!(
-            "{} batch {}: episodes {}/{budget}{}, best {}",
-            p.stage.name(),
-            p.batch,
-            s.tuned_episodes(),
-            s.solver
-                .cma
-                .generations
-                .last()
-                .filter(|_| p.stage == Stage::Cma)
-                .map_or(String::new(), |g| format!(
-                    " ({} per candidate, halves' rank correlation {:.2})",
-                    g.per_candidate, g.rank_correlation
-                )),
-            best(tuned)
-        ),
-        Stage::Random => format!(
-            "random search batch {}: episodes {}/{}, best {}",
-            p.batch,
-            s.solver.random.episodes,
-            s.tuned_episodes(),
-            best(random)
-        ),
-        Stage::Select => format!(
-            "selection: {} candidates and Table 1 on {} validation scenarios",
-            s.archive.candidates.len(),
-            s.config.campaign.selection.scenarios
-        ),
-        Stage::Test | Stage::Done => format!(
-            "held-out test: {} episodes per gain table",
-            s.config.campaign.report.test_episodes
-        ),
-    }
-}
-
 /// Runs `optimize`.
 pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     if a.list_presets {
@@ -236,7 +187,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         run_dir
             .drive(&mut state, &mut runner, |state, p| {
                 batches += 1;
-                let line = progress_line(state, p);
+                let line = optimizer::report::progress_line(state, p);
                 match &bar {
                     Some(bar) => {
                         bar.set_position(state.archive.episodes.min(total));
@@ -266,7 +217,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    let stopped_early = state.solver.stage != Stage::Done;
+    let stopped_early = state.solver.stage != Stage::DONE;
     let wall_s = started.elapsed().as_secs_f64();
     let throughput = Throughput {
         episodes: run_episodes,
@@ -296,13 +247,13 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             out: dir.display().to_string(),
             campaign: &state.config.campaign.name,
             stage: state.solver.stage.name(),
-            finished: state.solver.stage == Stage::Done,
-            cma_evaluations: state.solver.cma.evaluations,
-            refine_evaluations: state.solver.refinement.evaluations,
-            random_evaluations: state.solver.random.evaluations,
-            cma_episodes: state.solver.cma.episodes,
-            refine_episodes: state.solver.refinement.episodes,
-            random_episodes: state.solver.random.episodes,
+            finished: state.solver.stage == Stage::DONE,
+            cma_evaluations: state.solver.spent(Stage::CMA).evaluations,
+            refine_evaluations: state.solver.spent(Stage::REFINE).evaluations,
+            random_evaluations: state.solver.spent(Stage::RANDOM).evaluations,
+            cma_episodes: state.solver.spent(Stage::CMA).episodes,
+            refine_episodes: state.solver.spent(Stage::REFINE).episodes,
+            random_episodes: state.solver.spent(Stage::RANDOM).episodes,
             episodes: state.archive.episodes,
             wall_s,
             budget: budget_line(&state),
@@ -315,7 +266,7 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
         });
     }
     let mut text = String::new();
-    if state.solver.stage == Stage::Done {
+    if state.solver.stage == Stage::DONE {
         text.push_str(&format!(
             "campaign {:?} done in {wall_s:.1} s: {}\n",
             state.config.campaign.name,

@@ -192,6 +192,17 @@ impl Campaign {
             ));
         }
         let s = &self.search;
+        let role = crate::run::kind(&s.method).map(|k| k.role);
+        if role != Some(crate::run::Role::Search) {
+            return Err(FieldError::new(
+                "search.method",
+                format!(
+                    "{:?}: expected a solver that opens a search ({})",
+                    engine::model::printable(&s.method),
+                    crate::run::solver::names_of(crate::run::Role::Search)
+                ),
+            ));
+        }
         let space = self.space()?;
         positive("search.sigma0", s.sigma0, "fraction of each range")?;
         if s.sigma0 > 1.0 {

@@ -21,6 +21,9 @@ pub enum StartPoint {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SearchConfig {
+    /// The solver that runs the search, by its registry name (`cma`; see `optimizer::run::kinds`).
+    #[serde(skip_serializing_if = "is_cma")]
+    pub method: String,
     /// `gain = [low, high]` for every searched gain.
     pub bounds: BTreeMap<String, [f64; 2]>,
     /// Initial mean of CMA-ES.
@@ -47,6 +50,7 @@ impl Default for SearchConfig {
             ("p_f", [0.04, 0.3]),
         ];
         Self {
+            method: "cma".into(),
             bounds: bounds.iter().map(|(n, b)| (n.to_string(), *b)).collect(),
             start: StartPoint::Table1,
             sigma0: 0.15,
@@ -55,6 +59,11 @@ impl Default for SearchConfig {
             reflexes: "all".into(),
         }
     }
+}
+
+/// Whether the search is CMA-ES (left out of a written campaign, which then reads as before).
+fn is_cma(method: &str) -> bool {
+    method == "cma"
 }
 
 /// The default search budget in episodes.

@@ -5,8 +5,8 @@
 use engine::{Gains, Model};
 use serde::{Deserialize, Serialize};
 
-use super::records::{GenerationNote, Method, Record};
-use super::solver::{Asked, Context, Flow, Solver};
+use super::records::{GenerationNote, Record};
+use super::solver::{Asked, Context, Flow, Solver, Spent, Start};
 use super::work::{CmaPlan, WorkBatch};
 use crate::campaign::{Campaign, StartPoint};
 use crate::curriculum::Curriculum;
@@ -119,8 +119,44 @@ fn adapt_per_candidate(campaign: &Campaign, per: usize, rho: f64) -> usize {
 impl Solver for CmaSearch {
     type Plan = CmaPlan;
 
+    fn start(cx: &Start<'_>) -> Result<Self, OptimizerError> {
+        Self::new(cx.campaign, cx.space, cx.model)
+    }
+
     fn batch(&self) -> u64 {
         self.batches
+    }
+
+    fn spent(&self) -> Spent {
+        Spent {
+            batches: self.batches,
+            evaluations: self.evaluations,
+            episodes: self.episodes,
+        }
+    }
+
+    fn offers(&self) -> Vec<(String, Vec<f64>)> {
+        vec![("cma mean".into(), self.ipop.cma.mean_phenotype())]
+    }
+
+    fn check(&self, n: usize) -> Result<(), String> {
+        let cma = &self.ipop.cma;
+        if cma.n != n || cma.mean.len() != n || cma.cov.len() != n * n {
+            return Err(format!(
+                "the CMA-ES state has dimension {} but the campaign searches {n} gains",
+                cma.n
+            ));
+        }
+        Ok(())
+    }
+
+    fn progress(&self) -> String {
+        self.generations.last().map_or(String::new(), |g| {
+            format!(
+                " ({} per candidate, halves' rank correlation {:.2})",
+                g.per_candidate, g.rank_correlation
+            )
+        })
     }
 
     fn ask(&mut self, cx: &mut Context<'_>) -> Result<Option<Asked<CmaPlan>>, OptimizerError> {
@@ -187,7 +223,7 @@ impl Solver for CmaSearch {
         for (i, (u, s)) in pop.iter().zip(&scores).enumerate() {
             self.evaluations += 1;
             cx.archive.records.push(Record {
-                method: Method::Cma,
+                method: cx.method(),
                 batch,
                 index: i as u32,
                 evaluation: self.evaluations,

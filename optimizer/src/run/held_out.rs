@@ -4,7 +4,7 @@
 use engine::Gains;
 
 use super::records::Tested;
-use super::solver::{Asked, Context, Flow, Solver};
+use super::solver::{Asked, Context, Flow, Solver, Start};
 use super::work::{TestPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, family_scores, wilson95};
@@ -12,10 +12,15 @@ use crate::search::rng::Split;
 use crate::search::space::ModelValues;
 
 /// The held-out test. Its results are the archive's `tested`; it keeps no state of its own.
-pub(crate) struct HeldOut;
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+pub struct HeldOut;
 
 impl Solver for HeldOut {
     type Plan = TestPlan;
+
+    fn start(_: &Start<'_>) -> Result<Self, OptimizerError> {
+        Ok(Self)
+    }
 
     fn batch(&self) -> u64 {
         0

@@ -29,7 +29,7 @@ pub mod random;
 pub mod records;
 pub mod refinement;
 pub mod selection;
-pub(crate) mod solver;
+pub mod solver;
 pub mod stored;
 pub mod work;
 
@@ -44,12 +44,15 @@ pub use work::{
 
 use held_out::HeldOut;
 use selection::Selection;
-use solver::{Asked, Context, Flow, SearchSoFar, Solver};
+pub use solver::{
+    AnySolver, Asked, Context, Flow, Role, SearchSoFar, Solver, SolverKind, Spent, Start, kind,
+    kinds, register,
+};
 
 /// The checkpoint's format name.
 pub const CHECKPOINT_FORMAT: &str = "quadcpg-campaign-checkpoint";
 /// The checkpoint's format version.
-pub const CHECKPOINT_VERSION: u32 = 2;
+pub const CHECKPOINT_VERSION: u32 = 3;
 
 /// Everything a campaign is: what it was asked to do ([`RunConfig`]), where its search stands
 /// ([`SolverState`]), what it has found ([`Archive`]), and the batch handed out and not yet told.
@@ -159,33 +162,147 @@ impl RunConfig {
     }
 }
 
-/// Where a campaign's search stands: the stage, and each searching stage's own state (the
-/// checkpoint writes their fields flat, in this order).
+/// Where a campaign's search stands: the stage, and each search stage's own state.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SolverState {
     /// Where the campaign stands.
     pub stage: Stage,
-    /// CMA-ES.
-    #[serde(flatten)]
-    pub cma: CmaSearch,
-    /// The trust-region refinement.
-    #[serde(flatten)]
-    pub refinement: Refinement,
-    /// Random search.
-    #[serde(flatten)]
-    pub random: RandomSearch,
+    /// The state of each solver the campaign runs (its search, refinement, random search), in
+    /// the checkpoint as `{"<stage>": <its state>, ...}`.
+    pub solvers: Solvers,
+}
+
+/// The solvers' states, each behind [`AnySolver`], kept in name order (so that a state read back
+/// writes the same bytes). Serialised as a map from stage name to the solver's own JSON.
+pub struct Solvers(Vec<Box<dyn AnySolver>>);
+
+impl Solvers {
+    fn new(mut v: Vec<Box<dyn AnySolver>>) -> Self {
+        v.sort_by_key(|s| s.name());
+        Self(v)
+    }
+
+    /// The state of the solver of `stage`.
+    pub fn by_stage(&self, stage: Stage) -> Option<&dyn AnySolver> {
+        self.0
+            .iter()
+            .find(|s| s.name() == stage.name())
+            .map(|s| &**s)
+    }
+
+    fn by_stage_mut(&mut self, stage: Stage) -> Option<&mut Box<dyn AnySolver>> {
+        self.0.iter_mut().find(|s| s.name() == stage.name())
+    }
+
+    /// The state of solver type `S`, if the campaign runs one.
+    pub fn get<S: Solver>(&self) -> Option<&S> {
+        self.0.iter().find_map(|s| s.as_any().downcast_ref::<S>())
+    }
+
+    /// Every solver's state, in name order.
+    pub fn iter(&self) -> impl Iterator<Item = &dyn AnySolver> {
+        self.0.iter().map(|s| &**s)
+    }
+}
+
+impl Clone for Solvers {
+    fn clone(&self) -> Self {
+        Self(self.0.iter().map(|s| s.clone_box()).collect())
+    }
+}
+
+impl PartialEq for Solvers {
+    fn eq(&self, o: &Self) -> bool {
+        self.0.len() == o.0.len()
+            && self
+                .0
+                .iter()
+                .zip(&o.0)
+                .all(|(a, b)| a.name() == b.name() && a.save() == b.save())
+    }
+}
+
+impl std::fmt::Debug for Solvers {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_map()
+            .entries(self.0.iter().map(|s| (s.name(), s.save())))
+            .finish()
+    }
+}
+
+impl Serialize for Solvers {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(self.0.len()))?;
+        for v in &self.0 {
+            m.serialize_entry(v.name(), &v.save())?;
+        }
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Solvers {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let m = serde_json::Map::<String, serde_json::Value>::deserialize(d)?;
+        let mut v = Vec::new();
+        for (name, state) in m {
+            let kind = solver::kind(&name).ok_or_else(|| {
+                D::Error::custom(format!(
+                    "{}: no solver of that name; expected one of {}",
+                    engine::model::printable(&name),
+                    solver::names()
+                ))
+            })?;
+            v.push(
+                kind.load(state)
+                    .map_err(|e| D::Error::custom(format!("{name}: {e}")))?,
+            );
+        }
+        Ok(Self::new(v))
+    }
 }
 
 impl SolverState {
-    /// Episodes the tuned method (CMA-ES plus refinement) has spent.
-    pub fn tuned_episodes(&self) -> u64 {
-        self.cma.episodes + self.refinement.episodes
+    /// What the solver of `stage` has spent (nothing, when the campaign runs none).
+    pub fn spent(&self, stage: Stage) -> Spent {
+        self.solvers
+            .by_stage(stage)
+            .map_or_else(Spent::default, |s| s.spent())
     }
 
-    /// Evaluations of the tuned method (CMA-ES plus refinement).
-    pub fn tuned_evaluations(&self) -> u64 {
-        self.cma.evaluations + self.refinement.evaluations
+    /// What the tuned method (the search and its follower) has spent.
+    pub fn tuned(&self) -> Spent {
+        self.solvers
+            .iter()
+            .filter(|s| solver::kind(s.name()).is_some_and(|k| k.tuned()))
+            .map(|s| s.spent())
+            .fold(Spent::default(), |a, b| a + b)
     }
+
+    /// Episodes the tuned method has spent.
+    pub fn tuned_episodes(&self) -> u64 {
+        self.tuned().episodes
+    }
+
+    /// Evaluations of the tuned method.
+    pub fn tuned_evaluations(&self) -> u64 {
+        self.tuned().evaluations
+    }
+}
+
+/// The stages of `campaign`, in order: its search (`search.method`), refinement when enabled,
+/// random search when the report runs it, the selection and the held-out test.
+pub fn stages(campaign: &Campaign) -> Vec<Stage> {
+    let mut v = vec![Stage::named(&campaign.search.method).unwrap_or(Stage::CMA)];
+    if campaign.refine.enabled {
+        v.push(Stage::REFINE);
+    }
+    if campaign.report.random_search {
+        v.push(Stage::RANDOM);
+    }
+    v.extend([Stage::SELECT, Stage::TEST]);
+    v
 }
 
 /// What one `advance` did (for progress display).
@@ -236,13 +353,17 @@ impl RunState {
                     .map_err(|e| OptimizerError::Input(e.0))?;
             }
         }
-        let cma = CmaSearch::new(&campaign, &space, &base)?;
+        let order = stages(&campaign);
+        let mut solvers = Vec::new();
+        for stage in &order {
+            if let Some(kind) = stage.kind() {
+                solvers.push(kind.start(&campaign, &space, &base)?);
+            }
+        }
         Ok(Self {
             solver: SolverState {
-                stage: Stage::Cma,
-                cma,
-                refinement: Refinement::default(),
-                random: RandomSearch::default(),
+                stage: order[0],
+                solvers: Solvers::new(solvers),
             },
             config: RunConfig {
                 campaign,
@@ -289,12 +410,24 @@ impl RunState {
     pub fn check(&self) -> Result<(), String> {
         self.config.campaign.validate().map_err(|e| e.to_string())?;
         let n = self.space().dim();
-        let cma = &self.solver.cma.ipop.cma;
-        if cma.n != n || cma.mean.len() != n || cma.cov.len() != n * n {
+        let order = stages(&self.config.campaign);
+        if self.solver.stage != Stage::DONE && !order.contains(&self.solver.stage) {
             return Err(format!(
-                "the CMA-ES state has dimension {} but the campaign searches {n} gains",
-                cma.n
+                "the campaign stands at stage {:?}, which it does not run",
+                self.solver.stage.name()
             ));
+        }
+        for stage in order.iter().filter(|s| s.kind().is_some()) {
+            if self.solver.solvers.by_stage(*stage).is_none() {
+                return Err(format!(
+                    "the state has no {:?} solver, which the campaign runs",
+                    stage.name()
+                ));
+            }
+        }
+        for s in self.solver.solvers.iter() {
+            s.check(n)
+                .map_err(|e| format!("the {} solver's state: {e}", s.name()))?;
         }
         if let Some(r) = self.archive.records.iter().find(|r| r.u.len() != n) {
             return Err(format!(
@@ -303,15 +436,6 @@ impl RunState {
                 r.batch,
                 r.u.len()
             ));
-        }
-        if self
-            .solver
-            .refinement
-            .trust
-            .as_ref()
-            .is_some_and(|t| t.center.len() != n)
-        {
-            return Err("the trust region's dimension differs from the campaign's".into());
         }
         for idx in [self.archive.tuned, self.archive.random_best]
             .into_iter()
@@ -355,48 +479,72 @@ impl RunState {
             self.archive
                 .records
                 .iter()
-                .filter(|r| r.method.is_tuned() == tuned && r.method != Method::Table1)
+                .filter(|r| r.method.is_tuned() == tuned && r.method != Method::TABLE1)
                 .min_by(|a, b| a.score.score.total_cmp(&b.score.score))
         };
         (best(true), best(false))
     }
 
-    /// The stage after the current one: CMA-ES → refinement (when enabled) → random search
-    /// (when the report runs it) → selection → held-out test → done.
+    /// The stage after the current one ([`stages`]; done after the held-out test).
     fn next_stage(&self) -> Stage {
-        let c = &self.config.campaign;
-        let after_search = if c.report.random_search {
-            Stage::Random
-        } else {
-            Stage::Select
+        let order = stages(&self.config.campaign);
+        order
+            .iter()
+            .position(|s| *s == self.solver.stage)
+            .and_then(|i| order.get(i + 1))
+            .copied()
+            .unwrap_or(Stage::DONE)
+    }
+
+    /// What the tuned stages before `stage` have reached and spent, and what every tuned stage
+    /// offers the selection.
+    fn search_so_far(&self, stage: Stage) -> SearchSoFar {
+        let order = stages(&self.config.campaign);
+        let at = order
+            .iter()
+            .position(|s| *s == stage)
+            .unwrap_or(order.len());
+        let mut so_far = SearchSoFar {
+            tuned_episodes: self.solver.tuned_episodes(),
+            ..SearchSoFar::default()
         };
-        match self.solver.stage {
-            Stage::Cma if c.refine.enabled => Stage::Refine,
-            Stage::Cma | Stage::Refine => after_search,
-            Stage::Random => Stage::Select,
-            Stage::Select => Stage::Test,
-            Stage::Test | Stage::Done => Stage::Done,
+        for (i, st) in order.iter().enumerate() {
+            let Some(s) = self.solver.solvers.by_stage(*st) else {
+                continue;
+            };
+            if !st.kind().is_some_and(|k| k.tuned()) {
+                continue;
+            }
+            let offers = s.offers();
+            if i < at {
+                so_far.before = so_far.before + s.spent();
+                if let Some((_, u)) = offers.last() {
+                    so_far.centre = Some(u.clone());
+                }
+            }
+            so_far.offers.extend(offers);
         }
+        so_far
     }
 
     /// What the stages share, for one ask or tell.
     fn context(&mut self) -> (Context<'_>, &mut SolverState) {
-        let search = SearchSoFar::of(&self.solver);
         let stage = self.solver.stage;
+        let search = self.search_so_far(stage);
         (
             Context::new(&self.config, &mut self.archive, stage, search),
             &mut self.solver,
         )
     }
 
-    /// Moves the campaign to the next stage: the one place a stage changes. Entering refinement
-    /// starts its trust region.
+    /// Moves the campaign to the next stage: the one place a stage changes. The stage entered
+    /// is told so ([`Solver::enter`]: refinement starts its trust region).
     fn finish_stage(&mut self) {
         let next = self.next_stage();
         self.solver.stage = next;
-        if next == Stage::Refine {
-            let (cx, solver) = self.context();
-            solver.refinement.start(&cx);
+        let (cx, solver) = self.context();
+        if let Some(s) = solver.solvers.by_stage_mut(next) {
+            s.enter(&cx);
         }
     }
 
@@ -445,15 +593,13 @@ impl RunState {
         }
         loop {
             let stage = self.solver.stage;
+            if stage == Stage::DONE {
+                return Ok(None);
+            }
             let (mut cx, solver) = self.context();
-            let asked = match stage {
-                Stage::Cma => ask(&mut solver.cma, &mut cx, Plan::Cma)?,
-                Stage::Refine => ask(&mut solver.refinement, &mut cx, Plan::Refine)?,
-                Stage::Random => ask(&mut solver.random, &mut cx, Plan::Random)?,
-                Stage::Select => ask(&mut Selection, &mut cx, Plan::Select)?,
-                Stage::Test => ask(&mut HeldOut, &mut cx, Plan::Test)?,
-                Stage::Done => return Ok(None),
-            };
+            let asked = on_stage(solver, stage, |s| {
+                Ok(s.ask(&mut cx)?.map(|a| (s.batch(), a)))
+            })?;
             match asked {
                 Some((batch, a)) => {
                     let w = self.work(batch, a);
@@ -467,7 +613,7 @@ impl RunState {
 
     /// A batch of the current stage: `gains[c]` (with `model_values[c]` when model values are
     /// searched) on every scenario.
-    fn work(&self, batch: u64, a: Asked<Plan>) -> WorkBatch {
+    fn work(&self, batch: u64, a: Asked<serde_json::Value>) -> WorkBatch {
         let c = &self.config.campaign;
         WorkBatch {
             stage: self.solver.stage,
@@ -479,7 +625,10 @@ impl RunState {
             duration_s: c.scenarios.duration_s,
             reflexes: self.config.reflexes(),
             knee_is_fall: c.scenarios.knee_is_fall,
-            plan: a.plan,
+            plan: Plan {
+                stage: self.solver.stage,
+                body: a.plan,
+            },
         }
     }
 
@@ -524,13 +673,10 @@ impl RunState {
                 );
             }
         }
-        let flow = match work.plan.clone() {
-            Plan::Cma(p) => solver.cma.tell(&mut cx, &work, p, &rows)?,
-            Plan::Refine(p) => solver.refinement.tell(&mut cx, &work, p, &rows)?,
-            Plan::Random(p) => solver.random.tell(&mut cx, &work, p, &rows)?,
-            Plan::Select(p) => Selection.tell(&mut cx, &work, p, &rows)?,
-            Plan::Test(p) => HeldOut.tell(&mut cx, &work, p, &rows)?,
-        };
+        let plan = work.plan.clone();
+        let flow = on_stage(solver, plan.stage, |s| {
+            s.tell(&mut cx, &work, plan.body, &rows)
+        })?;
         if flow == Flow::Finished {
             self.finish_stage();
         }
@@ -568,21 +714,24 @@ impl RunState {
     }
 }
 
-/// Asks `stage` for its next batch, with its batch number and its plan as a [`Plan`].
-fn ask<S: Solver>(
-    stage: &mut S,
-    cx: &mut Context<'_>,
-    plan: impl FnOnce(S::Plan) -> Plan,
-) -> Result<Option<(u64, Asked<Plan>)>, OptimizerError> {
-    Ok(stage.ask(cx)?.map(|a| {
-        (
-            stage.batch(),
-            Asked {
-                gains: a.gains,
-                model_values: a.model_values,
-                scenarios: a.scenarios,
-                plan: plan(a.plan),
-            },
-        )
-    }))
+/// Runs `f` on the solver of `stage`: a registered solver's state, or the selection or the
+/// held-out test (which keep none).
+fn on_stage<T>(
+    solver: &mut SolverState,
+    stage: Stage,
+    f: impl FnOnce(&mut dyn AnySolver) -> Result<T, OptimizerError>,
+) -> Result<T, OptimizerError> {
+    if stage == Stage::SELECT {
+        return f(&mut *solver::boxed("select", Selection));
+    }
+    if stage == Stage::TEST {
+        return f(&mut *solver::boxed("test", HeldOut));
+    }
+    match solver.solvers.by_stage_mut(stage) {
+        Some(s) => f(&mut **s),
+        None => Err(OptimizerError::Internal(format!(
+            "stage {} has no solver state",
+            stage.name()
+        ))),
+    }
 }

@@ -3,8 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::records::{Method, Record};
-use super::solver::{Asked, Context, Flow, Solver};
+use super::records::Record;
+use super::solver::{Asked, Context, Flow, Solver, Spent, Start};
 use super::work::{RandomPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::Outcome;
@@ -28,8 +28,20 @@ pub struct RandomSearch {
 impl Solver for RandomSearch {
     type Plan = RandomPlan;
 
+    fn start(_: &Start<'_>) -> Result<Self, OptimizerError> {
+        Ok(Self::default())
+    }
+
     fn batch(&self) -> u64 {
         self.batches
+    }
+
+    fn spent(&self) -> Spent {
+        Spent {
+            batches: self.batches,
+            evaluations: self.evaluations,
+            episodes: self.episodes,
+        }
     }
 
     /// Uniform points, each on `scenarios.per_generation` episodes of the batch's set, until it
@@ -84,7 +96,7 @@ impl Solver for RandomSearch {
             self.evaluations += 1;
             self.episodes += take;
             cx.archive.records.push(Record {
-                method: Method::Random,
+                method: cx.method(),
                 batch: work.batch,
                 index: i as u32,
                 evaluation: self.evaluations,

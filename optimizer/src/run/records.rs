@@ -4,69 +4,118 @@
 use engine::Gains;
 use serde::{Deserialize, Serialize};
 
+use super::solver::{self, FINAL_STAGES};
 use super::stored::gains_as_table;
 use crate::objective::Score;
 use crate::search::space::ModelValues;
 
-/// Where a campaign stands.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Stage {
-    /// CMA-ES generations.
-    Cma,
-    /// Trust-region refinement iterations.
-    Refine,
-    /// Random-search batches.
-    Random,
-    /// Final choice on the validation set.
-    Select,
-    /// Held-out test.
-    Test,
-    /// Finished.
-    Done,
-}
+/// Where a campaign stands: a registered solver's stage (`cma`, `refine`, `random`, ...), or
+/// one of the stages every campaign ends with (`select`, `test`) or `done`. Written by its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Stage(&'static str);
 
 impl Stage {
+    /// CMA-ES generations.
+    pub const CMA: Self = Self("cma");
+    /// Trust-region refinement iterations.
+    pub const REFINE: Self = Self("refine");
+    /// Random-search batches.
+    pub const RANDOM: Self = Self("random");
+    /// Final choice on the validation set.
+    pub const SELECT: Self = Self("select");
+    /// Held-out test.
+    pub const TEST: Self = Self("test");
+    /// Finished.
+    pub const DONE: Self = Self("done");
+
+    /// The stage named `name`: a registered solver's, or a final stage.
+    pub fn named(name: &str) -> Option<Self> {
+        if let Some(f) = FINAL_STAGES.iter().find(|f| **f == name) {
+            return Some(Self(f));
+        }
+        solver::kind(name).map(|k| Self(k.name))
+    }
+
     /// The name as history.csv writes it.
     pub fn name(self) -> &'static str {
-        match self {
-            Self::Cma => "cma",
-            Self::Refine => "refine",
-            Self::Random => "random",
-            Self::Select => "select",
-            Self::Test => "test",
-            Self::Done => "done",
-        }
+        self.0
+    }
+
+    /// Its registry entry, for a solver's stage (None for `select`, `test`, `done`).
+    pub fn kind(self) -> Option<solver::SolverKind> {
+        solver::kind(self.0)
     }
 }
 
-/// Who proposed a point.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Method {
-    /// CMA-ES.
-    Cma,
-    /// The trust-region refinement.
-    Refine,
-    /// Random search.
-    Random,
-    /// The paper's Table 1.
-    Table1,
+impl Serialize for Stage {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.0)
+    }
 }
+
+impl<'de> Deserialize<'de> for Stage {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        Self::named(&name).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown stage {:?}; expected a solver ({}) or one of {}",
+                engine::model::printable(&name),
+                solver::names(),
+                FINAL_STAGES.join(", ")
+            ))
+        })
+    }
+}
+
+/// Who proposed a point: a registered solver (by its stage's name), or the paper's Table 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Method(&'static str);
 
 impl Method {
-    /// The name as reports write it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Cma => "cma",
-            Self::Refine => "refine",
-            Self::Random => "random",
-            Self::Table1 => "table1",
-        }
+    /// CMA-ES.
+    pub const CMA: Self = Self("cma");
+    /// The trust-region refinement.
+    pub const REFINE: Self = Self("refine");
+    /// Random search.
+    pub const RANDOM: Self = Self("random");
+    /// The paper's Table 1.
+    pub const TABLE1: Self = Self("table1");
+
+    /// The method of a solver's stage.
+    pub fn of_stage(stage: Stage) -> Self {
+        Self(stage.name())
     }
 
-    pub(crate) fn is_tuned(self) -> bool {
-        matches!(self, Self::Cma | Self::Refine)
+    /// The name as reports write it.
+    pub fn name(self) -> &'static str {
+        self.0
+    }
+
+    /// Whether its points are the tuned method's (a solver of the search or its follower).
+    pub fn is_tuned(self) -> bool {
+        solver::kind(self.0).is_some_and(|k| k.tuned())
+    }
+}
+
+impl Serialize for Method {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.0)
+    }
+}
+
+impl<'de> Deserialize<'de> for Method {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        if name == Self::TABLE1.0 {
+            return Ok(Self::TABLE1);
+        }
+        solver::kind(&name).map(|k| Self(k.name)).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "unknown method {:?}; expected a solver ({}) or table1",
+                engine::model::printable(&name),
+                solver::names()
+            ))
+        })
     }
 }
 

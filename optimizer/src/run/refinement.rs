@@ -4,8 +4,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::records::{Method, Record};
-use super::solver::{Asked, Context, Flow, Solver};
+use super::records::Record;
+use super::solver::{Asked, Context, Flow, Solver, Spent, Start};
 use super::work::{RefinePlan, TrustRegion, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, Score};
@@ -36,9 +36,9 @@ fn tuned_records<'r>(cx: &'r Context<'_>) -> impl Iterator<Item = &'r Record> {
 }
 
 impl Refinement {
-    /// Starts the trust region at the best-scored point of CMA-ES (under noise a lucky one, but
-    /// every iteration re-evaluates the incumbent beside its challengers on a fresh common set),
-    /// or at the CMA-ES mean when nothing was evaluated.
+    /// Starts the trust region at the best-scored point of the search before it (under noise a
+    /// lucky one, but every iteration re-evaluates the incumbent beside its challengers on a
+    /// fresh common set), or where that search stands (CMA-ES's mean) when nothing was evaluated.
     pub(crate) fn start(&mut self, cx: &Context<'_>) {
         let best = tuned_records(cx)
             .min_by(|a, b| {
@@ -49,7 +49,9 @@ impl Refinement {
             })
             .map(|r| r.u.clone());
         self.trust = Some(TrustRegion {
-            center: best.unwrap_or_else(|| cx.search.cma_mean.clone()),
+            center: best
+                .or_else(|| cx.search.centre.clone())
+                .unwrap_or_else(|| vec![0.5; cx.space.dim()]),
             radius: cx.campaign.refine.radius,
             iterations: 0,
             accepted: 0,
@@ -93,15 +95,47 @@ impl Refinement {
 impl Solver for Refinement {
     type Plan = RefinePlan;
 
+    fn start(_: &Start<'_>) -> Result<Self, OptimizerError> {
+        Ok(Self::default())
+    }
+
     fn batch(&self) -> u64 {
         self.batches
+    }
+
+    fn spent(&self) -> Spent {
+        Spent {
+            batches: self.batches,
+            evaluations: self.evaluations,
+            episodes: self.episodes,
+        }
+    }
+
+    fn enter(&mut self, cx: &Context<'_>) {
+        self.start(cx);
+    }
+
+    fn offers(&self) -> Vec<(String, Vec<f64>)> {
+        self.trust
+            .iter()
+            .map(|t| ("refined incumbent".into(), t.center.clone()))
+            .collect()
+    }
+
+    fn check(&self, n: usize) -> Result<(), String> {
+        match &self.trust {
+            Some(t) if t.center.len() != n => {
+                Err("the trust region's dimension differs from the campaign's".into())
+            }
+            _ => Ok(()),
+        }
     }
 
     fn ask(&mut self, cx: &mut Context<'_>) -> Result<Option<Asked<RefinePlan>>, OptimizerError> {
         let k = cx.campaign.refine.batch;
         let per = cx.campaign.scenarios.per_generation;
         let budget = cx.campaign.search_episodes();
-        if cx.search.cma_episodes + self.episodes + (k * per) as u64 > budget {
+        if cx.search.before.episodes + self.episodes + (k * per) as u64 > budget {
             return Ok(None);
         }
         if self.trust.is_none() {
@@ -135,8 +169,8 @@ impl Solver for Refinement {
             roles.push("explore".into());
         }
         let (gains, model_values) = cx.points(&points);
-        // Refinement continues the search-set numbering after CMA-ES.
-        let generations = cx.search.cma_batches;
+        // Refinement continues the search-set numbering after the search before it.
+        let generations = cx.search.before.batches;
         let scenarios = cx.search_set(generations + batch, per);
         Ok(Some(Asked {
             gains,
@@ -172,10 +206,10 @@ impl Solver for Refinement {
         for (i, ((u, s), role)) in points.iter().zip(&scores).zip(&roles).enumerate() {
             self.evaluations += 1;
             cx.archive.records.push(Record {
-                method: Method::Refine,
+                method: cx.method(),
                 batch,
                 index: i as u32,
-                evaluation: cx.search.cma_evaluations + self.evaluations,
+                evaluation: cx.search.before.evaluations + self.evaluations,
                 u: u.clone(),
                 values: cx.space.values(u),
                 score: s.clone(),

@@ -5,7 +5,7 @@
 use engine::Gains;
 
 use super::records::{Candidate, Method, Record};
-use super::solver::{Asked, Context, Flow, Solver};
+use super::solver::{Asked, Context, Flow, Solver, Start};
 use super::work::{SelectPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, Score};
@@ -15,7 +15,8 @@ use crate::search::space::ModelValues;
 
 /// The selection. Its results (the candidates with their validation scores and each method's
 /// choice) are the archive's; it keeps no state of its own.
-pub(crate) struct Selection;
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
+pub struct Selection;
 
 /// As many candidates for each method, in the order the selection breaks ties by.
 fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
@@ -24,10 +25,8 @@ fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
     let table = |u: &[f64]| space.gains(&cx.base_gains, u);
     let model_values = |u: &[f64]| space.model_values(u);
     let mut out: Vec<Candidate> = Vec::new();
-    let mut tuned: Vec<(String, Vec<f64>)> = vec![("cma mean".into(), cx.search.cma_mean.clone())];
-    if let Some(c) = &cx.search.trust_center {
-        tuned.push(("refined incumbent".into(), c.clone()));
-    }
+    let mut tuned: Vec<(String, Vec<f64>)> = cx.search.offers.clone();
+    let search = Method::of_stage(super::stages(cx.campaign)[0]);
     let best_of = |pred: &dyn Fn(&Record) -> bool| {
         let mut v: Vec<&Record> = cx.archive.records.iter().filter(|r| pred(r)).collect();
         v.sort_by(|a, b| {
@@ -51,18 +50,18 @@ fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
     for (label, u) in tuned {
         out.push(Candidate {
             label,
-            method: Method::Cma,
+            method: search,
             gains: table(&u),
             model_values: model_values(&u),
             validation: None,
         });
     }
     if cx.campaign.report.random_search {
-        let random_best = best_of(&|r: &Record| r.method == Method::Random);
+        let random_best = best_of(&|r: &Record| r.method == Method::RANDOM);
         for (i, r) in random_best.iter().take(k).enumerate() {
             out.push(Candidate {
                 label: format!("random best #{}", i + 1),
-                method: Method::Random,
+                method: Method::RANDOM,
                 gains: table(&r.u),
                 model_values: model_values(&r.u),
                 validation: None,
@@ -74,6 +73,10 @@ fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
 
 impl Solver for Selection {
     type Plan = SelectPlan;
+
+    fn start(_: &Start<'_>) -> Result<Self, OptimizerError> {
+        Ok(Self)
+    }
 
     fn batch(&self) -> u64 {
         0
@@ -112,11 +115,11 @@ impl Solver for Selection {
             c.validation = Some(s.clone());
         }
         cx.archive.table1_validation = scores.last().cloned();
-        let pick = |m: Method| {
+        let pick = |tuned: bool| {
             candidates
                 .iter()
                 .enumerate()
-                .filter(|(_, c)| c.method == m)
+                .filter(|(_, c)| c.method.is_tuned() == tuned && c.method != Method::TABLE1)
                 .min_by(|(i, a), (j, b)| {
                     let score =
                         |c: &Candidate| c.validation.as_ref().map_or(f64::INFINITY, |s| s.score);
@@ -124,8 +127,8 @@ impl Solver for Selection {
                 })
                 .map(|(i, _)| i)
         };
-        cx.archive.tuned = pick(Method::Cma);
-        cx.archive.random_best = pick(Method::Random);
+        cx.archive.tuned = pick(true);
+        cx.archive.random_best = pick(false);
         cx.archive.candidates = candidates;
         Ok(Flow::Finished)
     }

@@ -14,20 +14,44 @@ use crate::scenario::Scenario;
 use crate::search::space::{ModelValues, assign_model_values};
 
 /// What a batch's tell needs besides the outcomes: the points asked, and the stage's own
-/// context. Each stage has its own plan type; the checkpoint writes `{"<stage>": {...}}`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Plan {
-    /// A CMA-ES generation.
-    Cma(CmaPlan),
-    /// A refinement iteration.
-    Refine(RefinePlan),
-    /// A random-search batch.
-    Random(RandomPlan),
-    /// The selection.
-    Select(SelectPlan),
-    /// The held-out test.
-    Test(TestPlan),
+/// context, as its stage's plan type wrote it. The checkpoint writes `{"<stage>": {...}}`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The stage whose plan it is.
+    pub stage: Stage,
+    /// The plan, as that stage's plan type serialises.
+    pub body: serde_json::Value,
+}
+
+impl Serialize for Plan {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = s.serialize_map(Some(1))?;
+        m.serialize_entry(self.stage.name(), &self.body)?;
+        m.end()
+    }
+}
+
+impl<'de> Deserialize<'de> for Plan {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let m = serde_json::Map::<String, serde_json::Value>::deserialize(d)?;
+        let mut it = m.into_iter();
+        match (it.next(), it.next()) {
+            (Some((name, body)), None) => {
+                let stage = Stage::named(&name).ok_or_else(|| {
+                    D::Error::custom(format!(
+                        "a plan of unknown stage {:?}",
+                        engine::model::printable(&name)
+                    ))
+                })?;
+                Ok(Self { stage, body })
+            }
+            _ => Err(D::Error::custom(
+                "expected one stage's plan: {\"<stage>\": {...}}",
+            )),
+        }
+    }
 }
 
 /// A CMA-ES generation: the population (unit box) and σ.
