@@ -202,7 +202,7 @@ fn a_registered_one_plus_one_es_runs_a_whole_campaign_and_resumes_exactly() {
         .filter(|r| r.method.name() == "one_plus_one")
         .collect();
     assert_eq!(mine.len() as u64, es.evaluations);
-    assert!(mine.iter().all(|r| r.method.is_tuned()));
+    assert!(mine.iter().all(|r| optimizer::run::solver::tuned(r.method)));
     let refine: Vec<&Record> = whole
         .archive
         .records

@@ -42,7 +42,7 @@ fn from_optimizer(e: OptimizerError) -> CliError {
 struct OptimizeOut<'a> {
     out: String,
     campaign: &'a str,
-    stage: &'static str,
+    stage: &'a str,
     finished: bool,
     cma_evaluations: u64,
     refine_evaluations: u64,

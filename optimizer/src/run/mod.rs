@@ -356,7 +356,7 @@ impl RunState {
         let order = stages(&campaign);
         let mut solvers = Vec::new();
         for stage in &order {
-            if let Some(kind) = stage.kind() {
+            if let Some(kind) = kind(stage.name()) {
                 solvers.push(kind.start(&campaign, &space, &base)?);
             }
         }
@@ -417,7 +417,48 @@ impl RunState {
                 self.solver.stage.name()
             ));
         }
-        for stage in order.iter().filter(|s| s.kind().is_some()) {
+        // Every name the state holds is a stage this campaign runs, or a solver this process
+        // has registered (a record's method, an event's stage, a pending batch's).
+        let known_method = |m: Method| m == Method::TABLE1 || kind(m.name()).is_some();
+        let known_stage = |s: Stage| s.is_final() || kind(s.name()).is_some();
+        let unknown = |what: &str, name: &str| {
+            format!(
+                "{what} {:?}: no solver of that name in this process; expected one of {}",
+                name,
+                solver::names()
+            )
+        };
+        if let Some(r) = self
+            .archive
+            .records
+            .iter()
+            .find(|r| !known_method(r.method))
+        {
+            return Err(unknown("a record's method", r.method.name()));
+        }
+        if let Some(c) = self
+            .archive
+            .candidates
+            .iter()
+            .find(|c| !known_method(c.method))
+        {
+            return Err(unknown("a candidate's method", c.method.name()));
+        }
+        if let Some(e) = self.archive.events.iter().find(|e| !known_stage(e.stage)) {
+            return Err(unknown("an event's stage", e.stage.name()));
+        }
+        if let Some(w) = &self.pending
+            && (w.stage != self.solver.stage || w.plan.stage != w.stage)
+        {
+            return Err(format!(
+                "the pending batch is stage {:?}'s with a plan of {:?}, but the campaign stands \
+                 at {:?}",
+                w.stage.name(),
+                w.plan.stage.name(),
+                self.solver.stage.name()
+            ));
+        }
+        for stage in order.iter().filter(|s| kind(s.name()).is_some()) {
             if self.solver.solvers.by_stage(*stage).is_none() {
                 return Err(format!(
                     "the state has no {:?} solver, which the campaign runs",
@@ -479,7 +520,7 @@ impl RunState {
             self.archive
                 .records
                 .iter()
-                .filter(|r| r.method.is_tuned() == tuned && r.method != Method::TABLE1)
+                .filter(|r| solver::tuned(r.method) == tuned && r.method != Method::TABLE1)
                 .min_by(|a, b| a.score.score.total_cmp(&b.score.score))
         };
         (best(true), best(false))
@@ -512,7 +553,7 @@ impl RunState {
             let Some(s) = self.solver.solvers.by_stage(*st) else {
                 continue;
             };
-            if !st.kind().is_some_and(|k| k.tuned()) {
+            if !kind(st.name()).is_some_and(|k| k.tuned()) {
                 continue;
             }
             let offers = s.offers();

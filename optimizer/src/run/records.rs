@@ -4,118 +4,146 @@
 use engine::Gains;
 use serde::{Deserialize, Serialize};
 
-use super::solver::{self, FINAL_STAGES};
 use super::stored::gains_as_table;
 use crate::objective::Score;
 use crate::search::space::ModelValues;
 
-/// Where a campaign stands: a registered solver's stage (`cma`, `refine`, `random`, ...), or
-/// one of the stages every campaign ends with (`select`, `test`) or `done`. Written by its name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Stage(&'static str);
+/// A stage's or method's name: a lower-case identifier of at most [`Name::MAX`] bytes, kept
+/// inline so that it is `Copy`. Which names mean something is the registry's to say
+/// ([`super::solver::kind`]); a state read back is checked against it
+/// ([`super::RunState::check`]).
+#[derive(Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Name {
+    len: u8,
+    bytes: [u8; Name::MAX],
+}
+
+impl Name {
+    /// The longest name.
+    pub const MAX: usize = 31;
+
+    /// `s` as a name (a compile-time error for a constant, a panic otherwise, when it is not
+    /// one: see [`Name::parse`] for text read in).
+    pub const fn new(s: &str) -> Self {
+        match Self::parse(s) {
+            Some(n) => n,
+            None => panic!("a name is a lower-case identifier of at most 31 bytes"),
+        }
+    }
+
+    /// `s` as a name, or None when it is not a lower-case identifier (letters, digits, `_`,
+    /// starting with a letter) of at most [`Name::MAX`] bytes.
+    pub const fn parse(s: &str) -> Option<Self> {
+        let b = s.as_bytes();
+        if b.is_empty() || b.len() > Self::MAX || !b[0].is_ascii_lowercase() {
+            return None;
+        }
+        let mut bytes = [0u8; Self::MAX];
+        let mut i = 0;
+        while i < b.len() {
+            let c = b[i];
+            if !(c.is_ascii_lowercase() || c.is_ascii_digit() || c == b'_') {
+                return None;
+            }
+            bytes[i] = c;
+            i += 1;
+        }
+        Some(Self {
+            len: b.len() as u8,
+            bytes,
+        })
+    }
+
+    /// The name.
+    pub fn as_str(&self) -> &str {
+        std::str::from_utf8(&self.bytes[..self.len as usize]).expect("a name is ASCII")
+    }
+}
+
+impl std::fmt::Debug for Name {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:?}", self.as_str())
+    }
+}
+
+impl Serialize for Name {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Name {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let text = String::deserialize(d)?;
+        Self::parse(&text).ok_or_else(|| {
+            serde::de::Error::custom(format!(
+                "{:?}: expected a lower-case name of at most {} bytes",
+                engine::model::printable(&text),
+                Self::MAX
+            ))
+        })
+    }
+}
+
+/// Where a campaign stands: a solver's stage (`cma`, `refine`, `random`, or one registered), one
+/// of the stages every campaign ends with (`select`, `test`), or `done`. Written by its name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Stage(pub Name);
 
 impl Stage {
     /// CMA-ES generations.
-    pub const CMA: Self = Self("cma");
+    pub const CMA: Self = Self(Name::new("cma"));
     /// Trust-region refinement iterations.
-    pub const REFINE: Self = Self("refine");
+    pub const REFINE: Self = Self(Name::new("refine"));
     /// Random-search batches.
-    pub const RANDOM: Self = Self("random");
+    pub const RANDOM: Self = Self(Name::new("random"));
     /// Final choice on the validation set.
-    pub const SELECT: Self = Self("select");
+    pub const SELECT: Self = Self(Name::new("select"));
     /// Held-out test.
-    pub const TEST: Self = Self("test");
+    pub const TEST: Self = Self(Name::new("test"));
     /// Finished.
-    pub const DONE: Self = Self("done");
+    pub const DONE: Self = Self(Name::new("done"));
 
-    /// The stage named `name`: a registered solver's, or a final stage.
+    /// The stage named `name` (None when it is not a name).
     pub fn named(name: &str) -> Option<Self> {
-        if let Some(f) = FINAL_STAGES.iter().find(|f| **f == name) {
-            return Some(Self(f));
-        }
-        solver::kind(name).map(|k| Self(k.name))
+        Name::parse(name).map(Self)
     }
 
     /// The name as history.csv writes it.
-    pub fn name(self) -> &'static str {
-        self.0
+    pub fn name(&self) -> &str {
+        self.0.as_str()
     }
 
-    /// Its registry entry, for a solver's stage (None for `select`, `test`, `done`).
-    pub fn kind(self) -> Option<solver::SolverKind> {
-        solver::kind(self.0)
-    }
-}
-
-impl Serialize for Stage {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(self.0)
+    /// Whether it is one of the stages every campaign ends with, or the end.
+    pub fn is_final(self) -> bool {
+        [Self::SELECT, Self::TEST, Self::DONE].contains(&self)
     }
 }
 
-impl<'de> Deserialize<'de> for Stage {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        Self::named(&name).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "unknown stage {:?}; expected a solver ({}) or one of {}",
-                engine::model::printable(&name),
-                solver::names(),
-                FINAL_STAGES.join(", ")
-            ))
-        })
-    }
-}
-
-/// Who proposed a point: a registered solver (by its stage's name), or the paper's Table 1.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Method(&'static str);
+/// Who proposed a point: a solver (by its stage's name), or the paper's Table 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Method(pub Name);
 
 impl Method {
     /// CMA-ES.
-    pub const CMA: Self = Self("cma");
+    pub const CMA: Self = Self(Name::new("cma"));
     /// The trust-region refinement.
-    pub const REFINE: Self = Self("refine");
+    pub const REFINE: Self = Self(Name::new("refine"));
     /// Random search.
-    pub const RANDOM: Self = Self("random");
+    pub const RANDOM: Self = Self(Name::new("random"));
     /// The paper's Table 1.
-    pub const TABLE1: Self = Self("table1");
+    pub const TABLE1: Self = Self(Name::new("table1"));
 
     /// The method of a solver's stage.
     pub fn of_stage(stage: Stage) -> Self {
-        Self(stage.name())
+        Self(stage.0)
     }
 
     /// The name as reports write it.
-    pub fn name(self) -> &'static str {
-        self.0
-    }
-
-    /// Whether its points are the tuned method's (a solver of the search or its follower).
-    pub fn is_tuned(self) -> bool {
-        solver::kind(self.0).is_some_and(|k| k.tuned())
-    }
-}
-
-impl Serialize for Method {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(self.0)
-    }
-}
-
-impl<'de> Deserialize<'de> for Method {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        if name == Self::TABLE1.0 {
-            return Ok(Self::TABLE1);
-        }
-        solver::kind(&name).map(|k| Self(k.name)).ok_or_else(|| {
-            serde::de::Error::custom(format!(
-                "unknown method {:?}; expected a solver ({}) or table1",
-                engine::model::printable(&name),
-                solver::names()
-            ))
-        })
+    pub fn name(&self) -> &str {
+        self.0.as_str()
     }
 }
 

@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::records::Record;
-use super::solver::{Asked, Context, Flow, Solver, Spent, Start};
+use super::solver::{self, Asked, Context, Flow, Solver, Spent, Start};
 use super::work::{RefinePlan, TrustRegion, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, Score};
@@ -32,7 +32,10 @@ pub struct Refinement {
 
 /// The tuned method's records (CMA-ES and refinement).
 fn tuned_records<'r>(cx: &'r Context<'_>) -> impl Iterator<Item = &'r Record> {
-    cx.archive.records.iter().filter(|r| r.method.is_tuned())
+    cx.archive
+        .records
+        .iter()
+        .filter(|r| solver::tuned(r.method))
 }
 
 impl Refinement {

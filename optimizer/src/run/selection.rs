@@ -5,7 +5,7 @@
 use engine::Gains;
 
 use super::records::{Candidate, Method, Record};
-use super::solver::{Asked, Context, Flow, Solver, Start};
+use super::solver::{self, Asked, Context, Flow, Solver, Start};
 use super::work::{SelectPlan, WorkBatch};
 use crate::error::OptimizerError;
 use crate::objective::{Outcome, Score};
@@ -37,7 +37,7 @@ fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
         });
         v
     };
-    let tuned_best = best_of(&|r: &Record| r.method.is_tuned());
+    let tuned_best = best_of(&|r: &Record| solver::tuned(r.method));
     for (i, r) in tuned_best.iter().enumerate() {
         if tuned.len() >= k {
             break;
@@ -119,7 +119,7 @@ impl Solver for Selection {
             candidates
                 .iter()
                 .enumerate()
-                .filter(|(_, c)| c.method.is_tuned() == tuned && c.method != Method::TABLE1)
+                .filter(|(_, c)| solver::tuned(c.method) == tuned && c.method != Method::TABLE1)
                 .min_by(|(i, a), (j, b)| {
                     let score =
                         |c: &Candidate| c.validation.as_ref().map_or(f64::INFINITY, |s| s.score);

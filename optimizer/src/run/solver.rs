@@ -12,7 +12,7 @@ use engine::{Gains, Model};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use super::records::{Event, Method, Stage};
+use super::records::{Event, Method, Name, Stage};
 use super::work::WorkBatch;
 use super::{Archive, RunConfig};
 use crate::campaign::Campaign;
@@ -221,15 +221,12 @@ static REGISTRY: LazyLock<RwLock<Vec<SolverKind>>> =
 /// `search.method` and a checkpoint of one may be read back. Refused when the name is taken (by
 /// a solver, a final stage or `table1`) or is not a lower-case identifier.
 pub fn register(kind: SolverKind) -> Result<(), String> {
-    let ok = !kind.name.is_empty()
-        && kind
-            .name
-            .chars()
-            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
-    if !ok {
+    if Name::parse(kind.name).is_none() {
         return Err(format!(
-            "solver name {:?}: expected lower-case letters, digits and _",
-            kind.name
+            "solver name {:?}: expected a lower-case identifier (letters, digits and _) of at \
+             most {} bytes",
+            kind.name,
+            Name::MAX
         ));
     }
     let mut r = REGISTRY
@@ -253,6 +250,11 @@ pub fn kind(name: &str) -> Option<SolverKind> {
         .iter()
         .find(|k| k.name == name)
         .copied()
+}
+
+/// Whether `method`'s points are the tuned method's (a search solver's or its follower's).
+pub fn tuned(method: Method) -> bool {
+    kind(method.name()).is_some_and(|k| k.tuned())
 }
 
 /// Every registered solver, in registration order.

@@ -41,7 +41,7 @@ impl<'de> Deserialize<'de> for Plan {
             (Some((name, body)), None) => {
                 let stage = Stage::named(&name).ok_or_else(|| {
                     D::Error::custom(format!(
-                        "a plan of unknown stage {:?}",
+                        "a plan of stage {:?}: expected a stage's name",
                         engine::model::printable(&name)
                     ))
                 })?;
