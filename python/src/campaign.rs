@@ -38,8 +38,8 @@ impl WorkBatch {
 
     /// The stage that asked: cma, refine, random, select or test.
     #[getter]
-    fn stage(&self) -> &'static str {
-        self.work.stage.name()
+    fn stage(&self) -> String {
+        self.work.stage.name().to_string()
     }
 
     /// The stage's batch number.
@@ -447,8 +447,8 @@ impl Campaign {
 
     /// Where it stands: cma, refine, random, select, test or done.
     #[getter]
-    fn stage(&self) -> &'static str {
-        self.state.solver.stage.name()
+    fn stage(&self) -> String {
+        self.state.solver.stage.name().to_string()
     }
 
     /// Episodes simulated so far.
