@@ -2,7 +2,7 @@
 # The book's generated reference pages, from a built binary (this script builds nothing):
 # docs/src/cli.md (every command's --help: `quadcpg docs cli`) and docs/src/campaign-files.md
 # (every campaign-file field with the paper and frontier presets' values and the comments of
-# optimizer/src/presets/*.toml: `quadcpg docs campaign`). cli/tests/docs.rs fails when either page
+# optimizer/src/campaign/presets/*.toml: `quadcpg docs campaign`). cli/tests/docs.rs fails when either page
 # is not what the binary prints: rerun this after changing a command's help or a preset.
 # Usage: scripts/reference.sh [path/to/quadcpg]   (default target/release/quadcpg, else
 # target/debug/quadcpg)

@@ -833,8 +833,8 @@ fn presets_are_listed_printed_and_run_and_an_unknown_one_is_refused() {
     );
     assert!(names.contains(&"frontier".to_string()), "{names:?}");
     assert!(names.contains(&"paper".to_string()), "{names:?}");
-    let paper = include_str!("../../optimizer/src/presets/paper.toml");
-    let default = include_str!("../../optimizer/src/presets/frontier_preview_round2.toml");
+    let paper = include_str!("../../optimizer/src/campaign/presets/paper.toml");
+    let default = include_str!("../../optimizer/src/campaign/presets/frontier_preview_round2.toml");
     let o = quadcpg(&["optimize", "--preset", "paper", "--print-default"]);
     assert_eq!(stdout(&o), paper);
     assert_eq!(stdout(&quadcpg(&["optimize", "--print-default"])), default);

@@ -5,36 +5,28 @@
 //!   ([`search::cmaes`]) with learning-rate adaptation ([`search::lra`]), the clarabel
 //!   trust-region refinement ([`search::refine`]), small dense linear algebra and the seeded
 //!   streams split by purpose ([`search::rng`]).
-//! - The campaign: [`campaign`] reads campaign files; [`scenario`] draws the scenario
-//!   distribution per generation, [`curriculum`] its legged_gym-style levels; [`objective`]
-//!   scores outcomes (Wilson intervals); [`evaluate`] runs candidates × scenarios as one batch on
-//!   any [`engine::Backend`]; [`run`] is the campaign as a state machine, one batch per step;
-//!   [`checkpoint`], [`rundir`] and [`runlock`] write its run directory, [`report`] its outputs;
-//!   [`presets`] are the embedded campaigns, the default first.
+//! - [`campaign`]: the campaign, from its file to its run directory: the scenario distribution
+//!   and curriculum, the objective, the batch evaluator, the run as a state machine over solvers
+//!   behind one trait ([`campaign::run`]), checkpoints, the run directory and its lock, reports,
+//!   held-out evaluation, provenance and the embedded presets. Its modules are re-exported at the
+//!   crate's root ([`run`], [`report`], ...), the paths the front ends name.
 //! - [`experiments`]: what both front ends present: the ablation (§4), the envelope, the basin's
 //!   sensitivity and section 3's analyses.
-//! - [`plot`]: the SVG primitives and charts, on plain data.
+//! - [`plot`]: the SVG primitives and charts, on plain data; [`stats`]: the Wilson interval.
 #![warn(missing_docs)]
 
 pub mod campaign;
-pub mod checkpoint;
-pub mod curriculum;
 pub mod error;
-pub mod evaluate;
 pub mod experiments;
-pub mod heldout;
-pub mod objective;
 pub mod plot;
-pub mod presets;
-pub mod provenance;
-pub mod report;
-pub mod run;
-pub mod rundir;
-pub mod runlock;
-pub mod scenario;
 pub mod search;
+pub mod stats;
 
 pub use campaign::{Campaign, DEFAULT_CAMPAIGN};
+pub use campaign::{
+    checkpoint, curriculum, evaluate, heldout, objective, presets, provenance, report, run, rundir,
+    runlock, scenario,
+};
 pub use error::{FieldError, OptimizerError};
 pub use evaluate::Evaluator;
 pub use objective::{Objective, Score, wilson95};

@@ -268,8 +268,10 @@ fn a_work_batch_with_a_carriage_return_in_a_key_is_refused_on_one_line() {
 fn a_nan_radius_of_a_disabled_refinement_is_refused_not_kept_for_the_checkpoint() {
     // campaign: the paper preset with `min_radius = +nan` was accepted (refine is off, so its
     // radii went unchecked), and its checkpoint, with the NaN written as null, would not read back.
-    let paper = std::fs::read_to_string(fuzz::repo_root().join("optimizer/src/presets/paper.toml"))
-        .expect("the paper preset");
+    let paper = std::fs::read_to_string(
+        fuzz::repo_root().join("optimizer/src/campaign/presets/paper.toml"),
+    )
+    .expect("the paper preset");
     let bad = paper.replacen("min_radius = 0.01", "min_radius = +nan", 1);
     assert_ne!(bad, paper);
     refused_in_one_line(verdict("campaign", &bad), &["refine.min_radius", "finite"]);

@@ -184,11 +184,23 @@ fn cycles(g: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
 fn the_reader_resolves_crate_super_and_grouped_imports_to_modules() {
     let g = graph("optimizer");
     assert!(g.len() > 30, "{:?}", g.keys());
-    assert!(g["rundir"].contains("runlock"), "{:?}", g["rundir"]);
-    assert!(g["rundir"].contains("checkpoint"), "{:?}", g["rundir"]);
+    let rundir = &g["campaign::rundir"];
+    assert!(rundir.contains("campaign::runlock"), "{rundir:?}");
+    assert!(rundir.contains("campaign::checkpoint"), "{rundir:?}");
     assert!(
-        g["run::work"].iter().any(|m| m.starts_with("run::")),
+        g["campaign::run::work"]
+            .iter()
+            .any(|m| m.starts_with("campaign::run::")),
         "super:: resolves"
+    );
+    // The rooms: the campaign runs experiments (its envelope), which read statistics, never the
+    // campaign.
+    let r = rooms(&g);
+    assert!(r["campaign"].contains("experiments"), "{:?}", r["campaign"]);
+    assert!(
+        !r["experiments"].contains("campaign"),
+        "{:?}",
+        r["experiments"]
     );
     let mut planted = BTreeMap::new();
     planted.insert("a".to_string(), BTreeSet::from(["b".to_string()]));

@@ -223,7 +223,7 @@ impl Row {
             mean_distance_m: cell.iter().map(|e| e.distance_m).sum::<f32>() / n,
             starts: cell.len(),
             successes,
-            ci95: crate::objective::wilson95(successes as u64, cell.len() as u64),
+            ci95: crate::stats::wilson95(successes as u64, cell.len() as u64),
         }
     }
 }

@@ -147,7 +147,7 @@ pub const TERRAIN_SPECS: &[&str] = &[
 
 /// The campaign files: the presets and the test fixture.
 fn campaign_files() -> Vec<String> {
-    let mut v = files("optimizer/src/presets", ".toml", |_| true);
+    let mut v = files("optimizer/src/campaign/presets", ".toml", |_| true);
     v.extend(files("optimizer/tests/fixtures", ".toml", |_| true));
     v.push(String::new());
     v

@@ -9,7 +9,7 @@ use engine::terrains::BatchTerrains;
 use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
 use serde::{Deserialize, Serialize};
 
-use crate::objective::wilson95;
+use crate::stats::wilson95;
 
 mod grid;
 mod output;

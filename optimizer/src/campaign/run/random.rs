@@ -6,8 +6,8 @@ use serde::{Deserialize, Serialize};
 use super::records::Record;
 use super::solver::{Asked, Context, Flow, Solver, Spent, Start};
 use super::work::{RandomPlan, WorkBatch};
+use crate::campaign::objective::Outcome;
 use crate::error::OptimizerError;
-use crate::objective::Outcome;
 use crate::search::rng::{Purpose, Split, Stream};
 
 /// Random search's state. The checkpoint writes its fields flat, as `random_batches`,

@@ -15,10 +15,10 @@ use serde::de::DeserializeOwned;
 use super::records::{Event, Method, Name, Stage};
 use super::work::WorkBatch;
 use super::{Archive, RunConfig};
-use crate::campaign::Campaign;
+use crate::campaign::file::Campaign;
+use crate::campaign::objective::{Objective, Outcome};
+use crate::campaign::scenario::{Distribution, Scenario};
 use crate::error::OptimizerError;
-use crate::objective::{Objective, Outcome};
-use crate::scenario::{Distribution, Scenario};
 use crate::search::rng::Split;
 use crate::search::space::{ModelValues, SearchSpace};
 

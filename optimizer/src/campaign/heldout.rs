@@ -5,11 +5,11 @@
 use engine::{Backend, Gains, Model};
 use serde::Serialize;
 
-use crate::campaign::Campaign;
+use crate::campaign::evaluate::Evaluator;
+use crate::campaign::file::Campaign;
+use crate::campaign::objective::{Score, family_scores, wilson95};
+use crate::campaign::scenario::scenarios_hash;
 use crate::error::OptimizerError;
-use crate::evaluate::Evaluator;
-use crate::objective::{Score, family_scores, wilson95};
-use crate::scenario::scenarios_hash;
 use crate::search::rng::Split;
 
 /// One gain table's held-out result.

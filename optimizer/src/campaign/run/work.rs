@@ -7,10 +7,10 @@ use serde::{Deserialize, Serialize};
 use super::Stage;
 use super::records::Candidate;
 use super::stored::StoredModel;
+use crate::campaign::evaluate::Evaluator;
+use crate::campaign::objective::Outcome;
+use crate::campaign::scenario::Scenario;
 use crate::error::OptimizerError;
-use crate::evaluate::Evaluator;
-use crate::objective::Outcome;
-use crate::scenario::Scenario;
 use crate::search::space::{ModelValues, assign_model_values};
 
 /// What a batch's tell needs besides the outcomes: the points asked, and the stage's own

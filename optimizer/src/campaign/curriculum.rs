@@ -7,9 +7,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::campaign::objective::Outcome;
+use crate::campaign::scenario::{Distribution, Scenario};
 use crate::error::FieldError;
-use crate::objective::Outcome;
-use crate::scenario::{Distribution, Scenario};
 
 /// `[curriculum]` of a campaign.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -150,8 +150,8 @@ impl Curriculum {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::family as fam;
-    use crate::scenario::FamilyKind;
+    use crate::campaign::file::family as fam;
+    use crate::campaign::scenario::FamilyKind;
     use crate::search::rng::Split;
 
     fn dist() -> Distribution {

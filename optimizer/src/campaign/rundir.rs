@@ -14,18 +14,18 @@ use std::path::{Path, PathBuf};
 
 use engine::Model;
 
-use crate::campaign::Campaign;
-use crate::checkpoint::{from_text, to_text, write_atomic};
-use crate::error::OptimizerError;
-use crate::evaluate::Evaluator;
-use crate::plot::campaign_plot;
-use crate::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
-use crate::report::{
+use crate::campaign::checkpoint::{from_text, to_text, write_atomic};
+use crate::campaign::evaluate::Evaluator;
+use crate::campaign::file::Campaign;
+use crate::campaign::provenance::{Provenance, Resume, VERSION, build_git_info, now_utc};
+use crate::campaign::report::{
     best_csv, best_json, best_model_toml, best_toml, history_csv, history_rows, provenance_json,
     report_md,
 };
-use crate::run::{Progress, RunState, Stage};
-use crate::runlock::{LOCK, RunLock};
+use crate::campaign::run::{Progress, RunState, Stage};
+use crate::campaign::runlock::{LOCK, RunLock};
+use crate::error::OptimizerError;
+use crate::plot::campaign_plot;
 
 /// The checkpoint's file name in the run directory.
 pub const CHECKPOINT: &str = "checkpoint.json";

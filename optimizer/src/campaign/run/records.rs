@@ -5,7 +5,7 @@ use engine::Gains;
 use serde::{Deserialize, Serialize};
 
 use super::stored::gains_as_table;
-use crate::objective::Score;
+use crate::campaign::objective::Score;
 use crate::search::space::ModelValues;
 
 /// A stage's or method's name: a lower-case identifier of at most [`Name::MAX`] bytes, kept

@@ -8,9 +8,9 @@ use std::fmt::Write as _;
 use engine::senses::SignalId;
 use engine::{GAIN_BOUNDS, GainId, Gains};
 
-use crate::objective::Score;
+use crate::campaign::objective::Score;
+use crate::campaign::run::{CmaSearch, Progress, Record, Refinement, RunState, Stage, kind};
 use crate::plot::Csv;
-use crate::run::{CmaSearch, Progress, Record, Refinement, RunState, Stage, kind};
 use crate::search::space::{ModelValues, ParamId};
 
 /// An export format.
@@ -78,7 +78,7 @@ pub fn provenance_lines(s: &RunState) -> Vec<(String, String)> {
 }
 
 /// One line of progress after batch `p`: the search's episodes and best so far (with what its
-/// solver adds, [`crate::run::Solver::progress`]), random search's against it, or the final
+/// solver adds, [`crate::campaign::run::Solver::progress`]), random search's against it, or the final
 /// stages'.
 pub fn progress_line(s: &RunState, p: &Progress) -> String {
     let (tuned, random) = s.best_scores();

@@ -4,8 +4,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::objective::LossKind;
-use crate::scenario::{Distribution, Family, FamilyKind};
+use crate::campaign::objective::LossKind;
+use crate::campaign::scenario::{Distribution, Family, FamilyKind};
 
 /// Where CMA-ES starts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -274,7 +274,7 @@ impl ScenarioConfig {
         engine::state::knee_fall_flag(self.knee_is_fall)
     }
 
-    /// The distribution part (a run builds it once: [`crate::run::RunConfig::distribution`];
+    /// The distribution part (a run builds it once: [`crate::campaign::run::RunConfig::distribution`];
     /// [`distributions_built`] counts the builds).
     pub fn distribution(&self) -> Distribution {
         DISTRIBUTIONS_BUILT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);

@@ -97,7 +97,7 @@ pub use reference::reference_markdown;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::Campaign;
+    use crate::campaign::file::Campaign;
 
     #[test]
     fn every_preset_loads_and_reads_back_to_itself() {
@@ -192,7 +192,7 @@ mod tests {
         let (preview, mut from_best) =
             (load("frontier-preview"), load("frontier-preview-from-best"));
         let best =
-            engine::Gains::parse(include_str!("../../docs/frontier-best.toml"), false).unwrap();
+            engine::Gains::parse(include_str!("../../../docs/frontier-best.toml"), false).unwrap();
         for (k, [lo, hi]) in preview.search.bounds.iter() {
             let [nlo, nhi] = from_best.search.bounds[k];
             let engine::param::ParamId::Gain(g) = engine::param::ParamId::parse(k).unwrap() else {
@@ -207,7 +207,10 @@ mod tests {
             );
             assert!(nhi - nlo <= 2.0 * w, "{k}: at most ±10% of the range");
         }
-        assert_eq!(from_best.search.start, crate::campaign::StartPoint::Center);
+        assert_eq!(
+            from_best.search.start,
+            crate::campaign::file::StartPoint::Center
+        );
         from_best.search.bounds = preview.search.bounds.clone();
         from_best.search.start = preview.search.start;
         from_best.name = preview.name.clone();
@@ -219,7 +222,7 @@ mod tests {
         let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
         let (preview, mut round2) = (load("frontier-preview"), load("frontier-preview-round2"));
         let table =
-            engine::Gains::parse(include_str!("../../docs/preview-best.toml"), false).unwrap();
+            engine::Gains::parse(include_str!("../../../docs/preview-best.toml"), false).unwrap();
         for (k, [lo, hi]) in preview.search.bounds.iter() {
             let [nlo, nhi] = round2.search.bounds[k];
             let v = match engine::param::ParamId::parse(k).unwrap() {
@@ -238,7 +241,10 @@ mod tests {
                 "{k}: the search starts at the table's value {v}"
             );
         }
-        assert_eq!(round2.search.start, crate::campaign::StartPoint::Center);
+        assert_eq!(
+            round2.search.start,
+            crate::campaign::file::StartPoint::Center
+        );
         round2.search.bounds = preview.search.bounds.clone();
         round2.search.start = preview.search.start;
         round2.name = preview.name.clone();

@@ -14,12 +14,12 @@
 use engine::{Gains, Model};
 use serde::{Deserialize, Serialize};
 
-use crate::campaign::Campaign;
+use crate::campaign::evaluate::Evaluator;
+use crate::campaign::file::Campaign;
+use crate::campaign::objective::Outcome;
+use crate::campaign::provenance::Provenance;
+use crate::campaign::scenario::{Distribution, scenarios_hash};
 use crate::error::OptimizerError;
-use crate::evaluate::Evaluator;
-use crate::objective::Outcome;
-use crate::provenance::Provenance;
-use crate::scenario::{Distribution, scenarios_hash};
 use crate::search::rng::Split;
 use crate::search::space::{SearchSpace, apply_model_values, set_model_value};
 

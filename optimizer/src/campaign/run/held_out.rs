@@ -6,8 +6,8 @@ use engine::Gains;
 use super::records::Tested;
 use super::solver::{Asked, Context, Flow, Solver, Start};
 use super::work::{TestPlan, WorkBatch};
+use crate::campaign::objective::{Outcome, family_scores, wilson95};
 use crate::error::OptimizerError;
-use crate::objective::{Outcome, family_scores, wilson95};
 use crate::search::rng::Split;
 use crate::search::space::ModelValues;
 

@@ -9,10 +9,10 @@ use std::path::Path;
 
 use serde::Deserialize;
 
-use crate::run::{
+use crate::campaign::run::{
     Archive, CHECKPOINT_FORMAT, CHECKPOINT_VERSION, RunConfig, RunState, SolverState,
 };
-use crate::scenario::fnv1a_hex;
+use crate::campaign::scenario::fnv1a_hex;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -229,7 +229,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::campaign::Campaign;
+    use crate::campaign::file::Campaign;
 
     /// The file as serde writes the struct: what every checkpoint before this one was.
     #[derive(Serialize)]
@@ -244,7 +244,7 @@ mod tests {
     #[test]
     fn the_text_is_the_structs_serialisation_byte_for_byte_and_reads_back() {
         let c = Campaign::default();
-        let prov = crate::rundir::provenance(&c, "cpu", "test");
+        let prov = crate::campaign::rundir::provenance(&c, "cpu", "test");
         let state = RunState::new(c, None, prov).unwrap();
         let body = serde_json::to_string(&state).unwrap();
         let out = FileOut {

@@ -8,9 +8,9 @@ use engine::{
     ModelConsts,
 };
 
+use crate::campaign::objective::Outcome;
+use crate::campaign::scenario::Scenario;
 use crate::error::OptimizerError;
-use crate::objective::Outcome;
-use crate::scenario::Scenario;
 
 /// Most episodes handed to the backend at once (bounds memory on big held-out sets).
 pub const MAX_BATCH: usize = 1 << 16;
