@@ -171,10 +171,10 @@ fn cycles(g: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
     let mut members: BTreeSet<BTreeSet<String>> = BTreeSet::new();
     for start in g.keys() {
         let mut path = vec![start.clone()];
-        if let Some(c) = walk(g, start, start, &mut path, &mut BTreeSet::new()) {
-            if members.insert(c.iter().cloned().collect()) {
-                found.push(c.join(" → "));
-            }
+        if let Some(c) = walk(g, start, start, &mut path, &mut BTreeSet::new())
+            && members.insert(c.iter().cloned().collect())
+        {
+            found.push(c.join(" → "));
         }
     }
     found

@@ -154,7 +154,6 @@ pub fn random_setup(c: &ModelConsts, set: &TerrainSet, d: &mut Draw, reach: f32)
     // own too.
     let mut ds = Draw::new(u64::from(q[2].to_bits()) << 16 ^ u64::from(terrain) ^ 0x5eed);
     let mut gains = gains;
-    let mut neural = neural;
     random_schedule(&mut ds, &mut gains, &mut neural);
     EpisodeSetup {
         params,
