@@ -11,7 +11,7 @@ use optimizer::Evaluator;
 use optimizer::campaign::Campaign;
 use optimizer::checkpoint::{from_text, to_text};
 use optimizer::objective::{Outcome, Score};
-use optimizer::report::{best_toml, history_csv, progress_line};
+use optimizer::report::{best_toml, budget_line, history_csv, progress_line};
 use optimizer::run::{
     Asked, Context, Flow, Method, Record, Role, RunState, Solver, SolverKind, Spent, Stage, Start,
     WorkBatch, register,
@@ -231,6 +231,15 @@ fn a_registered_one_plus_one_es_runs_a_whole_campaign_and_resumes_exactly() {
     assert_eq!(tuned.method.name(), "one_plus_one");
     assert!(whole.archive.tested.iter().any(|t| t.label == "tuned"));
     assert!(history_csv(&whole).contains("one_plus_one"));
+    // The budget line names it, with what it spent.
+    let line = budget_line(&whole);
+    assert!(
+        line.contains(&format!(
+            "(one_plus_one {} episodes in {} candidate evaluations, refinement",
+            es.episodes, es.evaluations
+        )),
+        "{line}"
+    );
     // The checkpoint keeps its state under its name, and every stop resumes to the same end.
     let text = to_text(&whole);
     let json: serde_json::Value = serde_json::from_str(&text).unwrap();

@@ -129,14 +129,17 @@ pub fn progress_line(s: &RunState, p: &Progress) -> String {
 /// The budget actually used, in words.
 pub fn budget_line(s: &RunState) -> String {
     let c = &s.config.campaign;
+    // The search (CMA-ES, or the solver `search.method` names), then refinement.
+    let search = crate::campaign::run::stages(c)[0];
+    let title = kind(search.name()).map_or("the search", |k| k.title);
     let mut line = format!(
-        "{} of {} search episodes of {} s (CMA-ES {} episodes in {} candidate evaluations, \
+        "{} of {} search episodes of {} s ({title} {} episodes in {} candidate evaluations, \
          refinement {} in {})",
         s.tuned_episodes(),
         c.search_episodes(),
         c.scenarios.duration_s,
-        s.solver.spent(Stage::CMA).episodes,
-        s.solver.spent(Stage::CMA).evaluations,
+        s.solver.spent(search).episodes,
+        s.solver.spent(search).evaluations,
         s.solver.spent(Stage::REFINE).episodes,
         s.solver.spent(Stage::REFINE).evaluations,
     );

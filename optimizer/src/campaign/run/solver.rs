@@ -146,6 +146,8 @@ pub struct SolverKind {
     pub name: &'static str,
     /// What it does in a campaign.
     pub role: Role,
+    /// What reports call it ("CMA-ES"; its name unless [`SolverKind::titled`] says otherwise).
+    pub title: &'static str,
     start: fn(&Start<'_>) -> Result<Box<dyn AnySolver>, OptimizerError>,
     load: fn(serde_json::Value) -> Result<Box<dyn AnySolver>, serde_json::Error>,
 }
@@ -156,6 +158,7 @@ impl SolverKind {
         Self {
             name,
             role,
+            title: name,
             start: |cx| {
                 S::start(cx).map(|s| {
                     Box::new(Named {
@@ -173,6 +176,11 @@ impl SolverKind {
                 })
             },
         }
+    }
+
+    /// The same entry, called `title` in reports.
+    pub fn titled(self, title: &'static str) -> Self {
+        Self { title, ..self }
     }
 
     /// Whether its records are the tuned method's.
@@ -206,9 +214,9 @@ impl SolverKind {
 
 /// The solvers every build knows, in the order `quadcpg` lists them.
 pub const BUILTIN: &[fn() -> SolverKind] = &[
-    || SolverKind::of::<super::CmaSearch>("cma", Role::Search),
-    || SolverKind::of::<super::Refinement>("refine", Role::Follow),
-    || SolverKind::of::<super::RandomSearch>("random", Role::Baseline),
+    || SolverKind::of::<super::CmaSearch>("cma", Role::Search).titled("CMA-ES"),
+    || SolverKind::of::<super::Refinement>("refine", Role::Follow).titled("refinement"),
+    || SolverKind::of::<super::RandomSearch>("random", Role::Baseline).titled("random search"),
 ];
 
 /// The stages every campaign ends with, and the end (not solvers of the registry).
