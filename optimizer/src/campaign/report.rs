@@ -130,7 +130,7 @@ pub fn progress_line(s: &RunState, p: &Progress) -> String {
 pub fn budget_line(s: &RunState) -> String {
     let c = &s.config.campaign;
     // The search (CMA-ES, or the solver `search.method` names), then refinement.
-    let search = crate::campaign::run::stages(c)[0];
+    let search = crate::campaign::run::search_stage(c);
     let title = kind(search.name()).map_or("the search", |k| k.title);
     let mut line = format!(
         "{} of {} search episodes of {} s ({title} {} episodes in {} candidate evaluations, \

@@ -291,10 +291,16 @@ impl SolverState {
     }
 }
 
+/// The stage of `campaign`'s search: the solver `search.method` names (validated with the
+/// campaign).
+pub fn search_stage(campaign: &Campaign) -> Stage {
+    Stage::named(&campaign.search.method).unwrap_or(Stage::CMA)
+}
+
 /// The stages of `campaign`, in order: its search (`search.method`), refinement when enabled,
 /// random search when the report runs it, the selection and the held-out test.
 pub fn stages(campaign: &Campaign) -> Vec<Stage> {
-    let mut v = vec![Stage::named(&campaign.search.method).unwrap_or(Stage::CMA)];
+    let mut v = vec![search_stage(campaign)];
     if campaign.refine.enabled {
         v.push(Stage::REFINE);
     }

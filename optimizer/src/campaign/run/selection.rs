@@ -26,7 +26,7 @@ fn candidates(cx: &Context<'_>) -> Vec<Candidate> {
     let model_values = |u: &[f64]| space.model_values(u);
     let mut out: Vec<Candidate> = Vec::new();
     let mut tuned: Vec<(String, Vec<f64>)> = cx.search.offers.clone();
-    let search = Method::of_stage(super::stages(cx.campaign)[0]);
+    let search = Method::of_stage(super::search_stage(cx.campaign));
     let best_of = |pred: &dyn Fn(&Record) -> bool| {
         let mut v: Vec<&Record> = cx.archive.records.iter().filter(|r| pred(r)).collect();
         v.sort_by(|a, b| {
