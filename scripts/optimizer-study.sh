@@ -101,6 +101,10 @@ import json, math, statistics, sys
 out, seeds, preset = sys.argv[1], sys.argv[2].split(), sys.argv[3]
 rev, machine, env_note = sys.argv[4], sys.argv[5], sys.argv[6]
 t1 = json.load(open(f"{out}/table1.json"))
+def spent(st, stage):
+    """A stage's episodes: under `solvers` (checkpoint version 3), or flat (version 2)."""
+    solver = st.get("solvers", {}).get(stage, st)
+    return solver.get(f"{stage}_episodes", 0)
 rows = []
 for s in seeds:
     d = f"{out}/seed-{s}"
@@ -108,8 +112,8 @@ for s in seeds:
     st = json.load(open(f"{d}/checkpoint.json"))["state"]
     rows.append(dict(seed=int(s), tuned=tu["success_rate"], tuned_ci=tu["ci95"],
                      random=ra["success_rate"], random_ci=ra["ci95"],
-                     search_episodes=st["cma_episodes"] + st["refine_episodes"],
-                     random_episodes=st["random_episodes"],
+                     search_episodes=spent(st, "cma") + spent(st, "refine"),
+                     random_episodes=spent(st, "random"),
                      tuned_families={f["family"]: f["success_rate"] for f in tu["families"]},
                      random_families={f["family"]: f["success_rate"] for f in ra["families"]}))
 n = len(rows)

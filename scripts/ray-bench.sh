@@ -44,7 +44,7 @@ for r in $(seq 1 "$RUNS"); do
     out=$WORK/cli-$threads-$r
     "$BIN" optimize $CAMPAIGN --out "$out" --backend cpu --threads "$threads" --json >"$out.json" 2>/dev/null
     wall=$(json_field "$out.json" wall_s); eps=$(json_field "$out.json" episodes)
-    batches=$(python3 -c "import json; s=json.load(open('$out/checkpoint.json'))['state']; print(s['cma_batches']+s['refine_batches']+s['random_batches']+2)")
+    batches=$(python3 -c "import json; s=json.load(open('$out/checkpoint.json'))['state']; v=s.get('solvers'); print(sum((v.get(k, {}) if v else s).get(k+'_batches', 0) for k in ('cma', 'refine', 'random'))+2)")
     printf "| %s | quadcpg optimize, %s thread(s) | %.1f | %s | %.0f | %s |\n" "$r" "$threads" "$wall" "$eps" \
       "$(python3 -c "print($eps/$wall)")" "$batches"
     echo "$wall $batches" >"$WORK/cli-$threads-$r.wall"

@@ -8,7 +8,7 @@ use std::io::Cursor;
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
 use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
+use engine::{Data, EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
 use optimizer::plot::{Sample, supporting};
 use serde_json::{Value, json};
 
@@ -32,17 +32,16 @@ pub fn samples_of(
         if r.state.steps == state.steps {
             continue;
         }
-        let (mut s, mut n, mut m) = (state, neural, metrics);
-        let report = step(
-            c,
+        let mut d = Data::new(
             &terrain,
             &setup.params,
             &setup.disturbance,
             &setup.gains,
-            &mut s,
-            &mut n,
-            &mut m,
+            state,
+            neural,
+            metrics,
         );
+        let report = step(c, &mut d);
         samples.push(Sample {
             state: r.state,
             neural: r.neural,

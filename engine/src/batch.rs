@@ -4,12 +4,12 @@
 //! and instances never read each other's data, so a batch's result is bitwise the same whatever
 //! the number of threads.
 
-use crate::contact::{TerrainLanes, TerrainView};
+use crate::contact::TerrainView;
 use crate::episode::{EpisodeResult, EpisodeSetup};
 use crate::gains::Gains;
 use crate::model::ModelConsts;
 use crate::state::{Disturbance, InstanceParams, Metrics, NeuralState, STATUS_FROZEN, State};
-use crate::step::{StepReport, step_lanes};
+use crate::step::{Data, StepReport, step_lanes};
 use rayon::prelude::*;
 use terrains::TerrainSet;
 
@@ -118,28 +118,13 @@ pub(crate) fn step_one(
 ) {
     // The gain table and terrain in the step's form once per instance, not per step.
     let view = TerrainView::of(terrains, params.terrain as usize);
-    let terrain = TerrainLanes::one(&view);
-    let gains = gains.lanes();
-    let params = &InstanceParams {
-        flags: crate::schedule::flags_for(params.flags, &gains.schedule),
-        ..*params
-    };
+    let mut d = Data::new(&view, params, disturbance, gains, *state, *neural, *metrics);
     let mut report = StepReport::default();
     for _ in 0..steps {
-        if state.status & STATUS_FROZEN != 0 {
+        if d.state.status & STATUS_FROZEN != 0 {
             break;
         }
-        step_lanes::<f32, false>(
-            c,
-            &terrain,
-            params,
-            disturbance,
-            &gains,
-            state,
-            neural,
-            metrics,
-            None,
-            &mut report,
-        );
+        step_lanes::<f32, false>(c, &mut d, None, &mut report);
     }
+    (*state, *neural, *metrics) = (d.state, d.neural, d.metrics);
 }

@@ -14,7 +14,7 @@ use crate::state::{
     Disturbance, InstanceParams, Metrics, NCONTACTS, NeuralState, STATUS_CROSSED, STATUS_DIVERGED,
     STATUS_FELL, STATUS_FROZEN, STATUS_STOOD, State,
 };
-use crate::step::{StepReport, step};
+use crate::step::{Data, StepReport, step};
 use serde::Serialize;
 use terrains::TerrainSet;
 
@@ -40,6 +40,20 @@ impl EpisodeSetup {
             disturbance,
             ..self
         }
+    }
+
+    /// This episode's data before its first step, on `terrain` (its own, from the packed set):
+    /// what [`step`] advances.
+    pub fn data<'t>(&self, terrain: &TerrainView<'t>) -> Data<'t> {
+        Data::new(
+            terrain,
+            &self.params,
+            &self.disturbance,
+            &self.gains,
+            self.state,
+            self.neural,
+            self.fresh_metrics(),
+        )
     }
 
     /// The metrics of this episode before its first step (distance counted from its start x):
@@ -154,28 +168,20 @@ pub fn step_episode(
     mut observe: impl FnMut(&EpisodeResult, &StepReport),
 ) -> EpisodeResult {
     let terrain = TerrainView::of(terrains, setup.params.terrain as usize);
-    let mut now = EpisodeResult {
-        state: setup.state,
-        neural: setup.neural,
-        metrics: setup.fresh_metrics(),
+    let mut d = setup.data(&terrain);
+    let result = |d: &Data| EpisodeResult {
+        state: d.state,
+        neural: d.neural,
+        metrics: d.metrics,
     };
     for _ in 0..steps {
-        if now.state.status & STATUS_FROZEN != 0 {
+        if d.state.status & STATUS_FROZEN != 0 {
             break;
         }
-        let report = step(
-            c,
-            &terrain,
-            &setup.params,
-            &setup.disturbance,
-            &setup.gains,
-            &mut now.state,
-            &mut now.neural,
-            &mut now.metrics,
-        );
-        observe(&now, &report);
+        let report = step(c, &mut d);
+        observe(&result(&d), &report);
     }
-    now
+    result(&d)
 }
 
 /// One episode's outcome, as `simulate --json` reports it (SI units).

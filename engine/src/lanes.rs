@@ -22,13 +22,9 @@
 
 use crate::batch::Batch;
 use crate::contact::{ContactHints, TerrainLanes};
-use crate::gains::GainLanes;
 use crate::real::{Lanes, U32Lanes};
-use crate::state::{
-    DisturbanceOf, MetricsOf, NeuralOf, ParamsOf, STATUS_FROZEN, STATUS_STOPPED, StateOf,
-    is_shank_slot,
-};
-use crate::step::{StepReportOf, step_lanes};
+use crate::state::{STATUS_FROZEN, STATUS_STOPPED, is_shank_slot};
+use crate::step::{DataOf, StepReportOf, step_lanes};
 use crate::{ModelConsts, State};
 use bytemuck::Pod;
 use rayon::prelude::*;
@@ -162,13 +158,8 @@ fn take_lane<T: Pod, C: Pod>(src: &C, lanes: usize, lane: usize, dst: &mut T) {
 
 /// One chunk: N lanes, each holding one instance (or parked, holding none).
 struct Chunk<'t, const N: usize> {
-    state: StateOf<Lanes<N>>,
-    neural: NeuralOf<Lanes<N>>,
-    metrics: MetricsOf<Lanes<N>>,
-    params: ParamsOf<U32Lanes<N>>,
-    disturbance: DisturbanceOf<Lanes<N>>,
-    gains: GainLanes<Lanes<N>>,
-    terrain: TerrainLanes<'t, Lanes<N>>,
+    /// The lanes' instances: their inputs and their state.
+    data: DataOf<'t, Lanes<N>>,
     /// The batch index of each lane's instance; `usize::MAX` for a parked lane.
     slot: [usize; N],
     /// Steps each lane's instance has left in this run.
@@ -194,20 +185,22 @@ fn run_queue<'t, const N: usize>(
     let mut parked_state: State = batch.params_state0;
     parked_state.status = STATUS_STOPPED;
     let mut ch = Chunk::<'t, N> {
-        state: bytemuck::Zeroable::zeroed(),
-        neural: bytemuck::Zeroable::zeroed(),
-        metrics: bytemuck::Zeroable::zeroed(),
-        params: bytemuck::Zeroable::zeroed(),
-        disturbance: bytemuck::Zeroable::zeroed(),
-        gains: bytemuck::Zeroable::zeroed(),
-        terrain: TerrainLanes {
-            vertices: &terrains.vertices,
-            corners: &terrains.corners,
-            vertex_first: U32Lanes([0; N]),
-            vertex_end: U32Lanes([0; N]),
-            corner_first: U32Lanes([0; N]),
-            corner_end: U32Lanes([0; N]),
-            goal_x: Lanes([0.0; N]),
+        data: DataOf {
+            state: bytemuck::Zeroable::zeroed(),
+            neural: bytemuck::Zeroable::zeroed(),
+            metrics: bytemuck::Zeroable::zeroed(),
+            params: bytemuck::Zeroable::zeroed(),
+            disturbance: bytemuck::Zeroable::zeroed(),
+            gains: bytemuck::Zeroable::zeroed(),
+            terrain: TerrainLanes {
+                vertices: &terrains.vertices,
+                corners: &terrains.corners,
+                vertex_first: U32Lanes([0; N]),
+                vertex_end: U32Lanes([0; N]),
+                corner_first: U32Lanes([0; N]),
+                corner_end: U32Lanes([0; N]),
+                goal_x: Lanes([0.0; N]),
+            },
         },
         slot: [usize::MAX; N],
         left: [0; N],
@@ -218,22 +211,22 @@ fn run_queue<'t, const N: usize>(
     let load = |ch: &mut Chunk<'t, N>, lane: usize, dry: &mut bool| {
         if let Some(i) = (!*dry).then(|| batch.claim()).flatten() {
             let (state, neural, metrics) = batch.get(i);
-            put_lane(&mut ch.state, N, lane, &state);
-            put_lane(&mut ch.neural, N, lane, &neural);
-            put_lane(&mut ch.metrics, N, lane, &metrics);
+            put_lane(&mut ch.data.state, N, lane, &state);
+            put_lane(&mut ch.data.neural, N, lane, &neural);
+            put_lane(&mut ch.data.metrics, N, lane, &metrics);
             let params = crate::InstanceParams {
                 flags: crate::schedule::flags_for(batch.params[i].flags, &batch.gains[i].schedule),
                 ..batch.params[i]
             };
-            put_lane(&mut ch.params, N, lane, &params);
-            put_lane(&mut ch.disturbance, N, lane, &batch.disturbances[i]);
-            put_lane(&mut ch.gains, N, lane, &batch.gains[i].lanes());
+            put_lane(&mut ch.data.params, N, lane, &params);
+            put_lane(&mut ch.data.disturbance, N, lane, &batch.disturbances[i]);
+            put_lane(&mut ch.data.gains, N, lane, &batch.gains[i].lanes());
             let h = &terrains.headers[batch.params[i].terrain as usize];
-            ch.terrain.vertex_first.0[lane] = h.vertex_offset;
-            ch.terrain.vertex_end.0[lane] = h.vertex_offset + h.vertex_count;
-            ch.terrain.corner_first.0[lane] = h.corner_offset;
-            ch.terrain.corner_end.0[lane] = h.corner_offset + h.corner_count;
-            ch.terrain.goal_x.0[lane] = h.goal_x;
+            ch.data.terrain.vertex_first.0[lane] = h.vertex_offset;
+            ch.data.terrain.vertex_end.0[lane] = h.vertex_offset + h.vertex_count;
+            ch.data.terrain.corner_first.0[lane] = h.corner_offset;
+            ch.data.terrain.corner_end.0[lane] = h.corner_offset + h.corner_count;
+            ch.data.terrain.goal_x.0[lane] = h.goal_x;
             ch.slot[lane] = i;
             ch.left[lane] = steps;
             for slot in ch.hints.start.iter_mut() {
@@ -242,17 +235,17 @@ fn run_queue<'t, const N: usize>(
         } else {
             *dry = true;
             // A parked lane: a stopped copy of an instance, on an empty terrain.
-            put_lane(&mut ch.state, N, lane, &parked_state);
-            ch.terrain.vertex_end.0[lane] = ch.terrain.vertex_first.0[lane];
-            ch.terrain.corner_end.0[lane] = ch.terrain.corner_first.0[lane];
+            put_lane(&mut ch.data.state, N, lane, &parked_state);
+            ch.data.terrain.vertex_end.0[lane] = ch.data.terrain.vertex_first.0[lane];
+            ch.data.terrain.corner_end.0[lane] = ch.data.terrain.corner_first.0[lane];
             ch.slot[lane] = usize::MAX;
             // Its walks start at its empty lists' ends, a start no step leaves, so the hints of
             // the other lanes still serve.
             for (s, slot) in ch.hints.start.iter_mut().enumerate() {
                 slot.0[lane] = if is_shank_slot(s) {
-                    ch.terrain.corner_first.0[lane]
+                    ch.data.terrain.corner_first.0[lane]
                 } else {
-                    ch.terrain.vertex_first.0[lane]
+                    ch.data.terrain.vertex_first.0[lane]
                 };
             }
         }
@@ -261,18 +254,7 @@ fn run_queue<'t, const N: usize>(
         load(&mut ch, lane, &mut dry);
     }
     loop {
-        step_lanes::<Lanes<N>, false>(
-            c,
-            &ch.terrain,
-            &ch.params,
-            &ch.disturbance,
-            &ch.gains,
-            &mut ch.state,
-            &mut ch.neural,
-            &mut ch.metrics,
-            Some(&mut ch.hints),
-            &mut ch.report,
-        );
+        step_lanes::<Lanes<N>, false>(c, &mut ch.data, Some(&mut ch.hints), &mut ch.report);
         let mut live = 0;
         for lane in 0..N {
             let i = ch.slot[lane];
@@ -280,7 +262,7 @@ fn run_queue<'t, const N: usize>(
                 continue;
             }
             ch.left[lane] -= 1;
-            if ch.left[lane] == 0 || ch.state.status.0[lane] & STATUS_FROZEN != 0 {
+            if ch.left[lane] == 0 || ch.data.state.status.0[lane] & STATUS_FROZEN != 0 {
                 batch.put(i, take_all(&ch, lane));
                 load(&mut ch, lane, &mut dry);
             }
@@ -310,9 +292,9 @@ fn run_queue<'t, const N: usize>(
 #[inline(always)]
 fn take_all<const N: usize>(ch: &Chunk<'_, N>, lane: usize) -> Instance {
     let mut one: Instance = bytemuck::Zeroable::zeroed();
-    take_lane(&ch.state, N, lane, &mut one.0);
-    take_lane(&ch.neural, N, lane, &mut one.1);
-    take_lane(&ch.metrics, N, lane, &mut one.2);
+    take_lane(&ch.data.state, N, lane, &mut one.0);
+    take_lane(&ch.data.neural, N, lane, &mut one.1);
+    take_lane(&ch.data.metrics, N, lane, &mut one.2);
     one
 }
 
@@ -513,7 +495,9 @@ pub fn step_batch_lanes(
 mod tests {
     use super::*;
     use crate::controller::REFLEX_ALL;
+    use crate::gains::GainLanes;
     use crate::real::Real;
+    use crate::state::{MetricsOf, NeuralOf, ParamsOf, StateOf};
 
     #[test]
     fn lane_structs_are_their_instances_widened() {

@@ -2,9 +2,10 @@
 //! neural controller, stepped in batches on the CPU.
 //!
 //! The step is a fixed sequence of stage functions over a read-only [`ModelConsts`] and one
-//! instance's plain `#[repr(C)]` data ([`State`], [`NeuralState`], [`Metrics`],
-//! [`InstanceParams`], [`Gains`]); see [`step`](mod@step) for the sequence. The GPU kernels mirror
-//! each stage under the same name.
+//! instance's [`Data`]: what it reads ([`InstanceParams`], [`Disturbance`], [`Gains`], its
+//! terrain) and what it advances ([`State`], [`NeuralState`], [`Metrics`]), each plain
+//! `#[repr(C)]` data; see [`step`](mod@step) for the sequence. The GPU kernels mirror each stage
+//! under the same name.
 //!
 //! Every stage is generic over the step's number type ([`real::Real`]): `f32` steps one instance
 //! (the scalar reference path), [`real::Lanes`] steps a chunk of instances side by side in SIMD
@@ -21,7 +22,6 @@ pub mod diagnostics;
 pub mod disturbance;
 pub mod dynamics;
 pub mod episode;
-pub mod experiments;
 pub mod gains;
 pub mod inputs;
 pub mod kinematics;
@@ -49,5 +49,5 @@ pub use lanes::{LaneWidth, step_batch_lanes};
 pub use model::{Model, ModelConsts, ModelError, NDOF, NLEGS};
 pub use model_values::ModelValueId;
 pub use state::{ControllerKind, Disturbance, InstanceParams, Metrics, NeuralState, State};
-pub use step::{StepReport, step};
+pub use step::{Data, DataOf, StepReport, step};
 pub use terrains;

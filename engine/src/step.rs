@@ -72,37 +72,65 @@ pub use crate::model::steps_in;
 /// Touchdowns closer together than this (s) are one touchdown (contact chatter at landing).
 pub const TOUCHDOWN_DEBOUNCE: f32 = 0.15;
 
+/// One instance's data for the step, or a chunk's in SIMD lanes: MuJoCo's `mjData` beside the
+/// read-only model ([`ModelConsts`]). The step reads what the world and the table give it
+/// (terrain, flags, disturbances, gains) and advances what it carries from step to step (the
+/// mechanical state, the neural state, the episode's metrics).
+#[derive(Clone, Copy, Debug)]
+pub struct DataOf<'t, R: Real> {
+    /// The ground under each lane.
+    pub terrain: TerrainLanes<'t, R>,
+    /// Terrain index, controller, flags (with [`crate::state::FLAG_SCHEDULED`] derived from
+    /// the gains' schedule), reflexes.
+    pub params: ParamsOf<R::U32>,
+    /// The world's disturbances: friction, payload, push.
+    pub disturbance: DisturbanceOf<R>,
+    /// The gain table, with its schedule.
+    pub gains: GainLanes<R>,
+    /// The mechanical state.
+    pub state: StateOf<R>,
+    /// The CPGs' state and the sensed signals.
+    pub neural: NeuralOf<R>,
+    /// The episode's metrics so far.
+    pub metrics: MetricsOf<R>,
+}
+
+/// One instance's data.
+pub type Data<'t> = DataOf<'t, f32>;
+
+impl<'t> Data<'t> {
+    /// One instance's data on `terrain`, its inputs in the step's form: the gain table as the
+    /// stages read it, and the schedule flag derived from it once.
+    pub fn new(
+        terrain: &TerrainView<'t>,
+        params: &InstanceParams,
+        disturbance: &Disturbance,
+        gains: &Gains,
+        state: State,
+        neural: NeuralState,
+        metrics: Metrics,
+    ) -> Self {
+        Self {
+            terrain: TerrainLanes::one(terrain),
+            params: InstanceParams {
+                flags: crate::schedule::flags_for(params.flags, &gains.schedule),
+                ..*params
+            },
+            disturbance: *disturbance,
+            gains: gains.lanes(),
+            state,
+            neural,
+            metrics,
+        }
+    }
+}
+
 /// Advances one instance by one step. A frozen instance (fell or diverged) is left untouched.
 /// This is [`step_lanes`] at width 1.
-#[allow(clippy::too_many_arguments)]
 #[inline]
-pub fn step(
-    c: &ModelConsts,
-    terrain: &TerrainView,
-    params: &InstanceParams,
-    disturbance: &Disturbance,
-    gains: &Gains,
-    state: &mut State,
-    neural: &mut NeuralState,
-    metrics: &mut Metrics,
-) -> StepReport {
+pub fn step(c: &ModelConsts, d: &mut Data) -> StepReport {
     let mut report = StepReport::default();
-    let params = InstanceParams {
-        flags: crate::schedule::flags_for(params.flags, &gains.schedule),
-        ..*params
-    };
-    step_lanes::<f32, true>(
-        c,
-        &TerrainLanes::one(terrain),
-        &params,
-        disturbance,
-        &gains.lanes(),
-        state,
-        neural,
-        metrics,
-        None,
-        &mut report,
-    );
+    step_lanes::<f32, true>(c, d, None, &mut report);
     report
 }
 
@@ -118,26 +146,29 @@ fn set_bits<R: Real>(m: R::Mask, bits: R::U32, flag: u32) -> R::U32 {
     R::U32::select(m, bits | R::U32::splat(flag), bits)
 }
 
-/// Advances every lane of a chunk (one instance per lane, on its lane of `terrain`) by one
+/// Advances every lane of a chunk (one instance per lane, on its lane of `d.terrain`) by one
 /// step. Lanes that are frozen (fell, diverged or stopped) are left untouched. With `TRACE`,
 /// `report` receives the stages' outputs (of the lanes that stepped; it is left as it was when no
 /// lane steps); without, only its contact forces and neural state are written (the stages'
 /// scratch); `hints` speeds up the contact stage's terrain walks (see
 /// [`crate::contact::ContactHints`]) without changing its result.
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn step_lanes<R: Real, const TRACE: bool>(
     c: &ModelConsts,
-    terrain: &TerrainLanes<R>,
-    params: &ParamsOf<R::U32>,
-    disturbance: &DisturbanceOf<R>,
-    gains: &GainLanes<R>,
-    state: &mut StateOf<R>,
-    neural: &mut NeuralOf<R>,
-    metrics: &mut MetricsOf<R>,
+    d: &mut DataOf<R>,
     hints: Option<&mut ContactHints<R>>,
     report: &mut StepReportOf<R>,
 ) {
+    let DataOf {
+        terrain,
+        params,
+        disturbance,
+        gains,
+        state,
+        neural,
+        metrics,
+    } = d;
+    let (terrain, params, disturbance, gains) = (&*terrain, &*params, &*disturbance, &*gains);
     let live = !has::<R>(state.status, STATUS_FROZEN);
     if !live.any() {
         return;

@@ -221,7 +221,7 @@ fn fig_4_entrainment_on_the_gpu_is_the_cpus() {
     let Some(mut gpu) = gpu_or_skip() else {
         return;
     };
-    use engine::experiments::entrainment;
+    use optimizer::experiments::section3::entrainment;
     let (model, gains) = (engine::Model::default(), engine::Gains::default());
     let k = [0.0, 8.0, 24.0];
     let on_gpu = entrainment(&mut gpu, &model, &gains, &k, 10.0).unwrap();

@@ -37,20 +37,10 @@ fn one_step_from_random_states_matches_the_cpu_step() {
     let mut with_contact = 0;
     let mut frozen = 0;
     for (i, (s, r)) in setups.iter().zip(&results).enumerate() {
-        let mut state = s.state;
-        let mut neural = s.neural;
-        let mut metrics = Metrics::new(s.state.q[0]);
         let view = TerrainView::of(&set, s.params.terrain as usize);
-        step(
-            &c,
-            &view,
-            &s.params,
-            &s.disturbance,
-            &s.gains,
-            &mut state,
-            &mut neural,
-            &mut metrics,
-        );
+        let mut d = s.data(&view);
+        step(&c, &mut d);
+        let (state, neural, metrics) = (d.state, d.neural, d.metrics);
         let g = &r.state;
         assert_eq!(g.status, state.status, "instance {i}: status");
         assert_eq!(g.contacts, state.contacts, "instance {i}: contact bits");

@@ -41,22 +41,17 @@ pub fn run_watching(
     mut watch: impl FnMut(&engine::State, &StepReport),
 ) -> (EpisodeSetup, Metrics) {
     let terrain = TerrainView::of(set, setup.params.terrain as usize);
-    let mut s = *setup;
-    let mut m = s.fresh_metrics();
+    let mut d = setup.data(&terrain);
     for _ in 0..steps {
-        let r = step(
-            c,
-            &terrain,
-            &s.params,
-            &s.disturbance,
-            &s.gains,
-            &mut s.state,
-            &mut s.neural,
-            &mut m,
-        );
-        watch(&s.state, &r);
+        let r = step(c, &mut d);
+        watch(&d.state, &r);
     }
-    (s, m)
+    let end = EpisodeSetup {
+        state: d.state,
+        neural: d.neural,
+        ..*setup
+    };
+    (end, d.metrics)
 }
 
 /// The total horizontal momentum of the robot, kg·m/s: row x of the mass matrix (payload

@@ -1,8 +1,8 @@
 //! The paper's Section 3 analyses on this model: the qualitative shapes of Figs. 4 and 6.
 
 use engine::controller::REFLEX_TSR;
-use engine::experiments::*;
 use engine::{Gains, Model};
+use optimizer::experiments::section3::*;
 
 #[test]
 fn entrained_half_period_decreases_monotonically_with_k_tsr() {

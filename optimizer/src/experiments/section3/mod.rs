@@ -1,17 +1,20 @@
 //! The paper's Section 3 experiments (Figs. 4–6), for both front ends: `experiment entrainment |
 //! leg-length | cpg-period` on the command line and `quadcpg.section3(...)` in Python. Each
 //! returns its rows (as `--json` prints them), the files it writes (a CSV, its SVGs and a
-//! Markdown summary) and the summary.
+//! Markdown summary) and the summary. The analyses themselves are [`entrainment`](mod@entrainment) (Fig. 4) and
+//! [`walking`](mod@walking) (Figs. 5 and 6), run on any [`Backend`].
 
 use engine::controller::{REFLEX_TSR, reflex_list};
-use engine::experiments::{
-    ENTRAINMENT_K, EntrainmentRow, LEG_LENGTHS, WalkRow, cpg_half_periods, cpg_period_sweep,
-    entrainment, leg_length_sweep,
-};
 use engine::{Backend, BackendError, Gains, Model};
 use serde::Serialize;
 
 use crate::plot::{Csv, line_chart};
+
+pub mod entrainment;
+pub mod walking;
+
+pub use entrainment::*;
+pub use walking::*;
 
 /// The §3 experiments use the CPG with the tonic stretch reflex alone, as the paper's do.
 pub const SECTION3_REFLEXES: u32 = REFLEX_TSR;
