@@ -68,24 +68,27 @@ pub fn from_text(text: &str) -> Result<RunState, String> {
         sc.entry("knee_is_fall")
             .or_insert(serde_json::Value::Bool(false));
     }
-    let file: FileIn = match serde_path_to_error::deserialize(value.clone()) {
+    let file: FileIn = match serde_path_to_error::deserialize(&value) {
         Ok(f) => f,
         Err(e) => return Err(crate::error::one_line(&locate(&value, e))),
     };
     let _ = (&file.format, file.version);
-    let body = serde_json::to_string(&file.state).expect("a run state always serialises");
-    let sum = fnv1a_hex(body.as_bytes());
-    // A checkpoint an earlier build wrote lacks what this build added (a new gain, say), which
-    // reads as its default, so the state re-serialised differs from the file's; the state's own
-    // bytes in the file (the last field, as `to_text` writes it) then carry the checksum.
-    let as_written = || raw_state(text).map(|raw| fnv1a_hex(raw.as_bytes()));
-    if sum != file.checksum && as_written().as_deref() != Some(file.checksum.as_str()) {
-        return Err(format!(
-            "checksum mismatch (file says {}, content hashes to {sum}): it was modified or damaged",
-            engine::model::printable(&file.checksum)
-        ));
+    // The checksum is over the state's bytes in the file (the last field, as `to_text` writes
+    // it); only where those differ (the file was re-formatted, say) is the state serialised again
+    // to compare.
+    let as_written = raw_state(text).map(|raw| fnv1a_hex(raw.as_bytes()));
+    if as_written.as_deref() != Some(file.checksum.as_str()) {
+        let body = serde_json::to_string(&file.state).expect("a run state always serialises");
+        let sum = fnv1a_hex(body.as_bytes());
+        if sum != file.checksum {
+            return Err(format!(
+                "checksum mismatch (file says {}, content hashes to {sum}): it was modified or \
+                 damaged",
+                engine::model::printable(&file.checksum)
+            ));
+        }
     }
-    check_finite(&body)?;
+    check_finite(&file.state)?;
     file.state.check()?;
     Ok(file.state)
 }
@@ -151,14 +154,13 @@ fn from_version_2(value: &mut serde_json::Value) {
     state.insert("solvers".into(), serde_json::Value::Object(solvers));
 }
 
-/// Refuses a state with a number that is not finite, given its JSON as this build writes it
-/// (`body`). A number out of an f32's range (a gain of 3.5e38, say) reads as infinity, which JSON
-/// writes as null: such a state would not read back, and a NaN or infinite gain would reach every
+/// Refuses a state with a number that is not finite. A number out of an f32's range (a gain of
+/// 3.5e38, say) reads as infinity, which JSON writes as null: such a state would not read back
+/// (so its JSON value, read as a state, fails), and a NaN or infinite gain would reach every
 /// episode of the resumed run; the error names the field (one line).
-fn check_finite(body: &str) -> Result<(), String> {
-    let written: serde_json::Value =
-        serde_json::from_str(body).expect("a run state's own JSON parses");
-    match serde_path_to_error::deserialize::<_, RunState>(written.clone()) {
+fn check_finite(state: &RunState) -> Result<(), String> {
+    let written = serde_json::to_value(state).expect("a run state always serialises");
+    match serde_path_to_error::deserialize::<_, RunState>(&written) {
         Ok(_) => Ok(()),
         Err(e) => {
             let wrapped = serde_json::json!({ "state": written });
@@ -188,7 +190,7 @@ fn locate(
     whole: serde_path_to_error::Error<serde_json::Error>,
 ) -> String {
     fn part<T: serde::de::DeserializeOwned>(state: &serde_json::Value) -> Option<String> {
-        serde_path_to_error::deserialize::<_, T>(state.clone())
+        serde_path_to_error::deserialize::<_, T>(state)
             .err()
             .map(|e| format!("field state.{}: {}", e.path(), e.inner()))
     }
