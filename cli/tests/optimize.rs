@@ -256,6 +256,21 @@ fn a_stopped_campaign_resumes_to_the_uninterrupted_best_toml() {
         "random search spends exactly the search's episodes"
     );
     assert_eq!(j["held_out"].as_array().unwrap().len(), 3);
+    // The same counters by stage name, one object per stage the campaign runs.
+    let solvers = j["solvers"].as_object().expect("a solvers object");
+    assert_eq!(
+        solvers.keys().collect::<Vec<_>>(),
+        ["cma", "random", "refine"]
+    );
+    for (name, spent) in solvers {
+        for k in ["evaluations", "episodes"] {
+            assert_eq!(spent[k], j[format!("{name}_{k}")], "{name}.{k}");
+        }
+        assert!(
+            spent["batches"].as_u64().unwrap() > 0,
+            "{name} ran no batch"
+        );
+    }
     for f in [
         "campaign.toml",
         "checkpoint.json",

@@ -50,6 +50,9 @@ struct OptimizeOut<'a> {
     cma_episodes: u64,
     refine_episodes: u64,
     random_episodes: u64,
+    /// What each stage the campaign runs has spent, by its registry name (a registered solver's
+    /// too); the flat `cma_*`, `refine_*` and `random_*` counters above are its built-in ones.
+    solvers: std::collections::BTreeMap<&'static str, optimizer::run::Spent>,
     episodes: u64,
     wall_s: f64,
     budget: String,
@@ -254,6 +257,12 @@ pub fn run(a: &OptimizeArgs) -> CliResult<()> {
             cma_episodes: state.solver.spent(Stage::CMA).episodes,
             refine_episodes: state.solver.spent(Stage::REFINE).episodes,
             random_episodes: state.solver.spent(Stage::RANDOM).episodes,
+            solvers: state
+                .solver
+                .solvers
+                .iter()
+                .map(|s| (s.name(), s.spent()))
+                .collect(),
             episodes: state.archive.episodes,
             wall_s,
             budget: budget_line(&state),

@@ -75,7 +75,7 @@ pub trait Solver:
 }
 
 /// What a solver has spent.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Spent {
     /// Batches run.
     pub batches: u64,
