@@ -8,7 +8,7 @@ use std::io::Cursor;
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
 use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{Data, EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
+use engine::{EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
 use optimizer::plot::{Sample, supporting};
 use serde_json::{Value, json};
 
@@ -25,29 +25,23 @@ pub fn samples_of(
     trace: &[EpisodeResult],
 ) -> Vec<Sample> {
     let terrain = TerrainView::of(set, setup.params.terrain as usize);
-    let (mut state, mut neural) = (setup.state, setup.neural);
-    let mut metrics = setup.fresh_metrics();
+    // The inputs in the step's form once; each sample steps from the run's state before it.
+    let start = setup.data(&terrain);
+    let mut before = (start.state, start.neural, start.metrics);
     let mut samples = Vec::with_capacity(trace.len());
     for r in trace {
-        if r.state.steps == state.steps {
+        if r.state.steps == before.0.steps {
             continue;
         }
-        let mut d = Data::new(
-            &terrain,
-            &setup.params,
-            &setup.disturbance,
-            &setup.gains,
-            state,
-            neural,
-            metrics,
-        );
+        let mut d = start;
+        (d.state, d.neural, d.metrics) = before;
         let report = step(c, &mut d);
         samples.push(Sample {
             state: r.state,
             neural: r.neural,
             report,
         });
-        (state, neural, metrics) = (r.state, r.neural, r.metrics);
+        before = (r.state, r.neural, r.metrics);
     }
     samples
 }
