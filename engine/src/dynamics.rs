@@ -43,33 +43,42 @@ pub fn mass_matrix_and_bias<R: Real>(
     kin: &KinematicsOf<R>,
 ) -> (MassMatrixOf<R>, [R; NDOF]) {
     let k = R::splat;
-    let mut mm = MassMatrixOf::<R>::default();
-    let mut b = [k(0.0); NDOF];
+    let zero = k(0.0);
+    // The blocks are built as locals and the matrix assembled once (a default-then-filled
+    // 3 KB struct was a memset and a copy a step); the sums are the same, term by term.
+    let mut bb = [[zero; 3]; 3];
+    let mut b = [zero; NDOF];
     let g = c.gravity;
     let trunk_mass = k(c.trunk_mass) + payload;
-    mm.bb[0][0] = trunk_mass;
-    mm.bb[1][1] = trunk_mass;
-    mm.bb[2][2] = k(c.trunk_inertia) * (k(1.0) + payload / k(c.trunk_mass));
+    bb[0][0] = trunk_mass;
+    bb[1][1] = trunk_mass;
+    bb[2][2] = k(c.trunk_inertia) * (k(1.0) + payload / k(c.trunk_mass));
     b[1] = trunk_mass * k(g);
     let w2b = kin.pitch_rate * kin.pitch_rate;
-    let gravity = R::v2(k(0.0), k(g));
-    let zero = R::v2(k(0.0), k(0.0));
+    let gravity = R::v2(zero, k(g));
+    let origin = R::v2(zero, zero);
+    let mut bl = [[[zero; 2]; 3]; NLEGS];
+    let mut ll = [[[zero; 2]; 2]; NLEGS];
     for i in 0..NLEGS {
         let l = &kin.legs[i];
         let r_hip = l.hip - kin.base;
         let a_hip = r_hip * (-w2b);
+        let mut leg = LegBlocks {
+            bb: &mut bb,
+            bl: &mut bl[i],
+            ll: &mut ll[i],
+            b: &mut b,
+            leg: i,
+        };
         // Thigh.
         let p_t = l.hip + l.thigh_dir * k(c.thigh_com);
         let a_t = a_hip - (p_t - l.hip) * (l.thigh_rate * l.thigh_rate);
-        add_body(
-            &mut mm,
-            &mut b,
-            i,
+        leg.add_body(
             c.thigh_mass,
             c.thigh_inertia,
             perp(p_t - kin.base),
             perp(p_t - l.hip),
-            zero,
+            origin,
             0.0,
             a_t + gravity,
         );
@@ -78,10 +87,7 @@ pub fn mass_matrix_and_bias<R: Real>(
         let a_s = a_hip
             - (l.knee - l.hip) * (l.thigh_rate * l.thigh_rate)
             - (p_s - l.knee) * (l.shank_rate * l.shank_rate);
-        add_body(
-            &mut mm,
-            &mut b,
-            i,
+        leg.add_body(
             c.shank_mass,
             c.shank_inertia,
             perp(p_s - kin.base),
@@ -90,56 +96,67 @@ pub fn mass_matrix_and_bias<R: Real>(
             -1.0,
             a_s + gravity,
         );
-        mm.ll[i][0][0] += k(c.hip_armature);
-        mm.ll[i][1][1] += k(c.knee_armature);
+        ll[i][0][0] += k(c.hip_armature);
+        ll[i][1][1] += k(c.knee_armature);
     }
-    mm.bb[1][0] = mm.bb[0][1];
-    mm.bb[2][0] = mm.bb[0][2];
-    mm.bb[2][1] = mm.bb[1][2];
-    (mm, b)
+    bb[1][0] = bb[0][1];
+    bb[2][0] = bb[0][2];
+    bb[2][1] = bb[1][2];
+    (MassMatrixOf { bb, bl, ll }, b)
 }
 
-/// Adds one leg body (mass `m`, inertia `inertia` about its COM) with Jacobian columns
-/// `(e_x, e_z, c_pitch, c_hip, c_knee)`, angular column `(0, 0, 1, 1, w_knee)`, and
-/// `acc` = its bias acceleration plus gravity.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn add_body<R: Real>(
-    mm: &mut MassMatrixOf<R>,
-    b: &mut [R; NDOF],
+/// What one leg's bodies add to: the trunk block, the leg's coupling and own blocks, and the bias.
+struct LegBlocks<'a, R: Real> {
+    bb: &'a mut [[R; 3]; 3],
+    bl: &'a mut [[R; 2]; 3],
+    ll: &'a mut [[R; 2]; 2],
+    b: &'a mut [R; NDOF],
     leg: usize,
-    m: f32,
-    inertia: f32,
-    c_pitch: R::V2,
-    c_hip: R::V2,
-    c_knee: R::V2,
-    w_knee: f32,
-    acc: R::V2,
-) {
-    let (m, inertia, w_knee) = (R::splat(m), R::splat(inertia), R::splat(w_knee));
-    mm.bb[0][0] += m;
-    mm.bb[1][1] += m;
-    mm.bb[0][2] += m * c_pitch.x();
-    mm.bb[1][2] += m * c_pitch.y();
-    mm.bb[2][2] += m * dot(c_pitch, c_pitch) + inertia;
-    let bl = &mut mm.bl[leg];
-    bl[0][0] += m * c_hip.x();
-    bl[1][0] += m * c_hip.y();
-    bl[2][0] += m * dot(c_pitch, c_hip) + inertia;
-    bl[0][1] += m * c_knee.x();
-    bl[1][1] += m * c_knee.y();
-    bl[2][1] += m * dot(c_pitch, c_knee) + inertia * w_knee;
-    let ll = &mut mm.ll[leg];
-    ll[0][0] += m * dot(c_hip, c_hip) + inertia;
-    ll[0][1] += m * dot(c_hip, c_knee) + inertia * w_knee;
-    ll[1][1] += m * dot(c_knee, c_knee) + inertia * w_knee * w_knee;
-    ll[1][0] = ll[0][1];
-    let fm = acc * m;
-    b[0] += fm.x();
-    b[1] += fm.y();
-    b[2] += dot(c_pitch, fm);
-    b[hip_index(leg)] += dot(c_hip, fm);
-    b[knee_index(leg)] += dot(c_knee, fm);
+}
+
+impl<R: Real> LegBlocks<'_, R> {
+    /// Adds one leg body (mass `m`, inertia `inertia` about its COM) with Jacobian columns
+    /// `(e_x, e_z, c_pitch, c_hip, c_knee)`, angular column `(0, 0, 1, 1, w_knee)`, and
+    /// `acc` = its bias acceleration plus gravity.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn add_body(
+        &mut self,
+        m: f32,
+        inertia: f32,
+        c_pitch: R::V2,
+        c_hip: R::V2,
+        c_knee: R::V2,
+        w_knee: f32,
+        acc: R::V2,
+    ) {
+        let (m, inertia, w_knee) = (R::splat(m), R::splat(inertia), R::splat(w_knee));
+        let bb = &mut *self.bb;
+        bb[0][0] += m;
+        bb[1][1] += m;
+        bb[0][2] += m * c_pitch.x();
+        bb[1][2] += m * c_pitch.y();
+        bb[2][2] += m * dot(c_pitch, c_pitch) + inertia;
+        let bl = &mut *self.bl;
+        bl[0][0] += m * c_hip.x();
+        bl[1][0] += m * c_hip.y();
+        bl[2][0] += m * dot(c_pitch, c_hip) + inertia;
+        bl[0][1] += m * c_knee.x();
+        bl[1][1] += m * c_knee.y();
+        bl[2][1] += m * dot(c_pitch, c_knee) + inertia * w_knee;
+        let ll = &mut *self.ll;
+        ll[0][0] += m * dot(c_hip, c_hip) + inertia;
+        ll[0][1] += m * dot(c_hip, c_knee) + inertia * w_knee;
+        ll[1][1] += m * dot(c_knee, c_knee) + inertia * w_knee * w_knee;
+        ll[1][0] = ll[0][1];
+        let fm = acc * m;
+        let b = &mut *self.b;
+        b[0] += fm.x();
+        b[1] += fm.y();
+        b[2] += dot(c_pitch, fm);
+        b[hip_index(self.leg)] += dot(c_hip, fm);
+        b[knee_index(self.leg)] += dot(c_knee, fm);
+    }
 }
 
 /// Solves `(M + dt·D)·q̈ = f` for q̈, D the diagonal joint damping (`joint_damping_dt` = dt·D for

@@ -69,6 +69,8 @@ pub trait LaneU32:
     fn lt(self, o: Self) -> Self::Mask;
     /// Per lane `a − b` (wrapping).
     fn wrapping_sub(self, o: Self) -> Self;
+    /// Per lane, the larger word (unsigned).
+    fn max(self, o: Self) -> Self;
 }
 
 /// 2-vectors of a [`Real`]: `glam::Vec2` for one instance (so the scalar API keeps its types),
@@ -177,13 +179,6 @@ pub trait Real:
         let a = self.abs();
         Self::select(sign.lt(Self::splat(0.0)), -a, a)
     }
-    /// Finite per lane, decided on the bit pattern (an all-ones exponent field is NaN or
-    /// infinity), as the GPU kernels decide it.
-    #[inline(always)]
-    fn is_finite_bits(self) -> Self::Mask {
-        let exp = self.to_bits() & Self::U32::splat(0x7f80_0000);
-        !exp.eq(Self::U32::splat(0x7f80_0000))
-    }
     /// The two-vector `(x, y)`.
     #[inline(always)]
     fn v2(x: Self, y: Self) -> Self::V2 {
@@ -250,6 +245,10 @@ impl LaneU32 for u32 {
     #[inline(always)]
     fn wrapping_sub(self, o: Self) -> Self {
         u32::wrapping_sub(self, o)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Ord::max(self, o)
     }
 }
 

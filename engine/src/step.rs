@@ -363,18 +363,21 @@ pub fn integrate<R: Real>(
 }
 
 /// Finite and within the blow-up bound, tested on the bit patterns (so that the GPU, whose
-/// compilers may assume no NaN, can test the same way), one test a word: the magnitude bits of a
-/// float order as its magnitude, and NaN and infinity lie above every finite one. So for a
-/// positive bound `b`, `|x| ≤ b` and finite is `bits(|x|) ≤ min(bits(b), bits(f32::MAX))`.
+/// compilers may assume no NaN, can test the same way): the magnitude bits of a float order as
+/// its magnitude, and NaN and infinity lie above every finite one. So for a positive bound `b`,
+/// every `|x| ≤ b` and finite is the largest `bits(|x|)` `≤ min(bits(b), bits(f32::MAX))`: one
+/// unsigned maximum a word, one compare in all.
 #[inline(always)]
 pub fn state_is_sane<R: Real>(c: &ModelConsts, q: &[R; NDOF], qd: &[R; NDOF]) -> R::Mask {
     let bound = R::U32::splat(blowup_bits(c.blowup));
     let magnitude = R::U32::splat(0x7fff_ffff);
-    let mut ok = R::Mask::splat(true);
+    let mut top = R::U32::splat(0);
     for j in 0..NDOF {
-        ok = ok & !bound.lt(q[j].to_bits() & magnitude) & !bound.lt(qd[j].to_bits() & magnitude);
+        top = top
+            .max(q[j].to_bits() & magnitude)
+            .max(qd[j].to_bits() & magnitude);
     }
-    ok
+    !bound.lt(top)
 }
 
 /// The bit pattern [`state_is_sane`] compares magnitudes with: the blow-up bound's, or the
@@ -384,13 +387,15 @@ pub fn blowup_bits(blowup: f32) -> u32 {
     blowup.to_bits().min(f32::MAX.to_bits())
 }
 
+/// Every word finite: the largest magnitude's bits below infinity's (as [`state_is_sane`]).
 #[inline(always)]
 fn neural_is_finite<R: Real>(n: &NeuralOf<R>) -> R::Mask {
-    let mut ok = R::Mask::splat(true);
+    let magnitude = R::U32::splat(0x7fff_ffff);
+    let mut top = R::U32::splat(0);
     for x in n.words() {
-        ok = ok & x.is_finite_bits();
+        top = top.max(x.to_bits() & magnitude);
     }
-    ok
+    top.lt(R::U32::splat(0x7f80_0000))
 }
 
 /// Falls (trunk contact, a knee's beyond `KNEE_FALL_TIME` under `FLAG_KNEE_FALLS`, or pitch

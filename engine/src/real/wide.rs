@@ -236,6 +236,14 @@ impl<const N: usize> LaneU32 for U32Lanes<N> {
         }
         Self(r)
     }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        let mut r = [0u32; N];
+        for i in 0..N {
+            r[i] = Ord::max(self.0[i], o.0[i]);
+        }
+        Self(r)
+    }
 }
 
 macro_rules! compare {

@@ -28,31 +28,37 @@ fn integrate(
     }
 }
 
-/// Finite and within the blow-up bound.
+/// Finite and within the blow-up bound: the largest magnitude's bits at most the bound's, one
+/// unsigned maximum a word (magnitude bits order as magnitudes, and NaN and infinity lie above
+/// the largest finite float, 0x7f7fffff).
 fn state_is_sane(q: ptr<function, array<f32, NDOF>>, qd: ptr<function, array<f32, NDOF>>) -> bool {
-    // Finite and within the bound in one test a word: magnitude bits order as magnitudes, and
-    // NaN and infinity lie above the largest finite float (0x7f7fffff).
     let bound = min(bitcast<u32>(c.blowup), 0x7f7fffffu);
-    var ok = true;
+    var top = 0u;
     for (var j = 0u; j < NDOF; j++) {
-        ok = ok && (bitcast<u32>((*q)[j]) & 0x7fffffffu) <= bound;
-        ok = ok && (bitcast<u32>((*qd)[j]) & 0x7fffffffu) <= bound;
+        top = max(top, bitcast<u32>((*q)[j]) & 0x7fffffffu);
+        top = max(top, bitcast<u32>((*qd)[j]) & 0x7fffffffu);
     }
-    return ok;
+    return top <= bound;
 }
 
+/// The largest magnitude's bits of a word, or of `top` if larger.
+fn magnitude_max(top: u32, x: f32) -> u32 {
+    return max(top, bitcast<u32>(x) & 0x7fffffffu);
+}
+
+/// Every word finite: the largest magnitude's bits below infinity's.
 fn neural_is_finite(n: ptr<function, NeuralState>) -> bool {
-    var ok = true;
+    var top = 0u;
     for (var i = 0u; i < NLEGS; i++) {
-        ok = ok && is_finite_bits((*n).u_e[i]) && is_finite_bits((*n).u_f[i]);
-        ok = ok && is_finite_bits((*n).v_e[i]) && is_finite_bits((*n).v_f[i]);
-        ok = ok && is_finite_bits((*n).flexor_timer[i]) && is_finite_bits((*n).extensor_active[i]);
-        ok = ok && is_finite_bits((*n).knee_phase[i]);
+        top = magnitude_max(magnitude_max(top, (*n).u_e[i]), (*n).u_f[i]);
+        top = magnitude_max(magnitude_max(top, (*n).v_e[i]), (*n).v_f[i]);
+        top = magnitude_max(magnitude_max(top, (*n).flexor_timer[i]), (*n).extensor_active[i]);
+        top = magnitude_max(top, (*n).knee_phase[i]);
     }
     for (var k = 0u; k < NSIGNALS; k++) {
-        ok = ok && is_finite_bits((*n).sensed[k]);
+        top = magnitude_max(top, (*n).sensed[k]);
     }
-    return ok;
+    return top < 0x7f800000u;
 }
 
 /// Falls (trunk contact, a knee's beyond `KNEE_FALL_TIME` under `FLAG_KNEE_FALLS`, or pitch beyond
