@@ -522,13 +522,13 @@ mod tests {
         let n = crate::NeuralState {
             u_e: [1.0, 2.0, 3.0, 4.0],
             knee_phase: [5.0, 6.0, 7.0, 8.0],
-            sensed: [9.0, 10.0, 11.0, 12.0, 13.0, 14.0],
+            sensed: [9.0, 10.0, 11.0, 12.0, 13.0, 14.0, 15.0],
             ..Default::default()
         };
-        assert_eq!(n.words().len(), 34);
+        assert_eq!(n.words().len(), 35);
         assert_eq!(n.words()[3], 4.0);
         assert_eq!(n.words()[27], 8.0);
-        assert_eq!(n.words()[33], 14.0);
+        assert_eq!(n.words()[34], 15.0);
     }
 
     #[test]

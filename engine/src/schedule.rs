@@ -76,7 +76,12 @@ mod tests {
             flags, 0,
             "the flag is derived from the gains, not kept from the caller"
         );
-        let out = schedule_gains(&g, flags, &[0.3, -2.0, 1.0, 0.5, 0.04, 0.01], &mut scratch);
+        let out = schedule_gains(
+            &g,
+            flags,
+            &[0.3, -2.0, 1.0, 0.5, 0.04, 0.01, 0.03],
+            &mut scratch,
+        );
         assert!(std::ptr::eq(out, &g));
     }
 
@@ -103,7 +108,12 @@ mod tests {
         let g = t.lanes();
         let mut scratch = GainLanes::<f32>::default();
         let flags = flags_for(0, &t.schedule);
-        let out = *schedule_gains(&g, flags, &[0.1, 0.0, 1.5, 0.0, 0.0, 0.0], &mut scratch);
+        let out = *schedule_gains(
+            &g,
+            flags,
+            &[0.1, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0],
+            &mut scratch,
+        );
         assert_eq!(out.u0, 8.5 + (-10.0 * 0.1 + 0.0 * 0.0) + 2.0 * 1.5);
         assert_eq!(
             out.knee_swing_offset, 2.0,

@@ -14,13 +14,16 @@
 //! | `load_shift` | (fore legs' − hind legs' vertical ground force) / the robot's weight | 0.5 s |
 //! | `preview_rise` | the ground's height 0.2 m ahead of the leading fore foot, less under it, m | held |
 //! | `preview_rough` | the three heights' (0, 0.1, 0.2 m ahead) spread, less \|rise\|, m | held |
+//! | `preview_face` | the rise, no larger than the heights' second difference \|h₂ − 2h₁ + h₀\|, m | held |
 //!
-//! The two `preview_*` signals are the terrain preview: the planar form of a height scan, the
+//! The three `preview_*` signals are the terrain preview: the planar form of a height scan, the
 //! paper's "vision" (§5: past medium irregularity, adaptation needs the ground ahead). They are
 //! sampled every [`PREVIEW_EVERY`] steps (a camera's 100 Hz at the model's 0.5 ms step) and held
 //! in between, not filtered. A step up reads as rise without roughness, a slope as a rise of
 //! 0.2 m · tan θ without roughness, bumps as roughness; the fewest points that tell the three
-//! apart are three.
+//! apart are three. A 6 cm step and a 17° slope rise alike; `preview_face` tells them apart (a
+//! face's rise lies in one interval, a slope's in both: its second difference is 0), so that a
+//! schedule can swing the legs high at a step's face without doing so on every climb.
 //!
 //! The pitch's τ is most of a gait cycle (0.69 s), so that the trot's own pitching is averaged
 //! out; the stumble memory's outlasts the time the hind legs take to reach an obstacle the fore
@@ -51,6 +54,9 @@ pub enum SignalId {
     PreviewRise = 4,
     /// Terrain preview: the ground's roughness ahead (the heights' spread beyond the rise), m.
     PreviewRough = 5,
+    /// Terrain preview: the part of the rise that sits in one of its two 0.1 m intervals (a
+    /// face, as a step has and a slope has not), m.
+    PreviewFace = 6,
 }
 
 /// What a signal is: its name (as files and traces write it), unit, time constant and scale.
@@ -113,6 +119,13 @@ pub const SIGNALS: [Signal; NSIGNALS] = [
         tau: PREVIEW_HOLD_S,
         scale: 0.05,
     },
+    Signal {
+        id: SignalId::PreviewFace,
+        name: "preview_face",
+        unit: "m",
+        tau: PREVIEW_HOLD_S,
+        scale: 0.06,
+    },
 ];
 
 /// Steps between two terrain previews; each is held until the next.
@@ -124,7 +137,10 @@ pub const PREVIEW_AHEAD: [f32; 3] = [0.0, 0.1, 0.2];
 
 /// Whether a signal is a terrain preview's (sampled and held) rather than a low-pass filter's.
 pub const fn is_preview(s: SignalId) -> bool {
-    matches!(s, SignalId::PreviewRise | SignalId::PreviewRough)
+    matches!(
+        s,
+        SignalId::PreviewRise | SignalId::PreviewRough | SignalId::PreviewFace
+    )
 }
 
 impl SignalId {
@@ -136,6 +152,7 @@ impl SignalId {
         SignalId::LoadShift,
         SignalId::PreviewRise,
         SignalId::PreviewRough,
+        SignalId::PreviewFace,
     ];
 
     /// What it is.
@@ -174,11 +191,15 @@ pub fn low_pass<R: Real>(y: R, x: R, dt_over_tau: f32) -> R {
     y + (x - y) * R::splat(dt_over_tau)
 }
 
-/// The terrain preview of the lanes in `due`: (rise, roughness) of the ground at
+/// The terrain preview of the lanes in `due`: (rise, roughness, face) of the ground at
 /// [`PREVIEW_AHEAD`] of the leading fore foot's x, each lane on its own terrain (`terrains::
 /// height_on`); 0 in the other lanes.
 #[inline(always)]
-pub fn preview<R: Real>(terrain: &TerrainLanes<R>, kin: &KinematicsOf<R>, due: R::Mask) -> (R, R) {
+pub fn preview<R: Real>(
+    terrain: &TerrainLanes<R>,
+    kin: &KinematicsOf<R>,
+    due: R::Mask,
+) -> (R, R, R) {
     let x0 = kin.legs[FORE_LEGS[0]]
         .foot
         .x()
@@ -196,7 +217,13 @@ pub fn preview<R: Real>(terrain: &TerrainLanes<R>, kin: &KinematicsOf<R>, due: R
     let [h0, h1, h2] = PREVIEW_AHEAD.map(h);
     let rise = h2 - h0;
     let spread = h0.max(h1).max(h2) - h0.min(h1).min(h2);
-    (rise, spread - rise.abs())
+    let bend = (h2 - h1 - h1 + h0).abs();
+    let face = rise.abs().min(bend);
+    (
+        rise,
+        spread - rise.abs(),
+        R::select(rise.lt(R::splat(0.0)), -face, face),
+    )
 }
 
 /// The senses stage: every signal of `neural.sensed` advanced by one step into `next.sensed`,
@@ -243,14 +270,17 @@ pub fn senses<R: Real>(
     next.sensed[ls] = low_pass(s[ls], shift, rate(SignalId::LoadShift));
     let rise = SignalId::PreviewRise as usize;
     let rough = SignalId::PreviewRough as usize;
+    let face = SignalId::PreviewFace as usize;
     let due = R::Mask::from_fn(|l| steps.lane(l) % PREVIEW_EVERY == 0);
     if due.any() {
-        let (r, g) = preview(terrain, kin, due);
+        let (r, g, f) = preview(terrain, kin, due);
         next.sensed[rise] = R::select(due, r, s[rise]);
         next.sensed[rough] = R::select(due, g, s[rough]);
+        next.sensed[face] = R::select(due, f, s[face]);
     } else {
         next.sensed[rise] = s[rise];
         next.sensed[rough] = s[rough];
+        next.sensed[face] = s[face];
     }
 }
 

@@ -29,7 +29,7 @@ unsafe impl<const N: usize> bytemuck::Zeroable for ParamsOf<crate::real::U32Lane
 unsafe impl<const N: usize> bytemuck::Pod for ParamsOf<crate::real::U32Lanes<N>> {}
 
 /// How many sensed signals there are ([`crate::senses`]).
-pub const NSIGNALS: usize = 6;
+pub const NSIGNALS: usize = 7;
 
 /// Contact slots: one tangential-slip state and one contact bit each.
 pub const NCONTACTS: usize = 16;

@@ -39,8 +39,8 @@ fn one_steps_fixed_loops_are_counted_through_every_call() {
     // 4·(1 + 3·(1 + 3)) + 4·(1 + 3), integrate 2×11, neural_is_finite 4, accumulate_metrics 4,
     // the step loop 1. The IR walk counts both branches of an `if`, so it adds the stand
     // controller's loop (4): an upper bound, as the dispatch sizing needs. Since then: senses 4,
-    // neural_is_finite's signals 6 (the schedule stage is generated without loops).
-    let by_hand = 22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1 + 4 + 6;
+    // neural_is_finite's signals 7 (the schedule stage is generated without loops).
+    let by_hand = 22 + 4 + 8 + 12 + 4 + 4 + 4 + 4 + 11 + 68 + 22 + 4 + 4 + 1 + 4 + 7;
     assert_eq!(f.fixed_loop_iterations_per_step, by_hand + 4);
     // Only the terrain walks loop on data: the binary search, the two scans that the runner's
     // terrain term bounds, and the preview's scan of a vertical face's vertices (a few, every

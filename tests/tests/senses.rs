@@ -181,8 +181,14 @@ fn the_stumble_memory_rises_at_a_high_step_and_stays_low_on_flat_ground() {
     assert!(flat < 0.5, "flat: {flat}");
 }
 
-/// The preview of the lanes-of-one `kin` on `spec`.
+/// The preview (rise, roughness) of the lanes-of-one `kin` on `spec`.
 fn preview_on(spec: &str, kin: &Kinematics) -> (f32, f32) {
+    let (rise, rough, _) = preview3(spec, kin);
+    (rise, rough)
+}
+
+/// The whole preview (rise, roughness, face) of the lanes-of-one `kin` on `spec`.
+fn preview3(spec: &str, kin: &Kinematics) -> (f32, f32, f32) {
     let set = terrain(spec);
     let view = TerrainView::of(&set, 0);
     preview(&TerrainLanes::one(&view), kin, true)
@@ -231,7 +237,54 @@ fn the_preview_reads_a_step_as_its_height_a_slope_as_its_grade_and_bumps_as_roug
         .fold(0.0, f32::max);
     assert!(most > 0.02, "bumps: roughness at most {most}");
     // Flat ground reads nothing.
-    assert_eq!(preview_on("flat", &fore_feet_at(0.7, 0.1)), (0.0, 0.0));
+    assert_eq!(preview3("flat", &fore_feet_at(0.7, 0.1)), (0.0, 0.0, 0.0));
+}
+
+#[test]
+fn the_face_preview_reads_a_step_or_a_drop_as_its_height_and_a_slope_as_nothing() {
+    // A 6 cm step with its face in either 0.1 m interval ahead: the whole rise is a face.
+    let face = first_rise("step:0.06");
+    for ahead in [0.05, 0.15] {
+        let (rise, _, f) = preview3("step:0.06", &fore_feet_at(face - ahead, 0.0));
+        assert!((rise - 0.06).abs() < 1e-6, "{ahead}: rise {rise}");
+        assert!((f - 0.06).abs() < 1e-6, "{ahead}: face {f}");
+    }
+    // A drop's face is negative, as its rise is.
+    let (_, _, f) = preview3(
+        "drop:0.06",
+        &fore_feet_at(first_drop("drop:0.06") - 0.05, 0.0),
+    );
+    assert!((f + 0.06).abs() < 1e-6, "drop: face {f}");
+    // Wholly on a 17° ramp the rise is a 6 cm step's, and there is no face: the two intervals
+    // rise alike (their difference is the f32 rounding of the heights).
+    for grade in [17.0f32, -17.0] {
+        let spec = format!("slope:{grade}");
+        let p = terrains::Profile::from_spec(&spec).unwrap();
+        let (rise, _, f) = preview3(&spec, &fore_feet_at(p.vertices[1].x + 0.3, 0.0));
+        let want = 0.2 * grade.to_radians().tan();
+        assert!(
+            (rise - want).abs() < 1e-5,
+            "{grade}°: rise {rise} against {want}"
+        );
+        assert!(f.abs() < 1e-5, "{grade}°: face {f}");
+    }
+    // At a ramp's foot (the first 0.1 m flat, the next on the ramp) all of the rise lies in one
+    // interval: for that moment it reads as a face of the ramp's first 0.1 m of rise.
+    let p = terrains::Profile::from_spec("slope:17").unwrap();
+    let (rise, _, f) = preview3("slope:17", &fore_feet_at(p.vertices[1].x - 0.1, 0.0));
+    assert!(
+        (f - rise).abs() < 1e-5 && rise > 0.02,
+        "ramp's foot: {rise} {f}"
+    );
+    // Over a bump (up then down) the rise is small and so is the face, however bent the ground.
+    let b = first_rise("bumps:0.05") - 0.2;
+    for i in 0..60 {
+        let (rise, _, f) = preview3("bumps:0.05", &fore_feet_at(b + 0.01 * i as f32, 0.0));
+        assert!(
+            f.abs() <= rise.abs() && f * rise >= 0.0,
+            "bumps: {rise} {f}"
+        );
+    }
 }
 
 /// x of the first vertex of `spec` below the ground's start (a drop's edge).

@@ -8,16 +8,18 @@ fn low_pass(y: f32, x: f32, dt_over_tau: f32) -> f32 {
     return y + (x - y) * dt_over_tau;
 }
 
-/// The terrain preview: (rise, roughness) of the ground at PREVIEW_AHEAD of the leading fore
-/// foot's x, on the invocation's terrain.
-fn preview(kin: ptr<function, Kinematics>) -> vec2<f32> {
+/// The terrain preview: (rise, roughness, face) of the ground at PREVIEW_AHEAD of the leading
+/// fore foot's x, on the invocation's terrain.
+fn preview(kin: ptr<function, Kinematics>) -> vec3<f32> {
     let x0 = max((*kin).legs[FORE_LEGS.x].foot.x, (*kin).legs[FORE_LEGS.y].foot.x);
     let h0 = height_on(terrain.vertex_offset, terrain.vertex_count, x0 + PREVIEW_AHEAD[0]);
     let h1 = height_on(terrain.vertex_offset, terrain.vertex_count, x0 + PREVIEW_AHEAD[1]);
     let h2 = height_on(terrain.vertex_offset, terrain.vertex_count, x0 + PREVIEW_AHEAD[2]);
     let rise = h2 - h0;
     let spread = max(max(h0, h1), h2) - min(min(h0, h1), h2);
-    return vec2<f32>(rise, spread - abs(rise));
+    let bend = abs(h2 - h1 - h1 + h0);
+    let face = min(abs(rise), bend);
+    return vec3<f32>(rise, spread - abs(rise), select(face, -face, rise < 0.0));
 }
 
 /// The senses stage: `next.sensed` from `neural.sensed`, this step's kinematics and contact
@@ -58,8 +60,10 @@ fn senses(
         let p = preview(kin);
         (*next).sensed[SIGNAL_PREVIEW_RISE] = p.x;
         (*next).sensed[SIGNAL_PREVIEW_ROUGH] = p.y;
+        (*next).sensed[SIGNAL_PREVIEW_FACE] = p.z;
     } else {
         (*next).sensed[SIGNAL_PREVIEW_RISE] = s[SIGNAL_PREVIEW_RISE];
         (*next).sensed[SIGNAL_PREVIEW_ROUGH] = s[SIGNAL_PREVIEW_ROUGH];
+        (*next).sensed[SIGNAL_PREVIEW_FACE] = s[SIGNAL_PREVIEW_FACE];
     }
 }

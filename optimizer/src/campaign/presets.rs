@@ -25,6 +25,11 @@ pub const PRESETS: &[Preset] = &[
         text: include_str!("presets/frontier_preview_round2.toml"),
     },
     Preset {
+        name: "frontier-preview-face",
+        summary: "a third round with the face ahead: the default's 39 values within ±10% of its table (docs/preview-round2.toml) and 5 Δ on the preview's face, a step's rise and not a slope's: docs/reach-best.toml, every reach target in one file (about 1.5 min)",
+        text: include_str!("presets/frontier_preview_face.toml"),
+    },
+    Preset {
         name: "frontier-preview-from-best",
         summary: "the first round: the frontier's 19 values within ±10% of the best fixed table (docs/frontier-best.toml) and 20 Δ of a gain schedule from zero (the default before the second round; about 4 min)",
         text: include_str!("presets/frontier_preview_from_best.toml"),
@@ -217,17 +222,15 @@ mod tests {
         assert_eq!(from_best, preview, "everything else is frontier-preview's");
     }
 
-    #[test]
-    fn the_round2_preset_narrows_every_value_and_delta_about_the_preview_table() {
-        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
-        let (preview, mut round2) = (load("frontier-preview"), load("frontier-preview-round2"));
-        let table =
-            engine::Gains::parse(include_str!("../../../docs/preview-best.toml"), false).unwrap();
+    /// Every bound of `preview` narrowed in `narrowed` to ±10% of its range about `table`'s value
+    /// (cut where it meets the bound), the search starting at the table.
+    fn assert_narrowed_about(preview: &Campaign, narrowed: &Campaign, table: &engine::Gains) {
+        use engine::param::ParamId;
         for (k, [lo, hi]) in preview.search.bounds.iter() {
-            let [nlo, nhi] = round2.search.bounds[k];
-            let v = match engine::param::ParamId::parse(k).unwrap() {
-                engine::param::ParamId::Gain(g) => f64::from(table.get(g)),
-                engine::param::ParamId::Schedule(g, s) => f64::from(table.schedule.get(g, s)),
+            let [nlo, nhi] = narrowed.search.bounds[k];
+            let v = match ParamId::parse(k).unwrap() {
+                ParamId::Gain(g) => f64::from(table.get(g)),
+                ParamId::Schedule(g, s) => f64::from(table.schedule.get(g, s)),
                 other => panic!("{k}: {other:?} is not searched by frontier-preview"),
             };
             let w = 0.1 * (hi - lo) + 1e-9;
@@ -236,19 +239,60 @@ mod tests {
                 "{k}: [{nlo}, {nhi}] within [{lo}, {hi}] about {v}"
             );
             assert!(nhi - nlo <= 2.0 * w, "{k}: at most ±10% of the range");
+            // (A box that meets its bound is cut there, at 1% of the range at least.)
             assert!(
-                ((nlo + nhi) / 2.0 - v).abs() < 1e-6 * (1.0 + v.abs()),
+                nlo == *lo || nhi == *hi || ((nlo + nhi) / 2.0 - v).abs() < 1e-6 * (1.0 + v.abs()),
                 "{k}: the search starts at the table's value {v}"
             );
         }
         assert_eq!(
-            round2.search.start,
+            narrowed.search.start,
             crate::campaign::file::StartPoint::Center
         );
+    }
+
+    #[test]
+    fn the_round2_preset_narrows_every_value_and_delta_about_the_preview_table() {
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (preview, mut round2) = (load("frontier-preview"), load("frontier-preview-round2"));
+        let table =
+            engine::Gains::parse(include_str!("../../../docs/preview-best.toml"), false).unwrap();
+        assert_narrowed_about(&preview, &round2, &table);
         round2.search.bounds = preview.search.bounds.clone();
         round2.search.start = preview.search.start;
         round2.name = preview.name.clone();
         assert_eq!(round2, preview, "everything else is frontier-preview's");
+    }
+
+    #[test]
+    fn the_face_preset_narrows_every_value_and_delta_about_the_round2_table_and_adds_the_face() {
+        use engine::param::ParamId;
+        use engine::senses::SignalId;
+        let load = |n| Campaign::from_toml(preset(n).unwrap().text).unwrap();
+        let (preview, mut face) = (load("frontier-preview"), load("frontier-preview-face"));
+        let table =
+            engine::Gains::parse(include_str!("../../../docs/preview-round2.toml"), false).unwrap();
+        assert_narrowed_about(&preview, &face, &table);
+        // The face's Δ: each on a gain the rise moves, from 0, within half of the rise's range.
+        let faces: Vec<_> = face
+            .search
+            .bounds
+            .iter()
+            .filter(|(k, _)| !preview.search.bounds.contains_key(*k))
+            .collect();
+        assert_eq!(faces.len(), 5, "{faces:?}");
+        for (k, [lo, hi]) in faces {
+            let ParamId::Schedule(g, SignalId::PreviewFace) = ParamId::parse(k).unwrap() else {
+                panic!("{k}: not a Δ on preview_face");
+            };
+            let rise = format!("schedule.{}.preview_rise", g.name());
+            let [rlo, rhi] = preview.search.bounds[&rise];
+            assert_eq!((*lo, *hi), (rlo / 2.0, rhi / 2.0), "{k} against {rise}");
+        }
+        face.search.bounds = preview.search.bounds.clone();
+        face.search.start = preview.search.start;
+        face.name = preview.name.clone();
+        assert_eq!(face, preview, "everything else is frontier-preview's");
     }
 
     #[test]

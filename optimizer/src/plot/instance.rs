@@ -479,19 +479,16 @@ mod tests {
         let unique: std::collections::HashSet<_> = cols.iter().collect();
         assert_eq!(unique.len(), cols.len());
         // time, q, qd, 2 torques × 4, 5 per-leg quantities × 4, contacts, 4 foot bits, push,
-        // 6 sensed signals.
-        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 6);
-        assert_eq!(
-            cols.last().map(String::as_str),
-            Some("sensed_preview_rough")
-        );
+        // 7 sensed signals.
+        assert_eq!(cols.len(), 1 + 11 + 11 + 8 + 20 + 1 + 4 + 1 + 7);
+        assert_eq!(cols.last().map(String::as_str), Some("sensed_preview_face"));
         // A scheduled gain adds its column, once however many signals move it.
         table.schedule.set(engine::GainId::u0, SignalId::Pitch, 1.0);
         table
             .schedule
             .set(engine::GainId::u0, SignalId::Stumble, 1.0);
         let h = trace_header(&table).join(",");
-        assert!(h.ends_with(",sensed_preview_rough,gain_u0"), "{h}");
+        assert!(h.ends_with(",sensed_preview_face,gain_u0"), "{h}");
         assert_eq!(cols[1], "q_x");
         assert_eq!(cols[12], "qd_x");
     }
