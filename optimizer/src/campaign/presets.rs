@@ -26,7 +26,7 @@ pub const PRESETS: &[Preset] = &[
     },
     Preset {
         name: "frontier-preview-face",
-        summary: "a third round with the face ahead: the default's 39 values within ±10% of its table (docs/preview-round2.toml) and 5 Δ on the preview's face, a step's rise and not a slope's: docs/reach-best.toml, every reach target in one file (about 1.5 min)",
+        summary: "a third round with the face ahead: the default's 39 values within ±10% of its table (docs/preview-round2.toml) and 5 Δ on the preview's face, a step's rise and not a slope's: docs/reach-best.toml, the one file at every reach target (about 1.5 min)",
         text: include_str!("presets/frontier_preview_face.toml"),
     },
     Preset {
