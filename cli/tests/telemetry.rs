@@ -289,9 +289,9 @@ fn the_signals_plot_shows_each_signal_and_each_scheduled_gain_as_its_csv_says() 
     let csv = std::fs::read_to_string(plots.join("signals.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    // time, the six signals, then the two gains the schedule moves (once each), in table order.
-    assert_eq!(header.len(), 1 + 6 + 2, "{header:?}");
-    assert_eq!(&header[7..], ["gain_u0", "gain_k_tsr"]);
+    // time, the seven signals, then the two gains the schedule moves (once each), in table order.
+    assert_eq!(header.len(), 1 + 7 + 2, "{header:?}");
+    assert_eq!(&header[8..], ["gain_u0", "gain_k_tsr"]);
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
