@@ -26,11 +26,23 @@ macro_rules! gain_table {
             /// fixed table. A file's `[schedule]` table.
             #[serde(with = "crate::gains::table", skip_serializing_if = "crate::gains::is_zero")]
             pub schedule: crate::gains::Schedule,
+            /// The blend: up to [`crate::gains::NGATES`] tables, each weighed in by a gate on the
+            /// sensed signals ([`crate::schedule`]); zero, none. A file's `[[blend]]` tables.
+            #[serde(
+                with = "crate::gains::blend_table",
+                skip_serializing_if = "crate::gains::blend_is_zero"
+            )]
+            pub blend: crate::gains::Blend,
         }
 
         impl Default for Gains {
             fn default() -> Self {
-                Self { $( $name: $default, )* _pad: [0.0; 4], schedule: crate::gains::ZERO }
+                Self {
+                    $( $name: $default, )*
+                    _pad: [0.0; 4],
+                    schedule: crate::gains::ZERO,
+                    blend: crate::gains::NO_BLEND,
+                }
             }
         }
 
@@ -45,25 +57,48 @@ macro_rules! gain_table {
             pub _pad: [R; 4],
             /// The schedule's Δ ([`Gains::schedule`]).
             pub schedule: crate::gains::ScheduleOf<R>,
+            /// The blend's gates and shifts ([`Gains::blend`]).
+            pub blend: crate::gains::BlendOf<R>,
         }
 
         impl From<&Gains> for GainLanes<f32> {
             fn from(g: &Gains) -> Self {
-                Self { $( $name: g.$name, )* _pad: g._pad, schedule: g.schedule }
+                Self { $( $name: g.$name, )* _pad: g._pad, schedule: g.schedule, blend: g.blend }
             }
         }
 
         impl<R: crate::real::Real> GainLanes<R> {
-            /// Writes into `out`'s gains (not its schedule) every gain scheduled by `sensed`
-            /// ([`crate::gains::scheduled`], within the gain's bounds) in the lanes of `on`,
-            /// and the table's own in the others.
+            /// Writes into `out`'s gains (not its schedule or blend) every gain scheduled by
+            /// `sensed` ([`crate::gains::scheduled`], within the gain's bounds) in the lanes of
+            /// `on`, and the table's own in the others; in the lanes of `blended` the blend's
+            /// shifts, weighed by its gates, are added before the bounds.
             #[inline(always)]
             pub fn scheduled_into(
                 &self,
                 sensed: &[R; NSIGNALS],
                 on: R::Mask,
+                blended: R::Mask,
                 out: &mut Self,
             ) {
+                if crate::real::LaneMask::any(blended) {
+                    let w = crate::gains::gate_weights(&self.blend, sensed);
+                    $( out.$name = R::select(
+                        on,
+                        crate::gains::blended(
+                            self.$name,
+                            &self.schedule.0[GainId::$name as usize],
+                            sensed,
+                            &w,
+                            &self.blend,
+                            GainId::$name as usize,
+                            blended,
+                            $lo,
+                            $hi,
+                        ),
+                        self.$name,
+                    ); )*
+                    return;
+                }
                 $( out.$name = R::select(
                     on,
                     crate::gains::scheduled(
@@ -243,8 +278,8 @@ impl Gains {
         GainLanes::from(self)
     }
 
-    /// Checks every gain is finite and inside its bounds, and the time constants positive, and
-    /// the schedule's Δ ([`crate::gains::validate`]).
+    /// Checks every gain is finite and inside its bounds, and the time constants positive, the
+    /// schedule's Δ ([`crate::gains::validate`]) and the blend ([`crate::gains::validate_blend`]).
     pub fn validate(&self) -> Result<(), ModelError> {
         for &id in GainId::ALL {
             let (name, (lo, hi)) = (id.name(), id.bounds());
@@ -262,7 +297,8 @@ impl Gains {
                 });
             }
         }
-        crate::gains::validate(&self.schedule)
+        crate::gains::validate(&self.schedule)?;
+        crate::gains::validate_blend(&self.blend)
     }
 
     /// Parses a gain table from TOML (`.toml`) or JSON text and validates it. Missing fields keep
@@ -407,11 +443,364 @@ pub fn scheduled<R: Real>(
     lo: f32,
     hi: f32,
 ) -> R {
+    linear(base, delta, sensed).clamp(R::splat(lo), R::splat(hi))
+}
+
+/// `base + Σ_s Δ_s · signal_s`, the products summed in signal order.
+#[inline(always)]
+fn linear<R: Real>(base: R, delta: &[R; NSIGNALS], sensed: &[R; NSIGNALS]) -> R {
     let mut v = base;
     for s in 0..NSIGNALS {
         v += delta[s] * sensed[s];
     }
-    v.clamp(R::splat(lo), R::splat(hi))
+    v
+}
+
+// ---------------------------------------------------------------------------------------------
+// The blend: other tables weighed in by gates on the signals (the stage: [`crate::schedule`]).
+
+/// How many tables a blend can weigh in beside the table's own: one gate each.
+pub const NGATES: usize = 3;
+
+/// A gate's inputs: its bias, then one weight per signal (in [`SignalId`] order).
+pub const GATE_INPUTS: usize = NSIGNALS + 1;
+
+/// The largest |bias| of a gate, and |weight| × the signal's scale: a gate may cross from shut
+/// to open ten times over across a signal's scale, no faster.
+pub const GATE_LIMIT: f32 = 10.0;
+
+/// A table's blend: per gate, its inputs' weights and each gain's shift at the gate's full weight
+/// (the other table's gain less this table's; in table order).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BlendOf<R> {
+    /// Per gate: `x = bias + Σ_s weight_s · signal_s` (bias first).
+    pub gate: [[R; GATE_INPUTS]; NGATES],
+    /// Per gate: each gain's shift at the gate's full weight.
+    pub shift: [[R; NGAINS]; NGATES],
+}
+
+/// One instance's blend.
+pub type Blend = BlendOf<f32>;
+
+impl<R: Real> Default for BlendOf<R> {
+    fn default() -> Self {
+        Self {
+            gate: [[R::splat(0.0); GATE_INPUTS]; NGATES],
+            shift: [[R::splat(0.0); NGAINS]; NGATES],
+        }
+    }
+}
+
+// SAFETY: `repr(C)` over arrays of `f32` or `Lanes<N>` (`[f32; N]`): no padding, any bits.
+unsafe impl bytemuck::Zeroable for BlendOf<f32> {}
+unsafe impl bytemuck::Pod for BlendOf<f32> {}
+unsafe impl<const N: usize> bytemuck::Zeroable for BlendOf<crate::real::Lanes<N>> {}
+unsafe impl<const N: usize> bytemuck::Pod for BlendOf<crate::real::Lanes<N>> {}
+
+/// The empty blend: no other table.
+pub const NO_BLEND: Blend = BlendOf {
+    gate: [[0.0; GATE_INPUTS]; NGATES],
+    shift: [[0.0; NGAINS]; NGATES],
+};
+
+/// One of a gate's inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum GateInput {
+    /// The constant term.
+    Bias,
+    /// The weight on a signal.
+    Signal(SignalId),
+}
+
+impl GateInput {
+    /// Its index in a gate's row.
+    pub const fn index(self) -> usize {
+        match self {
+            Self::Bias => 0,
+            Self::Signal(s) => 1 + s as usize,
+        }
+    }
+    /// Its name in a file (`bias` or the signal's).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Bias => "bias",
+            Self::Signal(s) => s.name(),
+        }
+    }
+    /// The input of this name.
+    pub fn parse(name: &str) -> Option<Self> {
+        if name == "bias" {
+            return Some(Self::Bias);
+        }
+        SignalId::parse(name).map(Self::Signal)
+    }
+    /// Every input, in row order.
+    pub fn all() -> impl Iterator<Item = Self> {
+        std::iter::once(Self::Bias).chain(SignalId::ALL.map(Self::Signal))
+    }
+    /// Its largest |value| ([`GATE_LIMIT`], over the signal's scale for a weight).
+    pub fn limit(self) -> f32 {
+        match self {
+            Self::Bias => GATE_LIMIT,
+            Self::Signal(s) => GATE_LIMIT / s.signal().scale,
+        }
+    }
+}
+
+impl std::fmt::Display for GateInput {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl Blend {
+    /// Gate `k`'s `input`.
+    pub fn gate(&self, k: usize, input: GateInput) -> f32 {
+        self.gate[k][input.index()]
+    }
+    /// Sets gate `k`'s `input`.
+    pub fn set_gate(&mut self, k: usize, input: GateInput, v: f32) {
+        self.gate[k][input.index()] = v;
+    }
+    /// Gate `k`'s shift of `gain`.
+    pub fn shift(&self, k: usize, gain: GainId) -> f32 {
+        self.shift[k][gain as usize]
+    }
+    /// Sets gate `k`'s shift of `gain`.
+    pub fn set_shift(&mut self, k: usize, gain: GainId, v: f32) {
+        self.shift[k][gain as usize] = v;
+    }
+    /// Whether some shift is not zero (−0 is zero): without one the blend moves nothing.
+    pub fn is_active(&self) -> bool {
+        self.shift.iter().flatten().any(|&d| d != 0.0)
+    }
+}
+
+/// True when every word of the blend is zero (−0 counts as zero): there is nothing to write.
+pub fn blend_is_zero(b: &Blend) -> bool {
+    blend_words(b).next().is_none()
+}
+
+/// The blend's non-zero words (named `blend.<k>.gate.<input>`, `blend.<k>.shift.<gain>`), gate
+/// by gate, inputs before shifts.
+pub fn blend_words(b: &Blend) -> impl Iterator<Item = crate::param::BlendWord> + '_ {
+    use crate::param::BlendWord;
+    (0..NGATES).flat_map(move |k| {
+        let gates = GateInput::all()
+            .filter(move |&i| b.gate(k, i) != 0.0)
+            .map(move |i| BlendWord::Gate(k, i));
+        let shifts = GainId::ALL
+            .iter()
+            .filter(move |&&g| b.shift(k, g) != 0.0)
+            .map(move |&g| BlendWord::Shift(k, g));
+        gates.chain(shifts)
+    })
+}
+
+/// Checks every gate input (finite, within [`GateInput::limit`]) and shift (finite, within the
+/// gain's range, none on an [`UNSCHEDULABLE`] gain). The field is `blend.<k>.gate.<input>` or
+/// `blend.<k>.shift.<gain>`.
+pub fn validate_blend(b: &Blend) -> Result<(), ModelError> {
+    for k in 0..NGATES {
+        for input in GateInput::all() {
+            let v = b.gate(k, input);
+            let field = format!("blend.{k}.gate.{input}");
+            if !v.is_finite() {
+                return Err(ModelError {
+                    field,
+                    message: format!("{v} must be a finite number"),
+                });
+            }
+            let limit = input.limit();
+            if v.abs() > limit {
+                return Err(ModelError {
+                    field,
+                    message: format!("{v} is outside [-{limit}, {limit}]"),
+                });
+            }
+        }
+        for &gain in GainId::ALL {
+            let v = b.shift(k, gain);
+            let field = format!("blend.{k}.shift.{gain}");
+            if !v.is_finite() {
+                return Err(ModelError {
+                    field,
+                    message: format!("{v} must be a finite number"),
+                });
+            }
+            if v != 0.0 && UNSCHEDULABLE.contains(&gain) {
+                return Err(ModelError {
+                    field,
+                    message: format!(
+                        "{gain} is a switch between two rules, not a gain that can be blended; \
+                         blendable: every gain but {}",
+                        UNSCHEDULABLE.map(|g| g.name()).join(" and ")
+                    ),
+                });
+            }
+            let (lo, hi) = gain.bounds();
+            if v.abs() > hi - lo {
+                return Err(ModelError {
+                    field,
+                    message: format!(
+                        "{v} is outside [-{w}, {w}] (the gain's whole range)",
+                        w = hi - lo
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A gate's weight: `t²(3 − 2t)` with `t = clamp(bias + Σ_s weight_s · signal_s, 0, 1)`, a
+/// smooth step that is exactly 0 shut and 1 open (the products summed in signal order).
+#[inline(always)]
+pub fn gate_weights<R: Real>(b: &BlendOf<R>, sensed: &[R; NSIGNALS]) -> [R; NGATES] {
+    std::array::from_fn(|k| {
+        let row = &b.gate[k];
+        let mut x = row[0];
+        for s in 0..NSIGNALS {
+            x += row[1 + s] * sensed[s];
+        }
+        let t = x.clamp(R::splat(0.0), R::splat(1.0));
+        t * t * (R::splat(3.0) - t - t)
+    })
+}
+
+/// One gain scheduled and blended: [`scheduled`]'s sum, plus `Σ_k weight_k · shift_k` in the
+/// lanes of `blended` (the gates in order), then clamped to `[lo, hi]`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn blended<R: Real>(
+    base: R,
+    delta: &[R; NSIGNALS],
+    sensed: &[R; NSIGNALS],
+    weights: &[R; NGATES],
+    b: &BlendOf<R>,
+    gain: usize,
+    blended: R::Mask,
+    lo: f32,
+    hi: f32,
+) -> R {
+    let v = linear(base, delta, sensed);
+    let mut shift = weights[0] * b.shift[0][gain];
+    for (w, row) in weights.iter().zip(&b.shift).skip(1) {
+        shift += *w * row[gain];
+    }
+    R::select(blended, v + shift, v).clamp(R::splat(lo), R::splat(hi))
+}
+
+/// Serde for a [`Blend`] as a table of gates by index (`[blend.0]`), each with a `gate` table
+/// of its inputs and a `shift` table of gains, listing the non-zero words only.
+pub mod blend_table {
+    use super::*;
+    use serde::{Deserializer, Serializer};
+    use std::collections::BTreeMap;
+
+    #[derive(Serialize, Deserialize, Default)]
+    #[serde(deny_unknown_fields)]
+    struct Entry {
+        #[serde(default)]
+        gate: BTreeMap<String, f64>,
+        #[serde(default)]
+        shift: BTreeMap<String, f64>,
+    }
+
+    /// Writes each gate with a non-zero word, its non-zero inputs and shifts (in row order).
+    pub fn serialize<S: Serializer>(b: &Blend, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut gates = Vec::new();
+        for k in 0..NGATES {
+            let gate: Vec<(&str, f32)> = GateInput::all()
+                .map(|i| (i.name(), b.gate(k, i)))
+                .filter(|(_, v)| *v != 0.0)
+                .collect();
+            let shift: Vec<(&str, f32)> = GainId::ALL
+                .iter()
+                .map(|&g| (g.name(), b.shift(k, g)))
+                .filter(|(_, v)| *v != 0.0)
+                .collect();
+            if !gate.is_empty() || !shift.is_empty() {
+                gates.push((k.to_string(), Gate { gate, shift }));
+            }
+        }
+        let mut map = ser.serialize_map(Some(gates.len()))?;
+        for (k, g) in &gates {
+            map.serialize_entry(k, g)?;
+        }
+        map.end()
+    }
+
+    struct Gate<'a> {
+        gate: Vec<(&'a str, f32)>,
+        shift: Vec<(&'a str, f32)>,
+    }
+    impl Serialize for Gate<'_> {
+        fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeMap;
+            let mut map = ser.serialize_map(None)?;
+            if !self.gate.is_empty() {
+                map.serialize_entry("gate", &Pairs(&self.gate))?;
+            }
+            if !self.shift.is_empty() {
+                map.serialize_entry("shift", &Pairs(&self.shift))?;
+            }
+            map.end()
+        }
+    }
+    struct Pairs<'a>(&'a [(&'a str, f32)]);
+    impl Serialize for Pairs<'_> {
+        fn serialize<S: Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+            use serde::ser::SerializeMap;
+            let mut map = ser.serialize_map(Some(self.0.len()))?;
+            for (k, v) in self.0 {
+                map.serialize_entry(k, v)?;
+            }
+            map.end()
+        }
+    }
+
+    /// Reads gates by index; an index past [`NGATES`], an unknown input or gain is an error
+    /// naming it.
+    pub fn deserialize<'de, D: Deserializer<'de>>(de: D) -> Result<Blend, D::Error> {
+        let given = BTreeMap::<String, Entry>::deserialize(de)?;
+        let mut b = NO_BLEND;
+        let bad = |m: String| serde::de::Error::custom(m);
+        for (key, e) in given {
+            let k = key
+                .parse::<usize>()
+                .ok()
+                .filter(|&k| k < NGATES && key == k.to_string())
+                .ok_or_else(|| {
+                    bad(format!(
+                        "blend.{key}: a gate is named by its index, 0 to {}",
+                        NGATES - 1
+                    ))
+                })?;
+            for (name, v) in e.gate {
+                let i = GateInput::parse(&name).ok_or_else(|| {
+                    bad(format!(
+                        "blend.{k}.gate.{name}: no gate input is named {name:?}; expected bias \
+                         or one of {}",
+                        SignalId::names()
+                    ))
+                })?;
+                b.set_gate(k, i, v as f32);
+            }
+            for (name, v) in e.shift {
+                let g = GainId::parse(&name).ok_or_else(|| {
+                    bad(format!(
+                        "blend.{k}.shift.{name}: no gain is named {name:?}; expected one of {}",
+                        GainId::names()
+                    ))
+                })?;
+                b.set_shift(k, g, v as f32);
+            }
+        }
+        Ok(b)
+    }
 }
 
 /// Serde for a [`Schedule`] as a table of gains, each a table of signals, listing the non-zero

@@ -163,16 +163,22 @@ pub fn load_gains(what: &str, path: Option<&Path>) -> InputResult<Gains> {
     Gains::parse(&text, json).map_err(|e| bad(format!("{shown}: {}", field_message(&e))))
 }
 
-/// Refuses a table with a gain schedule for `tool`, which runs no sensed robot (`why`): the
-/// schedule would be ignored, so the table is refused, naming its first scheduled Δ.
+/// Refuses a table with a gain schedule or a blend for `tool`, which runs no sensed robot
+/// (`why`): either would be ignored, so the table is refused, naming its first scheduled Δ or
+/// blend word.
 pub fn without_schedule(what: &str, g: &Gains, tool: &str, why: &str) -> InputResult<()> {
-    match g.schedule.deltas().next() {
-        Some((gain, signal, _)) => Err(bad(format!(
-            "{what}: schedule.{gain}.{signal}: {tool} cannot use a [schedule]: {why}; \
-             give it a table without one"
-        ))),
-        None => Ok(()),
+    let refuse = |field: String, section: &str| {
+        Err(bad(format!(
+            "{what}: {field}: {tool} cannot use a [{section}]: {why}; give it a table without one"
+        )))
+    };
+    if let Some((gain, signal, _)) = g.schedule.deltas().next() {
+        return refuse(format!("schedule.{gain}.{signal}"), "schedule");
     }
+    if let Some(word) = crate::gains::blend_words(&g.blend).next() {
+        return refuse(word.to_string(), "blend");
+    }
+    Ok(())
 }
 
 /// A gain table from JSON text (Python's dict form), given as `what`.

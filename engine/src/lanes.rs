@@ -215,7 +215,7 @@ fn run_queue<'t, const N: usize>(
             put_lane(&mut ch.data.neural, N, lane, &neural);
             put_lane(&mut ch.data.metrics, N, lane, &metrics);
             let params = crate::InstanceParams {
-                flags: crate::schedule::flags_for(batch.params[i].flags, &batch.gains[i].schedule),
+                flags: crate::schedule::flags_for(batch.params[i].flags, &batch.gains[i]),
                 ..batch.params[i]
             };
             put_lane(&mut ch.data.params, N, lane, &params);

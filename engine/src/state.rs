@@ -234,10 +234,14 @@ pub const FLAG_STOP_WHEN_DECIDED: u32 = 2;
 /// kneeling table: 2.3 s on an 8 cm block). Frontier campaigns set it (`scenarios.knee_is_fall`).
 pub const FLAG_KNEE_FALLS: u32 = 4;
 
-/// `InstanceParams::flags` bit: the instance's gains carry a schedule. The stepper derives it
+/// `InstanceParams::flags` bit: the instance's gains carry a schedule or a blend. The stepper derives it
 /// from the gains when it loads an instance ([`crate::schedule::flags_for`]), whatever the
 /// caller set, so that the schedule stage tests one bit per step, not 96 words.
 pub const FLAG_SCHEDULED: u32 = 8;
+
+/// `InstanceParams::flags` bit: the instance's gains carry a blend (some shift not zero); set,
+/// with [`FLAG_SCHEDULED`], by the stepper from the gains ([`crate::schedule::flags_for`]).
+pub const FLAG_BLENDED: u32 = 16;
 
 /// The flags a run carries for "a knee on the ground is a fall" set or not.
 pub const fn knee_fall_flag(on: bool) -> u32 {

@@ -113,7 +113,7 @@ impl<'t> Data<'t> {
         Self {
             terrain: TerrainLanes::one(terrain),
             params: InstanceParams {
-                flags: crate::schedule::flags_for(params.flags, &gains.schedule),
+                flags: crate::schedule::flags_for(params.flags, gains),
                 ..*params
             },
             disturbance: *disturbance,

@@ -23,7 +23,7 @@ use engine::controller::{
     KNEE_STANCE_ARMED, KNEE_STANCE_LANDED, KNEE_SWING_AIRBORNE, KNEE_SWING_LIFTING, REFLEX_ER,
     REFLEX_FR, REFLEX_TR, REFLEX_TSR, REFLEX_VSR, SUPPORT_FORCE, TROT_NEIGHBOURS,
 };
-use engine::gains::{GAIN_BOUNDS, NGAINS};
+use engine::gains::{Blend, GAIN_BOUNDS, GATE_INPUTS, NGAINS, NGATES};
 use engine::kinematics::Body;
 use engine::model::{NDOF, NLEGS, hip_index, knee_index};
 use engine::senses::{FORE_LEGS, NSIGNALS, PREVIEW_AHEAD, PREVIEW_EVERY, SIGNALS, SignalId};
@@ -102,6 +102,26 @@ impl WgslType for engine::schedule::Schedule {
     fn wgsl(space: Space, _: usize) -> Spelling {
         assert_eq!(space, Space::Storage, "a schedule is bound in storage only");
         Spelling::One("array<array<f32, NSIGNALS>, NGAINS>".into())
+    }
+}
+
+/// An array of arrays of `f32` (storage only): a blend's rows.
+impl<const N: usize, const M: usize> WgslType for [[f32; N]; M] {
+    fn wgsl(space: Space, _: usize) -> Spelling {
+        assert_eq!(
+            space,
+            Space::Storage,
+            "an array of rows is bound in storage only"
+        );
+        Spelling::One(format!("array<array<f32, {N}>, {M}>"))
+    }
+}
+
+/// A gain table's blend: the generated `Blend` struct (storage only).
+impl WgslType for Blend {
+    fn wgsl(space: Space, _: usize) -> Spelling {
+        assert_eq!(space, Space::Storage, "a blend is bound in storage only");
+        Spelling::One("Blend".into())
     }
 }
 
@@ -379,6 +399,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 _pad_u,
             ]
         ),
+        struct_layout!(Blend, Space::Storage, [gate, shift]),
         struct_layout!(
             Gains,
             Space::Storage,
@@ -409,6 +430,7 @@ pub fn struct_layouts() -> Vec<StructLayout> {
                 stand_hip_kd,
                 _pad,
                 schedule,
+                blend,
             ]
         ),
         struct_layout!(
@@ -467,6 +489,8 @@ pub fn shared_constants() -> String {
     u(&mut s, "NDOF", NDOF as u32);
     u(&mut s, "NGAINS", NGAINS as u32);
     u(&mut s, "NSIGNALS", NSIGNALS as u32);
+    u(&mut s, "NGATES", NGATES as u32);
+    u(&mut s, "GATE_INPUTS", GATE_INPUTS as u32);
     for sig in SignalId::ALL {
         u(
             &mut s,
@@ -550,8 +574,10 @@ pub fn shared_constants() -> String {
 
 /// The schedule stage's WGSL, generated from the gain table's field list and bounds (the mirror
 /// of `engine::schedule::schedule_gains`): `schedule_is_active()` tests the invocation's table
-/// `g_table` for a non-zero Δ, and `schedule_gains(sensed)` sets every gain of `g` to
-/// `clamp(table + Σ_s Δ_s·sensed_s, bounds)`, the products summed in signal order. Written out
+/// `g_table` for a non-zero Δ and `blend_is_active()` its blend (`gains[g_idx].blend`, read from
+/// storage: it is not copied) for a non-zero shift; `schedule_gains(sensed)` sets every gain of
+/// `g` to `clamp(table + Σ_s Δ_s·sensed_s [+ Σ_k weight_k·shift_k], bounds)`, the products
+/// summed in signal order and the gates in order (`engine::gains::blended`). Written out
 /// without loops: the kernel's loop count per step stays as it was (see [`crate::reflect`]).
 pub fn schedule_wgsl() -> String {
     let mut s = String::from(
@@ -569,19 +595,50 @@ pub fn schedule_wgsl() -> String {
          fn schedule_is_active() -> bool {{\n    return (({}) & 0x7fffffffu) != 0u;\n}}",
         words.join("\n        | ")
     );
+    let mut shifts = Vec::new();
+    for k in 0..NGATES {
+        for j in 0..NGAINS {
+            shifts.push(format!("bitcast<u32>(gains[g_idx].blend.shift[{k}][{j}])"));
+        }
+    }
+    let _ = writeln!(
+        s,
+        "/// Whether the invocation's table blends: a non-zero shift (the sign bit aside).\n\
+         fn blend_is_active() -> bool {{\n    return (({}) & 0x7fffffffu) != 0u;\n}}",
+        shifts.join("\n        | ")
+    );
     s.push_str(
         "/// The gains the controller runs on this step: the table's, moved by `sensed` where it \
-         has a schedule.\nfn schedule_gains(sensed: array<f32, NSIGNALS>) {\n    if !g_scheduled {\n        \
-         return;\n    }\n",
+         has a schedule or a blend.\nfn schedule_gains(sensed: array<f32, NSIGNALS>) {\n    \
+         if !g_scheduled && !g_blended {\n        return;\n    }\n    \
+         var w = array<f32, NGATES>();\n    if g_blended {\n",
     );
+    for k in 0..NGATES {
+        let mut x = format!("gains[g_idx].blend.gate[{k}][0]");
+        for j in 0..NSIGNALS {
+            x = format!(
+                "({x} + gains[g_idx].blend.gate[{k}][{}] * sensed[{j}])",
+                j + 1
+            );
+        }
+        let _ = writeln!(
+            s,
+            "        let t{k} = clamp({x}, 0.0, 1.0);\n        w[{k}] = t{k} * t{k} * (3.0 - t{k} - t{k});"
+        );
+    }
+    s.push_str("    }\n");
     for (k, (name, lo, hi)) in GAIN_BOUNDS.iter().enumerate() {
         let mut e = format!("g_table.{name}");
         for j in 0..NSIGNALS {
             e = format!("({e} + g_table.schedule[{k}][{j}] * sensed[{j}])");
         }
+        let mut b = format!("w[0] * gains[g_idx].blend.shift[0][{k}]");
+        for j in 1..NGATES {
+            b = format!("({b} + w[{j}] * gains[g_idx].blend.shift[{j}][{k}])");
+        }
         let _ = writeln!(
             s,
-            "    g.{name} = clamp({e}, {}, {});",
+            "    let v{k} = {e};\n    g.{name} = clamp(select(v{k}, v{k} + {b}, g_blended), {}, {});",
             f32_literal(*lo),
             f32_literal(*hi)
         );

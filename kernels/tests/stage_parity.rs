@@ -80,9 +80,11 @@ fn probe_stages(@builtin(global_invocation_id) gid: vec3<u32>) {
     var state = states[idx];
     var neural = neurals[idx];
     let p = params[idx];
+    g_idx = idx;
     g_table = gains[idx];
     g = g_table;
     g_scheduled = schedule_is_active();
+    g_blended = blend_is_active();
     d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     var q = state.q;
@@ -224,7 +226,7 @@ fn cpu_probe(
 
     let table = s.gains.lanes();
     let mut scratch = table;
-    let flags = engine::schedule::flags_for(s.params.flags, &s.gains.schedule);
+    let flags = engine::schedule::flags_for(s.params.flags, &s.gains);
     let gains = *schedule_gains(&table, flags, &s.neural.sensed, &mut scratch);
     out.extend(engine::GainId::ALL.iter().map(|&id| {
         let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&gains));

@@ -67,6 +67,21 @@ fn mixed_batch(n: usize) -> (ModelConsts, TerrainSet, Vec<EpisodeSetup>) {
                     .schedule
                     .set(GainId::torque_gain, SignalId::PitchRate, 0.3);
             }
+            // A blend on others (and on half of the scheduled ones too): gates on the pitch and
+            // the stumbles, one left between shut and open, weighing in shifts of the swing, the
+            // drive and the extensor.
+            if i % 6 == 1 || i % 12 == 4 {
+                use engine::GainId;
+                use engine::schedule::GateInput;
+                use engine::senses::SignalId;
+                let b = &mut gains.blend;
+                b.set_gate(0, GateInput::Bias, 0.2);
+                b.set_gate(0, GateInput::Signal(SignalId::Stumble), 0.6);
+                b.set_shift(0, GainId::knee_swing_offset, 0.15);
+                b.set_shift(0, GainId::u0, 2.0);
+                b.set_gate(2, GateInput::Signal(SignalId::Pitch), -8.0);
+                b.set_shift(2, GainId::p_e, 0.03);
+            }
             // Half start 0.8 m before the goal line, so that crossings and stops happen too.
             let x = if i % 4 < 2 {
                 set.goal_x(params.terrain as usize) - 0.8
@@ -207,15 +222,17 @@ fn a_batch_smaller_than_a_chunk_runs_every_instance() {
 
 #[test]
 fn a_fixed_table_beside_scheduled_lanes_runs_bit_for_bit_as_without_them() {
-    // The mixed batch's scheduled instances, with their schedules removed, and the rest as they
-    // are: every instance that had no schedule ends bitwise where it did beside the scheduled
-    // ones (a zero schedule is the fixed table), and the scheduled ones end elsewhere.
+    // The mixed batch's scheduled and blended instances, with their schedules and blends
+    // removed, and the rest as they are: every instance that had neither ends bitwise where it
+    // did beside the others (a zero schedule and blend are the fixed table), and the others end
+    // elsewhere.
     let (c, set, setups) = mixed_batch(96);
     let unscheduled: Vec<_> = setups
         .iter()
         .map(|s| {
             let mut s = *s;
             s.gains.schedule = engine::schedule::ZERO;
+            s.gains.blend = engine::schedule::NO_BLEND;
             s
         })
         .collect();
@@ -226,17 +243,23 @@ fn a_fixed_table_beside_scheduled_lanes_runs_bit_for_bit_as_without_them() {
         b
     };
     let (with, without) = (run(&setups), run(&unscheduled));
-    let mut moved = 0;
+    let (mut moved, mut blends_moved) = (0, 0);
     for (i, s) in setups.iter().enumerate() {
         let same = bytemuck::bytes_of(&with.states[i]) == bytemuck::bytes_of(&without.states[i]);
-        if engine::schedule::is_zero(&s.gains.schedule) {
-            assert!(same, "instance {i} has no schedule but moved");
+        let blends = !engine::schedule::blend_is_zero(&s.gains.blend);
+        if engine::schedule::is_zero(&s.gains.schedule) && !blends {
+            assert!(same, "instance {i} has no schedule or blend but moved");
         } else if !same {
             moved += 1;
+            blends_moved += usize::from(blends && engine::schedule::is_zero(&s.gains.schedule));
         }
     }
     assert!(
         moved >= 10,
         "only {moved} scheduled instances differ from their fixed tables"
+    );
+    assert!(
+        blends_moved >= 5,
+        "only {blends_moved} blended instances differ from their fixed tables"
     );
 }

@@ -22,6 +22,10 @@
 var<private> g_table: Gains;
 /// Whether `g_table` has a schedule (`schedule_is_active()`, once per dispatch).
 var<private> g_scheduled: bool;
+/// Whether `g_table` has a blend (`blend_is_active()`, once per dispatch).
+var<private> g_blended: bool;
+/// This invocation's index: its blend is read from `gains[g_idx]`, not copied.
+var<private> g_idx: u32;
 /// The gains the controller runs on this step: `g_table`, scheduled by the sensed signals
 /// (`schedule_gains`; the engine's `g: &GainLanes`).
 var<private> g: Gains;

@@ -207,9 +207,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var neural = neurals[idx];
     var m = metrics[idx];
     let p = params[idx];
+    g_idx = idx;
     g_table = gains[idx];
     g = g_table;
     g_scheduled = schedule_is_active();
+    g_blended = blend_is_active();
     d = disturbances[idx];
     terrain = terrain_headers[p.terrain];
     loop_cut = false;

@@ -155,6 +155,7 @@ pub fn random_setup(c: &ModelConsts, set: &TerrainSet, d: &mut Draw, reach: f32)
     let mut ds = Draw::new(u64::from(q[2].to_bits()) << 16 ^ u64::from(terrain) ^ 0x5eed);
     let mut gains = gains;
     random_schedule(&mut ds, &mut gains, &mut neural);
+    random_blend(&mut ds, &mut gains);
     EpisodeSetup {
         params,
         disturbance,
@@ -191,6 +192,38 @@ pub fn random_schedule(d: &mut Draw, gains: &mut Gains, neural: &mut NeuralState
         let sig = SignalId::ALL[d.below(SignalId::ALL.len() as u32) as usize];
         let limit = engine::schedule::delta_limit(gain, sig) / 3.0;
         gains.schedule.set(gain, sig, d.uniform(-limit, limit));
+    }
+}
+
+/// For half of the draws a blend: each gate with a bias that leaves it shut, open or between,
+/// weights on a few signals and shifts of a few schedulable gains (each within a third of its
+/// limit).
+pub fn random_blend(d: &mut Draw, gains: &mut Gains) {
+    use engine::schedule::{GateInput, NGATES};
+    use engine::senses::SignalId;
+    if d.below(2) == 0 {
+        return;
+    }
+    for k in 0..NGATES {
+        gains
+            .blend
+            .set_gate(k, GateInput::Bias, d.uniform(-0.5, 1.5));
+        for _ in 0..1 + d.below(3) {
+            let sig = SignalId::ALL[d.below(SignalId::ALL.len() as u32) as usize];
+            let limit = GateInput::Signal(sig).limit() / 30.0;
+            gains
+                .blend
+                .set_gate(k, GateInput::Signal(sig), d.uniform(-limit, limit));
+        }
+        for _ in 0..1 + d.below(4) {
+            let gain = engine::GainId::ALL[d.below(engine::GainId::ALL.len() as u32) as usize];
+            if engine::schedule::UNSCHEDULABLE.contains(&gain) {
+                continue;
+            }
+            let (lo, hi) = gain.bounds();
+            let w = (hi - lo) / 3.0;
+            gains.blend.set_shift(k, gain, d.uniform(-w, w));
+        }
     }
 }
 

@@ -178,6 +178,11 @@ impl Campaign {
             .unwrap_or(DEFAULT_EPISODES)
     }
 
+    /// The table every candidate starts from: `[search.base]`, or Table 1.
+    pub fn base_gains(&self) -> engine::Gains {
+        self.search.base.unwrap_or_default()
+    }
+
     /// The resolved campaign as TOML (every field, defaults filled in).
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a campaign always serialises")
@@ -204,6 +209,10 @@ impl Campaign {
             ));
         }
         let space = self.space()?;
+        if let Some(base) = &s.base {
+            base.validate()
+                .map_err(|e| FieldError::new(&format!("search.base.{}", e.field), e.message))?;
+        }
         positive("search.sigma0", s.sigma0, "fraction of each range")?;
         if s.sigma0 > 1.0 {
             return Err(FieldError::new(
@@ -507,6 +516,43 @@ mod tests {
         assert_eq!(c.budget.evaluations, None);
         assert_eq!(c.search_episodes(), 240);
         assert_eq!(Campaign::from_toml(&c.to_toml()).unwrap(), c);
+    }
+
+    #[test]
+    fn a_base_table_holds_what_the_search_leaves_and_is_where_table1_starts() {
+        let text = "[search]\nstart = \"table1\"\n[search.bounds]\n\
+                    \"blend.0.gate.stumble\" = [-4.0, 4.0]\n\
+                    [search.base]\nk_tsr = 12.0\n[search.base.blend.0]\n\
+                    gate = { stumble = 1.0 }\nshift = { u0 = 2.0 }\n";
+        let c = Campaign::from_toml(text).unwrap();
+        let base = c.base_gains();
+        assert_eq!(base.k_tsr, 12.0);
+        let space = c.space().unwrap();
+        let g = space.gains(&base, &[0.25]);
+        assert_eq!(
+            g.blend.gate(
+                0,
+                engine::schedule::GateInput::Signal(engine::senses::SignalId::Stumble)
+            ),
+            -2.0
+        );
+        assert_eq!(
+            g.blend.shift(0, engine::GainId::u0),
+            2.0,
+            "the base's shift kept"
+        );
+        assert_eq!(g.k_tsr, 12.0, "an unsearched gain is the base's");
+        assert_eq!(space.unit_of(&base, &engine::Model::default()), [0.625]);
+        let back = Campaign::from_toml(&c.to_toml()).unwrap();
+        assert_eq!(back.base_gains(), base, "written and read back");
+        assert_eq!(
+            Campaign::from_toml("").unwrap().base_gains(),
+            engine::Gains::default()
+        );
+        let e = Campaign::from_toml("[search.base.blend.0]\ngate = { bias = 20.0 }\n").unwrap_err();
+        assert_eq!(e.field, "search.base.blend.0.gate.bias");
+        let e = Campaign::from_toml("[search.base]\nk_tsr = 99.0\n").unwrap_err();
+        assert_eq!(e.field, "search.base.k_tsr");
     }
 
     #[test]

@@ -565,6 +565,7 @@ pub fn report_md(s: &RunState) -> String {
             ),
             ParamId::Gain(id) => (g.get(id), table1.get(id)),
             ParamId::Schedule(id, sig) => (g.schedule.get(id, sig), table1.schedule.get(id, sig)),
+            ParamId::Blend(w) => (w.get(&g), w.get(&table1)),
         };
         let _ = writeln!(
             t,

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::FieldError;
 
-pub use engine::param::{MODEL_PREFIX, ParamId, SCHEDULE_PREFIX};
+pub use engine::param::{BLEND_PREFIX, BlendWord, MODEL_PREFIX, ParamId, SCHEDULE_PREFIX};
 
 /// Searched model values with what they are set to: a candidate's model, relative to the
 /// campaign's base model. Written as `[["model.<path>", value], ...]` (the checkpoint's form).
@@ -67,9 +67,11 @@ impl<'de> Deserialize<'de> for ModelValues {
             .into_iter()
             .map(|(p, v)| match p {
                 ParamId::Model(id) => Ok((id, v)),
-                ParamId::Gain(_) | ParamId::Schedule(..) => Err(serde::de::Error::custom(format!(
-                    "{p} is a gain or a schedule's Δ, not a model value"
-                ))),
+                ParamId::Gain(_) | ParamId::Schedule(..) | ParamId::Blend(_) => {
+                    Err(serde::de::Error::custom(format!(
+                        "{p} is a gain table's word, not a model value"
+                    )))
+                }
             })
             .collect::<Result<Vec<_>, _>>()
             .map(Self)
@@ -166,6 +168,10 @@ impl SearchSpace {
                 params.push(schedule_param(&f, pair, *lo, *hi)?);
                 continue;
             }
+            if let Some(rest) = name.strip_prefix(BLEND_PREFIX) {
+                params.push(blend_param(&f, rest, *lo, *hi)?);
+                continue;
+            }
             let Some(id) = GainId::parse(name) else {
                 return Err(FieldError::new(
                     &f,
@@ -207,12 +213,14 @@ impl SearchSpace {
                 hi: f64::from(h32),
             });
         }
-        // Gains in table order, then the schedule's Δ (by gain, then signal), then model
-        // values by name.
+        // Gains in table order, then the schedule's Δ (by gain, then signal), then the blend's
+        // words (by gate, its inputs before its shifts), then model values by name.
         params.sort_by_key(|p| match p.id {
             ParamId::Gain(g) => (0, g as usize, ""),
             ParamId::Schedule(g, s) => (1, g as usize * NSIGNALS + s as usize, ""),
-            ParamId::Model(m) => (2, 0, m.path()),
+            ParamId::Blend(BlendWord::Gate(k, i)) => (2, k * 1000 + i.index(), ""),
+            ParamId::Blend(BlendWord::Shift(k, g)) => (2, k * 1000 + 100 + g as usize, ""),
+            ParamId::Model(m) => (3, 0, m.path()),
         });
         if let Some(w) = params.windows(2).find(|w| w[0].id == w[1].id) {
             return Err(FieldError::new(
@@ -260,6 +268,7 @@ impl SearchSpace {
             match p.id {
                 ParamId::Gain(id) => g.set(id, Self::value(p, u)),
                 ParamId::Schedule(id, s) => g.schedule.set(id, s, Self::value(p, u)),
+                ParamId::Blend(w) => w.set(&mut g, Self::value(p, u)),
                 ParamId::Model(_) => {}
             }
         }
@@ -302,6 +311,7 @@ impl SearchSpace {
                     ParamId::Model(id) => id.get(model),
                     ParamId::Gain(id) => gains.get(id),
                     ParamId::Schedule(id, s) => gains.schedule.get(id, s),
+                    ParamId::Blend(w) => w.get(gains),
                 };
                 ((f64::from(v) - p.lo) / (p.hi - p.lo)).clamp(0.0, 1.0)
             })
@@ -358,6 +368,50 @@ fn schedule_param(field: &str, pair: &str, lo: f64, hi: f64) -> Result<Param, Fi
     }
     Ok(Param {
         id: ParamId::Schedule(g, sig),
+        lo: f64::from(l32),
+        hi: f64::from(h32),
+    })
+}
+
+/// A searched word of the blend, `blend.<k>.gate.<input>` or `blend.<k>.shift.<gain>` (`rest`
+/// follows `blend.`), with bounds inside the word's own limit ([`BlendWord::limit`]).
+fn blend_param(field: &str, rest: &str, lo: f64, hi: f64) -> Result<Param, FieldError> {
+    let bad = |m: String| FieldError::new(field, m);
+    let Some(w) = BlendWord::parse(rest) else {
+        return Err(bad(format!(
+            "expected {BLEND_PREFIX}<0 to {}>.gate.<bias or a signal> or \
+             {BLEND_PREFIX}<k>.shift.<gain>, e.g. blend.0.gate.stumble (signals: {}; gains: {})",
+            engine::schedule::NGATES - 1,
+            SignalId::names(),
+            GainId::names()
+        )));
+    };
+    if let BlendWord::Shift(_, g) = w
+        && engine::schedule::UNSCHEDULABLE.contains(&g)
+    {
+        return Err(bad(format!(
+            "{g} is a switch between two rules, not a gain that can be blended"
+        )));
+    }
+    if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+        return Err(bad(format!(
+            "[{lo}, {hi}]: expected finite bounds with low < high"
+        )));
+    }
+    let limit = w.limit();
+    let (l32, h32) = (lo as f32, hi as f32);
+    if l32 < -limit || h32 > limit {
+        return Err(bad(format!(
+            "[{lo}, {hi}] leaves the word's own bounds [-{limit}, {limit}]"
+        )));
+    }
+    if l32 >= h32 {
+        return Err(bad(format!(
+            "[{lo}, {hi}]: the bounds are equal at 32-bit precision"
+        )));
+    }
+    Ok(Param {
+        id: ParamId::Blend(w),
         lo: f64::from(l32),
         hi: f64::from(h32),
     })

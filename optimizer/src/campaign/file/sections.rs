@@ -11,7 +11,8 @@ use crate::campaign::scenario::{Distribution, Family, FamilyKind};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StartPoint {
-    /// The Table 1 values (clamped into the bounds).
+    /// The base table's values, Table 1 unless `[search.base]` gives one (clamped into the
+    /// bounds).
     Table1,
     /// The centre of the bounds.
     Center,
@@ -28,6 +29,11 @@ pub struct SearchConfig {
     pub bounds: BTreeMap<String, [f64; 2]>,
     /// Initial mean of CMA-ES.
     pub start: StartPoint,
+    /// The table every candidate starts from, a gain table as a file gives it (its schedule and
+    /// blend included): a value the search does not name keeps its value here, and `start =
+    /// "table1"` starts at its values. Absent: Table 1.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<engine::Gains>,
     /// Initial step size as a fraction of each gain's range.
     pub sigma0: f64,
     /// CMA-ES population λ (0: pycma's 4 + ⌊3 ln n⌋).
@@ -53,6 +59,7 @@ impl Default for SearchConfig {
             method: "cma".into(),
             bounds: bounds.iter().map(|(n, b)| (n.to_string(), *b)).collect(),
             start: StartPoint::Table1,
+            base: None,
             sigma0: 0.15,
             population: 12,
             max_restarts: 4,

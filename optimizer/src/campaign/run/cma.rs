@@ -2,7 +2,7 @@
 //! episodes per candidate adapted to how well its two halves agree on the ranking) and, when the
 //! campaign has one, the curriculum's levels drawing its scenario sets.
 
-use engine::{Gains, Model};
+use engine::Model;
 use serde::{Deserialize, Serialize};
 
 use super::records::{GenerationNote, Record};
@@ -43,7 +43,7 @@ pub struct CmaSearch {
 }
 
 impl CmaSearch {
-    /// CMA-ES at the campaign's start point (Table 1 on `base`, or the box's centre).
+    /// CMA-ES at the campaign's start point (its base table on `base`, or the box's centre).
     pub fn new(
         campaign: &Campaign,
         space: &SearchSpace,
@@ -51,7 +51,7 @@ impl CmaSearch {
     ) -> Result<Self, OptimizerError> {
         let n = space.dim();
         let x0 = match campaign.search.start {
-            StartPoint::Table1 => space.unit_of(&Gains::default(), base),
+            StartPoint::Table1 => space.unit_of(&campaign.base_gains(), base),
             StartPoint::Center => vec![0.5; n],
         };
         let options = CmaOptions {

@@ -366,6 +366,7 @@ impl RunState {
                 solvers.push(kind.start(&campaign, &space, &base)?);
             }
         }
+        let base_gains = gain_table(&campaign.base_gains());
         Ok(Self {
             solver: SolverState {
                 stage: order[0],
@@ -375,7 +376,7 @@ impl RunState {
                 campaign,
                 model: StoredModel::new(base),
                 provenance,
-                base_gains: Some(gain_table(&Gains::default())),
+                base_gains: Some(base_gains),
                 space: Derived::with(space),
                 distribution: Derived::default(),
                 reflexes: Derived::default(),

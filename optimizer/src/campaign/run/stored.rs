@@ -9,7 +9,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Mutex, PoisonError};
 
 /// A full gain table as `(gain, value)` in table order (values as f64, exactly the f32 gains),
-/// then its schedule's non-zero Δ as `(schedule.<gain>.<signal>, Δ)`; serialised as
+/// then its schedule's non-zero Δ as `(schedule.<gain>.<signal>, Δ)` and its blend's non-zero
+/// words (`blend.<k>.gate.<input>`, `blend.<k>.shift.<gain>`); serialised as
 /// `[[name, value], ...]`.
 pub type GainTable = Vec<(ParamId, f64)>;
 
@@ -28,6 +29,9 @@ pub fn gain_table(g: &Gains) -> GainTable {
             }
         }
     }
+    for w in engine::schedule::blend_words(&g.blend) {
+        t.push((ParamId::Blend(w), f64::from(w.get(g))));
+    }
     t
 }
 
@@ -40,6 +44,7 @@ pub fn gains_of(table: &GainTable) -> Gains {
         match id {
             ParamId::Gain(id) => g.set(id, v as f32),
             ParamId::Schedule(id, sig) => g.schedule.set(id, sig, v as f32),
+            ParamId::Blend(w) => w.set(&mut g, v as f32),
             ParamId::Model(_) => {}
         }
     }
