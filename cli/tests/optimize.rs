@@ -444,11 +444,12 @@ fn a_co_design_campaign_writes_and_exports_its_model() {
 #[test]
 fn a_sigkilled_campaign_with_a_schedule_in_its_search_resumes_to_the_uninterrupted_best_toml() {
     let dir = scratch("sigkill");
-    // Two Δ of a gain schedule searched beside the gains.
+    // Two Δ of a gain schedule and a blend's gate searched beside the gains, from a base table
+    // whose blend shifts the swing.
     let with_schedule = tiny(5, 3.0).replace(
         "k_er = [0.0, 10.0]",
-        "k_er = [0.0, 10.0]\n\"schedule.u0.pitch\" = [-8.0, 8.0]\n\"schedule.knee_swing_offset.stumble\" = [-0.3, 0.3]",
-    );
+        "k_er = [0.0, 10.0]\n\"schedule.u0.pitch\" = [-8.0, 8.0]\n\"schedule.knee_swing_offset.stumble\" = [-0.3, 0.3]\n\"blend.0.gate.stumble\" = [-2.0, 2.0]",
+    ) + "\n[search.base]\nknee_kd = 0.2\n[search.base.blend.0]\nshift = { knee_swing_offset = 0.1 }\n";
     let campaign = write(&dir, "c.toml", &with_schedule);
     let whole = uninterrupted(&dir, &campaign);
 
@@ -484,6 +485,13 @@ fn a_sigkilled_campaign_with_a_schedule_in_its_search_resumes_to_the_uninterrupt
     assert!(
         best.contains("[schedule"),
         "the tuned table carries its schedule: {best}"
+    );
+    assert!(
+        best.contains("[blend.0.gate]\nstumble = ")
+            && best.contains("# searched in [-2.0, 2.0]")
+            && best.contains("[blend.0.shift]\nknee_swing_offset = 0.1\n")
+            && best.contains("knee_kd = 0.2\n"),
+        "the tuned table carries its base's blend and its searched gate: {best}"
     );
     // The exported CSV and Markdown list each searched Δ, with its bounds.
     for (format, row) in [("csv", ",true,-8.0,8.0"), ("md", "| [-8.0, 8.0] |")] {

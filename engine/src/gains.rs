@@ -301,6 +301,19 @@ impl Gains {
         crate::gains::validate_blend(&self.blend)
     }
 
+    /// The gains its schedule or its blend moves, once each, in table order (what the trace,
+    /// the MCAP file and the plots show over time).
+    pub fn moved_gains(&self) -> Vec<GainId> {
+        let by_schedule = self.schedule.moved_gains();
+        GainId::ALL
+            .iter()
+            .copied()
+            .filter(|&g| {
+                by_schedule.contains(&g) || (0..NGATES).any(|k| self.blend.shift(k, g) != 0.0)
+            })
+            .collect()
+    }
+
     /// Parses a gain table from TOML (`.toml`) or JSON text and validates it. Missing fields keep
     /// their Table 1 defaults.
     pub fn parse(text: &str, json: bool) -> Result<Self, ModelError> {

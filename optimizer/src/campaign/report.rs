@@ -11,7 +11,7 @@ use engine::{GAIN_BOUNDS, GainId, Gains};
 use crate::campaign::objective::Score;
 use crate::campaign::run::{CmaSearch, Progress, Record, Refinement, RunState, Stage, kind};
 use crate::plot::Csv;
-use crate::search::space::{ModelValues, ParamId};
+use crate::search::space::{BlendWord, ModelValues, ParamId};
 
 /// An export format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -235,6 +235,37 @@ pub fn best_toml(s: &RunState) -> String {
             let _ = writeln!(t, "{sig} = {}{note}", fmt_f32(f64::from(d)));
         }
     }
+    // The blend's gates and shifts, a table per gate (engine::gains::Blend).
+    for k in 0..engine::schedule::NGATES {
+        let searched = |w: BlendWord| space.bounds(ParamId::Blend(w));
+        let gate: Vec<_> = engine::schedule::GateInput::all()
+            .map(|i| (i, g.blend.gate(k, i)))
+            .filter(|&(i, v)| v != 0.0 || searched(BlendWord::Gate(k, i)).is_some())
+            .collect();
+        let shift: Vec<_> = engine::GainId::ALL
+            .iter()
+            .map(|&id| (id, g.blend.shift(k, id)))
+            .filter(|&(id, v)| v != 0.0 || searched(BlendWord::Shift(k, id)).is_some())
+            .collect();
+        let note = |w: BlendWord| match searched(w) {
+            Some((lo, hi)) => format!("  # searched in [{}, {}]", fmt_f32(lo), fmt_f32(hi)),
+            None => String::new(),
+        };
+        if !gate.is_empty() {
+            let _ = writeln!(t, "\n[blend.{k}.gate]");
+            for (i, v) in gate {
+                let n = note(BlendWord::Gate(k, i));
+                let _ = writeln!(t, "{i} = {}{n}", fmt_f32(f64::from(v)));
+            }
+        }
+        if !shift.is_empty() {
+            let _ = writeln!(t, "\n[blend.{k}.shift]");
+            for (id, v) in shift {
+                let n = note(BlendWord::Shift(k, id));
+                let _ = writeln!(t, "{id} = {}{n}", fmt_f32(f64::from(v)));
+            }
+        }
+    }
     t
 }
 
@@ -272,9 +303,11 @@ pub fn best_json(s: &RunState) -> String {
             )
         })
         .collect();
-    if !engine::schedule::is_zero(&g.schedule) {
-        let table = serde_json::to_value(g).expect("a gain table serialises");
-        body.push(format!("  \"schedule\": {}", table["schedule"]));
+    let table = serde_json::to_value(g).expect("a gain table serialises");
+    for section in ["schedule", "blend"] {
+        if let Some(v) = table.get(section) {
+            body.push(format!("  \"{section}\": {v}"));
+        }
     }
     format!("{{\n{}\n}}\n", body.join(",\n"))
 }

@@ -274,7 +274,7 @@ fn signals(samples: &[Sample], table: &Gains) -> (String, String) {
         .iter()
         .map(|&i| f64::from(samples[i].state.time))
         .collect();
-    let moved = table.schedule.moved_gains();
+    let moved = table.moved_gains();
     let table_words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(table));
     let mut rows: Vec<(String, String, Vec<f64>, Option<f64>)> = Vec::new();
     for sig in SignalId::ALL {
@@ -421,24 +421,18 @@ pub fn trace_header(table: &Gains) -> Vec<String> {
     cols.extend(LEG_NAMES.iter().map(|leg| format!("{leg}_foot_contact")));
     cols.push("push_force".into());
     cols.extend(SignalId::ALL.iter().map(|s| format!("sensed_{s}")));
-    cols.extend(
-        table
-            .schedule
-            .moved_gains()
-            .iter()
-            .map(|g| format!("gain_{g}")),
-    );
+    cols.extend(table.moved_gains().iter().map(|g| format!("gain_{g}")));
     cols
 }
 
 /// The trace CSV of one instance (`simulate --trace`): one row per step taken: time, q, qd,
 /// delivered hip and knee torques, N_Tr, Feed_e, Feed_f, the force sensor (fx, fz) per leg, the
 /// contact bit mask and the feet's contact bits, the push's force on the trunk (N), the sensed
-/// signals after the step (`sensed_<signal>`), and each gain the table's schedule moves as the
+/// signals after the step (`sensed_<signal>`), and each gain the table's schedule or blend moves as the
 /// controller ran it (`gain_<name>`).
 pub fn trace_csv(samples: &[Sample], table: &Gains) -> String {
     let mut csv = Csv::new(trace_header(table));
-    let scheduled = table.schedule.moved_gains();
+    let scheduled = table.moved_gains();
     for sample in samples {
         let (state, r) = (&sample.state, &sample.report);
         let mut row: Vec<String> = Vec::with_capacity(96);
