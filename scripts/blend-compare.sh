@@ -76,6 +76,16 @@ lines = [
 for label, d in rows:
     f = fam(d)
     lines.append(f"| {label} | {ci(d)} | " + " | ".join(pct(f[x]) for x in families) + " |")
+import tomllib
+lines += ["", "## The gates found", "",
+          "Each gate's bias and weights (per unit of the signal) in the tuned table: gate 0 weighs in",
+          "the step specialist, gate 1 the bumps specialist; a gate is open where the sum passes 1.", ""]
+for form in ["proprio", "preview"]:
+    for s in seeds:
+        t = tomllib.load(open(f"{out}/{form}-{s}/best.toml", "rb"))
+        for k, g in sorted(t.get("blend", {}).items()):
+            terms = ", ".join(f"{n} {v:+.3g}" for n, v in g.get("gate", {}).items())
+            lines.append(f"- {form}, seed {s}, gate {k}: {terms}")
 open("docs/src/results/blend.md", "w").write("\n".join(lines) + "\n")
 print("\n".join(lines))
 PY

@@ -144,6 +144,15 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
             lambda: quadcpg.simulate(gains={"schedule": {"knee_touchdown": {"stumble": 0.1}}}),
             "switch",
         ),
+        # So does a blend: a gate past the last, an input out of range.
+        (
+            lambda: quadcpg.simulate(gains={"blend": {"3": {"gate": {"bias": 1.0}}}}),
+            "blend.3",
+        ),
+        (
+            lambda: quadcpg.simulate(gains={"blend": {"0": {"gate": {"stumble": 9.0}}}}),
+            "blend.0.gate.stumble",
+        ),
     ],
 )
 def test_bad_input_raises_value_error_with_one_line(call, message):
