@@ -144,6 +144,7 @@ mod tests {
         RunLock::check_free(&d).unwrap();
         let again = RunLock::acquire(&d).unwrap();
         drop(again);
+        let _ = std::fs::remove_dir_all(&d);
     }
 
     #[test]
@@ -152,5 +153,6 @@ mod tests {
         RunLock::check_free(&d).unwrap();
         RunLock::check_free(&d.join("missing")).unwrap();
         assert_eq!(std::fs::read_dir(&d).unwrap().count(), 0);
+        let _ = std::fs::remove_dir_all(&d);
     }
 }
