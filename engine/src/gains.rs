@@ -592,23 +592,11 @@ impl Blend {
 
 /// True when every word of the blend is zero (−0 counts as zero): there is nothing to write.
 pub fn blend_is_zero(b: &Blend) -> bool {
-    blend_words(b).next().is_none()
-}
-
-/// The blend's non-zero words (named `blend.<k>.gate.<input>`, `blend.<k>.shift.<gain>`), gate
-/// by gate, inputs before shifts.
-pub fn blend_words(b: &Blend) -> impl Iterator<Item = crate::param::BlendWord> + '_ {
-    use crate::param::BlendWord;
-    (0..NGATES).flat_map(move |k| {
-        let gates = GateInput::all()
-            .filter(move |&i| b.gate(k, i) != 0.0)
-            .map(move |i| BlendWord::Gate(k, i));
-        let shifts = GainId::ALL
-            .iter()
-            .filter(move |&&g| b.shift(k, g) != 0.0)
-            .map(move |&g| BlendWord::Shift(k, g));
-        gates.chain(shifts)
-    })
+    b.gate
+        .iter()
+        .flatten()
+        .chain(b.shift.iter().flatten())
+        .all(|&d| d == 0.0)
 }
 
 /// Checks every gate input (finite, within [`GateInput::limit`]) and shift (finite, within the

@@ -175,7 +175,7 @@ pub fn without_schedule(what: &str, g: &Gains, tool: &str, why: &str) -> InputRe
     if let Some((gain, signal, _)) = g.schedule.deltas().next() {
         return refuse(format!("schedule.{gain}.{signal}"), "schedule");
     }
-    if let Some(word) = crate::gains::blend_words(&g.blend).next() {
+    if let Some(word) = crate::param::blend_words(&g.blend).next() {
         return refuse(word.to_string(), "blend");
     }
     Ok(())

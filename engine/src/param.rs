@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::gains::{GainId, Gains, GateInput, NGATES};
+use crate::gains::{Blend, GainId, Gains, GateInput, NGATES};
 use crate::model::Model;
 use crate::model_values::ModelValueId;
 use crate::senses::SignalId;
@@ -71,6 +71,21 @@ impl std::fmt::Display for BlendWord {
             Self::Shift(k, g) => write!(f, "{BLEND_PREFIX}{k}.shift.{g}"),
         }
     }
+}
+
+/// The blend's non-zero words (named `blend.<k>.gate.<input>`, `blend.<k>.shift.<gain>`), gate
+/// by gate, inputs before shifts.
+pub fn blend_words(b: &Blend) -> impl Iterator<Item = BlendWord> + '_ {
+    (0..NGATES).flat_map(move |k| {
+        let gates = GateInput::all()
+            .filter(move |&i| b.gate(k, i) != 0.0)
+            .map(move |i| BlendWord::Gate(k, i));
+        let shifts = GainId::ALL
+            .iter()
+            .filter(move |&&g| b.shift(k, g) != 0.0)
+            .map(move |&g| BlendWord::Shift(k, g));
+        gates.chain(shifts)
+    })
 }
 
 /// A gain of the table, a Δ of its schedule, a word of its blend, or a number of the model.

@@ -29,9 +29,10 @@ use crate::state::{FLAG_BLENDED, FLAG_SCHEDULED, NSIGNALS};
 
 pub use crate::gains::{
     Blend, BlendOf, GATE_INPUTS, GATE_LIMIT, GateInput, NGATES, NO_BLEND, Schedule, ScheduleOf,
-    UNSCHEDULABLE, ZERO, blend_is_zero, blend_words, blended, delta_limit, gate_weights, is_zero,
-    scheduled, table, validate, validate_blend,
+    UNSCHEDULABLE, ZERO, blend_is_zero, blended, delta_limit, gate_weights, is_zero, scheduled,
+    table, validate, validate_blend,
 };
+pub use crate::param::blend_words;
 
 /// `flags` with [`FLAG_BLENDED`] set where `gains`' blend has a non-zero shift, and
 /// [`FLAG_SCHEDULED`] where its schedule has a non-zero Δ or it blends; each cleared where it
