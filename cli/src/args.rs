@@ -458,6 +458,10 @@ pub struct BenchArgs {
     /// Seed of the instances' start spread (as in simulate).
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub seed: u64,
+    /// Gain table every instance runs, TOML or JSON (default Table 1): with a `[schedule]` or
+    /// `[blend]`, the bench times the scheduled step.
+    #[arg(long, value_name = "FILE")]
+    pub gains: Option<PathBuf>,
     /// How the CPU backend steps: auto (16 instances side by side on the instruction set this
     /// machine runs fastest, timed once per process; QUADCPG_SIMD=NAME names it instead), none
     /// (one at a time: the scalar reference path), or sse2, avx2, avx512 (16 lanes compiled for

@@ -12,7 +12,6 @@ mod inputs;
 mod output;
 mod provenance;
 mod section3;
-mod telemetry;
 
 use std::process::ExitCode;
 

@@ -24,14 +24,7 @@ pub fn run(a: &ExperimentArgs) -> CliResult<()> {
         }
     };
     let name = figure.name();
-    if figure == Figure::Entrainment {
-        engine::inputs::without_schedule(
-            "--gains",
-            &gains,
-            "experiment entrainment",
-            "it drives a pendulum, not the robot, and senses nothing",
-        )?;
-    }
+    figure.check_gains("--gains", &gains)?;
     // Flags these experiments cannot honour are refused (before anything is written), not ignored.
     if a.seed != 0 {
         return Err(bad(format!(

@@ -8,7 +8,7 @@ use std::process::{Command, Output};
 use serde_json::Value;
 
 mod common;
-use common::{quadcpg, stderr, stdout};
+use common::{csv_numbers, quadcpg, scheduled_walk, stderr, stdout};
 
 /// A fresh scratch directory for one test.
 fn scratch(name: &str) -> PathBuf {
@@ -222,6 +222,57 @@ fn bad_gains_and_reflexes_exit_2_naming_the_field() {
     }
     let o = quadcpg(&["simulate", "--reflexes", "tsr,bogus", "--duration", "0.1"]);
     assert_bad_input(&o, &["--reflexes", "bogus"]);
+}
+
+#[test]
+fn bad_schedules_and_blends_exit_2_naming_the_field() {
+    let dir = scratch("schedule-errors");
+    let cases = [
+        ("gain.toml", "[schedule]\nu00 = { pitch = 1.0 }\n", "u00"),
+        ("signal.toml", "[schedule]\nu0 = { pich = 1.0 }\n", "pich"),
+        (
+            "nan.toml",
+            "[schedule]\nu0 = { pitch = nan }\n",
+            "schedule.u0.pitch",
+        ),
+        (
+            "range.toml",
+            "[schedule]\nu0 = { pitch = 1e6 }\n",
+            "schedule.u0.pitch",
+        ),
+        (
+            "switch.toml",
+            "[schedule]\nknee_touchdown = { stumble = 0.1 }\n",
+            "schedule.knee_touchdown.stumble",
+        ),
+        (
+            "gate.toml",
+            "[blend.0]\ngate = { bias = 1e3 }\nshift = { u0 = 1.0 }\n",
+            "blend.0.gate.bias",
+        ),
+    ];
+    for (name, text, field) in cases {
+        let path = write(&dir, name, text);
+        let simulate = quadcpg(&["simulate", "--gains", &path, "--duration", "0.1"]);
+        assert_bad_input(&simulate, &[name, field]);
+        let evaluate = quadcpg(&["evaluate", "--gains", &path, "--episodes", "1"]);
+        assert_bad_input(&evaluate, &[name, field]);
+    }
+    // Tools that run no sensed robot refuse a schedule rather than ignore it, naming its Δ.
+    let scheduled = write(&dir, "ok.toml", "[schedule]\nu0 = { pitch = 1.0 }\n");
+    let o = quadcpg(&["cpg", "--gains", &scheduled, "--duration", "0.1"]);
+    assert_bad_input(&o, &["schedule.u0.pitch", "cpg"]);
+    let out = dir.join("entrainment");
+    let o = quadcpg(&[
+        "experiment",
+        "entrainment",
+        "--gains",
+        &scheduled,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_bad_input(&o, &["schedule.u0.pitch", "entrainment"]);
+    assert!(!out.exists(), "nothing written for refused input");
 }
 
 #[test]
@@ -501,9 +552,10 @@ fn bench_reports_its_throughput() {
     );
 }
 
-#[test]
-fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results() {
-    let v = json_of(&[
+/// `bench --compare` of 20 robots for 300 steps on random terrain on the SSE2 lanes, with
+/// `extra` arguments.
+fn bench_compare_sse2(extra: &[&str]) -> Value {
+    let mut args = vec![
         "bench",
         "--batch",
         "20",
@@ -517,7 +569,14 @@ fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results()
         "--terrain",
         "random:3:0.8",
         "--json",
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    json_of(&args)
+}
+
+#[test]
+fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results() {
+    let v = bench_compare_sse2(&[]);
     assert_eq!(v["lanes"], 16);
     assert_eq!(v["simd"], "sse2");
     assert!(v["adapter"].as_str().unwrap().contains("16 lanes (SSE2)"));
@@ -544,6 +603,37 @@ fn bench_compare_times_the_scalar_path_beside_the_lanes_with_identical_results()
     assert_eq!(v["lanes"], 1);
     assert_eq!(v["simd"], "none");
     assert!(v["adapter"].as_str().unwrap().contains("scalar"));
+}
+
+#[test]
+fn bench_times_a_scheduled_table_and_its_lanes_match_the_scalar_path() {
+    let dir = scratch("bench-gains");
+    let gains = write(
+        &dir,
+        "scheduled.toml",
+        "[schedule]\nu0 = { pitch = 5.0, stumble = 1.0 }\n[blend.0]\ngate = { bias = 0.5, pitch = 2.0 }\nshift = { k_tsr = 3.0 }\n",
+    );
+    let v = bench_compare_sse2(&["--gains", &gains]);
+    assert_eq!(v["scheduled"], true, "{v}");
+    assert_eq!(v["gains"], gains.as_str());
+    assert_eq!(v["compare"]["identical"], true, "{v}");
+    let plain = json_of(&[
+        "bench",
+        "--batch",
+        "4",
+        "--steps",
+        "20",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    assert_eq!(plain["scheduled"], false);
+    assert!(plain["gains"].is_null());
+    let bad = write(&dir, "bad.toml", "[schedule]\nu0 = { pich = 1.0 }\n");
+    assert_bad_input(
+        &quadcpg(&["bench", "--backend", "cpu", "--gains", &bad]),
+        &["bad.toml", "schedule.u0.pich"],
+    );
 }
 
 #[test]
@@ -946,6 +1036,14 @@ fn animated_values(svg: &str, id: &str) -> Vec<Vec<(f64, f64)>> {
         .collect()
 }
 
+/// The trace row of each keyframe of an animation (`data-frame-steps`).
+fn frame_steps(svg: &str) -> Vec<usize> {
+    attr(svg, "data-frame-steps")
+        .split(' ')
+        .map(|s| s.parse().unwrap())
+        .collect()
+}
+
 fn attr<'a>(svg: &'a str, name: &str) -> &'a str {
     let a = svg.find(&format!("{name}=\"")).expect("attribute present") + name.len() + 2;
     &svg[a..a + svg[a..].find('"').unwrap()]
@@ -973,21 +1071,9 @@ fn simulate_animate_keyframes_map_back_to_the_trace() {
     let svg = std::fs::read_to_string(&svg_path).unwrap();
     assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
     assert!(svg.trim_end().ends_with("</svg>"));
-    let csv = std::fs::read_to_string(&csv_path).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| {
-            l.split(',')
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    let steps: Vec<usize> = attr(&svg, "data-frame-steps")
-        .split(' ')
-        .map(|s| s.parse().unwrap())
-        .collect();
+    let (header, rows) = csv_numbers(&std::fs::read_to_string(&csv_path).unwrap());
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let steps = frame_steps(&svg);
     let times: Vec<f64> = attr(&svg, "data-frame-times")
         .split(' ')
         .map(|s| s.parse().unwrap())
@@ -1036,6 +1122,86 @@ fn simulate_animate_keyframes_map_back_to_the_trace() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--animate"), "{}", stderr(&o));
+}
+
+/// The `values` of the `<animate attributeName="{attribute}">` inside the element with `id`.
+fn animated_numbers(svg: &str, id: &str, attribute: &str) -> Vec<f64> {
+    let at = svg.find(&format!("id=\"{id}\"")).expect("element present");
+    let rest = &svg[at..at + rest_end(&svg[at..])];
+    let a = rest
+        .find(&format!("attributeName=\"{attribute}\""))
+        .expect("attribute animated");
+    let v = rest[a..].find("values=\"").unwrap() + a + 8;
+    let end = rest[v..].find('"').unwrap();
+    rest[v..v + end]
+        .split(';')
+        .map(|x| x.parse().unwrap())
+        .collect()
+}
+
+/// Where the element starting `svg` closes.
+fn rest_end(svg: &str) -> usize {
+    svg.find("</rect>").unwrap_or(svg.len())
+}
+
+#[test]
+fn the_animations_bars_show_each_signal_and_each_scheduled_gain_as_the_trace_says() {
+    use optimizer::plot::animation::{BAR_W, BAR_X};
+    let dir = scratch("animate-bars");
+    let (svg_path, csv_path) = (dir.join("walk.svg"), dir.join("walk.csv"));
+    scheduled_walk(
+        &dir,
+        &[
+            "--animate",
+            svg_path.to_str().unwrap(),
+            "--trace",
+            csv_path.to_str().unwrap(),
+        ],
+    );
+    let svg = std::fs::read_to_string(&svg_path).unwrap();
+    let (header, rows) = csv_numbers(&std::fs::read_to_string(&csv_path).unwrap());
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let steps = frame_steps(&svg);
+    assert_eq!(svg.matches("data-signal=").count(), 7, "a bar per signal");
+    assert_eq!(
+        svg.matches("data-gain=").count(),
+        2,
+        "a bar per moved gain, no other"
+    );
+    // A gain's bar is its value within its bounds, a full bar at the upper one.
+    let u0 = animated_numbers(&svg, "bar-gain-u0", "width");
+    assert_eq!(u0.len(), steps.len());
+    let (lo, hi) = engine::GainId::u0.bounds();
+    for (k, &r) in steps.iter().enumerate() {
+        let shown = f64::from(lo) + u0[k] / f64::from(BAR_W) * f64::from(hi - lo);
+        let ran = rows[r][col("gain_u0")];
+        assert!(
+            (shown - ran).abs() < 1e-3,
+            "frame {k}: u0 {shown} against {ran}"
+        );
+    }
+    assert!(
+        u0.iter().any(|w| (w - u0[0]).abs() > 1e-3),
+        "the step ahead moves the drive's bar"
+    );
+    // A signal's bar runs from the centre line, right when positive, as its value over its
+    // scale.
+    let pitch = engine::senses::SIGNALS[engine::senses::SignalId::Pitch as usize];
+    let (xs, ws) = (
+        animated_numbers(&svg, "bar-signal-pitch", "x"),
+        animated_numbers(&svg, "bar-signal-pitch", "width"),
+    );
+    let centre = f64::from(BAR_X + 0.5 * BAR_W);
+    for (k, &r) in steps.iter().enumerate() {
+        let signed = if xs[k] < centre - 1e-6 { -ws[k] } else { ws[k] };
+        let shown = signed / (0.5 * f64::from(BAR_W)) * f64::from(pitch.scale);
+        let sensed =
+            rows[r][col("sensed_pitch")].clamp(-f64::from(pitch.scale), f64::from(pitch.scale));
+        assert!(
+            (shown - sensed).abs() < 1e-4 * f64::from(pitch.scale) + 1e-4,
+            "frame {k}: pitch {shown} against {sensed}"
+        );
+    }
 }
 
 #[test]

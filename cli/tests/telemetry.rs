@@ -6,12 +6,8 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::process::Command;
 
-fn quadcpg(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_quadcpg"))
-        .args(args)
-        .output()
-        .expect("the quadcpg binary runs")
-}
+mod common;
+use common::{csv_cells, csv_numbers, quadcpg, scheduled_walk};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("telemetry-{name}"));
@@ -20,13 +16,14 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-const TOPICS: [&str; 8] = [
+const TOPICS: [&str; 9] = [
     "/body",
     "/joints",
     "/cpg",
     "/reflexes",
     "/contacts",
     "/push",
+    "/signals",
     "/scene",
     "/metrics",
 ];
@@ -78,6 +75,7 @@ fn recording_round_trips_through_the_rust_reader_with_a_message_per_stride() {
         "/reflexes",
         "/contacts",
         "/push",
+        "/signals",
     ] {
         assert_eq!(counts[t], 400, "{t}");
     }
@@ -90,6 +88,71 @@ fn recording_round_trips_through_the_rust_reader_with_a_message_per_stride() {
     assert_eq!(summary.channels.len(), TOPICS.len());
     assert_eq!(summary.metadata_indexes.len(), 1, "the provenance record");
     assert_eq!(summary.metadata_indexes[0].name, "provenance");
+}
+
+#[test]
+fn the_recordings_signals_channel_carries_the_traces_signals_and_scheduled_gains() {
+    let dir = scratch("signals");
+    let (file, trace) = (dir.join("walk.mcap"), dir.join("trace.csv"));
+    scheduled_walk(
+        &dir,
+        &[
+            "--record",
+            file.to_str().unwrap(),
+            "--record-stride",
+            "7",
+            "--trace",
+            trace.to_str().unwrap(),
+        ],
+    );
+    let (header, rows) = csv_cells(&std::fs::read_to_string(&trace).unwrap());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let bytes = std::fs::read(&file).unwrap();
+    let mut seen = 0;
+    let mut moved = false;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "/signals" {
+            continue;
+        }
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        // Every 7th step is recorded: message n is the trace's row 7n.
+        let row = &rows[7 * seen];
+        let at = |name: &str| row[col(name)].parse::<f32>().unwrap();
+        assert_eq!(v["t"].as_f64().unwrap() as f32, at("time"));
+        let sensed = v["sensed"].as_object().unwrap();
+        assert_eq!(sensed.len(), 7, "every signal: {sensed:?}");
+        for (name, x) in sensed {
+            assert_eq!(
+                x.as_f64().unwrap() as f32,
+                at(&format!("sensed_{name}")),
+                "{name}"
+            );
+        }
+        let scheduled = v["scheduled"].as_object().unwrap();
+        let names: Vec<&str> = scheduled.keys().map(String::as_str).collect();
+        assert_eq!(
+            names,
+            ["k_tsr", "u0"],
+            "the gains the schedule moves, and no other"
+        );
+        for (name, x) in scheduled {
+            assert_eq!(
+                x.as_f64().unwrap() as f32,
+                at(&format!("gain_{name}")),
+                "{name}"
+            );
+        }
+        assert_eq!(
+            v["table"]["u0"].as_f64(),
+            Some(8.5),
+            "the table's own drive"
+        );
+        moved |= scheduled["u0"].as_f64().unwrap() > 8.5 + 0.3;
+        seen += 1;
+    }
+    assert_eq!(seen, rows.len().div_ceil(7));
+    assert!(moved, "the step ahead raised the drive in the recording");
 }
 
 const PY_READER: &str = r#"
@@ -265,36 +328,13 @@ fn plot_into_a_path_that_is_a_file_is_bad_input_and_the_file_survives() {
 fn the_signals_plot_shows_each_signal_and_each_scheduled_gain_as_its_csv_says() {
     let dir = scratch("plot-signals");
     let plots = dir.join("plots");
-    let gains = dir.join("scheduled.toml");
-    std::fs::write(
-        &gains,
-        "[schedule]\nu0 = { pitch = 5.0, preview_rise = 20.0 }\nk_tsr = { stumble = 2.0 }\n",
-    )
-    .unwrap();
-    let o = quadcpg(&[
-        "simulate",
-        "--terrain",
-        "step:0.03",
-        "--duration",
-        "3",
-        "--gains",
-        gains.to_str().unwrap(),
-        "--plot",
-        plots.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    scheduled_walk(&dir, &["--plot", plots.to_str().unwrap()]);
     let svg = std::fs::read_to_string(plots.join("signals.svg")).unwrap();
-    let csv = std::fs::read_to_string(plots.join("signals.csv")).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let (header, rows) = csv_numbers(&std::fs::read_to_string(plots.join("signals.csv")).unwrap());
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     // time, the seven signals, then the two gains the schedule moves (once each), in table order.
     assert_eq!(header.len(), 1 + 7 + 2, "{header:?}");
     assert_eq!(&header[8..], ["gain_u0", "gain_k_tsr"]);
-    let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
     for name in ["sensed_pitch", "sensed_preview_rise", "gain_u0"] {
         assert_plotted_as_in_csv(&svg, &header, &rows, name);
     }

@@ -186,6 +186,7 @@ pub(crate) fn section3<'py>(
     use optimizer::experiments::section3::{Figure, run};
     let figure = Figure::from_name(name).map_err(|e| bad(format!("name: {e}")))?;
     let (gains, model, _) = gains_model_steps(gains, model, duration)?;
+    figure.check_gains("gains", &gains).map_err(bad_input)?;
     let starts = input::at_least_one("starts", starts, "").map_err(bad_input)?;
     let figure_of = |b: &mut dyn Backend| run(figure, b, &model, &gains, starts, duration);
     let out = on_backend(py, backend, threads, simd, figure_of, runtime_error)?;

@@ -131,10 +131,19 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
                                      terrain="step:0.15"),
             "more than the model's leg",
         ),
-        # A schedule names its field: an unknown signal, a Δ out of range, a switch.
+        # A schedule names its field: an unknown gain or signal, a non-finite Δ, a Δ out of
+        # range, a switch.
+        (
+            lambda: quadcpg.simulate(gains={"schedule": {"u00": {"pitch": 1.0}}}),
+            "u00",
+        ),
         (
             lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pich": 1.0}}}),
             "schedule.u0.pich",
+        ),
+        (
+            lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pitch": float("nan")}}}),
+            "schedule.u0.pitch",
         ),
         (
             lambda: quadcpg.simulate(gains={"schedule": {"u0": {"pitch": 1e6}}}),
@@ -143,6 +152,12 @@ def test_gains_and_models_come_from_dicts_or_the_same_files(tmp_path):
         (
             lambda: quadcpg.simulate(gains={"schedule": {"knee_touchdown": {"stumble": 0.1}}}),
             "switch",
+        ),
+        # The entrainment drives a pendulum and senses nothing: a schedule is refused, not
+        # ignored.
+        (
+            lambda: quadcpg.section3("entrainment", gains={"schedule": {"u0": {"pitch": 1.0}}}),
+            "gains: schedule.u0.pitch: experiment entrainment cannot use a [schedule]",
         ),
         # So does a blend: a gate past the last, an input out of range.
         (

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use engine::controller::REFLEX_ALL;
-use engine::{Backend, ControllerKind, Gains, InstanceParams, Model, ModelConsts};
+use engine::{Backend, ControllerKind, InstanceParams, Model, ModelConsts};
 use serde::Serialize;
 
 use crate::args::BackendChoice;
@@ -12,7 +12,7 @@ use crate::args::BenchArgs;
 use crate::error::CliResult;
 use crate::error::bad;
 use crate::inputs::{
-    build_setups, build_terrains, check_backend, parse_simd, start_backend, start_cpu,
+    build_setups, build_terrains, check_backend, load_gains, parse_simd, start_backend, start_cpu,
 };
 use crate::output::{print_json, print_stdout};
 use engine::starts::instance_starts;
@@ -43,6 +43,10 @@ struct BenchOut<'a> {
     simd: Option<&'static str>,
     terrain: &'a str,
     seed: u64,
+    /// The gain table's file (`null`: Table 1) …
+    gains: Option<String>,
+    /// … and whether it schedules its gains (a `[schedule]` or a `[blend]`).
+    scheduled: bool,
     /// How the CPU path was chosen: `--simd` (named), `QUADCPG_SIMD`, or `measurement` (with
     /// each lane path's timing).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -163,7 +167,9 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         reflexes: REFLEX_ALL,
     };
     let starts = instance_starts(a.seed, n);
-    let setups = build_setups(&c, &terrains, &set, base, Gains::default(), &starts, None);
+    let gains = load_gains(a.gains.as_deref())?;
+    let scheduled = engine::schedule::flags_for(0, &gains) != 0;
+    let setups = build_setups(&c, &terrains, &set, base, gains, &starts, None);
 
     let cpu_only = a.simd.trim() != "auto" || a.compare;
     if cpu_only && a.device.backend != BackendChoice::Cpu {
@@ -225,13 +231,20 @@ pub fn run(a: &BenchArgs) -> CliResult<()> {
         simd_pick: cpu_path.map(|p| SimdPick::of(&a.simd, p)),
         terrain: terrains.name(),
         seed: a.seed,
+        gains: a.gains.as_ref().map(|p| p.display().to_string()),
+        scheduled,
         compare,
     };
     if a.json {
         return print_json(&out);
     }
+    let table = match (&out.gains, out.scheduled) {
+        (None, _) => String::new(),
+        (Some(f), true) => format!(" with {f} (scheduled)"),
+        (Some(f), false) => format!(" with {f}"),
+    };
     let mut text = format!(
-        "{} ({}): {} instances x {} steps on {} in {:.3} s = {:.3e} instance-steps/s\n",
+        "{} ({}): {} instances x {} steps on {}{table} in {:.3} s = {:.3e} instance-steps/s\n",
         out.backend,
         out.adapter,
         out.batch,

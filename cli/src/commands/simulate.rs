@@ -16,7 +16,6 @@ use crate::inputs::{
 };
 use crate::output::{check_output_path, note, opt, print_json, print_stdout, write_output};
 use crate::provenance::provenance;
-use crate::telemetry::{samples_of, write_mcap};
 use engine::starts::instance_starts;
 use optimizer::plot::plots;
 
@@ -161,7 +160,7 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
         let trace = backend
             .trace(&c, &set, &setups[0], steps, 1)
             .map_err(anyhow::Error::new)?;
-        let samples = samples_of(&c, &set, &setups[0], &trace);
+        let samples = optimizer::plot::samples_of(&c, &set, &setups[0], &trace);
         let (state, metrics) = trace.last().map_or_else(
             || (setups[0].state, setups[0].fresh_metrics()),
             |r| (r.state, r.metrics),
@@ -210,15 +209,16 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
                 ),
             ]);
             let metrics_json = serde_json::to_value(&episode).map_err(anyhow::Error::new)?;
-            let bytes = write_mcap(
+            let bytes = optimizer::plot::write_mcap(
                 &c,
                 profile,
+                &setups[0].gains,
                 &samples,
                 a.record_stride as usize,
                 &prov,
                 &metrics_json,
             )
-            .map_err(|e| e.context("cannot write the MCAP recording"))?;
+            .map_err(|e| anyhow::Error::new(e).context("cannot write the MCAP recording"))?;
             write_output("--record", path, &bytes)?;
         }
         if let Some(path) = &a.animate {
@@ -228,7 +228,8 @@ pub fn run(a: &SimulateArgs) -> CliResult<()> {
                 a.duration,
                 reflex_list(reflexes)
             );
-            let svg = optimizer::plot::animation_svg(&c, profile, &samples, &title);
+            let svg =
+                optimizer::plot::animation_svg(&c, profile, &setups[0].gains, &samples, &title);
             write_output("--animate", path, svg.as_bytes())?;
         }
         if let Some(dir) = &a.plot {

@@ -4,13 +4,19 @@
 //! [`FRAME_S`] of the trace; the view follows the trunk. Every keyframe is a state of the trace:
 //! the root carries `data-frame-times` (s) and `data-frame-steps` (the trace row of each
 //! keyframe), so that a reader or a test can map a frame back to its row.
+//!
+//! Beside the robot, in the view's top-left corner, a bar per sensed signal (its value over its
+//! scale, from a centre line) and per gain the table's schedule or blend moves (its value within
+//! its bounds, the table's own value ticked): each bar carries its name and scale so that its
+//! keyframes map back to the trace's `sensed_*` and `gain_*` columns.
 
 use std::fmt::Write as _;
 
-use engine::ModelConsts;
 use engine::kinematics::{kinematics, trunk_corner};
 use engine::model::NLEGS;
+use engine::senses::SIGNALS;
 use engine::terrains::Profile;
+use engine::{Gains, ModelConsts};
 
 use super::{Sample, escape};
 
@@ -20,6 +26,13 @@ pub const FRAME_S: f32 = 0.04;
 const VIEW_W: f32 = 1.6;
 /// m: the height of the view.
 const VIEW_H: f32 = 0.8;
+
+/// m (in the view's units): a full bar's length (a signal at its scale, a gain at its upper bound).
+pub const BAR_W: f32 = 0.3;
+/// m: where the bars start, right of their labels (a signal's centre line is half a bar on).
+pub const BAR_X: f32 = 0.19;
+/// m: the rows of the bars, top to bottom.
+const BAR_ROW: f32 = 0.03;
 
 /// Leg names in leg order, with their stroke colours (fore legs blue, hind legs red; the far
 /// side lighter).
@@ -41,10 +54,11 @@ fn pt(s: &mut String, x: f32, z: f32) {
     let _ = write!(s, "{:.4},{:.4} ", x, -z);
 }
 
-/// The animated SVG of `samples` (one per step of instance 0) over `profile`.
+/// The animated SVG of `samples` (one per step of instance 0) over `profile`, run with `table`.
 pub fn animation_svg(
     c: &ModelConsts,
     profile: &Profile,
+    table: &Gains,
     samples: &[Sample],
     title: &str,
 ) -> String {
@@ -54,6 +68,8 @@ pub fn animation_svg(
     let mut trunk = Vec::with_capacity(n);
     let mut legs: Vec<Vec<String>> = (0..NLEGS).map(|_| Vec::with_capacity(n)).collect();
     let mut views = Vec::with_capacity(n);
+    // The view's top-left corner per keyframe (the bars follow it).
+    let mut corners = Vec::with_capacity(n);
     // The push, while it acts: a red line from the trunk's centre along it (2 mm per newton).
     let mut push = Vec::with_capacity(n);
     let mut pushed_frames = Vec::new();
@@ -82,11 +98,9 @@ pub fn animation_svg(
             legs[i].push(p.trim_end().to_string());
         }
         let (x, z) = (st.q[0], profile.height_at(st.q[0]));
-        views.push(format!(
-            "{:.4} {:.4} {VIEW_W} {VIEW_H}",
-            x - 0.5 * VIEW_W,
-            -(z + 0.6 * VIEW_H)
-        ));
+        let corner = (x - 0.5 * VIEW_W, -(z + 0.6 * VIEW_H));
+        views.push(format!("{:.4} {:.4} {VIEW_W} {VIEW_H}", corner.0, corner.1));
+        corners.push(corner);
     }
     let times: Vec<String> = rows
         .iter()
@@ -166,6 +180,7 @@ pub fn animation_svg(
     for i in [0, 2] {
         leg_line(&mut s, i, &legs[i], &anim);
     }
+    bars(&mut s, samples, &rows, &corners, table, &anim);
     if !pushed_frames.is_empty() {
         let _ = writeln!(
             s,
@@ -187,4 +202,116 @@ fn leg_line(s: &mut String, i: usize, frames: &[String], anim: &dyn Fn(&str, &[S
         frames.first().cloned().unwrap_or_default(),
         anim("points", frames)
     );
+}
+
+/// The signals' and the moved gains' bars, in a group that follows the view's corner.
+fn bars(
+    s: &mut String,
+    samples: &[Sample],
+    rows: &[usize],
+    corners: &[(f32, f32)],
+    table: &Gains,
+    anim: &dyn Fn(&str, &[String]) -> String,
+) {
+    let corner: Vec<String> = corners
+        .iter()
+        .map(|(x, y)| format!("{:.4},{:.4}", x + 0.02, y + 0.02))
+        .collect();
+    let moved = table.moved_gains();
+    let rows_n = SIGNALS.len() + moved.len();
+    let _ = writeln!(
+        s,
+        "<g id=\"bars\" font-family=\"sans-serif\" font-size=\"0.018\" transform=\"translate({})\">",
+        corner.first().cloned().unwrap_or_else(|| "0,0".into())
+    );
+    if corner.len() > 1 {
+        let _ = writeln!(
+            s,
+            "<animateTransform attributeName=\"transform\" type=\"translate\" dur=\"{:.3}s\" repeatCount=\"indefinite\" values=\"{}\"/>",
+            corner.len() as f32 * FRAME_S,
+            corner.join(";")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<rect x=\"0\" y=\"0\" width=\"{:.3}\" height=\"{:.3}\" fill=\"#ffffff\" fill-opacity=\"0.75\"/>",
+        BAR_X + BAR_W + 0.01,
+        BAR_ROW * rows_n as f32 + 0.01
+    );
+    let label_x = 0.005;
+    let bar_x = BAR_X;
+    for (k, sig) in SIGNALS.iter().enumerate() {
+        let y = 0.005 + BAR_ROW * k as f32;
+        let centre = bar_x + 0.5 * BAR_W;
+        // From the centre line: right for a positive value, left for a negative; at most half the
+        // bar either way (the value clamped to its scale).
+        let half: Vec<f32> = rows
+            .iter()
+            .map(|&r| {
+                let v = samples[r].neural.sensed[sig.id as usize] / sig.scale;
+                0.5 * BAR_W * v.clamp(-1.0, 1.0)
+            })
+            .collect();
+        let xs: Vec<String> = half
+            .iter()
+            .map(|h| format!("{:.5}", centre + h.min(0.0)))
+            .collect();
+        let ws: Vec<String> = half.iter().map(|h| format!("{:.5}", h.abs())).collect();
+        let _ = writeln!(
+            s,
+            "<text x=\"{label_x}\" y=\"{:.4}\">{}</text>",
+            y + 0.016,
+            escape(sig.name)
+        );
+        let _ = writeln!(
+            s,
+            "<line x1=\"{centre:.4}\" y1=\"{y:.4}\" x2=\"{centre:.4}\" y2=\"{:.4}\" stroke=\"#888\" stroke-width=\"0.002\"/>",
+            y + 0.02
+        );
+        let _ = writeln!(
+            s,
+            "<rect id=\"bar-signal-{}\" data-signal=\"{}\" data-scale=\"{}\" x=\"{}\" y=\"{y:.4}\" width=\"{}\" height=\"0.02\" fill=\"#4a7bb7\">{}{}</rect>",
+            sig.name,
+            sig.name,
+            sig.scale,
+            xs.first().cloned().unwrap_or_default(),
+            ws.first().cloned().unwrap_or_default(),
+            anim("x", &xs),
+            anim("width", &ws)
+        );
+    }
+    let own: &[f32] = bytemuck::cast_slice(std::slice::from_ref(table));
+    for (k, g) in moved.iter().enumerate() {
+        let y = 0.005 + BAR_ROW * (SIGNALS.len() + k) as f32;
+        let (lo, hi) = g.bounds();
+        let frac = |v: f32| ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+        let ws: Vec<String> = rows
+            .iter()
+            .map(|&r| {
+                let ran: &[f32] =
+                    bytemuck::cast_slice(std::slice::from_ref(&samples[r].report.gains));
+                format!("{:.5}", BAR_W * frac(ran[*g as usize]))
+            })
+            .collect();
+        let tick = bar_x + BAR_W * frac(own[*g as usize]);
+        let _ = writeln!(
+            s,
+            "<text x=\"{label_x}\" y=\"{:.4}\">{}</text>",
+            y + 0.016,
+            escape(g.name())
+        );
+        let _ = writeln!(
+            s,
+            "<rect id=\"bar-gain-{g}\" data-gain=\"{g}\" data-bounds=\"{lo} {hi}\" x=\"{bar_x}\" y=\"{y:.4}\" width=\"{}\" height=\"0.02\" fill=\"#c0703a\">{}</rect>",
+            ws.first().cloned().unwrap_or_default(),
+            anim("width", &ws)
+        );
+        let _ = writeln!(
+            s,
+            "<line data-table=\"{g}\" x1=\"{tick:.4}\" y1=\"{:.4}\" x2=\"{tick:.4}\" y2=\"{:.4}\" stroke=\"#222\" stroke-width=\"0.003\"/>",
+            y - 0.002,
+            y + 0.022
+        );
+    }
+    s.push_str("</g>\n");
 }

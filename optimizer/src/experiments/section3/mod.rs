@@ -47,6 +47,20 @@ impl Figure {
         }
     }
 
+    /// Refuses, for `what` (`--gains`, `gains`), a table this figure would run without its
+    /// schedule or blend: the entrainment drives a pendulum from the held trunk and senses nothing.
+    pub fn check_gains(self, what: &str, gains: &Gains) -> engine::inputs::InputResult<()> {
+        if self != Figure::Entrainment {
+            return Ok(());
+        }
+        engine::inputs::without_schedule(
+            what,
+            gains,
+            "experiment entrainment",
+            "it drives a pendulum, not the robot, and senses nothing",
+        )
+    }
+
     /// The figure called `name`; the error lists every name.
     pub fn from_name(name: &str) -> Result<Self, String> {
         Self::ALL

@@ -1,16 +1,19 @@
-//! Telemetry of one instance: stepping it with every step's measurements kept, and writing them
-//! as MCAP (zstd chunks, JSON-schema channels, Foxglove's `foxglove.SceneUpdate` for the robot
-//! and the terrain) with a provenance metadata record.
+//! The recording of one instance (`simulate --record FILE.mcap`): stepping it with every step's
+//! measurements kept ([`samples_of`]), and writing them as MCAP ([`write_mcap`]: zstd chunks,
+//! JSON-schema channels, Foxglove's `foxglove.SceneUpdate` for the robot and the terrain, the
+//! sensed signals with the gains the schedule moves) with a provenance metadata record.
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
 
 use engine::model::{COORDINATE_NAMES, LEG_NAMES};
+use engine::senses::{SIGNALS, SignalId};
 use engine::state::foot_slot;
 use engine::terrains::{Profile, TerrainSet};
-use engine::{EpisodeResult, EpisodeSetup, ModelConsts, NLEGS, State, TerrainView, step};
-use optimizer::plot::{Sample, supporting};
+use engine::{EpisodeResult, EpisodeSetup, Gains, ModelConsts, NLEGS, State, TerrainView, step};
 use serde_json::{Value, json};
+
+use super::{Sample, supporting};
 
 /// The samples of one instance's observed run ([`engine::Backend::trace`] with a snapshot after
 /// every step): one per step taken (a step the engine discarded as diverged, and steps after the
@@ -188,15 +191,58 @@ fn terrain_scene(profile: &Profile, t_ns: u64) -> Value {
     json!({"deletions": [], "entities": [entity("terrain", t_ns, vec![], vec![line(points, [0.5, 0.5, 0.5, 1.0], 0.01)])]})
 }
 
-/// Writes the samples of instance 0 (every `stride`-th step, and the last metrics) as MCAP.
+/// The `/signals` message of one sample: every sensed signal after the step, and each gain that
+/// `table`'s schedule or blend moves as the controller ran it, beside the table's own value.
+pub fn signals_message(sample: &Sample, table: &Gains) -> Value {
+    let sensed: serde_json::Map<String, Value> = SignalId::ALL
+        .iter()
+        .map(|&s| (s.to_string(), json!(sample.neural.sensed[s as usize])))
+        .collect();
+    let ran: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&sample.report.gains));
+    let own: &[f32] = bytemuck::cast_slice(std::slice::from_ref(table));
+    let (mut scheduled, mut base) = (serde_json::Map::new(), serde_json::Map::new());
+    for g in table.moved_gains() {
+        scheduled.insert(g.to_string(), json!(ran[g as usize]));
+        base.insert(g.to_string(), json!(own[g as usize]));
+    }
+    json!({"t": sample.state.time, "sensed": sensed, "scheduled": scheduled, "table": base})
+}
+
+/// The `/signals` channel's schema: each signal with its unit and filter named.
+fn signals_schema() -> Vec<u8> {
+    let sensed: serde_json::Map<String, Value> = SIGNALS
+        .iter()
+        .map(|s| {
+            let what = format!("{}, time constant {} s", s.unit, s.tau);
+            (
+                s.name.to_string(),
+                json!({"type": "number", "description": what}),
+            )
+        })
+        .collect();
+    let gains = json!({"type": "object", "additionalProperties": {"type": "number"}});
+    object_schema(
+        "quadcpg.Signals",
+        json!({
+            "t": {"type": "number", "description": "s"},
+            "sensed": {"type": "object", "properties": sensed},
+            "scheduled": gains.clone(),
+            "table": gains,
+        }),
+    )
+}
+
+/// Writes the samples of instance 0 (every `stride`-th step, and the last metrics) as MCAP;
+/// `table` is the gain table it ran (its `/signals` channel names the gains it moves).
 pub fn write_mcap(
     c: &ModelConsts,
     profile: &Profile,
+    table: &Gains,
     samples: &[Sample],
     stride: usize,
     provenance: &BTreeMap<String, String>,
     metrics_json: &Value,
-) -> anyhow::Result<Vec<u8>> {
+) -> Result<Vec<u8>, mcap::McapError> {
     use mcap::records::{MessageHeader, Metadata};
     let mut buf = Cursor::new(Vec::new());
     let opts = mcap::WriteOptions::new()
@@ -209,9 +255,9 @@ pub fn write_mcap(
                    topic: &str,
                    name: &str,
                    schema: Vec<u8>|
-     -> anyhow::Result<u16> {
+     -> Result<u16, mcap::McapError> {
         let sid = w.add_schema(name, "jsonschema", &schema)?;
-        Ok(w.add_channel(sid, topic, "json", &no_meta)?)
+        w.add_channel(sid, topic, "json", &no_meta)
     };
     let body = channel(
         &mut w,
@@ -287,6 +333,7 @@ pub fn write_mcap(
             }),
         ),
     )?;
+    let signals = channel(&mut w, "/signals", "quadcpg.Signals", signals_schema())?;
     let scene = channel(
         &mut w,
         "/scene",
@@ -304,7 +351,7 @@ pub fn write_mcap(
                      ch: u16,
                      t_ns: u64,
                      v: &Value|
-     -> anyhow::Result<()> {
+     -> Result<(), mcap::McapError> {
         seq += 1;
         let header = MessageHeader {
             channel_id: ch,
@@ -312,7 +359,9 @@ pub fn write_mcap(
             log_time: t_ns,
             publish_time: t_ns,
         };
-        w.write_to_known_channel(&header, &serde_json::to_vec(v)?)?;
+        // A `Value` always serialises (non-finite numbers are already `null` in it).
+        let bytes = serde_json::to_vec(v).expect("a JSON value serialises");
+        w.write_to_known_channel(&header, &bytes)?;
         Ok(())
     };
     write(&mut w, scene, 0, &terrain_scene(profile, 0))?;
@@ -378,6 +427,7 @@ pub fn write_mcap(
             t_ns,
             &json!({"t": t, "force_n": force, "active": force != 0.0}),
         )?;
+        write(&mut w, signals, t_ns, &signals_message(s, table))?;
         write(&mut w, scene, t_ns, &robot_scene(c, &s.state, force, t_ns))?;
     }
     let t_end = samples
