@@ -66,15 +66,17 @@ print(f"Written by `REPS={reps} BATCH={batch} STEPS={steps} scripts/schedule-cos
       + (f" (BASELINE_BIN={baseline})" if baseline else "")
       + f" at commit {rev}, on {machine}: `bench --backend cpu --threads 2`, {adapter}; "
       "runs interleaved in one sitting, rates in instance-steps/s (steps taken over wall time). "
-      "A ratio compares medians with the fixed table's on the same terrain.\n")
+      "Each ratio is to the fixed table's on the same terrain: medians, and best runs (this "
+      "machine is noisy; a best run is the least disturbed).\n")
 for t, name in (("flat", "flat ground"), ("random", "random terrain (random:7:0.6)")):
     med = {k: statistics.median(rates(k, t)) for k, _ in rows}
+    best = {k: max(rates(k, t)) for k, _ in rows}
     print(f"## On {name}\n")
-    print("| table | median | best | of the fixed table's |")
-    print("| --- | --- | --- | --- |")
+    print("| table | median | best | median / fixed | best / fixed |")
+    print("| --- | --- | --- | --- | --- |")
     for k, label in rows:
-        r = rates(k, t)
-        print(f"| {label} | {statistics.median(r):.3e} | {max(r):.3e} | {med[k] / med['fixed']:.3f} |")
+        print(f"| {label} | {med[k]:.3e} | {best[k]:.3e} | {med[k] / med['fixed']:.3f} "
+              f"| {best[k] / best['fixed']:.3f} |")
     print()
 EOF
 cat docs/src/results/schedule-cost.md

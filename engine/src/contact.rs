@@ -400,17 +400,22 @@ pub fn circle_vs_profile_lanes<R: Real>(
         j = R::U32::select(live, j + one, j);
     }
     let found = best_d2.lt(R::splat(f32::INFINITY));
-    let seg_normal = normalize(perp(best_seg));
     let d = R::select(found, best_d2.sqrt(), R::splat(1.0));
+    let far = d.gt(R::splat(1e-7));
+    // The nearest segment's unit normal is read only where no segment covers the centre (for
+    // its side) or the centre lies on the segment (for the direction): in most steps no lane's.
+    let seg_normal = if (!covered | !far).any() {
+        normalize(perp(best_seg))
+    } else {
+        R::v2(R::splat(0.0), R::splat(1.0))
+    };
     let offset = center - best_closest;
     let inside = (covered & below) | (!covered & dot(offset, seg_normal).lt(R::splat(0.0)));
     let r = R::splat(radius);
     let depth = R::select(inside, r + d, r - d);
-    let normal = select_v2(
-        d.gt(R::splat(1e-7)),
-        select_v2(inside, -offset / d, offset / d),
-        seg_normal,
-    );
+    // `−offset / d` is `−(offset / d)` exactly (division rounds symmetrically): one division.
+    let out = offset / d;
+    let normal = select_v2(far, select_v2(inside, -out, out), seg_normal);
     HitOf {
         hit: found & depth.gt(R::splat(0.0)),
         pen: PenetrationOf { depth, normal },

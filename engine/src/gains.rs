@@ -71,11 +71,14 @@ macro_rules! gain_table {
             /// Writes into `out`'s gains (not its schedule or blend) every gain scheduled by
             /// `sensed` ([`crate::gains::scheduled`], within the gain's bounds) in the lanes of
             /// `on`, and the table's own in the others; in the lanes of `blended` the blend's
-            /// shifts, weighed by its gates, are added before the bounds.
+            /// shifts, weighed by its gates, are added before the bounds. `terms` names the
+            /// words that are non-zero in some lane ([`crate::schedule::schedule_terms`]): the
+            /// others add ±0 and are skipped.
             #[inline(always)]
             pub fn scheduled_into(
                 &self,
                 sensed: &[R; NSIGNALS],
+                terms: &crate::gains::ScheduleTerms,
                 on: R::Mask,
                 blended: R::Mask,
                 out: &mut Self,
@@ -88,6 +91,7 @@ macro_rules! gain_table {
                             self.$name,
                             &self.schedule.0[GainId::$name as usize],
                             sensed,
+                            terms[GainId::$name as usize],
                             &w,
                             &self.blend,
                             GainId::$name as usize,
@@ -105,6 +109,7 @@ macro_rules! gain_table {
                         self.$name,
                         &self.schedule.0[GainId::$name as usize],
                         sensed,
+                        terms[GainId::$name as usize],
                         $lo,
                         $hi,
                     ),
@@ -446,25 +451,39 @@ pub fn validate(s: &Schedule) -> Result<(), ModelError> {
     Ok(())
 }
 
+/// Per gain, which of its words are non-zero in some lane of a table: bit `s` its Δ on signal
+/// `s`, bit [`BLEND_TERM`] some gate's shift of it. The schedule stage adds only those: a word
+/// that is ±0 in every lane adds ±0, which leaves the sum as it is (see [`linear`]).
+pub type ScheduleTerms = [u32; NGAINS];
+
+/// The bit of [`ScheduleTerms`] that says a gain has a blend shift.
+pub const BLEND_TERM: u32 = 1 << NSIGNALS;
+
 /// One gain scheduled: `clamp(base + Σ_s Δ_s · signal_s, lo, hi)` (the products summed in
-/// signal order).
+/// signal order; `terms` names the non-zero ones, [`ScheduleTerms`]).
 #[inline(always)]
 pub fn scheduled<R: Real>(
     base: R,
     delta: &[R; NSIGNALS],
     sensed: &[R; NSIGNALS],
+    terms: u32,
     lo: f32,
     hi: f32,
 ) -> R {
-    linear(base, delta, sensed).clamp(R::splat(lo), R::splat(hi))
+    linear(base, delta, sensed, terms).clamp(R::splat(lo), R::splat(hi))
 }
 
-/// `base + Σ_s Δ_s · signal_s`, the products summed in signal order.
+/// `base + 0 + Σ_s Δ_s · signal_s`, the products summed in signal order, the terms `terms` does
+/// not name left out. The `+ 0` makes a −0 base +0, so that no partial sum is −0 (in round to
+/// nearest, `x + y` is −0 only when both are): a left-out product (±0, the signals being finite)
+/// would have changed nothing, so a lane's gains do not depend on its chunk's other lanes.
 #[inline(always)]
-fn linear<R: Real>(base: R, delta: &[R; NSIGNALS], sensed: &[R; NSIGNALS]) -> R {
-    let mut v = base;
+fn linear<R: Real>(base: R, delta: &[R; NSIGNALS], sensed: &[R; NSIGNALS], terms: u32) -> R {
+    let mut v = base + R::splat(0.0);
     for s in 0..NSIGNALS {
-        v += delta[s] * sensed[s];
+        if terms >> s & 1 != 0 {
+            v += delta[s] * sensed[s];
+        }
     }
     v
 }
@@ -671,13 +690,15 @@ pub fn gate_weights<R: Real>(b: &BlendOf<R>, sensed: &[R; NSIGNALS]) -> [R; NGAT
 }
 
 /// One gain scheduled and blended: [`scheduled`]'s sum, plus `Σ_k weight_k · shift_k` in the
-/// lanes of `blended` (the gates in order), then clamped to `[lo, hi]`.
+/// lanes of `blended` (the gates in order; left out where `terms` has no [`BLEND_TERM`]), then
+/// clamped to `[lo, hi]`.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn blended<R: Real>(
     base: R,
     delta: &[R; NSIGNALS],
     sensed: &[R; NSIGNALS],
+    terms: u32,
     weights: &[R; NGATES],
     b: &BlendOf<R>,
     gain: usize,
@@ -685,7 +706,10 @@ pub fn blended<R: Real>(
     lo: f32,
     hi: f32,
 ) -> R {
-    let v = linear(base, delta, sensed);
+    let v = linear(base, delta, sensed, terms);
+    if terms & BLEND_TERM == 0 {
+        return v.clamp(R::splat(lo), R::splat(hi));
+    }
     let mut shift = weights[0] * b.shift[0][gain];
     for (w, row) in weights.iter().zip(&b.shift).skip(1) {
         shift += *w * row[gain];

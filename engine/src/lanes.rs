@@ -192,6 +192,7 @@ fn run_queue<'t, const N: usize>(
             params: bytemuck::Zeroable::zeroed(),
             disturbance: bytemuck::Zeroable::zeroed(),
             gains: bytemuck::Zeroable::zeroed(),
+            terms: [0; crate::gains::NGAINS],
             terrain: TerrainLanes {
                 vertices: &terrains.vertices,
                 corners: &terrains.corners,
@@ -221,6 +222,7 @@ fn run_queue<'t, const N: usize>(
             put_lane(&mut ch.data.params, N, lane, &params);
             put_lane(&mut ch.data.disturbance, N, lane, &batch.disturbances[i]);
             put_lane(&mut ch.data.gains, N, lane, &batch.gains[i].lanes());
+            ch.data.terms = crate::schedule::schedule_terms(&ch.data.gains);
             let h = &terrains.headers[batch.params[i].terrain as usize];
             ch.data.terrain.vertex_first.0[lane] = h.vertex_offset;
             ch.data.terrain.vertex_end.0[lane] = h.vertex_offset + h.vertex_count;

@@ -28,9 +28,9 @@ use crate::real::{LaneMask, LaneU32, Real};
 use crate::state::{FLAG_BLENDED, FLAG_SCHEDULED, NSIGNALS};
 
 pub use crate::gains::{
-    Blend, BlendOf, GATE_INPUTS, GATE_LIMIT, GateInput, NGATES, NO_BLEND, Schedule, ScheduleOf,
-    UNSCHEDULABLE, ZERO, blend_is_zero, blended, delta_limit, gate_weights, is_zero, scheduled,
-    table, validate, validate_blend,
+    BLEND_TERM, Blend, BlendOf, GATE_INPUTS, GATE_LIMIT, GateInput, NGATES, NO_BLEND, Schedule,
+    ScheduleOf, ScheduleTerms, UNSCHEDULABLE, ZERO, blend_is_zero, blended, delta_limit,
+    gate_weights, is_zero, scheduled, table, validate, validate_blend,
 };
 pub use crate::param::blend_words;
 
@@ -44,6 +44,22 @@ pub fn flags_for(flags: u32, gains: &Gains) -> u32 {
     set(set(flags, FLAG_SCHEDULED, moves), FLAG_BLENDED, blends)
 }
 
+/// Which words of a table (one instance's, or a chunk's lanes') are non-zero in some lane: the
+/// terms the schedule stage adds ([`ScheduleTerms`]; −0 counts as zero, NaN as non-zero).
+pub fn schedule_terms<R: Real>(g: &GainLanes<R>) -> ScheduleTerms {
+    let nonzero = |x: R| !x.eq(R::splat(0.0)).all();
+    std::array::from_fn(|gain| {
+        let mut bits = 0;
+        for (s, &d) in g.schedule.0[gain].iter().enumerate() {
+            bits |= u32::from(nonzero(d)) << s;
+        }
+        if g.blend.shift.iter().any(|row| nonzero(row[gain])) {
+            bits |= BLEND_TERM;
+        }
+        bits
+    })
+}
+
 /// The gains the controller runs on this step: `g` itself when no lane has a schedule or a
 /// blend, else `scratch` with every gain scheduled by `sensed` in the lanes that have one (their
 /// `flags` carry [`FLAG_SCHEDULED`]; blended too where they carry [`FLAG_BLENDED`]) and the
@@ -53,6 +69,7 @@ pub fn flags_for(flags: u32, gains: &Gains) -> u32 {
 pub fn schedule_gains<'a, R: Real>(
     g: &'a GainLanes<R>,
     flags: R::U32,
+    terms: &ScheduleTerms,
     sensed: &[R; NSIGNALS],
     scratch: &'a mut GainLanes<R>,
 ) -> &'a GainLanes<R> {
@@ -61,7 +78,7 @@ pub fn schedule_gains<'a, R: Real>(
         return g;
     }
     let blended = (flags & R::U32::splat(FLAG_BLENDED)).nonzero();
-    g.scheduled_into(sensed, on, blended, scratch);
+    g.scheduled_into(sensed, terms, on, blended, scratch);
     scratch
 }
 
@@ -85,6 +102,7 @@ mod tests {
         let out = schedule_gains(
             &g,
             flags,
+            &schedule_terms(&g),
             &[0.3, -2.0, 1.0, 0.5, 0.04, 0.01, 0.03],
             &mut scratch,
         );
@@ -125,6 +143,7 @@ mod tests {
         let out = *schedule_gains(
             &g,
             flags,
+            &schedule_terms(&g),
             &[0.1, 0.0, 1.5, 0.0, 0.0, 0.0, 0.0],
             &mut scratch,
         );
@@ -154,9 +173,68 @@ mod tests {
         let mut scratch = GainLanes::<Lanes<4>>::default();
         let on = FLAG_SCHEDULED;
         let flags = crate::real::U32Lanes([0, on, 0, on]);
-        let out = schedule_gains(&g, flags, &sensed, &mut scratch);
+        let out = schedule_gains(&g, flags, &schedule_terms(&g), &sensed, &mut scratch);
         assert_eq!(out.k_tr.0, [5.8, 5.8 + 1.5, 5.8, 5.8 + 1.5]);
         assert_eq!(out.u0.0, [8.5; 4]);
+    }
+
+    #[test]
+    fn a_lanes_gains_do_not_depend_on_the_terms_its_chunk_adds_for_other_lanes() {
+        // Lane 0 schedules u0 only, its w_ij a −0 with no Δ; lane 1 schedules w_ij too (and a
+        // blend shift), so the chunk adds w_ij's terms for both lanes. Lane 0's gains are what it
+        // gets alone, where its own terms alone are added: bit for bit, the −0 included.
+        let mut alone = Gains {
+            w_ij: -0.0,
+            ..Gains::default()
+        };
+        alone.schedule.set(GainId::u0, SignalId::Pitch, 2.0);
+        let mut other = alone;
+        other.schedule.set(GainId::w_ij, SignalId::LoadShift, 1.0);
+        other.blend.set_gate(0, GateInput::Bias, 1.0);
+        other.blend.set_shift(0, GainId::w_ij, 0.5);
+        let mut sensed_one = [0.0; NSIGNALS];
+        sensed_one[SignalId::Pitch as usize] = 0.1;
+        sensed_one[SignalId::LoadShift as usize] = 0.5;
+        let g1 = alone.lanes();
+        let mut scratch = GainLanes::<f32>::default();
+        let one = *schedule_gains(
+            &g1,
+            flags_for(0, &alone),
+            &schedule_terms(&g1),
+            &sensed_one,
+            &mut scratch,
+        );
+        let mut g = GainLanes::<Lanes<2>>::default();
+        for (lane, table) in [alone, other].iter().enumerate() {
+            let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(table));
+            let dst: &mut [f32] = bytemuck::cast_slice_mut(std::slice::from_mut(&mut g));
+            for (w, x) in words.iter().enumerate() {
+                dst[w * 2 + lane] = *x;
+            }
+        }
+        let terms = schedule_terms(&g);
+        assert_eq!(
+            terms[GainId::w_ij as usize],
+            1 << SignalId::LoadShift as usize | BLEND_TERM
+        );
+        let sensed = sensed_one.map(|v| Lanes([v; 2]));
+        let flags = crate::real::U32Lanes([flags_for(0, &alone), flags_for(0, &other)]);
+        let mut scratch = GainLanes::<Lanes<2>>::default();
+        let both = schedule_gains(&g, flags, &terms, &sensed, &mut scratch);
+        let words = |x: &[f32]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let one_words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&one));
+        let both_words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(both));
+        let lane0: Vec<f32> = both_words.iter().step_by(2).copied().collect();
+        assert_eq!(words(&lane0[..NGAINS]), words(&one_words[..NGAINS]));
+        assert_eq!(
+            one.w_ij.to_bits(),
+            0.0f32.to_bits(),
+            "a −0 base is read as +0"
+        );
+        assert_eq!(
+            both.w_ij.0[1], 1.0,
+            "lane 1: its Δ (1 × 0.5) and its open gate's shift (0.5)"
+        );
     }
 
     #[test]
@@ -177,7 +255,7 @@ mod tests {
             let mut sensed = [0.0; NSIGNALS];
             sensed[SignalId::Stumble as usize] = stumble;
             let mut scratch = GainLanes::<f32>::default();
-            *schedule_gains(&g, flags, &sensed, &mut scratch)
+            *schedule_gains(&g, flags, &schedule_terms(&g), &sensed, &mut scratch)
         };
         let shut = run(0.0);
         assert_eq!(
@@ -221,7 +299,13 @@ mod tests {
         let mut sensed = [0.0; NSIGNALS];
         sensed[SignalId::Pitch as usize] = 0.1;
         let mut scratch = GainLanes::<f32>::default();
-        let out = schedule_gains(&g, flags_for(0, &t), &sensed, &mut scratch);
+        let out = schedule_gains(
+            &g,
+            flags_for(0, &t),
+            &schedule_terms(&g),
+            &sensed,
+            &mut scratch,
+        );
         assert_eq!(out.u0, 8.5 + -10.0 * 0.1 + 3.0);
     }
 
@@ -249,7 +333,7 @@ mod tests {
         sensed[SignalId::LoadShift as usize] = Lanes([0.5; 4]);
         let flags = crate::real::U32Lanes(tables.map(|t| flags_for(0, &t)));
         let mut scratch = GainLanes::<Lanes<4>>::default();
-        let out = schedule_gains(&g, flags, &sensed, &mut scratch);
+        let out = schedule_gains(&g, flags, &schedule_terms(&g), &sensed, &mut scratch);
         assert_eq!(
             out.k_tr.0,
             [5.8 + 1.5, 5.8 + 1.0, 5.8 + 1.5, 5.8 + 1.5 + 1.0]

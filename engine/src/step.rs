@@ -87,6 +87,10 @@ pub struct DataOf<'t, R: Real> {
     pub disturbance: DisturbanceOf<R>,
     /// The gain table, with its schedule.
     pub gains: GainLanes<R>,
+    /// Which of the table's Δ and blend shifts are non-zero in some lane
+    /// ([`crate::schedule::schedule_terms`] of `gains`, or of words that have since left: a
+    /// word zero in every lane adds nothing, named or not).
+    pub terms: crate::schedule::ScheduleTerms,
     /// The mechanical state.
     pub state: StateOf<R>,
     /// The CPGs' state and the sensed signals.
@@ -118,6 +122,7 @@ impl<'t> Data<'t> {
             },
             disturbance: *disturbance,
             gains: gains.lanes(),
+            terms: crate::schedule::schedule_terms(&gains.lanes()),
             state,
             neural,
             metrics,
@@ -164,6 +169,7 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
         params,
         disturbance,
         gains,
+        terms,
         state,
         neural,
         metrics,
@@ -199,7 +205,13 @@ pub fn step_lanes<R: Real, const TRACE: bool>(
     let pushed = push(c, disturbance, state.steps, &mut tau);
     // The report is the controller's scratch too: the neural state before stays where it is,
     // with no copy, for the lanes that will not commit.
-    let g = schedule_gains(gains, params.flags, &neural.sensed, &mut report.gains);
+    let g = schedule_gains(
+        gains,
+        params.flags,
+        terms,
+        &neural.sensed,
+        &mut report.gains,
+    );
     let (command, feeds) = controller(
         c,
         params,

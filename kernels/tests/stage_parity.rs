@@ -227,7 +227,8 @@ fn cpu_probe(
     let table = s.gains.lanes();
     let mut scratch = table;
     let flags = engine::schedule::flags_for(s.params.flags, &s.gains);
-    let gains = *schedule_gains(&table, flags, &s.neural.sensed, &mut scratch);
+    let terms = engine::schedule::schedule_terms(&table);
+    let gains = *schedule_gains(&table, flags, &terms, &s.neural.sensed, &mut scratch);
     out.extend(engine::GainId::ALL.iter().map(|&id| {
         let words: &[f32] = bytemuck::cast_slice(std::slice::from_ref(&gains));
         words[id as usize]
