@@ -5,6 +5,10 @@
 #   - the shipped preview table without its schedule (`docs/preview-round2.toml`, its [schedule]
 #     cut: the same fixed gains);
 #   - the same table with its schedule (every lane scheduled);
+#   - the same table with a null schedule: every Δ of its schedule replaced by ±1e-20, so that
+#     the stage adds every term the schedule names but each gain rounds to the table's own and
+#     the robots walk as without it (the stage's cost alone, where the real schedule also walks
+#     differently);
 #   - the same with a blend gate added (every lane scheduled and blended);
 #   - Table 1 on BASELINE_BIN, if given (a build from before the signals, e.g. 01afe78).
 # Writes docs/src/results/schedule-cost.md.
@@ -27,6 +31,7 @@ trap 'rm -rf "$OUT"' EXIT
 # The fixed table: every line before the first section header.
 sed '/^\[/,$d' "$TABLE" >"$OUT/fixed.toml"
 cp "$TABLE" "$OUT/scheduled.toml"
+sed -E '/^\[schedule/,$ s/^([a-z_]+) = (-?)[0-9][0-9.eE+-]*.*/\1 = \21e-20/' "$TABLE" >"$OUT/null.toml"
 { cat "$TABLE"; printf '\n[blend.0]\ngate = { bias = -0.5, stumble = 2.0, pitch = 3.0 }\nshift = { u0 = 1.0, k_tsr = 2.0, knee_swing_gain = 0.2 }\n'; } >"$OUT/blended.toml"
 
 for rep in $(seq "$REPS"); do
@@ -39,6 +44,7 @@ for rep in $(seq "$REPS"); do
     run "$BIN" table1
     run "$BIN" fixed --gains "$OUT/fixed.toml"
     run "$BIN" scheduled --gains "$OUT/scheduled.toml"
+    run "$BIN" null --gains "$OUT/null.toml"
     run "$BIN" blended --gains "$OUT/blended.toml"
     if [ -n "${BASELINE_BIN:-}" ]; then
       run "$BASELINE_BIN" baseline
@@ -56,6 +62,7 @@ def rates(name, t):
 rows = [("table1", "Table 1 (signals sensed, no schedule)"),
         ("fixed", f"`{table}` without its schedule"),
         ("scheduled", f"`{table}` with its schedule"),
+        ("null", "the same with a null schedule (every Δ ±1e-20: the stage's cost, the same walk)"),
         ("blended", "the same with a blend gate")]
 if baseline:
     rows.append(("baseline", "Table 1 on the baseline build"))
@@ -78,5 +85,11 @@ for t, name in (("flat", "flat ground"), ("random", "random terrain (random:7:0.
         print(f"| {label} | {med[k]:.3e} | {best[k]:.3e} | {med[k] / med['fixed']:.3f} "
               f"| {best[k] / best['fixed']:.3f} |")
     print()
+    walks = {k: {json.load(open(p))["instance_steps"]
+                 for p in glob.glob(os.path.join(out, f"{k}-{t}-*.json"))} for k in ("fixed", "null", "scheduled")}
+    same = walks["null"] == walks["fixed"] and len(walks["fixed"]) == 1
+    print(f"Instance-steps taken (the batch's falls and stops): fixed {sorted(walks['fixed'])}, "
+          f"null schedule {sorted(walks['null'])} ({'the same walk' if same else 'NOT the same walk'}), "
+          f"with its schedule {sorted(walks['scheduled'])}.\n")
 EOF
 cat docs/src/results/schedule-cost.md

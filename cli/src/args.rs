@@ -357,7 +357,8 @@ pub struct SimulateArgs {
           value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub record_stride: u64,
     /// Write a self-contained animated SVG of instance 0 walking over its terrain (opens in any
-    /// browser; keyframes every 0.04 s of the trace, the view following the trunk).
+    /// browser; keyframes every 0.04 s of the trace, the view following the trunk), with a bar
+    /// per sensed signal and per gain the table's schedule or blend moves.
     #[arg(long, value_name = "FILE.svg")]
     pub animate: Option<PathBuf>,
     /// Write SVG plots of instance 0 into DIR: N_Tr and vertical force per leg with the

@@ -115,8 +115,9 @@ pub fn progress_line(s: &RunState, p: &Progress) -> String {
             best(random)
         ),
         (Stage::SELECT, None) => format!(
-            "selection: {} candidates and Table 1 on {} validation scenarios",
+            "selection: {} candidates and {} on {} validation scenarios",
             s.archive.candidates.len(),
+            s.base_label(),
             s.config.campaign.selection.scenarios
         ),
         _ => format!(
@@ -157,6 +158,13 @@ pub fn budget_line(s: &RunState) -> String {
 
 fn searched(s: &RunState) -> Vec<String> {
     s.space().names()
+}
+
+/// `s` with its first letter upper case ("the base table" as a table's cell).
+fn upper_first(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map_or_else(String::new, |f| f.to_uppercase().chain(c).collect())
 }
 
 fn best_or_table1(s: &RunState) -> Gains {
@@ -202,9 +210,10 @@ pub fn best_toml(s: &RunState) -> String {
         let t1 = f64::from(table1.get(id));
         let note = match space.bounds(ParamId::Gain(id)) {
             Some((lo, hi)) => format!(
-                "  # searched in [{}, {}]; Table 1: {}",
+                "  # searched in [{}, {}]; {}: {}",
                 fmt_f32(lo),
                 fmt_f32(hi),
+                s.base_label(),
                 fmt_f32(t1)
             ),
             None => String::new(),
@@ -505,11 +514,12 @@ pub fn report_md(s: &RunState) -> String {
         let _ = writeln!(
             t,
             "## Envelope: how far each table reaches\n\n`quadcpg experiment envelope` on the tuned \
-             table and Table 1 (each on its own model): {} starts per point, seed {}, {} s \
+             table and {} (each on its own model): {} starts per point, seed {}, {} s \
              episodes, {} episodes. An edge is the severity where the success rate falls below \
              90% (50%), interpolated between grid points, with the interval of the Wilson \
              bounds' curves; `>` means the most severe point still holds it. Every point is in \
              `envelope.csv`; the curves are `envelope.svg`.\n\n{}\n![envelope](envelope.svg)\n",
+            s.base_label(),
             e.starts,
             e.seed,
             e.duration_s,
@@ -552,11 +562,11 @@ pub fn report_md(s: &RunState) -> String {
         let t1 = s.archive.tested.iter().find(|r| r.label == "table1");
         if let (Some(a), Some(b)) = (tuned, t1) {
             let verdict = if a.ci95[0] > b.ci95[1] {
-                "the tuned gains win with non-overlapping 95% intervals"
+                "the tuned gains win with non-overlapping 95% intervals".to_string()
             } else if a.score.success_rate > b.score.success_rate {
-                "the tuned gains cross more often, but the 95% intervals overlap"
+                "the tuned gains cross more often, but the 95% intervals overlap".to_string()
             } else {
-                "the tuned gains do not beat Table 1 here"
+                format!("the tuned gains do not beat {} here", s.base_label())
             };
             let _ = writeln!(t, "\nVerdict: {verdict}.");
         }
@@ -580,7 +590,8 @@ pub fn report_md(s: &RunState) -> String {
     let _ = writeln!(t, "## Tuned gains\n");
     let _ = writeln!(
         t,
-        "| gain | tuned | Table 1 (model values: the base model) | searched range |"
+        "| gain | tuned | {} (model values: the base model) | searched range |",
+        upper_first(s.base_label())
     );
     let _ = writeln!(t, "|---|---|---|---|");
     let g = best_or_table1(s);
@@ -612,7 +623,8 @@ pub fn report_md(s: &RunState) -> String {
     }
     let _ = writeln!(
         t,
-        "\nEvery other gain keeps its Table 1 value ({} gains in the table).\n",
+        "\nEvery other gain keeps its value in {} ({} gains in the table).\n",
+        s.base_label(),
         GAIN_BOUNDS.len()
     );
     if !s.archive.candidates.is_empty() {
@@ -640,7 +652,8 @@ pub fn report_md(s: &RunState) -> String {
             }
         }
         if let Some(v) = &s.archive.table1_validation {
-            let _ = writeln!(t, "| Table 1 | | {} |", score_cells(v));
+            let label = upper_first(s.base_label());
+            let _ = writeln!(t, "| {label} | | {} |", score_cells(v));
         }
         let _ = writeln!(t);
     }

@@ -407,6 +407,16 @@ impl RunState {
         self.config.base_gains()
     }
 
+    /// What the report calls the base table: "Table 1" when it is the paper's table (with the
+    /// model's unstated gains), else "the base table" (a campaign's `[search.base]`).
+    pub fn base_label(&self) -> &'static str {
+        if self.base_gains() == Gains::default() {
+            "Table 1"
+        } else {
+            "the base table"
+        }
+    }
+
     /// The search space (valid: checked when the state was made or loaded), built once.
     pub fn space(&self) -> &SearchSpace {
         self.config.space()
