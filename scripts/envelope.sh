@@ -4,21 +4,28 @@
 # stalled rates), docs/src/results/envelope.svg and docs/src/results/envelope.csv, 128 starts per point (seed 0), 8 points
 # per family, 20 s episodes. About 70 s on 2 cores with a release build.
 # Usage: scripts/envelope.sh [path/to/quadcpg]
+#   GAINS=reach=docs/reach-best.toml NAME=reach-envelope scripts/envelope.sh
+#     another table beside Table 1 (LABEL=FILE), into docs/src/results/NAME.{md,svg,csv}; only
+#     the default NAME (envelope) is spliced into the pages that quote its edges.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bin=${1:-target/release/quadcpg}
+GAINS=${GAINS:-tuned=docs/default-campaign-best.toml}
+NAME=${NAME:-envelope}
+R=docs/src/results/$NAME
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 [ -x "$bin" ] || { echo "build first: cargo build --release -p quadcpg" >&2; exit 1; }
-cmd=(experiment envelope --gains tuned=docs/default-campaign-best.toml --starts 128 --points 8
-     --duration 20 --seed 0 --backend cpu --svg docs/src/results/envelope.svg --csv docs/src/results/envelope.csv --json)
+cmd=(experiment envelope --gains "$GAINS" --starts 128 --points 8
+     --duration 20 --seed 0 --backend cpu --svg "$R.svg" --csv "$R.csv" --json)
 "$bin" "${cmd[@]}" > /tmp/quadcpg-envelope.json
 . scripts/stamp.sh
-CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" python3 - > docs/src/results/envelope.md <<'PY'
+CMD="quadcpg ${cmd[*]}" REV="$rev" MACHINE="$machine" NAME="$NAME" GAINS="$GAINS" python3 - > "$R.md" <<'PY'
 import json, os, sys
 v = json.load(open("/tmp/quadcpg-envelope.json"))
 print(f"<!-- written by scripts/envelope.sh: {os.environ['CMD']}; commit {os.environ['REV']}; "
       f"{os.environ['MACHINE']}; {v['adapter']}; {v['wall_s']:.0f} s -->")
-print("# The robustness envelope\n")
+print("# The robustness envelope" + ("" if os.environ["NAME"] == "envelope" else
+      f" of `{os.environ['GAINS'].split('=', 1)[-1]}`") + "\n")
 print(f"Success (crossed, and still standing 2 s later; the trunk touching the ground, or a knee "
       f"resting on it for more than 0.1 s, is a fall) of {v['starts']} starts per point, "
       f"{v['duration_s']:.0f} s episodes, seed {v['seed']}, all reflexes; {v['episodes']} episodes. "
@@ -30,7 +37,7 @@ print(f"Success (crossed, and still standing 2 s later; the trunk touching the g
       "limit is reached; `≥ x (limit)`: the curve holds at that limit (the most the inputs "
       "take: 15 cm steps and drops, 30°, 10 cm bumps and rough ground, 3 m/s, μ 0.01, +200%), "
       "beyond the range.\n")
-print("![envelope](envelope.svg)\n")
+print(f"![envelope]({os.environ['NAME']}.svg)\n")
 print("## Edges\n")
 sys.path.insert(0, "scripts")
 from envelope_edges import print_edges, tables_and_families
@@ -53,6 +60,10 @@ for f in fams:
     print()
 PY
 # The table of edges, wherever the README or the book quotes it (between its markers).
+if [ "$NAME" != envelope ]; then
+  echo "wrote $R.md, $R.svg, $R.csv"
+  exit 0
+fi
 python3 - > "$tmp/edges.md" <<'PY'
 md = open("docs/src/results/envelope.md").read()
 print(md.splitlines()[0] + "\n\n" + md.split("## Edges\n\n", 1)[1].split("\n\n", 1)[0])

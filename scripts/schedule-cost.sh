@@ -52,6 +52,12 @@ for rep in $(seq "$REPS"); do
   done
 done
 
+# The null schedule walks as the fixed table does (each gain rounds to the table's own).
+for k in fixed null; do
+  "$BIN" simulate --backend cpu --gains "$OUT/$k.toml" --terrain random:7:0.6 --batch 16 \
+    --duration 10 --json >"$OUT/walk-$k.json"
+done
+
 python3 - "$OUT" "$REPS" "$BATCH" "$STEPS" "$TABLE" "$rev" "$machine" "${BASELINE_BIN:-}" \
   >docs/src/results/schedule-cost.md <<'EOF'
 import glob, json, os, statistics, sys
@@ -85,11 +91,10 @@ for t, name in (("flat", "flat ground"), ("random", "random terrain (random:7:0.
         print(f"| {label} | {med[k]:.3e} | {best[k]:.3e} | {med[k] / med['fixed']:.3f} "
               f"| {best[k] / best['fixed']:.3f} |")
     print()
-    walks = {k: {json.load(open(p))["instance_steps"]
-                 for p in glob.glob(os.path.join(out, f"{k}-{t}-*.json"))} for k in ("fixed", "null", "scheduled")}
-    same = walks["null"] == walks["fixed"] and len(walks["fixed"]) == 1
-    print(f"Instance-steps taken (the batch's falls and stops): fixed {sorted(walks['fixed'])}, "
-          f"null schedule {sorted(walks['null'])} ({'the same walk' if same else 'NOT the same walk'}), "
-          f"with its schedule {sorted(walks['scheduled'])}.\n")
+walk = lambda k: json.load(open(os.path.join(out, f"walk-{k}.json")))["instances"]
+same = walk("null") == walk("fixed")
+print(f"The null schedule's walk: `simulate --terrain random:7:0.6 --batch 16 --duration 10 --json` "
+      f"gives {'the same' if same else 'NOT the same'} result for every instance as the fixed table "
+      "(fell, crossed, times, distance, speed, period, …).")
 EOF
 cat docs/src/results/schedule-cost.md

@@ -493,6 +493,15 @@ fn a_sigkilled_campaign_with_a_schedule_in_its_search_resumes_to_the_uninterrupt
             && best.contains("knee_kd = 0.2\n"),
         "the tuned table carries its base's blend and its searched gate: {best}"
     );
+    // A `[search.base]` is what the report and best.toml compare with, and they say so.
+    let report = read(&whole.join("report.md"));
+    assert!(
+        report.contains("| gain | tuned | The base table (model values: the base model) |")
+            && report.contains("keeps its value in the base table")
+            && !report.contains("Table 1 (model values"),
+        "{report}"
+    );
+    assert!(best.contains("; the base table: "), "{best}");
     // The exported CSV and Markdown list each searched Δ, with its bounds.
     for (format, row) in [("csv", ",true,-8.0,8.0"), ("md", "| [-8.0, 8.0] |")] {
         let o = quadcpg(&["export", &s(&part), "--format", format]);
@@ -923,6 +932,12 @@ fn a_campaign_that_asks_for_its_envelope_reports_experiment_envelopes_points_fir
         report.find("## Held-out test").unwrap(),
     );
     assert!(env < test, "the report opens with the envelope");
+    // Without a `[search.base]` the base is Table 1, and the report calls it that.
+    assert!(
+        report.contains("table and Table 1 (each on its own model)")
+            && report.contains("| gain | tuned | Table 1 (model values"),
+        "{report}"
+    );
     assert!(read(&run.join("envelope.csv")).starts_with("table,family,unit,value"));
     assert!(read(&run.join("envelope.svg")).starts_with("<svg"));
     // Its points are `experiment envelope`'s on the same seed, starts and duration.
