@@ -21,6 +21,7 @@ OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
 perf record -q -F 2000 -o "$OUT/perf.data" "$BIN" bench --backend cpu --threads 1 \
   --batch "$BATCH" --steps "$STEPS" --simd "$SIMD" --terrain "$TERRAIN" >"$OUT/bench.txt" 2>/dev/null
+python3 scripts/cpu_profile.py "$OUT/perf.data" "$BIN" >"$OUT/stages.md"
 source scripts/stamp.sh
 isa=$(grep -o -m1 -w 'avx512f' /proc/cpuinfo >/dev/null && echo AVX-512 || echo "AVX2, no AVX-512")
 {
@@ -34,10 +35,10 @@ isa=$(grep -o -m1 -w 'avx512f' /proc/cpuinfo >/dev/null && echo AVX-512 || echo 
   echo
   echo '```'
   head -1 "$OUT/bench.txt"
-  python3 scripts/cpu_profile.py "$OUT/perf.data" "$BIN" | sed -n '1p'
+  sed -n '1p' "$OUT/stages.md"
   echo '```'
   echo
-  python3 scripts/cpu_profile.py "$OUT/perf.data" "$BIN" | sed '1,2d'
+  sed '1,2d' "$OUT/stages.md"
 } >"$OUT/page.md"
 cp "$OUT/page.md" docs/src/results/cpu-profile.md
 cat docs/src/results/cpu-profile.md

@@ -174,6 +174,7 @@ fn best_or_table1(s: &RunState) -> Gains {
 /// best.toml: every gain, loadable with `--gains`; provenance and the searched ranges in
 /// comments.
 pub fn best_toml(s: &RunState) -> String {
+    let base_label = s.base_label();
     let mut t = String::new();
     let _ = writeln!(
         t,
@@ -213,7 +214,7 @@ pub fn best_toml(s: &RunState) -> String {
                 "  # searched in [{}, {}]; {}: {}",
                 fmt_f32(lo),
                 fmt_f32(hi),
-                s.base_label(),
+                base_label,
                 fmt_f32(t1)
             ),
             None => String::new(),
@@ -498,6 +499,7 @@ fn score_cells(sc: &Score) -> String {
 
 /// report.md.
 pub fn report_md(s: &RunState) -> String {
+    let base_label = s.base_label();
     let c = &s.config.campaign;
     let mut t = String::new();
     let _ = writeln!(t, "# quadcpg campaign `{}`\n", c.name);
@@ -519,7 +521,7 @@ pub fn report_md(s: &RunState) -> String {
              90% (50%), interpolated between grid points, with the interval of the Wilson \
              bounds' curves; `>` means the most severe point still holds it. Every point is in \
              `envelope.csv`; the curves are `envelope.svg`.\n\n{}\n![envelope](envelope.svg)\n",
-            s.base_label(),
+            base_label,
             e.starts,
             e.seed,
             e.duration_s,
@@ -566,7 +568,7 @@ pub fn report_md(s: &RunState) -> String {
             } else if a.score.success_rate > b.score.success_rate {
                 "the tuned gains cross more often, but the 95% intervals overlap".to_string()
             } else {
-                format!("the tuned gains do not beat {} here", s.base_label())
+                format!("the tuned gains do not beat {base_label} here")
             };
             let _ = writeln!(t, "\nVerdict: {verdict}.");
         }
@@ -591,7 +593,7 @@ pub fn report_md(s: &RunState) -> String {
     let _ = writeln!(
         t,
         "| gain | tuned | {} (model values: the base model) | searched range |",
-        upper_first(s.base_label())
+        upper_first(base_label)
     );
     let _ = writeln!(t, "|---|---|---|---|");
     let g = best_or_table1(s);
@@ -624,7 +626,7 @@ pub fn report_md(s: &RunState) -> String {
     let _ = writeln!(
         t,
         "\nEvery other gain keeps its value in {} ({} gains in the table).\n",
-        s.base_label(),
+        base_label,
         GAIN_BOUNDS.len()
     );
     if !s.archive.candidates.is_empty() {
@@ -652,7 +654,7 @@ pub fn report_md(s: &RunState) -> String {
             }
         }
         if let Some(v) = &s.archive.table1_validation {
-            let label = upper_first(s.base_label());
+            let label = upper_first(base_label);
             let _ = writeln!(t, "| {label} | | {} |", score_cells(v));
         }
         let _ = writeln!(t);
