@@ -5,7 +5,7 @@
 //! The paper gives the robot's length (36 cm), mass (5.2 kg), gear ratio (40), its legs of about
 //! 0.2 m, Table 1, the 4° stance knee, eq. (4)'s 1.7 and 0.26, the 1.5 kgf stumble threshold and the
 //! 0.12 s flexor response. Everything in [`UNSTATED`] is an assumption with its reason written
-//! where its default is defined (`model.rs`, `gains.rs`). A leg link's mass is varied with the
+//! where its default is defined (`model.rs`, `gains/mod.rs`). A leg link's mass is varied with the
 //! trunk's adjusted by the opposite amount, so the robot keeps the paper's 5.2 kg.
 
 use crate::gains::{GainId, Gains};
